@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.25)
+# FindHDF5 needs the C language enabled (DESIGN §6).
+project(millsim VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MILLSIM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(MILLSIM_TESTS "Build the doctest suites" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(MILLSIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost REQUIRED)
+find_package(GSL REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+
+configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/millsim/version.hpp)
+
+# core knows nothing of either engine (DESIGN §6).
+add_library(millsim_core
+  core/scene.cpp core/scene_loader.cpp core/vial_motion.cpp
+  core/placement.cpp core/tallies.cpp core/hdf5_writer.cpp core/run.cpp core/json.cpp)
+target_include_directories(millsim_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(millsim_core PUBLIC Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus
+  PRIVATE ${HDF5_C_LIBRARIES})
+target_include_directories(millsim_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(millsim_core PRIVATE ${HDF5_C_DEFINITIONS})
+
+# Each engine depends only on core.
+add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/neighbor_list.cpp)
+target_link_libraries(millsim_soft PUBLIC millsim_core)
+
+# The factory is the only place that knows every engine.
+add_library(millsim_engines app/make_engine.cpp)
+target_link_libraries(millsim_engines PUBLIC millsim_soft)
+
+add_executable(millsim app/main.cpp app/bench.cpp)
+target_link_libraries(millsim PRIVATE millsim_engines CLI11::CLI11)
+
+if(MILLSIM_TESTS)
+  enable_testing()
+  find_package(doctest REQUIRED)
+  include(doctest)
+  add_executable(millsim_tests
+    tests/main.cpp
+    tests/core/test_vial_motion.cpp tests/core/test_scene_loader.cpp tests/core/test_placement.cpp
+    tests/core/test_tallies.cpp tests/core/test_hdf5.cpp
+    tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp)
+  target_link_libraries(millsim_tests PRIVATE millsim_engines doctest::doctest ${HDF5_C_LIBRARIES})
+  target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  target_compile_definitions(millsim_tests PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  doctest_discover_tests(millsim_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+
+  # End to end: the CLI as a user calls it, and the file read back by h5py.
+  add_test(NAME cli.run_writes_h5_readable_by_h5py
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/run_and_read.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  add_test(NAME cli.bad_input_messages
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+endif()

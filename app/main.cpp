@@ -1,0 +1,110 @@
+// millsim command line: `millsim run` (one scene, one engine) and `millsim bench`.
+#include "app/bench.hpp"
+#include "core/engine.hpp"
+#include "core/hdf5_writer.hpp"
+#include "core/run.hpp"
+#include "core/scene_loader.hpp"
+#include "millsim/version.hpp"
+
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+
+namespace {
+
+std::string utc_now() {
+  std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+std::string default_output(const std::string& scene_path, const std::string& engine) {
+  return "out/" + std::filesystem::path(scene_path).stem().string() + "_" + engine + ".h5";
+}
+
+struct RunArgs {
+  std::string scene, engine = "soft", output;
+  std::optional<double> duration, warmup;
+  std::optional<std::uint64_t> seed;
+  std::vector<std::string> sets;
+  bool json = false, quiet = false;
+};
+
+int cmd_run(const RunArgs& a) {
+  using namespace millsim;
+  std::vector<std::string> overrides = a.sets;
+  char buf[64];
+  if (a.duration) std::snprintf(buf, sizeof buf, "run.duration_s=%.17g", *a.duration), overrides.push_back(buf);
+  if (a.warmup) std::snprintf(buf, sizeof buf, "run.warmup_s=%.17g", *a.warmup), overrides.push_back(buf);
+  if (a.seed) overrides.push_back("run.seed=" + std::to_string(*a.seed));
+  LoadedScene loaded = load_scene_file(a.scene, overrides);
+  for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
+  const Scene& scene = loaded.scene;
+  const EngineKind kind = parse_engine_kind(a.engine);
+  const std::string out = a.output.empty() ? default_output(a.scene, engine_name(kind)) : a.output;
+  if (auto dir = std::filesystem::path(out).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+  auto engine = make_engine(kind, scene);  // validates placement before the file is created
+  H5RunWriter writer(out, RunAttributes{kVersion, engine->name(), scene_to_toml(scene), utc_now(), scene.run.seed});
+  if (!a.quiet && !a.json)
+    std::cerr << "millsim " << kVersion << ": " << scene.balls.count << " balls, engine " << engine->name() << ", "
+              << scene.run.duration_s << " s simulated (window from " << scene.run.warmup_s << " s) -> " << out << "\n";
+  RunOptions opts;
+  opts.progress = !a.quiet && isatty(STDERR_FILENO);
+  RunOutcome r = run_engine(*engine, scene, opts, &writer);
+  writer.close();
+  if (a.json) {
+    std::cout << summary_json(r.summary) << "\n";
+  } else if (!a.quiet) {
+    std::cout << "Run summary (" << a.scene << ", engine " << engine->name() << ")\n"
+              << readable_summary(r.summary) << "Impact log and summary written to " << out << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"millsim: DEM simulation of high-energy ball mills (SPEX 8000)"};
+  app.set_version_flag("--version", std::string(millsim::kVersion));
+  app.require_subcommand(1);
+
+  RunArgs ra;
+  CLI::App* run = app.add_subcommand("run", "simulate one scene with one engine, write an HDF5 file");
+  run->add_option("scene", ra.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
+  run->add_option("--engine", ra.engine, "soft | event")->capture_default_str();
+  run->add_option("--duration", ra.duration, "end time of the run [s] (overrides run.duration_s)");
+  run->add_option("--warmup", ra.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
+  run->add_option("--seed", ra.seed, "placement seed (overrides run.seed)");
+  run->add_option("--set", ra.sets, "override a config key: section.key=value (repeatable)");
+  run->add_option("-o,--output", ra.output, "output HDF5 file (default out/<scene>_<engine>.h5)");
+  run->add_flag("--json", ra.json, "print the summary as one JSON object on stdout");
+  run->add_flag("--quiet", ra.quiet, "no progress line or readable summary");
+
+  millsim::BenchArgs ba;
+  CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
+  bench->add_option("--scene", ba.scene, "SPEX scene the benchmark cells are derived from")->capture_default_str();
+  bench->add_option("--simulate", ba.simulate_s, "simulated seconds per measurement after warm-up")->capture_default_str();
+  bench->add_option("--warmup", ba.warmup_s, "simulated warm-up seconds before timing")->capture_default_str();
+  bench->add_flag("--paper-cells", ba.paper_cells, "also run the 12 paper cells and report E_d and the ledger");
+  bench->add_option("--paper-duration", ba.paper_duration_s, "simulated seconds per paper cell")->capture_default_str();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*run) return cmd_run(ra);
+    if (*bench) return millsim::run_bench(ba);
+  } catch (const millsim::ConfigError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

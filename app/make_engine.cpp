@@ -1,0 +1,26 @@
+// The engine factory: the one place that knows every engine (DESIGN §6).
+#include "core/engine.hpp"
+#include "soft_sphere/soft_engine.hpp"
+
+#include <stdexcept>
+
+namespace millsim {
+
+EngineKind parse_engine_kind(const std::string& name) {
+  if (name == "soft" || name == "soft_sphere") return EngineKind::soft;
+  if (name == "event" || name == "event_driven") return EngineKind::event;
+  throw std::invalid_argument("unknown engine '" + name + "': use soft or event");
+}
+
+const char* engine_name(EngineKind k) { return k == EngineKind::soft ? "soft" : "event"; }
+
+std::unique_ptr<Engine> make_engine(EngineKind kind, const Scene& scene) {
+  switch (kind) {
+    case EngineKind::soft: return std::make_unique<soft::SoftSphereEngine>(scene);
+    case EngineKind::event:
+      throw std::invalid_argument("the event-driven engine is not built yet (issue: event-driven engine); use --engine soft");
+  }
+  throw std::invalid_argument("unknown engine kind");
+}
+
+}  // namespace millsim

@@ -1,0 +1,52 @@
+#pragma once
+// Cavity geometry queries, DESIGN §1: the closed cylinder |xi| <= L/2, rho <= R in the vial
+// frame. Small inline functions: the soft-sphere engine calls them per ball per step, the
+// event-driven engine and the placement use the same ones.
+#include "core/vial_motion.hpp"
+
+#include <cmath>
+
+namespace millsim {
+
+enum WallId : int { kWallSide = 0, kWallCapMinus = 1, kWallCapPlus = 2 };
+
+/// A ball's position in the vial frame: axial coordinate xi and radial vector/length rho.
+struct CavityCoords {
+  double xi;     ///< (x - c) . a [m]
+  Vec3 radial;   ///< (x - c) - xi a [m]
+  double rho;    ///< |radial| [m]
+};
+
+inline CavityCoords cavity_coords(const Vec3& centre, const Vec3& axis, const Vec3& x) {
+  const Vec3 d = x - centre;
+  const double xi = d.dot(axis);
+  const Vec3 radial = d - xi * axis;
+  return {xi, radial, radial.norm()};
+}
+
+/// Overlap of a ball of radius r with wall `wall` (>0: penetrating), and the unit normal from
+/// the wall towards the ball centre (DESIGN §4: delta = r + rho - R or r + |xi| - L/2).
+inline double wall_overlap(const CavityCoords& cc, const Vec3& axis, double r, double R, double half_L, int wall,
+                           Vec3& normal) {
+  switch (wall) {
+    case kWallSide:
+      normal = cc.rho > 0 ? Vec3(-cc.radial / cc.rho) : Vec3(Vec3::Zero());
+      return r + cc.rho - R;
+    case kWallCapMinus:
+      normal = axis;
+      return r - cc.xi - half_L;
+    default:
+      normal = -axis;
+      return r + cc.xi - half_L;
+  }
+}
+
+/// Largest overlap of a ball with any wall (<= 0: fully inside the cavity).
+inline double max_wall_overlap(const CavityCoords& cc, double r, double R, double half_L) {
+  return std::fmax(r + cc.rho - R, r + std::fabs(cc.xi) - half_L);
+}
+
+/// Cavity volume pi R^2 L [m^3].
+inline double cavity_volume(double R, double L) { return M_PI * R * R * L; }
+
+}  // namespace millsim

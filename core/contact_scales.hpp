@@ -1,0 +1,25 @@
+#pragma once
+// Walton-Braun contact scales shared by both engines (DESIGN §4.2, §4.3): the soft engine
+// integrates with them, the event-driven engine's TC model (DESIGN §5.5) uses t_c.
+#include <cmath>
+
+namespace millsim {
+
+/// Loading stiffness K1 = 0.01 pi E r (eq. 3) [N/m].
+inline double stiffness_k1(double youngs_modulus_pa, double radius_m) {
+  return 0.01 * M_PI * youngs_modulus_pa * radius_m;
+}
+/// Unloading stiffness K2 = K1 / e^2, which gives restitution exactly e (DESIGN §4.1).
+inline double stiffness_k2(double k1, double restitution) { return k1 / (restitution * restitution); }
+/// Contact duration t_c = (pi/2) sqrt(m_eff/K1) (1 + e) (DESIGN §4.3) [s].
+inline double contact_duration(double m_eff, double k1, double restitution) {
+  return 0.5 * M_PI * std::sqrt(m_eff / k1) * (1.0 + restitution);
+}
+/// Time step dt = pi e sqrt(m/(2 K1)) / n (eq. 2) [s]; m the lightest ball.
+inline double soft_time_step(double mass, double k1, double restitution, double steps_per_contact) {
+  return M_PI * restitution * std::sqrt(mass / (2.0 * k1)) / steps_per_contact;
+}
+/// Reduced mass m_i m_j / (m_i + m_j).
+inline double reduced_mass(double mi, double mj) { return mi * mj / (mi + mj); }
+
+}  // namespace millsim

@@ -1,0 +1,65 @@
+#pragma once
+// The Engine interface, DESIGN §6: virtual at engine granularity only; hot loops use concrete
+// types inside each engine. core knows nothing of the engines; make_engine (app/) does.
+#include "core/impact.hpp"
+#include "core/scene.hpp"
+
+#include <memory>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace millsim {
+
+enum class EngineKind { soft, event };
+/// "soft" | "soft_sphere" | "event" | "event_driven"; throws std::invalid_argument otherwise.
+EngineKind parse_engine_kind(const std::string& name);
+const char* engine_name(EngineKind k);
+
+/// Energy terms of the ledger (DESIGN §3). Cumulative quantities count from t = 0.
+struct EnergyLedger {
+  double wall_work_J = 0;    ///< work done by the moving walls on the balls, cumulative
+  double kinetic_J = 0;      ///< sum 1/2 m v^2, now
+  double rotational_J = 0;   ///< sum 1/2 I w^2, now
+  double potential_J = 0;    ///< sum -m g.x, now
+  double dissipated_J = 0;   ///< dissipated in contacts, cumulative (open contacts included)
+  double stored_J = 0;       ///< elastic energy in open contacts, now
+  double mechanical_J() const { return kinetic_J + rotational_J + potential_J; }
+};
+
+struct EngineCounters {
+  std::uint64_t steps = 0;   ///< time steps (soft) 
+  std::uint64_t events = 0;  ///< processed events (event-driven)
+  double wall_time_s = 0;    ///< wall time spent inside advance_to
+  std::vector<std::pair<std::string, double>> extra;  ///< engine-specific counters
+};
+
+/// Read-only view of the balls (lab frame, SI).
+struct BallsView {
+  std::span<const Vec3> position, velocity, spin;
+  std::span<const double> radius, mass;
+};
+
+class Engine {
+ public:
+  virtual ~Engine() = default;
+  virtual const char* name() const = 0;
+  /// Current simulated time [s].
+  virtual double time() const = 0;
+  /// Advance to the first step/event time >= t_end, handing closed impacts to `sink`.
+  virtual void advance_to(double t_end, ImpactSink& sink) = 0;
+  /// End of run: hand impacts still open to `sink`, flagged kImpactOpenAtEnd.
+  virtual void flush_open_impacts(ImpactSink& sink) = 0;
+  virtual BallsView balls() const = 0;
+  virtual EnergyLedger ledger() const = 0;
+  virtual EngineCounters counters() const = 0;
+  /// The numerical settings actually used (name, value), for summaries.
+  virtual std::vector<std::pair<std::string, double>> numerical_settings() const = 0;
+  /// Short contact threshold [s] for the duration split of DESIGN §3 (2 t_c of a ball-ball impact).
+  virtual double short_contact_s() const = 0;
+};
+
+std::unique_ptr<Engine> make_engine(EngineKind kind, const Scene& scene);
+
+}  // namespace millsim

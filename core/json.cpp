@@ -1,0 +1,64 @@
+#include "core/json.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace millsim {
+
+std::string json_escape(const std::string& s) {
+  std::string o = "\"";
+  for (unsigned char c : s) {
+    switch (c) {
+      case '"': o += "\\\""; break;
+      case '\\': o += "\\\\"; break;
+      case '\n': o += "\\n"; break;
+      case '\t': o += "\\t"; break;
+      default:
+        if (c < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          o += buf;
+        } else {
+          o += static_cast<char>(c);
+        }
+    }
+  }
+  return o + "\"";
+}
+
+JsonObject& JsonObject::add(const std::string& key, double v) {
+  if (!std::isfinite(v)) {
+    items_.emplace_back(key, "null");
+    return *this;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  items_.emplace_back(key, buf);
+  return *this;
+}
+JsonObject& JsonObject::add(const std::string& key, long long v) {
+  items_.emplace_back(key, std::to_string(v));
+  return *this;
+}
+JsonObject& JsonObject::add(const std::string& key, bool v) {
+  items_.emplace_back(key, v ? "true" : "false");
+  return *this;
+}
+JsonObject& JsonObject::add(const std::string& key, const std::string& v) {
+  items_.emplace_back(key, json_escape(v));
+  return *this;
+}
+JsonObject& JsonObject::add(const std::string& key, const JsonObject& v) {
+  items_.emplace_back(key, v.str());
+  return *this;
+}
+std::string JsonObject::str() const {
+  std::string o = "{";
+  for (std::size_t k = 0; k < items_.size(); ++k) {
+    if (k) o += ", ";
+    o += json_escape(items_[k].first) + ": " + items_[k].second;
+  }
+  return o + "}";
+}
+
+}  // namespace millsim

@@ -1,0 +1,187 @@
+#include "core/run.hpp"
+
+#include "core/json.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <iomanip>
+
+namespace millsim {
+
+double ledger_residual_J(const EnergyLedger& a, const EnergyLedger& b) {
+  const double w = b.wall_work_J - a.wall_work_J;
+  const double dmech = b.mechanical_J() - a.mechanical_J();
+  const double diss = b.dissipated_J - a.dissipated_J;
+  const double dstored = b.stored_J - a.stored_J;
+  return std::fabs(w - dmech - diss - dstored);
+}
+
+double ledger_residual_rel(const EnergyLedger& a, const EnergyLedger& b) {
+  const double scale = std::fmax(std::fabs(b.wall_work_J - a.wall_work_J),
+                                 std::fabs(b.dissipated_J - a.dissipated_J + b.stored_J - a.stored_J));
+  return scale > 0 ? ledger_residual_J(a, b) / scale : 0.0;
+}
+
+namespace {
+
+struct TeeSink final : ImpactSink {
+  Tallies& tallies;
+  H5RunWriter* writer;
+  TeeSink(Tallies& t, H5RunWriter* w) : tallies(t), writer(w) {}
+  void consume(std::span<const Impact> impacts) override {
+    tallies.consume(impacts);
+    if (writer) writer->consume(impacts);
+  }
+};
+
+void print_progress(double t, double t_end, double wall, bool final) {
+  const double rate = wall > 0 ? t / wall : 0;
+  const double eta = rate > 0 ? (t_end - t) / rate : 0;
+  std::fprintf(stderr, "\r  t = %.4f s of %.4f s (%5.1f %%)  %.3g sim-s per wall-s  ETA %.0f s   %s", t, t_end,
+               100.0 * t / t_end, rate, eta, final ? "\n" : "");
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts, H5RunWriter* writer) {
+  using clock = std::chrono::steady_clock;
+  const double t_end = scene.run.duration_s, t_warm = scene.run.warmup_s;
+  RunOutcome out;
+  out.tallies = std::make_unique<Tallies>(t_warm, t_end, engine.short_contact_s());
+  TeeSink sink(*out.tallies, writer);
+  const double dt_series = opts.series_interval_s > 0 ? opts.series_interval_s : t_end / 1000.0;
+
+  std::vector<double> ts, kin, rot, pot, diss, work, stored;
+  auto sample = [&] {
+    const EnergyLedger l = engine.ledger();
+    ts.push_back(engine.time());
+    kin.push_back(l.kinetic_J);
+    rot.push_back(l.rotational_J);
+    pot.push_back(l.potential_J);
+    diss.push_back(l.dissipated_J);
+    work.push_back(l.wall_work_J);
+    stored.push_back(l.stored_J);
+  };
+  out.ledger_start = engine.ledger();
+  sample();
+  const auto start = clock::now();
+  auto last_print = start;
+  bool printed = false;
+  for (long k = 1; engine.time() < t_end; ++k) {
+    const double target = std::fmin(t_end, static_cast<double>(k) * dt_series);
+    if (target <= engine.time()) continue;
+    engine.advance_to(target, sink);
+    sample();
+    const auto now = clock::now();
+    if (opts.progress && now - last_print > std::chrono::milliseconds(500) &&
+        now - start > std::chrono::seconds(2)) {
+      print_progress(engine.time(), t_end, std::chrono::duration<double>(now - start).count(), false);
+      last_print = now;
+      printed = true;
+    }
+  }
+  engine.flush_open_impacts(sink);
+  const double wall = std::chrono::duration<double>(clock::now() - start).count();
+  if (printed) print_progress(engine.time(), t_end, wall, true);
+  out.ledger_end = engine.ledger();
+  out.series.columns = {{"time_s", ts},        {"kinetic_J", kin},   {"rotational_J", rot},
+                        {"potential_J", pot},  {"dissipated_J", diss}, {"wall_work_J", work},
+                        {"stored_J", stored}};
+
+  const Tallies& T = *out.tallies;
+  Summary& s = out.summary;
+  const double mb = scene.balls.total_mass_kg(), mp = scene.powder_mass_kg;
+  const double Ed = T.rate_W(T.total);
+  s.set("engine", std::string(engine.name()));
+  s.set("n_balls", static_cast<long long>(scene.balls.count));
+  s.set("ball_diameter_mm", 2e3 * scene.balls.radius_m);
+  s.set("total_ball_mass_g", 1e3 * mb);
+  s.set("powder_mass_g", 1e3 * mp);
+  s.set("charge_ratio", mp > 0 ? mb / mp : NAN);
+  s.set("restitution", scene.material.restitution);
+  s.set("friction", scene.material.friction);
+  s.set("seed", static_cast<long long>(scene.run.seed));
+  s.set("simulated_s", engine.time());
+  s.set("measured_s", T.window_s());
+  s.set("E_d_W", Ed);
+  s.set("E_d_stderr_W", T.rate_stderr_W());
+  s.set("E_d_head_on_W", T.rate_W(T.head_on));
+  s.set("E_d_glancing_W", T.rate_W(T.glancing));
+  s.set("E_d_ball_ball_W", T.rate_W(T.ball_ball));
+  s.set("E_d_ball_wall_W", T.rate_W(T.ball_wall));
+  s.set("E_d_ball_side_W", T.rate_W(T.ball_side));
+  s.set("E_d_ball_cap_W", T.rate_W(T.ball_cap));
+  s.set("E_d_normal_W", T.normal_J / T.window_s());
+  s.set("E_d_tangential_W", T.tangential_J / T.window_s());
+  s.set("E_d_short_contacts_W", T.rate_W(T.short_contacts));
+  s.set("E_d_long_contacts_W", T.rate_W(T.long_contacts));
+  s.set("short_contact_max_s", engine.short_contact_s());
+  s.set("impacts", static_cast<long long>(T.total.count));
+  s.set("impacts_head_on", static_cast<long long>(T.head_on.count));
+  s.set("impacts_ball_ball", static_cast<long long>(T.ball_ball.count));
+  s.set("impacts_ball_wall", static_cast<long long>(T.ball_wall.count));
+  s.set("impacts_open_at_end", static_cast<long long>(T.open_at_end));
+  s.set("collision_rate_per_s", T.frequency_per_s(T.total));
+  s.set("collision_rate_ball_ball_per_s", T.frequency_per_s(T.ball_ball));
+  s.set("collision_rate_ball_wall_per_s", T.frequency_per_s(T.ball_wall));
+  s.set("head_on_dissipation_share", Ed > 0 ? T.rate_W(T.head_on) / Ed : NAN);
+  s.set("mean_impact_energy_J", T.total.count ? T.total.energy_J / static_cast<double>(T.total.count) : NAN);
+  // Milling-dose quantities (DESIGN §3): C_R m_p / E_d = m_b / E_d, and D_m = E_d t / m_p.
+  s.set("mb_over_E_d_kg_per_W", Ed > 0 ? mb / Ed : NAN);
+  s.set("mb_over_E_d_head_on_kg_per_W", T.head_on.energy_J > 0 ? mb / T.rate_W(T.head_on) : NAN);
+  s.set("mb_over_E_d_glancing_kg_per_W", T.glancing.energy_J > 0 ? mb / T.rate_W(T.glancing) : NAN);
+  s.set("milling_dose_rate_W_per_kg", mp > 0 ? Ed / mp : NAN);
+  const EnergyLedger &a = out.ledger_start, &b = out.ledger_end;
+  s.set("ledger_wall_work_J", b.wall_work_J - a.wall_work_J);
+  s.set("ledger_delta_kinetic_J", b.kinetic_J - a.kinetic_J);
+  s.set("ledger_delta_rotational_J", b.rotational_J - a.rotational_J);
+  s.set("ledger_delta_potential_J", b.potential_J - a.potential_J);
+  s.set("ledger_dissipated_J", b.dissipated_J - a.dissipated_J);
+  s.set("ledger_stored_J", b.stored_J - a.stored_J);
+  s.set("ledger_residual_J", ledger_residual_J(a, b));
+  s.set("ledger_residual_rel", ledger_residual_rel(a, b));
+  const EngineCounters c = engine.counters();
+  s.set("wall_time_s", wall);
+  s.set("steps", static_cast<long long>(c.steps));
+  s.set("events", static_cast<long long>(c.events));
+  for (const auto& [k, v] : c.extra) s.set(k, v);
+  for (const auto& [k, v] : engine.numerical_settings()) s.set(k, v);
+
+  if (writer) {
+    writer->flush();
+    writer->write_summary(s);
+    writer->write_columns("series", out.series);
+    writer->write_columns("spectra/energy", Columns{{{"edges_J", T.energy_edges_J()}, {"fraction_of_impacts", T.energy_fraction()}}});
+    writer->write_columns("spectra/angle", Columns{{{"edges_deg", T.angle_edges_deg()},
+                                                    {"fraction_of_dissipation", T.angle_energy_fraction()},
+                                                    {"fraction_of_impacts", T.angle_count_fraction()}}});
+  }
+  return out;
+}
+
+std::string readable_summary(const Summary& s) {
+  std::ostringstream o;
+  for (const auto& [k, v] : s.items) {
+    o << "  " << std::left << std::setw(34) << k << " ";
+    if (auto d = std::get_if<double>(&v)) o << std::setprecision(6) << *d;
+    else if (auto n = std::get_if<long long>(&v)) o << *n;
+    else o << std::get<std::string>(v);
+    o << "\n";
+  }
+  return o.str();
+}
+
+std::string summary_json(const Summary& s) {
+  JsonObject j;
+  for (const auto& [k, v] : s.items) {
+    if (auto d = std::get_if<double>(&v)) j.add(k, *d);
+    else if (auto n = std::get_if<long long>(&v)) j.add(k, *n);
+    else j.add(k, std::get<std::string>(v));
+  }
+  return j.str();
+}
+
+}  // namespace millsim

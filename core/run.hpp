@@ -1,0 +1,41 @@
+#pragma once
+// The run driver: advances an engine through warm-up and measuring window, feeds the impacts
+// to the tallies and the HDF5 file, samples the energy series and builds the summary. Shared by
+// `millsim run`, the benchmarks and (later) the comparison tool.
+#include "core/engine.hpp"
+#include "core/hdf5_writer.hpp"
+#include "core/summary.hpp"
+#include "core/tallies.hpp"
+
+#include <memory>
+#include <string>
+
+namespace millsim {
+
+struct RunOptions {
+  bool progress = false;          ///< progress line on stderr (runs longer than a few seconds)
+  double series_interval_s = 0;   ///< energy series sampling interval [s]; 0 = duration / 1000
+};
+
+struct RunOutcome {
+  Summary summary;
+  Columns series;                 ///< time, kinetic, rotational, potential, dissipated, wall work, stored
+  std::unique_ptr<Tallies> tallies;
+  EnergyLedger ledger_start, ledger_end;
+};
+
+/// Ledger residual over [0, t]: |W - dE_mech - dissipated - stored|, DESIGN §3 [J].
+double ledger_residual_J(const EnergyLedger& start, const EnergyLedger& end);
+/// The residual relative to the larger of the wall work and the dissipated + stored energy.
+double ledger_residual_rel(const EnergyLedger& start, const EnergyLedger& end);
+
+/// Run `engine` (freshly built from `scene`) to scene.run.duration_s. If `writer` is given the
+/// impacts stream into it, and the summary, spectra and series are written at the end.
+RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts, H5RunWriter* writer);
+
+/// The summary as aligned "key  value" lines for a terminal.
+std::string readable_summary(const Summary& s);
+/// The summary as one JSON object.
+std::string summary_json(const Summary& s);
+
+}  // namespace millsim

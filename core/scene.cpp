@@ -1,0 +1,58 @@
+#include "core/scene.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <iomanip>
+
+namespace millsim {
+
+double Balls::ball_mass_kg() const {
+  return density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * radius_m * radius_m * radius_m;
+}
+
+namespace {
+std::string num(double x) {
+  std::ostringstream o;
+  o << std::setprecision(17) << x;
+  std::string s = o.str();
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep TOML floats floats
+  return s;
+}
+std::string vec(const Vec3& v) {
+  std::ostringstream o;
+  o << '[' << num(v.x()) << ", " << num(v.y()) << ", " << num(v.z()) << ']';
+  return o.str();
+}
+constexpr double kDeg = 180.0 / std::numbers::pi;
+}  // namespace
+
+std::string scene_to_toml(const Scene& s) {
+  std::ostringstream o;
+  o << "[vial]\ndiameter_mm = " << num(2e3 * s.vial.radius_m) << "\nlength_mm = " << num(1e3 * s.vial.length_m)
+    << "\n\n[motion]\nfrequency_hz = " << num(s.frequency_hz) << "\n";
+  for (const auto& t : s.translation)
+    o << "\n[[motion.translation]]\naxis = " << vec(t.axis) << "\namplitude_mm = " << num(1e3 * t.amplitude_m)
+      << "\nphase_deg = " << num(t.phase_rad * kDeg) << "\nharmonic = " << t.harmonic << "\n";
+  o << "\n[motion.precession]\naxis = " << vec(s.precession.cone_axis) << "\ntilt_deg = " << num(s.precession.tilt_rad * kDeg)
+    << "\nrate_rpm = " << num(s.precession.rate_rad_s * 60.0 / (2 * std::numbers::pi))
+    << "\nspin = " << (s.precession.spin ? "true" : "false") << "\n";
+  o << "\n[balls]\ndiameter_mm = " << num(2e3 * s.balls.radius_m) << "\ncount = " << s.balls.count
+    << "\ndensity_kg_m3 = " << num(s.balls.density_kg_m3) << "\n";
+  for (const auto& b : s.balls.explicit_init)
+    o << "\n[[balls.at]]\nposition_mm = " << vec(1e3 * b.position_m) << "\nvelocity_m_s = " << vec(b.velocity_m_s)
+      << "\nspin_rad_s = " << vec(b.spin_rad_s) << "\n";
+  o << "\n[material]\nyoungs_modulus_gpa = " << num(s.material.youngs_modulus_pa * 1e-9)
+    << "\nfriction = " << num(s.material.friction) << "\nrestitution = " << num(s.material.restitution) << "\n";
+  o << "\n[powder]\nmass_g = " << num(s.powder_mass_kg * 1e3) << "\n";
+  o << "\n[gravity]\nvector_m_s2 = " << vec(s.gravity_m_s2) << "\n";
+  o << "\n[run]\nduration_s = " << num(s.run.duration_s) << "\nwarmup_s = " << num(s.run.warmup_s)
+    << "\nseed = " << s.run.seed << "\n";
+  o << "\n[soft_sphere]\nsteps_per_contact = " << num(s.soft.steps_per_contact) << "\ntangential_model = \""
+    << (s.soft.tangential_model == TangentialModel::walton ? "walton" : "coulomb_spring")
+    << "\"\nkt0_over_k1 = " << num(s.soft.kt0_over_k1) << "\nskin_over_diameter = " << num(s.soft.skin_over_diameter)
+    << "\n";
+  return o.str();
+}
+
+}  // namespace millsim

@@ -1,0 +1,92 @@
+#pragma once
+// The scene: everything a run needs, in SI units (DESIGN §1). The loader converts from the
+// config's units (mm, g, GPa, rpm, deg) at the edge; nothing inside sees those units.
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace millsim {
+
+using Vec3 = Eigen::Vector3d;
+
+/// One harmonic term of the vial centre's translation (DESIGN §2):
+/// c(t) += axis * amplitude * sin(harmonic * omega * t + phase).
+struct TranslationTerm {
+  Vec3 axis{1, 0, 0};        ///< unit vector in the lab frame
+  double amplitude_m = 0.0;  ///< [m]
+  int harmonic = 1;          ///< frequency multiple of motion.frequency_hz, >= 1
+  double phase_rad = 0.0;    ///< [rad]
+};
+
+/// The vial axis on a cone of half-angle tilt about cone_axis, going round at rate (DESIGN §2).
+struct Precession {
+  Vec3 cone_axis{0, 0, 1};   ///< unit vector k in the lab frame; the vial axis when tilt = 0
+  double tilt_rad = 0.0;     ///< cone half-angle alpha [rad]
+  double rate_rad_s = 0.0;   ///< phi-dot [rad/s]
+  bool spin = false;         ///< true: rigid rotation about k; false: wobble without own spin
+};
+
+struct VialGeometry {
+  double radius_m = 0.019;   ///< inner radius R_v [m]
+  double length_m = 0.057;   ///< inner length L_v [m]
+};
+
+struct Material {
+  double youngs_modulus_pa = 200e9;  ///< E [Pa]
+  double friction = 0.4;             ///< Coulomb coefficient mu [-], >= 0
+  double restitution = 0.7;          ///< normal restitution e, in (0, 1]
+};
+
+/// An explicitly placed ball (validation scenes); lab frame at t = 0.
+struct BallInit {
+  Vec3 position_m = Vec3::Zero();
+  Vec3 velocity_m_s = Vec3::Zero();
+  Vec3 spin_rad_s = Vec3::Zero();
+};
+
+struct Balls {
+  double radius_m = 0.00238;         ///< [m]
+  double density_kg_m3 = 7860.0;     ///< [kg/m^3]
+  int count = 0;                     ///< number of balls (from total_mass_g or count)
+  std::vector<BallInit> explicit_init; ///< if non-empty, count == size and no random placement
+  double ball_mass_kg() const;
+  double total_mass_kg() const { return ball_mass_kg() * count; }
+};
+
+enum class TangentialModel { walton, coulomb_spring };
+
+/// Numerical settings of the soft-sphere engine (DESIGN §4). Units and defaults documented in
+/// configs/README.md; these are the defaults.
+struct SoftSphereSettings {
+  double steps_per_contact = 40.0;   ///< n of eq. 2, dt = pi e sqrt(m/2K1)/n [-]
+  TangentialModel tangential_model = TangentialModel::walton;
+  double kt0_over_k1 = 2.0 / 7.0;    ///< initial tangential stiffness K_T0 / K1 [-]
+  double skin_over_diameter = 0.1;   ///< Verlet skin of the neighbour list / ball diameter [-]
+};
+
+struct RunSettings {
+  double duration_s = 1.0;  ///< end time of the run [s] (the measuring window ends here)
+  double warmup_s = 0.1;    ///< start of the measuring window [s]
+  std::uint64_t seed = 1;   ///< placement seed
+};
+
+struct Scene {
+  std::string source_name;  ///< file the scene came from (for messages and HDF5 attributes)
+  VialGeometry vial;
+  double frequency_hz = 0.0;                 ///< base frequency f of the motion [Hz]
+  std::vector<TranslationTerm> translation;  ///< sum of harmonic terms
+  Precession precession;
+  Balls balls;
+  Material material;
+  double powder_mass_kg = 0.0;               ///< m_p [kg]; 0 = no powder given
+  Vec3 gravity_m_s2{0, 0, -9.81};
+  RunSettings run;
+  SoftSphereSettings soft;
+};
+
+/// The scene as TOML text in the config's units, every key written out (defaults resolved).
+/// Stored in every HDF5 file so a run can be repeated; also a stable key for caching.
+std::string scene_to_toml(const Scene& s);
+
+}  // namespace millsim

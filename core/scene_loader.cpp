@@ -1,0 +1,424 @@
+#include "core/scene_loader.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <optional>
+#include <sstream>
+
+namespace millsim {
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+std::string where(const toml::node& n, const std::string& fallback) {
+  const auto& src = n.source();
+  std::string file = src.path ? std::string(*src.path) : fallback;
+  if (src.begin.line > 0) return file + ":" + std::to_string(src.begin.line);
+  return file;
+}
+
+std::string fmt(double x) {
+  std::ostringstream o;
+  o << x;
+  return o.str();
+}
+
+/// Reads one table against its list of allowed keys; every accessor records the key as known.
+class TableReader {
+ public:
+  TableReader(const toml::table* tbl, std::string path, std::string file, std::vector<std::string> allowed)
+      : tbl_(tbl), path_(std::move(path)), file_(std::move(file)), allowed_(std::move(allowed)) {
+    if (tbl_) check_unknown();
+  }
+
+  bool has(const std::string& key) const { return tbl_ && tbl_->get(key) != nullptr; }
+  const toml::node* node(const std::string& key) const { return tbl_ ? tbl_->get(key) : nullptr; }
+  std::string full(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  std::string at(const std::string& key) const {
+    const toml::node* n = node(key);
+    if (n) return where(*n, file_);
+    if (tbl_) return where(*tbl_, file_);
+    return file_;
+  }
+  [[noreturn]] void fail(const std::string& key, const std::string& rule) const {
+    throw ConfigError(at(key) + ": " + full(key) + " " + rule);
+  }
+
+  std::optional<double> number(const std::string& key) const {
+    const toml::node* n = node(key);
+    if (!n) return std::nullopt;
+    if (!n->is_number()) fail(key, "must be a number, got " + type_name(*n));
+    double x = *n->value<double>();
+    if (!std::isfinite(x)) fail(key, "must be a finite number, got " + fmt(x));
+    return x;
+  }
+  double number(const std::string& key, double def) const { return number(key).value_or(def); }
+  double required_number(const std::string& key) const {
+    auto x = number(key);
+    if (!x) fail(key, "is missing: it has no default and must be given");
+    return *x;
+  }
+  std::optional<std::int64_t> integer(const std::string& key) const {
+    const toml::node* n = node(key);
+    if (!n) return std::nullopt;
+    if (n->is_floating_point()) {
+      double x = *n->value<double>();
+      if (std::isfinite(x) && x == std::floor(x) && std::fabs(x) < 9e15) return static_cast<std::int64_t>(x);
+      fail(key, "must be a whole number, got " + fmt(x));
+    }
+    if (!n->is_integer()) fail(key, "must be a whole number, got " + type_name(*n));
+    return *n->value<std::int64_t>();
+  }
+  std::optional<bool> boolean(const std::string& key) const {
+    const toml::node* n = node(key);
+    if (!n) return std::nullopt;
+    if (!n->is_boolean()) fail(key, "must be true or false, got " + type_name(*n));
+    return *n->value<bool>();
+  }
+  std::optional<std::string> string(const std::string& key) const {
+    const toml::node* n = node(key);
+    if (!n) return std::nullopt;
+    if (!n->is_string()) fail(key, "must be a string, got " + type_name(*n));
+    return *n->value<std::string>();
+  }
+  /// A 3-vector: [x, y, z]; with allow_axis_name also "x", "y", "z", "-x", ...
+  std::optional<Vec3> vector3(const std::string& key, bool allow_axis_name) const {
+    const toml::node* n = node(key);
+    if (!n) return std::nullopt;
+    if (allow_axis_name && n->is_string()) {
+      const std::string text = *n->value<std::string>();
+      std::string_view name = text;
+      double sign = 1;
+      if (name.size() == 2 && (name[0] == '-' || name[0] == '+')) {
+        sign = name[0] == '-' ? -1 : 1;
+        name.remove_prefix(1);
+      }
+      if (name == "x") return Vec3(sign, 0, 0);
+      if (name == "y") return Vec3(0, sign, 0);
+      if (name == "z") return Vec3(0, 0, sign);
+      fail(key, "must be \"x\", \"y\", \"z\" (optionally signed) or [x, y, z], got \"" + text + "\"");
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3) fail(key, "must be an array of 3 numbers [x, y, z]");
+    Vec3 v;
+    for (int k = 0; k < 3; ++k) {
+      const toml::node& e = *a->get(static_cast<std::size_t>(k));
+      if (!e.is_number()) fail(key, "must be an array of 3 numbers [x, y, z]");
+      v[k] = *e.value<double>();
+      if (!std::isfinite(v[k])) fail(key, "must hold finite numbers");
+    }
+    return v;
+  }
+
+ private:
+  static std::string type_name(const toml::node& n) {
+    switch (n.type()) {
+      case toml::node_type::string: return "a string";
+      case toml::node_type::integer: return "an integer";
+      case toml::node_type::floating_point: return "a float";
+      case toml::node_type::boolean: return "a boolean";
+      case toml::node_type::array: return "an array";
+      case toml::node_type::table: return "a table";
+      default: return "a date/time";
+    }
+  }
+  void check_unknown() const {
+    for (const auto& [k, v] : *tbl_) {
+      std::string key(k.str());
+      if (std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end()) continue;
+      std::string best;
+      std::size_t best_d = 4;
+      for (const auto& a : allowed_) {
+        std::size_t d = edit_distance(key, a);
+        if (d < best_d) best_d = d, best = a;
+      }
+      std::string msg = where(v, file_) + ": unknown key " + (path_.empty() ? key : path_ + "." + key);
+      if (!best.empty()) msg += " (did you mean " + (path_.empty() ? best : path_ + "." + best) + "?)";
+      std::string list;
+      for (const auto& a : allowed_) list += (list.empty() ? "" : ", ") + a;
+      msg += "; allowed " + (path_.empty() ? std::string("sections") : "keys in [" + path_ + "]") + ": " + list;
+      throw ConfigError(msg);
+    }
+  }
+
+  const toml::table* tbl_;
+  std::string path_, file_;
+  std::vector<std::string> allowed_;
+};
+
+const toml::table* subtable(const toml::table& root, const std::string& key, const std::string& file) {
+  const toml::node* n = root.get(key);
+  if (!n) return nullptr;
+  if (!n->is_table()) throw ConfigError(where(*n, file) + ": " + key + " must be a table [" + key + "]");
+  return n->as_table();
+}
+
+/// Apply one "section.key=value" override to the parsed document.
+void apply_override(toml::table& root, const std::string& spec) {
+  const auto eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set " + spec + ": expected section.key=value (e.g. --set balls.diameter_mm=2.36)");
+  std::string path = spec.substr(0, eq), value = spec.substr(eq + 1);
+  std::vector<std::string> parts;
+  for (std::size_t start = 0;;) {
+    auto dot = path.find('.', start);
+    parts.push_back(path.substr(start, dot - start));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  for (const auto& p : parts)
+    if (p.empty()) throw ConfigError("--set " + spec + ": empty component in key path '" + path + "'");
+  const std::string source = "--set " + spec;
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value, source);
+  } catch (const toml::parse_error&) {
+    // Not a TOML value: take it as a bare string (e.g. --set soft_sphere.tangential_model=walton).
+    parsed = toml::parse("v = \"\"", source);
+    parsed.insert_or_assign("v", value);
+  }
+  toml::node* cur = &root;
+  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
+    if (auto* t = cur->as_table()) {
+      toml::node* next = t->get(parts[k]);
+      if (!next) {
+        t->insert_or_assign(parts[k], toml::table{});
+        next = t->get(parts[k]);
+      }
+      cur = next;
+    } else if (auto* a = cur->as_array()) {
+      char* end = nullptr;
+      long idx = std::strtol(parts[k].c_str(), &end, 10);
+      if (*end || idx < 0 || static_cast<std::size_t>(idx) >= a->size())
+        throw ConfigError(source + ": '" + parts[k] + "' is not an index of the array " + parts[k - 1] +
+                          " (it has " + std::to_string(a->size()) + " entries)");
+      cur = a->get(static_cast<std::size_t>(idx));
+    } else {
+      throw ConfigError(source + ": " + parts[k - 1] + " is a value, not a section");
+    }
+  }
+  auto* t = cur->as_table();
+  if (!t) throw ConfigError(source + ": the key path must end in a table's key");
+  t->insert_or_assign(parts.back(), *parsed.get("v"));
+}
+
+TranslationTerm read_translation(const toml::table& t, const std::string& path, const std::string& file) {
+  TableReader r(&t, path, file, {"axis", "amplitude_mm", "phase_deg", "harmonic"});
+  TranslationTerm term;
+  auto axis = r.vector3("axis", true);
+  if (!axis) r.fail("axis", "is missing: give the lab direction of this term, e.g. \"x\" or [1, 0, 0]");
+  if (axis->norm() == 0) r.fail("axis", "must not be the zero vector");
+  term.axis = axis->normalized();
+  double amp = r.required_number("amplitude_mm");
+  if (amp < 0) r.fail("amplitude_mm", "must be >= 0 (got " + fmt(amp) + "; flip the phase by 180 deg instead)");
+  term.amplitude_m = amp * 1e-3;
+  term.phase_rad = r.number("phase_deg", 0.0) * kDegToRad;
+  auto h = r.integer("harmonic").value_or(1);
+  if (h < 1 || h > 1000) r.fail("harmonic", "must be a whole number from 1 to 1000 (got " + std::to_string(h) + ")");
+  term.harmonic = static_cast<int>(h);
+  return term;
+}
+
+LoadedScene build_scene(const toml::table& root, const std::string& file) {
+  LoadedScene out;
+  Scene& s = out.scene;
+  s.source_name = file;
+  TableReader top(&root, "", file,
+                  {"vial", "motion", "balls", "material", "powder", "gravity", "run", "soft_sphere"});
+
+  {  // [vial]
+    TableReader r(subtable(root, "vial", file), "vial", file, {"diameter_mm", "length_mm"});
+    double d = r.number("diameter_mm", 38.0), l = r.number("length_mm", 57.0);
+    if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
+    if (l <= 0) r.fail("length_mm", "must be > 0 (got " + fmt(l) + ")");
+    s.vial.radius_m = 0.5e-3 * d;
+    s.vial.length_m = 1e-3 * l;
+  }
+  {  // [motion]
+    const toml::table* mt = subtable(root, "motion", file);
+    TableReader r(mt, "motion", file, {"frequency_hz", "translation", "precession"});
+    s.frequency_hz = r.number("frequency_hz", 0.0);
+    if (s.frequency_hz < 0) r.fail("frequency_hz", "must be >= 0 (got " + fmt(s.frequency_hz) + ")");
+    if (const toml::node* tn = r.node("translation")) {
+      const toml::array* arr = tn->as_array();
+      if (!arr || !arr->is_array_of_tables())
+        r.fail("translation", "must be an array of tables: write each term as [[motion.translation]]");
+      for (std::size_t k = 0; k < arr->size(); ++k)
+        s.translation.push_back(
+            read_translation(*arr->get(k)->as_table(), "motion.translation[" + std::to_string(k) + "]", file));
+    }
+    const toml::table* pt = mt ? subtable(*mt, "precession", file) : nullptr;
+    TableReader p(pt, "motion.precession", file, {"axis", "tilt_deg", "rate_rpm", "spin"});
+    if (auto axis = p.vector3("axis", true)) {
+      if (axis->norm() == 0) p.fail("axis", "must not be the zero vector");
+      s.precession.cone_axis = axis->normalized();
+    }
+    double tilt = p.number("tilt_deg", 0.0);
+    if (tilt < 0 || tilt > 90) p.fail("tilt_deg", "must be in [0, 90] degrees (got " + fmt(tilt) + ")");
+    s.precession.tilt_rad = tilt * kDegToRad;
+    s.precession.rate_rad_s = p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
+    s.precession.spin = p.boolean("spin").value_or(false);
+    if (s.frequency_hz == 0)
+      for (const auto& t : s.translation)
+        if (t.amplitude_m > 0)
+          r.fail("frequency_hz", "is 0 but [[motion.translation]] has a non-zero amplitude: give the frequency");
+  }
+  {  // [balls]
+    const toml::table* bt = subtable(root, "balls", file);
+    if (!bt) throw ConfigError(file + ": the [balls] section is missing (it needs diameter_mm and total_mass_g or count)");
+    TableReader r(bt, "balls", file, {"diameter_mm", "total_mass_g", "count", "density_kg_m3", "at"});
+    double d = r.required_number("diameter_mm");
+    if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
+    s.balls.radius_m = 0.5e-3 * d;
+    s.balls.density_kg_m3 = r.number("density_kg_m3", 7860.0);
+    if (s.balls.density_kg_m3 <= 0) r.fail("density_kg_m3", "must be > 0 (got " + fmt(s.balls.density_kg_m3) + ")");
+    if (d >= 2e3 * s.vial.radius_m || d >= 1e3 * s.vial.length_m)
+      r.fail("diameter_mm", "= " + fmt(d) + " mm: the ball does not fit in the vial (" + fmt(2e3 * s.vial.radius_m) +
+                                " mm x " + fmt(1e3 * s.vial.length_m) + " mm); it must be smaller than both");
+    const bool has_mass = r.has("total_mass_g"), has_count = r.has("count"), has_at = r.has("at");
+    if (has_at) {
+      if (has_mass || has_count)
+        r.fail("at", "places the balls explicitly: leave out total_mass_g and count (the count is the number of [[balls.at]])");
+      const toml::array* arr = r.node("at")->as_array();
+      if (!arr || !arr->is_array_of_tables() || arr->empty())
+        r.fail("at", "must be a non-empty array of tables: write each ball as [[balls.at]]");
+      for (std::size_t k = 0; k < arr->size(); ++k) {
+        TableReader b(arr->get(k)->as_table(), "balls.at[" + std::to_string(k) + "]", file,
+                      {"position_mm", "velocity_m_s", "spin_rad_s"});
+        BallInit init;
+        auto pos = b.vector3("position_mm", false);
+        if (!pos) b.fail("position_mm", "is missing: give the ball centre relative to the vial centre at t = 0, lab axes");
+        init.position_m = *pos * 1e-3;
+        init.velocity_m_s = b.vector3("velocity_m_s", false).value_or(Vec3::Zero());
+        init.spin_rad_s = b.vector3("spin_rad_s", false).value_or(Vec3::Zero());
+        s.balls.explicit_init.push_back(init);
+      }
+      s.balls.count = static_cast<int>(s.balls.explicit_init.size());
+    } else if (has_mass == has_count) {
+      throw ConfigError(r.at(has_mass ? "count" : "diameter_mm") +
+                        ": [balls] needs exactly one of total_mass_g or count" + (has_mass ? " (both are given)" : ""));
+    } else if (has_count) {
+      auto c = *r.integer("count");
+      if (c < 1 || c > 10'000'000) r.fail("count", "must be a whole number >= 1 (got " + std::to_string(c) + ")");
+      s.balls.count = static_cast<int>(c);
+    } else {
+      double mb = *r.number("total_mass_g");
+      if (mb <= 0) r.fail("total_mass_g", "must be > 0 (got " + fmt(mb) + ")");
+      const double m1_g = s.balls.ball_mass_kg() * 1e3;
+      double n = std::round(mb / m1_g);  // ball count = total mass / ball mass, rounded (DESIGN §9)
+      if (n < 1)
+        r.fail("total_mass_g", "= " + fmt(mb) + " g is less than half a ball (one " + fmt(d) + " mm ball weighs " +
+                                   fmt(m1_g) + " g)");
+      if (n > 1e7) r.fail("total_mass_g", "gives more than 10 million balls");
+      s.balls.count = static_cast<int>(n);
+    }
+  }
+  {  // [material]
+    TableReader r(subtable(root, "material", file), "material", file, {"youngs_modulus_gpa", "friction", "restitution"});
+    double E = r.number("youngs_modulus_gpa", 200.0);
+    if (E <= 0) r.fail("youngs_modulus_gpa", "must be > 0 (got " + fmt(E) + ")");
+    s.material.youngs_modulus_pa = E * 1e9;
+    s.material.friction = r.number("friction", 0.4);
+    if (s.material.friction < 0) r.fail("friction", "must be >= 0 (got " + fmt(s.material.friction) + ")");
+    s.material.restitution = r.number("restitution", 0.7);
+    if (!(s.material.restitution > 0 && s.material.restitution <= 1))
+      r.fail("restitution", "must be in (0, 1] (got " + fmt(s.material.restitution) + ")");
+  }
+  {  // [powder]
+    TableReader r(subtable(root, "powder", file), "powder", file, {"mass_g"});
+    double mp = r.number("mass_g", 0.0);
+    if (mp < 0) r.fail("mass_g", "must be >= 0 (got " + fmt(mp) + ")");
+    s.powder_mass_kg = mp * 1e-3;
+  }
+  {  // [gravity]
+    TableReader r(subtable(root, "gravity", file), "gravity", file, {"vector_m_s2"});
+    s.gravity_m_s2 = r.vector3("vector_m_s2", false).value_or(Vec3(0, 0, -9.81));
+  }
+  {  // [run]
+    TableReader r(subtable(root, "run", file), "run", file, {"duration_s", "warmup_s", "seed"});
+    s.run.duration_s = r.number("duration_s", 1.0);
+    s.run.warmup_s = r.number("warmup_s", 0.1);
+    if (s.run.duration_s <= 0) r.fail("duration_s", "must be > 0 (got " + fmt(s.run.duration_s) + ")");
+    if (s.run.warmup_s < 0) r.fail("warmup_s", "must be >= 0 (got " + fmt(s.run.warmup_s) + ")");
+    if (s.run.duration_s <= s.run.warmup_s)
+      r.fail("duration_s", "= " + fmt(s.run.duration_s) + " s must be longer than run.warmup_s = " + fmt(s.run.warmup_s) +
+                               " s (the measuring window is [warmup_s, duration_s])");
+    auto seed = r.integer("seed").value_or(1);
+    if (seed < 0) r.fail("seed", "must be >= 0 (got " + std::to_string(seed) + ")");
+    s.run.seed = static_cast<std::uint64_t>(seed);
+  }
+  {  // [soft_sphere]
+    TableReader r(subtable(root, "soft_sphere", file), "soft_sphere", file,
+                  {"steps_per_contact", "tangential_model", "kt0_over_k1", "skin_over_diameter"});
+    s.soft.steps_per_contact = r.number("steps_per_contact", 40.0);
+    // Velocity Verlet on the stiffest spring (K2, ball-ball) is unstable for omega*dt >= 2, i.e.
+    // n <= pi/2 (DESIGN §4.3); below ~10 steps the restitution error exceeds a few per cent.
+    if (s.soft.steps_per_contact < 2)
+      r.fail("steps_per_contact", "= " + fmt(s.soft.steps_per_contact) +
+                                      " is below the stability limit: velocity Verlet needs n > pi/2 (use >= 10; 40 is the paper's)");
+    if (s.soft.steps_per_contact < 10)
+      out.warnings.push_back(r.at("steps_per_contact") + ": soft_sphere.steps_per_contact = " +
+                             fmt(s.soft.steps_per_contact) +
+                             " resolves a contact in fewer than 10 steps: restitution and dissipation will be off by "
+                             "several per cent");
+    if (auto m = r.string("tangential_model")) {
+      if (*m == "walton") s.soft.tangential_model = TangentialModel::walton;
+      else if (*m == "coulomb_spring") s.soft.tangential_model = TangentialModel::coulomb_spring;
+      else r.fail("tangential_model", "must be \"walton\" or \"coulomb_spring\" (got \"" + *m + "\")");
+    }
+    s.soft.kt0_over_k1 = r.number("kt0_over_k1", 2.0 / 7.0);
+    if (s.soft.kt0_over_k1 <= 0) r.fail("kt0_over_k1", "must be > 0 (got " + fmt(s.soft.kt0_over_k1) + ")");
+    s.soft.skin_over_diameter = r.number("skin_over_diameter", 0.1);
+    if (!(s.soft.skin_over_diameter > 0 && s.soft.skin_over_diameter <= 1))
+      r.fail("skin_over_diameter", "must be in (0, 1] (got " + fmt(s.soft.skin_over_diameter) + ")");
+  }
+  return out;
+}
+
+LoadedScene load_from_table(toml::table root, const std::string& file, const std::vector<std::string>& overrides) {
+  for (const auto& o : overrides) apply_override(root, o);
+  return build_scene(root, file);
+}
+
+}  // namespace
+
+LoadedScene load_scene_string(std::string_view toml_text, const std::string& source_name,
+                              const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source_name);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream o;
+    o << source_name << ":" << e.source().begin.line << ":" << e.source().begin.column
+      << ": not valid TOML: " << e.description();
+    throw ConfigError(o.str());
+  }
+  return load_from_table(std::move(root), source_name, overrides);
+}
+
+LoadedScene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open the scene file");
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  return load_scene_string(buf.str(), path, overrides);
+}
+
+}  // namespace millsim

@@ -1,0 +1,101 @@
+#include "core/tallies.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace millsim {
+
+Tallies::Tallies(double t_start, double t_end, double short_contact_s, int blocks, SpectrumSettings spectra)
+    : t_start_(t_start),
+      t_end_(t_end),
+      short_s_(short_contact_s),
+      spec_(spectra),
+      block_J_(static_cast<std::size_t>(std::max(blocks, 1)), 0.0),
+      energy_counts_(static_cast<std::size_t>(spectra.energy_decades * spectra.bins_per_decade), 0),
+      angle_J_(static_cast<std::size_t>(std::ceil(90.0 / spectra.angle_bin_deg)), 0.0),
+      angle_counts_(angle_J_.size(), 0) {}
+
+void Tallies::consume(std::span<const Impact> impacts) {
+  for (const Impact& im : impacts) {
+    if (im.t < t_start_ || im.t >= t_end_) {
+      before_window += im.t < t_start_;
+      continue;
+    }
+    const double e = im.dissipated_J;
+    total.add(e);
+    (is_head_on(im) ? head_on : glancing).add(e);
+    if (im.kind == ImpactKind::ball_ball) {
+      ball_ball.add(e);
+    } else {
+      ball_wall.add(e);
+      (im.kind == ImpactKind::ball_side ? ball_side : ball_cap).add(e);
+    }
+    (im.duration_s <= short_s_ ? short_contacts : long_contacts).add(e);
+    normal_J += im.dissipated_normal_J;
+    tangential_J += im.dissipated_tangential_J;
+    open_at_end += (im.flags & kImpactOpenAtEnd) != 0;
+
+    const auto nb = block_J_.size();
+    auto b = static_cast<std::size_t>((im.t - t_start_) / window_s() * static_cast<double>(nb));
+    block_J_[std::min(b, nb - 1)] += e;
+
+    if (e < spec_.energy_min_J) {
+      ++energy_under_;
+    } else {
+      const auto k = static_cast<std::size_t>(std::floor(std::log10(e / spec_.energy_min_J) * spec_.bins_per_decade));
+      if (k < energy_counts_.size()) ++energy_counts_[k];
+      else ++energy_over_;
+    }
+    const auto a = std::min(static_cast<std::size_t>(std::max(im.impact_angle_deg, 0.0) / spec_.angle_bin_deg),
+                            angle_J_.size() - 1);
+    angle_J_[a] += e;
+    ++angle_counts_[a];
+  }
+}
+
+double Tallies::rate_stderr_W() const {
+  const auto nb = block_J_.size();
+  if (nb < 2) return NAN;
+  const double tb = window_s() / static_cast<double>(nb);
+  double mean = 0;
+  for (double b : block_J_) mean += b / tb;
+  mean /= static_cast<double>(nb);
+  double var = 0;
+  for (double b : block_J_) var += (b / tb - mean) * (b / tb - mean);
+  var /= static_cast<double>(nb - 1);
+  return std::sqrt(var / static_cast<double>(nb));
+}
+
+std::vector<double> Tallies::energy_edges_J() const {
+  std::vector<double> e(energy_counts_.size() + 1);
+  for (std::size_t k = 0; k < e.size(); ++k)
+    e[k] = spec_.energy_min_J * std::pow(10.0, static_cast<double>(k) / spec_.bins_per_decade);
+  return e;
+}
+std::vector<double> Tallies::energy_fraction() const {
+  std::vector<double> f(energy_counts_.size(), 0.0);
+  if (total.count == 0) return f;
+  for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(energy_counts_[k]) / static_cast<double>(total.count);
+  return f;
+}
+std::vector<double> Tallies::angle_edges_deg() const {
+  std::vector<double> e(angle_J_.size() + 1);
+  for (std::size_t k = 0; k < e.size(); ++k) e[k] = std::min(90.0, spec_.angle_bin_deg * static_cast<double>(k));
+  return e;
+}
+std::vector<double> Tallies::angle_energy_fraction() const {
+  std::vector<double> f(angle_J_.size(), 0.0);
+  const double sum = std::accumulate(angle_J_.begin(), angle_J_.end(), 0.0);
+  if (sum <= 0) return f;
+  for (std::size_t k = 0; k < f.size(); ++k) f[k] = angle_J_[k] / sum;
+  return f;
+}
+std::vector<double> Tallies::angle_count_fraction() const {
+  std::vector<double> f(angle_counts_.size(), 0.0);
+  if (total.count == 0) return f;
+  for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(angle_counts_[k]) / static_cast<double>(total.count);
+  return f;
+}
+
+}  // namespace millsim

@@ -1,0 +1,67 @@
+#pragma once
+// Tallies over the measuring window (DESIGN §3): energy dissipation rates and their parts,
+// collision frequencies, energy and angle spectra, block averages for the statistical error,
+// and the split by impact duration. Impacts are counted by their start time.
+#include "core/impact.hpp"
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace millsim {
+
+/// Sum of dissipated energy and count for one class of impacts.
+struct EnergyCount {
+  double energy_J = 0;
+  std::uint64_t count = 0;
+  void add(double e) { energy_J += e, ++count; }
+};
+
+struct SpectrumSettings {
+  double energy_min_J = 1e-12;   ///< lower edge of the first energy bin [J]
+  int energy_decades = 13;       ///< bins span [energy_min, energy_min * 10^decades)
+  int bins_per_decade = 4;
+  double angle_bin_deg = 5.0;    ///< angle bin width [deg]
+};
+
+class Tallies final : public ImpactSink {
+ public:
+  /// window = [t_start, t_end); short_contact_s splits impacts by duration (DESIGN §3);
+  /// blocks = number of equal sub-windows for the block-average error of E_d.
+  Tallies(double t_start, double t_end, double short_contact_s, int blocks = 10, SpectrumSettings spectra = {});
+  void consume(std::span<const Impact> impacts) override;
+
+  double window_s() const { return t_end_ - t_start_; }
+  EnergyCount total, head_on, glancing, ball_ball, ball_wall, ball_side, ball_cap, short_contacts, long_contacts;
+  double normal_J = 0, tangential_J = 0;
+  std::uint64_t open_at_end = 0;     ///< impacts still open at the end (partial dissipation)
+  std::uint64_t before_window = 0;   ///< impacts that started during the warm-up (not counted)
+
+  /// Energy dissipation rate of a class [W].
+  double rate_W(const EnergyCount& c) const { return c.energy_J / window_s(); }
+  /// Collision frequency of a class [1/s].
+  double frequency_per_s(const EnergyCount& c) const { return static_cast<double>(c.count) / window_s(); }
+  /// Standard error of E_d from the block averages [W] (NaN with fewer than 2 blocks).
+  double rate_stderr_W() const;
+
+  /// Energy spectrum (Fig. 2): bin edges [J] (size bins+1) and fraction of impacts per bin.
+  std::vector<double> energy_edges_J() const;
+  std::vector<double> energy_fraction() const;
+  std::uint64_t energy_below_range() const { return energy_under_; }
+  std::uint64_t energy_above_range() const { return energy_over_; }
+  /// Angle spectrum (Fig. 3): bin edges [deg] and fraction of dissipated energy per bin.
+  std::vector<double> angle_edges_deg() const;
+  std::vector<double> angle_energy_fraction() const;
+  std::vector<double> angle_count_fraction() const;
+
+ private:
+  double t_start_, t_end_, short_s_;
+  SpectrumSettings spec_;
+  std::vector<double> block_J_;
+  std::vector<std::uint64_t> energy_counts_;
+  std::uint64_t energy_under_ = 0, energy_over_ = 0;
+  std::vector<double> angle_J_;
+  std::vector<std::uint64_t> angle_counts_;
+};
+
+}  // namespace millsim

@@ -1,0 +1,83 @@
+#include "core/vial_motion.hpp"
+
+#include <cmath>
+
+namespace millsim {
+
+Mat3 rotation_about(const Vec3& u, double angle) { return Eigen::AngleAxisd(angle, u).toRotationMatrix(); }
+
+VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& p)
+    : omega0_(2 * M_PI * frequency_hz),
+      terms_(std::move(translation)),
+      k_(p.cone_axis.normalized()),
+      tilt_(p.tilt_rad),
+      rate_(p.rate_rad_s),
+      spin_(p.spin) {
+  translates_ = false;
+  for (const auto& t : terms_) translates_ |= (t.amplitude_m > 0 && omega0_ > 0);
+  // Q_tilt: body z onto k, then tilted by alpha about a fixed direction perpendicular to k
+  // (chosen from the lab axis least aligned with k, so the choice is deterministic).
+  const Mat3 align = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), k_).toRotationMatrix();
+  const Vec3 ref = std::fabs(k_.z()) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX();
+  const Vec3 u = k_.cross(ref).normalized();
+  q_tilt_ = rotation_about(u, tilt_) * align;
+}
+
+VialState VialMotion::at(double t) const {
+  VialState s;
+  for (const auto& term : terms_) {
+    const double w = term.harmonic * omega0_, ph = w * t + term.phase_rad;
+    const double sn = std::sin(ph), cs = std::cos(ph);
+    s.centre += term.axis * (term.amplitude_m * sn);
+    s.velocity += term.axis * (term.amplitude_m * w * cs);
+    s.acceleration -= term.axis * (term.amplitude_m * w * w * sn);
+  }
+  const double phi = rate_ * t;
+  if (spin_) {
+    // Rigid rotation about k: Q = Rot(k, phi) Q_tilt, Omega = phi' k.
+    s.rotation = rotation_about(k_, phi) * q_tilt_;
+    s.axis = s.rotation.col(2);
+    s.omega = rate_ * k_;
+  } else {
+    // Wobble without spin about the own axis (DESIGN §2):
+    // Q = Rot(k, phi) Q_tilt Rot(e_z, -phi cos(alpha)), Omega = phi' (k - (k.a) a),
+    // dOmega/dt = -phi'^2 cos(alpha) (k x a).
+    const double ca = std::cos(tilt_);
+    s.rotation = rotation_about(k_, phi) * q_tilt_ * rotation_about(Vec3::UnitZ(), -phi * ca);
+    s.axis = s.rotation.col(2);
+    s.omega = rate_ * (k_ - k_.dot(s.axis) * s.axis);
+    s.omega_dot = -rate_ * rate_ * ca * k_.cross(s.axis);
+  }
+  return s;
+}
+
+void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const {
+  centre.setZero();
+  velocity.setZero();
+  for (const auto& term : terms_) {
+    const double w = term.harmonic * omega0_, ph = w * t + term.phase_rad;
+    centre += term.axis * (term.amplitude_m * std::sin(ph));
+    velocity += term.axis * (term.amplitude_m * w * std::cos(ph));
+  }
+  if (spin_) {
+    omega = rate_ * k_;
+  } else if (rate_ != 0.0 && tilt_ != 0.0) {
+    const Vec3 a = rotation_about(k_, rate_ * t) * q_tilt_.col(2);
+    omega = rate_ * (k_ - k_.dot(a) * a);
+  } else {
+    omega.setZero();
+  }
+}
+
+double VialMotion::max_acceleration() const {
+  double a = 0;
+  for (const auto& t : terms_) a += t.amplitude_m * std::pow(t.harmonic * omega0_, 2);
+  return a;
+}
+double VialMotion::max_speed() const {
+  double v = 0;
+  for (const auto& t : terms_) v += t.amplitude_m * t.harmonic * omega0_;
+  return v;
+}
+
+}  // namespace millsim

@@ -1,0 +1,57 @@
+#pragma once
+// Prescribed vial motion, DESIGN §2. A pure function of time; both engines query this one
+// implementation, so they can never disagree about where the wall is or how fast it moves.
+#include "core/scene.hpp"
+
+#include <Eigen/Geometry>
+#include <vector>
+
+namespace millsim {
+
+using Mat3 = Eigen::Matrix3d;
+
+/// The vial's kinematic state at one instant (lab frame).
+struct VialState {
+  Vec3 centre = Vec3::Zero();        ///< c(t) [m]
+  Vec3 velocity = Vec3::Zero();      ///< c'(t) [m/s]
+  Vec3 acceleration = Vec3::Zero();  ///< c''(t) [m/s^2]
+  Mat3 rotation = Mat3::Identity();  ///< Q(t): body frame -> lab frame; body z is the vial axis
+  Vec3 axis{0, 0, 1};                ///< a(t) = Q(t) e_z, unit
+  Vec3 omega = Vec3::Zero();         ///< Omega(t) [rad/s]
+  Vec3 omega_dot = Vec3::Zero();     ///< dOmega/dt [rad/s^2]
+
+  /// Wall velocity at lab point p: u(p, t) = c' + Omega x (p - c)  (DESIGN §2).
+  Vec3 wall_velocity(const Vec3& p) const { return velocity + omega.cross(p - centre); }
+};
+
+class VialMotion {
+ public:
+  VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& precession);
+  explicit VialMotion(const Scene& s) : VialMotion(s.frequency_hz, s.translation, s.precession) {}
+
+  VialState at(double t) const;
+  /// Only the centre velocity and the angular velocity (cheaper, for wall velocities).
+  void velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const;
+
+  bool translates() const { return translates_; }
+  bool rotates() const { return rate_ != 0.0 && (spin_ || tilt_ != 0.0); }
+  bool is_still() const { return !translates() && !rotates(); }
+  /// Upper bound of |c''| over all time [m/s^2] (sum of the terms' amplitudes).
+  double max_acceleration() const;
+  /// Upper bound of |c'| over all time [m/s].
+  double max_speed() const;
+
+ private:
+  double omega0_;  // 2 pi f
+  std::vector<TranslationTerm> terms_;
+  Vec3 k_;
+  double tilt_, rate_;
+  bool spin_;
+  bool translates_;
+  Mat3 q_tilt_;
+};
+
+/// Rotation matrix about unit axis u by angle [rad].
+Mat3 rotation_about(const Vec3& u, double angle);
+
+}  // namespace millsim

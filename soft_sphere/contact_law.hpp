@@ -1,0 +1,115 @@
+#pragma once
+// Walton-Braun contact law, DESIGN §4.1 and §4.4: small pure functions a test can call with
+// numbers. The engine loop only wires them together.
+#include "core/scene.hpp"
+
+#include <cmath>
+
+namespace millsim::soft {
+
+struct NormalLaw {
+  double k1;  ///< loading stiffness K1 [N/m]
+  double k2;  ///< unloading/reloading stiffness K2 = K1/e^2 [N/m]
+  /// delta0 = delta_max (1 - K1/K2): where the unloading branch reaches zero force.
+  double delta0(double delta_max) const { return delta_max * (1.0 - k1 / k2); }
+};
+
+/// Normal force of the partially latching spring (DESIGN §4.1). Loading beyond the largest
+/// overlap so far follows F = K1 delta and raises delta_max; below it the contact unloads and
+/// reloads along F = K2 (delta - delta0). F >= 0. Convention for re-approach below delta0:
+/// delta0 stays fixed (the history is kept until geometric separation, delta <= 0).
+inline double normal_force(double delta, double& delta_max, const NormalLaw& law) {
+  if (delta <= 0) return 0.0;
+  if (delta >= delta_max) {
+    delta_max = delta;
+    return law.k1 * delta;
+  }
+  const double f = law.k2 * (delta - law.delta0(delta_max));
+  return f > 0 ? f : 0.0;
+}
+
+/// Energy dissipated by the normal spring since first touch: the hysteresis loop's area,
+/// 1/2 K1 delta_max^2 (1 - K1/K2); exact for the piecewise-linear law.
+inline double normal_dissipated(double delta_max, const NormalLaw& law) {
+  return 0.5 * law.k1 * delta_max * delta_max * (1.0 - law.k1 / law.k2);
+}
+
+/// Elastic energy held by the normal spring at overlap delta [J].
+inline double normal_stored(double delta, double delta_max, const NormalLaw& law) {
+  const double x = delta - law.delta0(delta_max);
+  return x > 0 ? 0.5 * law.k2 * x * x : 0.0;
+}
+
+struct TangentialLaw {
+  double kt0;      ///< initial tangential stiffness K_T0 [N/m]
+  double mu;       ///< friction coefficient
+  bool walton;     ///< true: Walton's incremental stiffness; false: linear spring, Coulomb cap
+  double gamma = 1.0 / 3.0;
+};
+
+/// Tangential spring state carried per contact. The spring force S opposes the relative
+/// tangential displacement: the force on ball i is -S.
+struct TangentialSpring {
+  Vec3 force = Vec3::Zero();      ///< S [N]
+  Vec3 reversal = Vec3::Zero();   ///< S* : S at the last reversal of the slip direction [N]
+  Vec3 last_dir = Vec3::Zero();   ///< unit direction of the previous slip increment
+  double normal_prev = 0.0;       ///< N at the previous update [N]
+};
+
+/// Rotate v onto the plane normal to unit n, keeping its length.
+inline Vec3 onto_plane(const Vec3& v, const Vec3& n) {
+  const double len2 = v.squaredNorm();
+  if (len2 == 0) return v;
+  Vec3 p = v - v.dot(n) * n;
+  const double p2 = p.squaredNorm();
+  return p2 > 0 ? Vec3(p * std::sqrt(len2 / p2)) : Vec3(Vec3::Zero());
+}
+
+/// One step of Walton's incremental friction (DESIGN §4.4) for slip increment ds (tangential
+/// relative displacement of i against j over the step) at normal force N.
+/// In the frame of the slip direction t = ds/|ds|: K_T = K_T0 (1 - (S.t - S*.t)/(mu N - S*.t))^gamma,
+/// which is Walton's loading formula when moving on and his unloading formula after a reversal
+/// (S* is then set to the current S). S and S* scale with N when N falls, S* also when it
+/// rises; |S| <= mu N (sliding beyond). Returns the work done on the spring this step
+/// (trapezoid, 1/2 (S_old + S_new) . ds), which the engine books as tangential dissipation
+/// once the contact ends.
+inline double tangential_update(TangentialSpring& sp, const Vec3& n, const Vec3& ds, double N,
+                                const TangentialLaw& law) {
+  sp.force = onto_plane(sp.force, n);
+  sp.reversal = onto_plane(sp.reversal, n);
+  if (sp.normal_prev > 0) {
+    const double ratio = N / sp.normal_prev;
+    sp.reversal *= ratio;
+    if (ratio < 1) sp.force *= ratio;
+  }
+  sp.normal_prev = N;
+  const Vec3 s_old = sp.force;
+  const double limit = law.mu * N;
+  const double ds_len = ds.norm();
+  if (ds_len > 0) {
+    double k = law.kt0;
+    if (law.walton) {
+      const Vec3 t = ds / ds_len;
+      if (sp.last_dir.dot(t) < 0) sp.reversal = sp.force;  // the slip reversed
+      sp.last_dir = t;
+      const double s_par = sp.force.dot(t), star = sp.reversal.dot(t);
+      const double room = limit - star;
+      double x = room > 0 ? (s_par - star) / room : 1.0;
+      x = x < 0 ? 0 : (x > 1 ? 1 : x);
+      k = law.kt0 * std::pow(1.0 - x, law.gamma);
+    }
+    sp.force += k * ds;
+  }
+  const double s2 = sp.force.squaredNorm();
+  if (s2 > limit * limit) sp.force *= limit / std::sqrt(s2);  // sliding: |T| <= mu N
+  return 0.5 * (s_old + sp.force).dot(ds);
+}
+
+/// Elastic energy held by the tangential spring, 1/2 |S|^2 / K_T0 (exact for the linear
+/// spring, a close estimate for Walton's softened one) [J]. Used only in the energy ledger of
+/// contacts still open.
+inline double tangential_stored(const TangentialSpring& sp, const TangentialLaw& law) {
+  return 0.5 * sp.force.squaredNorm() / law.kt0;
+}
+
+}  // namespace millsim::soft

@@ -1,0 +1,73 @@
+#include "soft_sphere/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace millsim::soft {
+
+void NeighborList::build(std::span<const Vec3> x, double cutoff) {
+  pairs_.clear();
+  const auto n = static_cast<std::int32_t>(x.size());
+  const double c2 = cutoff * cutoff;
+  if (!uses_grid(x.size())) {
+    for (std::int32_t i = 0; i < n; ++i)
+      for (std::int32_t j = i + 1; j < n; ++j)
+        if ((x[i] - x[j]).squaredNorm() < c2) pairs_.push_back({i, j});
+    return;
+  }
+  Vec3 lo = x[0], hi = x[0];
+  for (const Vec3& p : x) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  // Cells at least `cutoff` wide; at most ~2 cells per ball so empty cells stay cheap.
+  int dims[3];
+  double cell = cutoff;
+  for (;;) {
+    long total = 1;
+    for (int k = 0; k < 3; ++k) {
+      dims[k] = std::max(1, static_cast<int>(std::floor((hi[k] - lo[k]) / cell)) + 1);
+      total *= dims[k];
+    }
+    if (total <= 2L * n + 64) break;
+    cell *= 1.25;
+  }
+  const int ncell = dims[0] * dims[1] * dims[2];
+  cell_of_.resize(static_cast<std::size_t>(n));
+  cell_start_.assign(static_cast<std::size_t>(ncell) + 1, 0);
+  cell_items_.resize(static_cast<std::size_t>(n));
+  auto coord = [&](const Vec3& p, int k) {
+    return std::min(dims[k] - 1, static_cast<int>((p[k] - lo[k]) / cell));
+  };
+  for (std::int32_t i = 0; i < n; ++i) {
+    const int c = (coord(x[i], 2) * dims[1] + coord(x[i], 1)) * dims[0] + coord(x[i], 0);
+    cell_of_[i] = c;
+    ++cell_start_[c + 1];
+  }
+  for (int c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+  {  // counting sort of ball ids by cell (stable, so deterministic)
+    cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::int32_t i = 0; i < n; ++i) cell_items_[cursor_[cell_of_[i]]++] = i;
+  }
+  for (std::int32_t i = 0; i < n; ++i) {
+    const int cx = coord(x[i], 0), cy = coord(x[i], 1), cz = coord(x[i], 2);
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int z = cz + dz;
+      if (z < 0 || z >= dims[2]) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = cy + dy;
+        if (y < 0 || y >= dims[1]) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int xx = cx + dx;
+          if (xx < 0 || xx >= dims[0]) continue;
+          const int c = (z * dims[1] + y) * dims[0] + xx;
+          for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
+            const std::int32_t j = cell_items_[k];
+            if (j > i && (x[i] - x[j]).squaredNorm() < c2) pairs_.push_back({i, j});
+          }
+        }
+      }
+    }
+  }
+  std::sort(pairs_.begin(), pairs_.end(),
+            [](const BallPair& a, const BallPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+}
+
+}  // namespace millsim::soft

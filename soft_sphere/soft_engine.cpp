@@ -1,0 +1,364 @@
+#include "soft_sphere/soft_engine.hpp"
+
+#include "core/cavity.hpp"
+#include "core/contact_scales.hpp"
+#include "core/placement.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace millsim::soft {
+
+namespace {
+constexpr std::size_t kImpactFlushAt = 8192;
+constexpr double kRadToDeg = 180.0 / M_PI;
+}  // namespace
+
+SoftSphereEngine::SoftSphereEngine(const Scene& scene)
+    : scene_(scene), motion_(scene), n_(static_cast<std::size_t>(scene.balls.count)) {
+  r_ = scene.balls.radius_m;
+  m_ = scene.balls.ball_mass_kg();
+  inv_m_ = 1.0 / m_;
+  inv_inertia_ = 1.0 / (0.4 * m_ * r_ * r_);  // solid sphere, I = 2/5 m r^2 (DESIGN §1)
+  R_ = scene.vial.radius_m;
+  half_L_ = 0.5 * scene.vial.length_m;
+  gravity_ = scene.gravity_m_s2;
+  const double e = scene.material.restitution;
+  // One ball size: K1 from the ball radius for ball-ball and ball-wall contacts (DESIGN §4.2).
+  const double k1 = stiffness_k1(scene.material.youngs_modulus_pa, r_);
+  normal_ = {k1, stiffness_k2(k1, e)};
+  dt_ = soft_time_step(m_, k1, e, scene.soft.steps_per_contact);  // eq. 2, DESIGN §4.3
+  tc_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
+  tc_ball_wall_ = contact_duration(m_, k1, e);
+  tangential_ = {scene.soft.kt0_over_k1 * k1, scene.material.friction,
+                 scene.soft.tangential_model == TangentialModel::walton};
+  friction_ = scene.material.friction > 0;
+  skin_ = scene.soft.skin_over_diameter * 2 * r_;
+  cutoff_ = 2 * r_ + skin_;
+
+  BallSetup setup = place_balls(scene, motion_);
+  x_ = std::move(setup.position);
+  v_ = std::move(setup.velocity);
+  w_ = std::move(setup.spin);
+  f_.assign(n_, Vec3::Zero());
+  tq_.assign(n_, Vec3::Zero());
+  radius_.assign(n_, r_);
+  mass_.assign(n_, m_);
+  wall_state_.assign(3 * n_, -1);
+  pool_.reserve(4 * n_ + 16);
+  free_states_.reserve(4 * n_ + 16);
+  pending_.reserve(2 * kImpactFlushAt);
+  rebuild_neighbors();
+}
+
+std::int32_t SoftSphereEngine::acquire_state() {
+  std::int32_t idx;
+  if (!free_states_.empty()) {
+    idx = free_states_.back();
+    free_states_.pop_back();
+    pool_[idx] = ContactState{};
+  } else {
+    idx = static_cast<std::int32_t>(pool_.size());
+    pool_.emplace_back();
+  }
+  pool_[idx].live = true;
+  return idx;
+}
+
+void SoftSphereEngine::rebuild_neighbors() {
+  neighbors_.build(x_, cutoff_);
+  // Carry contact states over to the new list (both lists are sorted by (i, j)).
+  pairs_scratch_.clear();
+  auto old = pairs_.begin();
+  for (const BallPair& bp : neighbors_.pairs()) {
+    while (old != pairs_.end() && (old->i < bp.i || (old->i == bp.i && old->j < bp.j))) {
+      // A contact can only leave the list after separating (cutoff > contact distance), when
+      // its state was already released; release defensively all the same.
+      if (old->state >= 0) release_state(old->state);
+      ++old;
+    }
+    std::int32_t state = -1;
+    if (old != pairs_.end() && old->i == bp.i && old->j == bp.j) state = (old++)->state;
+    pairs_scratch_.push_back({bp.i, bp.j, state});
+  }
+  for (; old != pairs_.end(); ++old)
+    if (old->state >= 0) release_state(old->state);
+  std::swap(pairs_, pairs_scratch_);
+  x_at_build_ = x_;
+  ++rebuilds_;
+}
+
+void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
+                            std::uint32_t extra_flags) {
+  Impact im;
+  im.t = c.t_open;
+  im.kind = kind;
+  im.i = i;
+  im.j = j;
+  im.dissipated_normal_J = normal_dissipated(c.delta_max, normal_) - c.normal_dissipated_at_open;
+  im.dissipated_tangential_J = c.tangential_work;
+  im.dissipated_J = im.dissipated_normal_J + im.dissipated_tangential_J;
+  im.impact_angle_deg = c.angle_deg;
+  im.v_n = c.v_n;
+  im.v_t = c.v_t;
+  im.duration_s = t_close - c.t_open;
+  im.max_overlap_m = c.max_overlap;
+  im.wall_work_J = c.wall_work;
+  im.flags = c.flags | extra_flags;
+  pending_.push_back(im);
+  if (!(extra_flags & kImpactOpenAtEnd)) dissipated_closed_ += im.dissipated_J, ++impacts_closed_;
+}
+
+// One contact for one step: normal force, tangential spring, the impact's record. Walton-Braun
+// normal law (DESIGN §4.1), Walton's friction (§4.4), contact-point velocity g (§4.5).
+// Dissipation per impact is the work of the contact force on g (DESIGN §3): exact
+// hysteresis-loop area for the normal part, trapezoid sum for the tangential part.
+template <bool kFriction, bool kWallWork>
+Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g,
+                                       const Vec3& wall_u, double t, ImpactKind kind, std::int32_t i,
+                                       std::int32_t j) {
+  const double dissipated_before = normal_dissipated(c.delta_max, normal_);
+  const double delta0_before = normal_.delta0(c.delta_max);
+  const double N = normal_force(delta, c.delta_max, normal_);
+  c.delta = delta;
+  const double gn = g.dot(n);
+  if (N > 0 && !c.open) {  // the impact opens: record first-touch quantities (DESIGN §3)
+    const Vec3 gt = g - gn * n;
+    c.open = true;
+    c.v_n = std::fmax(-gn, 0.0);
+    c.v_t = gt.norm();
+    c.angle_deg = std::atan2(c.v_t, std::fabs(gn)) * kRadToDeg;
+    // First touch interpolated inside the step from the approach speed.
+    c.t_open = t - (c.v_n > 0 ? std::fmin(dt_, (delta - delta0_before) / c.v_n) : 0.0);
+    c.normal_dissipated_at_open = dissipated_before;
+    c.tangential_work = 0;
+    c.wall_work = 0;
+    c.max_overlap = delta;
+    c.flags = dissipated_before > 0 ? kImpactReload : 0u;
+  }
+  Vec3 F = N * n;
+  if constexpr (kFriction) {
+    if (N > 0 || c.spring.force.squaredNorm() > 0) {
+      c.tangential_work += tangential_update(c.spring, n, (g - gn * n) * dt_, N, tangential_);
+      F -= c.spring.force;
+    }
+  }
+  if constexpr (kWallWork) {
+    // Work of the moving wall on the ball, trapezoid in time (DESIGN §3 ledger).
+    const double dw = 0.5 * (c.force_prev + F).dot(wall_u) * dt_;
+    c.wall_work += dw;
+    wall_work_ += dw;
+    c.force_prev = F;
+  }
+  if (c.open) {
+    c.max_overlap = std::fmax(c.max_overlap, delta);
+    if (N == 0) {  // the impact closes where the force returns to zero, interpolated in the step
+      const double vs = std::fmax(gn, 0.0);
+      const double over = normal_.delta0(c.delta_max) - delta;
+      emit(c, t - (vs > 0 ? std::fmin(dt_, over / vs) : 0.0), kind, i, j, 0);
+      c.open = false;
+    }
+  }
+  return F;
+}
+
+template <bool kFriction, bool kMovingVial>
+void SoftSphereEngine::step() {
+  const double dt = dt_, h = 0.5 * dt_;
+  const Vec3 g_h = h * gravity_;
+  // Stage 1: half kick and drift (velocity Verlet, DESIGN §4.6); track the largest
+  // displacement since the neighbour list was built.
+  double max_disp2 = 0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    v_[i] += (h * inv_m_) * f_[i] + g_h;
+    x_[i] += dt * v_[i];
+    if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
+    max_disp2 = std::fmax(max_disp2, (x_[i] - x_at_build_[i]).squaredNorm());
+  }
+  ++step_;
+  const double t = time();
+
+  // Stage 2: the vial at the new time; wall velocities at mid-step, where the velocities are.
+  VialState vs;
+  Vec3 c_mid = Vec3::Zero(), u_mid = Vec3::Zero(), om_mid = Vec3::Zero();
+  if constexpr (kMovingVial) {
+    vs = motion_.at(t);
+    motion_.velocities(t - h, c_mid, u_mid, om_mid);
+  } else {
+    vs = motion_.at(0.0);
+  }
+
+  // Stage 3: neighbour list.
+  if (max_disp2 > 0.25 * skin_ * skin_) rebuild_neighbors();
+
+  // Stage 4: contact forces.
+  std::fill(f_.begin(), f_.end(), Vec3::Zero());
+  if constexpr (kFriction) std::fill(tq_.begin(), tq_.end(), Vec3::Zero());
+  const double contact = 2 * r_, contact2 = contact * contact;
+  const Vec3 no_wall = Vec3::Zero();
+  for (Pair& p : pairs_) {
+    const Vec3 d = x_[p.i] - x_[p.j];
+    const double d2 = d.squaredNorm();
+    if (d2 >= contact2 && p.state < 0) continue;
+    const double dist = std::sqrt(d2);
+    const Vec3 n = d / dist;
+    if (p.state < 0) p.state = acquire_state();
+    ContactState& c = pool_[p.state];
+    Vec3 g = v_[p.i] - v_[p.j];
+    if constexpr (kFriction) g -= r_ * (w_[p.i] + w_[p.j]).cross(n);
+    const double delta = contact - dist;
+    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, no_wall, t, ImpactKind::ball_ball, p.i, p.j);
+    f_[p.i] += F;
+    f_[p.j] -= F;
+    if constexpr (kFriction) {
+      const Vec3 tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (DESIGN §4.4)
+      tq_[p.i] += tq;
+      tq_[p.j] += tq;
+    }
+    if (delta <= 0) {
+      release_state(p.state);
+      p.state = -1;
+    }
+  }
+  const double side_free = R_ - r_, cap_free = half_L_ - r_;
+  for (std::size_t i = 0; i < n_; ++i) {
+    const CavityCoords cc = cavity_coords(vs.centre, vs.axis, x_[i]);
+    std::int32_t* slot = &wall_state_[3 * i];
+    if (cc.rho <= side_free && std::fabs(cc.xi) <= cap_free && slot[0] < 0 && slot[1] < 0 && slot[2] < 0) continue;
+    for (int w = 0; w < 3; ++w) {
+      Vec3 n;
+      const double delta = wall_overlap(cc, vs.axis, r_, R_, half_L_, w, n);
+      if (delta <= 0 && slot[w] < 0) continue;
+      if (slot[w] < 0) slot[w] = acquire_state();
+      ContactState& c = pool_[slot[w]];
+      Vec3 u = Vec3::Zero();
+      if constexpr (kMovingVial) {
+        const Vec3 p_contact = x_[i] - (r_ - delta) * n;  // point on the wall surface
+        u = u_mid + om_mid.cross(p_contact - c_mid);
+      }
+      Vec3 g = v_[i] - u;
+      if constexpr (kFriction) g -= r_ * w_[i].cross(n);
+      const Vec3 F = resolve_contact<kFriction, kMovingVial>(
+          c, delta, n, g, u, t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+          static_cast<std::int32_t>(i), w);
+      f_[i] += F;
+      if constexpr (kFriction) tq_[i] += r_ * n.cross(c.spring.force);
+      if (delta <= 0) {
+        release_state(slot[w]);
+        slot[w] = -1;
+      }
+    }
+  }
+
+  // Stage 5: second half kick.
+  for (std::size_t i = 0; i < n_; ++i) {
+    v_[i] += (h * inv_m_) * f_[i] + g_h;
+    if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
+  }
+}
+
+void SoftSphereEngine::flush_impacts(ImpactSink& sink) {
+  if (pending_.empty()) return;
+  sink.consume(pending_);
+  pending_.clear();
+}
+
+void SoftSphereEngine::check_state(double t) const {
+  const VialState vs = motion_.at(t);
+  for (std::size_t i = 0; i < n_; ++i) {
+    const bool finite = x_[i].allFinite() && v_[i].allFinite() && w_[i].allFinite();
+    const double out = finite ? max_wall_overlap(cavity_coords(vs.centre, vs.axis, x_[i]), 0.0, R_, half_L_) : 0;
+    if (!finite || out > 0) {
+      std::ostringstream o;
+      o << "soft-sphere engine: ball " << i << (finite ? " left the cavity" : " has a non-finite state") << " at t = " << t
+        << " s; the likely cause is a time step too large for this stiffness (dt = " << dt_
+        << " s, soft_sphere.steps_per_contact = " << scene_.soft.steps_per_contact << ")";
+      throw std::runtime_error(o.str());
+    }
+  }
+}
+
+void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
+  const auto start = std::chrono::steady_clock::now();
+  const bool moving = !motion_.is_still();
+  while (time() < t_end) {
+    if (friction_) {
+      if (moving) step<true, true>();
+      else step<true, false>();
+    } else {
+      if (moving) step<false, true>();
+      else step<false, false>();
+    }
+    if (pending_.size() >= kImpactFlushAt) flush_impacts(sink);
+  }
+  flush_impacts(sink);
+  wall_time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  check_state(time());
+}
+
+void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
+  const double t = time();
+  for (const Pair& p : pairs_)
+    if (p.state >= 0 && pool_[p.state].open) emit(pool_[p.state], t, ImpactKind::ball_ball, p.i, p.j, kImpactOpenAtEnd);
+  for (std::size_t i = 0; i < n_; ++i)
+    for (int w = 0; w < 3; ++w) {
+      const std::int32_t s = wall_state_[3 * i + w];
+      if (s >= 0 && pool_[s].open)
+        emit(pool_[s], t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, static_cast<std::int32_t>(i), w,
+             kImpactOpenAtEnd);
+    }
+  flush_impacts(sink);
+}
+
+BallsView SoftSphereEngine::balls() const { return {x_, v_, w_, radius_, mass_}; }
+
+EnergyLedger SoftSphereEngine::ledger() const {
+  EnergyLedger l;
+  const double inertia = 0.4 * m_ * r_ * r_;
+  for (std::size_t i = 0; i < n_; ++i) {
+    l.kinetic_J += 0.5 * m_ * v_[i].squaredNorm();
+    l.rotational_J += 0.5 * inertia * w_[i].squaredNorm();
+    l.potential_J -= m_ * gravity_.dot(x_[i]);
+  }
+  l.wall_work_J = wall_work_;
+  l.dissipated_J = dissipated_closed_;
+  for (const ContactState& c : pool_) {
+    if (!c.live) continue;
+    const double stored = normal_stored(c.delta, c.delta_max, normal_) +
+                          (friction_ ? tangential_stored(c.spring, tangential_) : 0.0);
+    l.stored_J += stored;
+    if (c.open)
+      l.dissipated_J += normal_dissipated(c.delta_max, normal_) - c.normal_dissipated_at_open + c.tangential_work -
+                        (friction_ ? tangential_stored(c.spring, tangential_) : 0.0);
+  }
+  return l;
+}
+
+EngineCounters SoftSphereEngine::counters() const {
+  EngineCounters c;
+  c.steps = step_;
+  c.wall_time_s = wall_time_;
+  c.extra = {{"neighbor_rebuilds", static_cast<double>(rebuilds_)},
+             {"neighbor_pairs", static_cast<double>(pairs_.size())},
+             {"contact_pool_size", static_cast<double>(pool_.size())}};
+  return c;
+}
+
+std::vector<std::pair<std::string, double>> SoftSphereEngine::numerical_settings() const {
+  return {{"dt_s", dt_},
+          {"steps_per_contact", scene_.soft.steps_per_contact},
+          {"k1_N_m", normal_.k1},
+          {"k2_N_m", normal_.k2},
+          {"kt0_N_m", tangential_.kt0},
+          {"tangential_model_walton", tangential_.walton ? 1.0 : 0.0},
+          {"contact_time_ball_ball_s", tc_ball_ball_},
+          {"contact_time_ball_wall_s", tc_ball_wall_},
+          {"steps_per_ball_ball_contact", tc_ball_ball_ / dt_},
+          {"neighbor_skin_m", skin_},
+          {"cell_grid", neighbors_.uses_grid(n_) ? 1.0 : 0.0}};
+}
+
+}  // namespace millsim::soft

@@ -1,0 +1,100 @@
+#pragma once
+// Time-stepped soft-sphere DEM engine with the Walton-Braun contact law (DESIGN §4).
+#include "core/engine.hpp"
+#include "core/vial_motion.hpp"
+#include "soft_sphere/contact_law.hpp"
+#include "soft_sphere/neighbor_list.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace millsim::soft {
+
+/// Everything one contact (ball-ball or ball-wall) carries from step to step, and the running
+/// record of the impact it is part of.
+struct ContactState {
+  double delta_max = 0;      ///< largest overlap since first touch [m]
+  double delta = 0;          ///< overlap at the last step [m]
+  TangentialSpring spring;
+  Vec3 force_prev = Vec3::Zero();  ///< total contact force on ball i at the last step (wall work)
+  // The impact in progress (open while the normal force is positive).
+  bool live = false;  ///< slot in use (the pool keeps freed slots)
+  bool open = false;
+  double t_open = 0, normal_dissipated_at_open = 0, tangential_work = 0, wall_work = 0;
+  double angle_deg = 0, v_n = 0, v_t = 0, max_overlap = 0;
+  std::uint32_t flags = 0;
+};
+
+class SoftSphereEngine final : public Engine {
+ public:
+  explicit SoftSphereEngine(const Scene& scene);
+
+  const char* name() const override { return "soft"; }
+  double time() const override { return static_cast<double>(step_) * dt_; }
+  void advance_to(double t_end, ImpactSink& sink) override;
+  void flush_open_impacts(ImpactSink& sink) override;
+  BallsView balls() const override;
+  EnergyLedger ledger() const override;
+  EngineCounters counters() const override;
+  std::vector<std::pair<std::string, double>> numerical_settings() const override;
+  double short_contact_s() const override { return 2.0 * tc_ball_ball_; }
+
+  double dt() const { return dt_; }
+  const NormalLaw& normal_law() const { return normal_; }
+
+ private:
+  template <bool kFriction, bool kMovingVial>
+  void step();
+  template <bool kFriction, bool kWallWork>
+  Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& wall_u, double t,
+                       ImpactKind kind, std::int32_t i, std::int32_t j);
+  void emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j, std::uint32_t extra_flags);
+  void rebuild_neighbors();
+  std::int32_t acquire_state();
+  void release_state(std::int32_t idx) {
+    pool_[idx].live = false;
+    free_states_.push_back(idx);
+  }
+  void check_state(double t) const;
+  void flush_impacts(ImpactSink& sink);
+
+  // Scene constants (SI).
+  Scene scene_;
+  VialMotion motion_;
+  std::size_t n_;
+  double r_, m_, inv_m_, inv_inertia_, dt_;
+  double R_, half_L_;
+  Vec3 gravity_;
+  NormalLaw normal_;
+  TangentialLaw tangential_;
+  double tc_ball_ball_, tc_ball_wall_;
+  double skin_, cutoff_;
+  bool friction_;
+
+  // Hot per-ball state (structure of arrays).
+  std::vector<Vec3> x_, v_, w_, f_, tq_;
+  std::vector<Vec3> x_at_build_;
+  // Cold per-ball data for the view.
+  std::vector<double> radius_, mass_;
+
+  // Contacts: the Verlet pair list, each pair with an index into the contact pool (-1: none);
+  // ball-wall contacts: three slots per ball (side, cap -a, cap +a).
+  struct Pair {
+    std::int32_t i, j, state;
+  };
+  NeighborList neighbors_;
+  std::vector<Pair> pairs_, pairs_scratch_;
+  std::vector<std::int32_t> wall_state_;
+  std::vector<ContactState> pool_;
+  std::vector<std::int32_t> free_states_;
+
+  // Time and bookkeeping.
+  std::uint64_t step_ = 0, rebuilds_ = 0;
+  std::vector<Impact> pending_;
+  double wall_work_ = 0;          ///< cumulative work of the walls on the balls [J]
+  double dissipated_closed_ = 0;  ///< dissipation of impacts already closed [J]
+  double wall_time_ = 0;
+  std::uint64_t impacts_closed_ = 0;
+};
+
+}  // namespace millsim::soft
