@@ -58,7 +58,7 @@ if(MILLSIM_TESTS)
     tests/core/test_tallies.cpp tests/core/test_hdf5.cpp
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp)
   target_link_libraries(millsim_tests PRIVATE millsim_engines doctest::doctest ${HDF5_C_LIBRARIES})
-  target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(millsim_tests PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   doctest_discover_tests(millsim_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 

@@ -49,7 +49,11 @@ int cmd_run(const RunArgs& a) {
   const Scene& scene = loaded.scene;
   const EngineKind kind = parse_engine_kind(a.engine);
   const std::string out = a.output.empty() ? default_output(a.scene, engine_name(kind)) : a.output;
-  if (auto dir = std::filesystem::path(out).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+  if (auto dir = std::filesystem::path(out).parent_path(); !dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
+  }
   auto engine = make_engine(kind, scene);  // validates placement before the file is created
   H5RunWriter writer(out, RunAttributes{kVersion, engine->name(), scene_to_toml(scene), utc_now(), scene.run.seed});
   if (!a.quiet && !a.json)

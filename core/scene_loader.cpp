@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -40,11 +41,18 @@ std::string fmt(double x) {
   return o.str();
 }
 
+/// The file being read and the keys set on the command line (--set), so that messages name
+/// the place the value came from.
+struct LoadContext {
+  std::string file;
+  std::map<std::string, std::string> overridden;  ///< full key path -> "--set ..."
+};
+
 /// Reads one table against its list of allowed keys; every accessor records the key as known.
 class TableReader {
  public:
-  TableReader(const toml::table* tbl, std::string path, std::string file, std::vector<std::string> allowed)
-      : tbl_(tbl), path_(std::move(path)), file_(std::move(file)), allowed_(std::move(allowed)) {
+  TableReader(const toml::table* tbl, std::string path, const LoadContext& ctx, std::vector<std::string> allowed)
+      : tbl_(tbl), path_(std::move(path)), file_(ctx.file), ctx_(ctx), allowed_(std::move(allowed)) {
     if (tbl_) check_unknown();
   }
 
@@ -52,6 +60,7 @@ class TableReader {
   const toml::node* node(const std::string& key) const { return tbl_ ? tbl_->get(key) : nullptr; }
   std::string full(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
   std::string at(const std::string& key) const {
+    if (auto it = ctx_.overridden.find(full(key)); it != ctx_.overridden.end()) return it->second;
     const toml::node* n = node(key);
     if (n) return where(*n, file_);
     if (tbl_) return where(*tbl_, file_);
@@ -160,6 +169,7 @@ class TableReader {
 
   const toml::table* tbl_;
   std::string path_, file_;
+  const LoadContext& ctx_;
   std::vector<std::string> allowed_;
 };
 
@@ -171,7 +181,7 @@ const toml::table* subtable(const toml::table& root, const std::string& key, con
 }
 
 /// Apply one "section.key=value" override to the parsed document.
-void apply_override(toml::table& root, const std::string& spec) {
+void apply_override(toml::table& root, const std::string& spec, LoadContext& ctx) {
   const auto eq = spec.find('=');
   if (eq == std::string::npos || eq == 0)
     throw ConfigError("--set " + spec + ": expected section.key=value (e.g. --set balls.diameter_mm=2.36)");
@@ -217,10 +227,13 @@ void apply_override(toml::table& root, const std::string& spec) {
   auto* t = cur->as_table();
   if (!t) throw ConfigError(source + ": the key path must end in a table's key");
   t->insert_or_assign(parts.back(), *parsed.get("v"));
+  std::string full;
+  for (const auto& p : parts) full += (full.empty() ? "" : ".") + p;
+  ctx.overridden[full] = source;
 }
 
-TranslationTerm read_translation(const toml::table& t, const std::string& path, const std::string& file) {
-  TableReader r(&t, path, file, {"axis", "amplitude_mm", "phase_deg", "harmonic"});
+TranslationTerm read_translation(const toml::table& t, const std::string& path, const LoadContext& ctx) {
+  TableReader r(&t, path, ctx, {"axis", "amplitude_mm", "phase_deg", "harmonic"});
   TranslationTerm term;
   auto axis = r.vector3("axis", true);
   if (!axis) r.fail("axis", "is missing: give the lab direction of this term, e.g. \"x\" or [1, 0, 0]");
@@ -236,15 +249,16 @@ TranslationTerm read_translation(const toml::table& t, const std::string& path, 
   return term;
 }
 
-LoadedScene build_scene(const toml::table& root, const std::string& file) {
+LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
+  const std::string& file = ctx.file;
   LoadedScene out;
   Scene& s = out.scene;
   s.source_name = file;
-  TableReader top(&root, "", file,
+  TableReader top(&root, "", ctx,
                   {"vial", "motion", "balls", "material", "powder", "gravity", "run", "soft_sphere"});
 
   {  // [vial]
-    TableReader r(subtable(root, "vial", file), "vial", file, {"diameter_mm", "length_mm"});
+    TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm"});
     double d = r.number("diameter_mm", 38.0), l = r.number("length_mm", 57.0);
     if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
     if (l <= 0) r.fail("length_mm", "must be > 0 (got " + fmt(l) + ")");
@@ -253,7 +267,7 @@ LoadedScene build_scene(const toml::table& root, const std::string& file) {
   }
   {  // [motion]
     const toml::table* mt = subtable(root, "motion", file);
-    TableReader r(mt, "motion", file, {"frequency_hz", "translation", "precession"});
+    TableReader r(mt, "motion", ctx, {"frequency_hz", "translation", "precession"});
     s.frequency_hz = r.number("frequency_hz", 0.0);
     if (s.frequency_hz < 0) r.fail("frequency_hz", "must be >= 0 (got " + fmt(s.frequency_hz) + ")");
     if (const toml::node* tn = r.node("translation")) {
@@ -262,10 +276,10 @@ LoadedScene build_scene(const toml::table& root, const std::string& file) {
         r.fail("translation", "must be an array of tables: write each term as [[motion.translation]]");
       for (std::size_t k = 0; k < arr->size(); ++k)
         s.translation.push_back(
-            read_translation(*arr->get(k)->as_table(), "motion.translation[" + std::to_string(k) + "]", file));
+            read_translation(*arr->get(k)->as_table(), "motion.translation[" + std::to_string(k) + "]", ctx));
     }
     const toml::table* pt = mt ? subtable(*mt, "precession", file) : nullptr;
-    TableReader p(pt, "motion.precession", file, {"axis", "tilt_deg", "rate_rpm", "spin"});
+    TableReader p(pt, "motion.precession", ctx, {"axis", "tilt_deg", "rate_rpm", "spin"});
     if (auto axis = p.vector3("axis", true)) {
       if (axis->norm() == 0) p.fail("axis", "must not be the zero vector");
       s.precession.cone_axis = axis->normalized();
@@ -283,7 +297,7 @@ LoadedScene build_scene(const toml::table& root, const std::string& file) {
   {  // [balls]
     const toml::table* bt = subtable(root, "balls", file);
     if (!bt) throw ConfigError(file + ": the [balls] section is missing (it needs diameter_mm and total_mass_g or count)");
-    TableReader r(bt, "balls", file, {"diameter_mm", "total_mass_g", "count", "density_kg_m3", "at"});
+    TableReader r(bt, "balls", ctx, {"diameter_mm", "total_mass_g", "count", "density_kg_m3", "at"});
     double d = r.required_number("diameter_mm");
     if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
     s.balls.radius_m = 0.5e-3 * d;
@@ -300,7 +314,7 @@ LoadedScene build_scene(const toml::table& root, const std::string& file) {
       if (!arr || !arr->is_array_of_tables() || arr->empty())
         r.fail("at", "must be a non-empty array of tables: write each ball as [[balls.at]]");
       for (std::size_t k = 0; k < arr->size(); ++k) {
-        TableReader b(arr->get(k)->as_table(), "balls.at[" + std::to_string(k) + "]", file,
+        TableReader b(arr->get(k)->as_table(), "balls.at[" + std::to_string(k) + "]", ctx,
                       {"position_mm", "velocity_m_s", "spin_rad_s"});
         BallInit init;
         auto pos = b.vector3("position_mm", false);
@@ -331,7 +345,7 @@ LoadedScene build_scene(const toml::table& root, const std::string& file) {
     }
   }
   {  // [material]
-    TableReader r(subtable(root, "material", file), "material", file, {"youngs_modulus_gpa", "friction", "restitution"});
+    TableReader r(subtable(root, "material", file), "material", ctx, {"youngs_modulus_gpa", "friction", "restitution"});
     double E = r.number("youngs_modulus_gpa", 200.0);
     if (E <= 0) r.fail("youngs_modulus_gpa", "must be > 0 (got " + fmt(E) + ")");
     s.material.youngs_modulus_pa = E * 1e9;
@@ -342,17 +356,17 @@ LoadedScene build_scene(const toml::table& root, const std::string& file) {
       r.fail("restitution", "must be in (0, 1] (got " + fmt(s.material.restitution) + ")");
   }
   {  // [powder]
-    TableReader r(subtable(root, "powder", file), "powder", file, {"mass_g"});
+    TableReader r(subtable(root, "powder", file), "powder", ctx, {"mass_g"});
     double mp = r.number("mass_g", 0.0);
     if (mp < 0) r.fail("mass_g", "must be >= 0 (got " + fmt(mp) + ")");
     s.powder_mass_kg = mp * 1e-3;
   }
   {  // [gravity]
-    TableReader r(subtable(root, "gravity", file), "gravity", file, {"vector_m_s2"});
+    TableReader r(subtable(root, "gravity", file), "gravity", ctx, {"vector_m_s2"});
     s.gravity_m_s2 = r.vector3("vector_m_s2", false).value_or(Vec3(0, 0, -9.81));
   }
   {  // [run]
-    TableReader r(subtable(root, "run", file), "run", file, {"duration_s", "warmup_s", "seed"});
+    TableReader r(subtable(root, "run", file), "run", ctx, {"duration_s", "warmup_s", "seed"});
     s.run.duration_s = r.number("duration_s", 1.0);
     s.run.warmup_s = r.number("warmup_s", 0.1);
     if (s.run.duration_s <= 0) r.fail("duration_s", "must be > 0 (got " + fmt(s.run.duration_s) + ")");
@@ -365,7 +379,7 @@ LoadedScene build_scene(const toml::table& root, const std::string& file) {
     s.run.seed = static_cast<std::uint64_t>(seed);
   }
   {  // [soft_sphere]
-    TableReader r(subtable(root, "soft_sphere", file), "soft_sphere", file,
+    TableReader r(subtable(root, "soft_sphere", file), "soft_sphere", ctx,
                   {"steps_per_contact", "tangential_model", "kt0_over_k1", "skin_over_diameter"});
     s.soft.steps_per_contact = r.number("steps_per_contact", 40.0);
     // Velocity Verlet on the stiffest spring (K2, ball-ball) is unstable for omega*dt >= 2, i.e.
@@ -393,8 +407,9 @@ LoadedScene build_scene(const toml::table& root, const std::string& file) {
 }
 
 LoadedScene load_from_table(toml::table root, const std::string& file, const std::vector<std::string>& overrides) {
-  for (const auto& o : overrides) apply_override(root, o);
-  return build_scene(root, file);
+  LoadContext ctx{file, {}};
+  for (const auto& o : overrides) apply_override(root, o, ctx);
+  return build_scene(root, ctx);
 }
 
 }  // namespace

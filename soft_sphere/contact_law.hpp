@@ -85,11 +85,12 @@ inline double tangential_update(TangentialSpring& sp, const Vec3& n, const Vec3&
   sp.normal_prev = N;
   const Vec3 s_old = sp.force;
   const double limit = law.mu * N;
-  const double ds_len = ds.norm();
+  const Vec3 ds_t = ds - ds.dot(n) * n;  // only the tangential part of the slip loads the spring
+  const double ds_len = ds_t.norm();
   if (ds_len > 0) {
     double k = law.kt0;
     if (law.walton) {
-      const Vec3 t = ds / ds_len;
+      const Vec3 t = ds_t / ds_len;
       if (sp.last_dir.dot(t) < 0) sp.reversal = sp.force;  // the slip reversed
       sp.last_dir = t;
       const double s_par = sp.force.dot(t), star = sp.reversal.dot(t);
@@ -98,11 +99,11 @@ inline double tangential_update(TangentialSpring& sp, const Vec3& n, const Vec3&
       x = x < 0 ? 0 : (x > 1 ? 1 : x);
       k = law.kt0 * std::pow(1.0 - x, law.gamma);
     }
-    sp.force += k * ds;
+    sp.force += k * ds_t;
   }
   const double s2 = sp.force.squaredNorm();
   if (s2 > limit * limit) sp.force *= limit / std::sqrt(s2);  // sliding: |T| <= mu N
-  return 0.5 * (s_old + sp.force).dot(ds);
+  return 0.5 * (s_old + sp.force).dot(ds_t);
 }
 
 /// Elastic energy held by the tangential spring, 1/2 |S|^2 / K_T0 (exact for the linear

@@ -1,0 +1,119 @@
+// HDF5 output (DESIGN §7): the impact table streams in chunks and reads back field by field;
+// a file whose writer never closed (a killed run) still holds every flushed impact.
+#include "core/hdf5_writer.hpp"
+
+#include <doctest/doctest.h>
+#include <hdf5.h>
+
+#include <cmath>
+#include <cstddef>
+#include <filesystem>
+#include <vector>
+
+using namespace millsim;
+
+namespace {
+
+struct Row {
+  double t, dissipated_J, impact_angle_deg;
+  std::int32_t i, j;
+  std::int8_t kind;
+};
+
+std::vector<Row> read_impacts(const std::string& path) {
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  hid_t d = H5Dopen2(f, "impacts", H5P_DEFAULT);
+  hid_t sp = H5Dget_space(d);
+  hsize_t n = 0;
+  H5Sget_simple_extent_dims(sp, &n, nullptr);
+  hid_t t = H5Tcreate(H5T_COMPOUND, sizeof(Row));
+  H5Tinsert(t, "t", offsetof(Row, t), H5T_NATIVE_DOUBLE);
+  H5Tinsert(t, "dissipated_J", offsetof(Row, dissipated_J), H5T_NATIVE_DOUBLE);
+  H5Tinsert(t, "impact_angle_deg", offsetof(Row, impact_angle_deg), H5T_NATIVE_DOUBLE);
+  H5Tinsert(t, "i", offsetof(Row, i), H5T_NATIVE_INT32);
+  H5Tinsert(t, "j", offsetof(Row, j), H5T_NATIVE_INT32);
+  H5Tinsert(t, "kind", offsetof(Row, kind), H5T_NATIVE_INT8);
+  std::vector<Row> rows(n);
+  if (n) REQUIRE(H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()) >= 0);
+  H5Tclose(t);
+  H5Sclose(sp);
+  H5Dclose(d);
+  H5Fclose(f);
+  return rows;
+}
+
+double read_scalar(const std::string& path, const char* name) {
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+  double x = NAN;
+  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &x);
+  H5Dclose(d);
+  H5Fclose(f);
+  return x;
+}
+
+std::vector<Impact> sample(int n) {
+  std::vector<Impact> v(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    v[k].t = 1e-3 * k;
+    v[k].dissipated_J = 1e-6 * (k + 1);
+    v[k].impact_angle_deg = k % 90;
+    v[k].i = k;
+    v[k].j = k % 3;
+    v[k].kind = static_cast<ImpactKind>(k % 3);
+  }
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("impacts written in chunks read back field by field, with the summary") {
+  const std::string path = (std::filesystem::temp_directory_path() / "millsim_test_impacts.h5").string();
+  const auto v = sample(1000);
+  {
+    H5RunWriter w(path, RunAttributes{"test", "soft", "[run]\n", "now", 7}, 64);
+    w.consume(std::span(v).subspan(0, 300));
+    w.consume(std::span(v).subspan(300));
+    Summary s;
+    s.set("E_d_W", 1.25);
+    s.set("engine", std::string("soft"));
+    w.write_summary(s);
+    w.close();
+    CHECK(w.impacts_written() == 1000);
+  }
+  const auto rows = read_impacts(path);
+  REQUIRE(rows.size() == 1000);
+  for (int k = 0; k < 1000; k += 37) {
+    CHECK(rows[k].t == v[k].t);
+    CHECK(rows[k].dissipated_J == v[k].dissipated_J);
+    CHECK(rows[k].impact_angle_deg == v[k].impact_angle_deg);
+    CHECK(rows[k].i == k);
+    CHECK(rows[k].kind == k % 3);
+  }
+  CHECK(read_scalar(path, "summary/E_d_W") == 1.25);
+}
+
+TEST_CASE("a writer that never closes (a killed run) leaves every flushed impact readable") {
+  const std::string path = (std::filesystem::temp_directory_path() / "millsim_test_unclosed.h5").string();
+  const auto v = sample(200);
+  // Leak the writer on purpose: its destructor (close) never runs, as after SIGKILL.
+  auto* w = new H5RunWriter(path, RunAttributes{"test", "soft", "", "now", 1}, 64);
+  w->consume(v);  // 3 full chunks flushed, 8 impacts still buffered
+  const auto rows = read_impacts(path);
+  CHECK(rows.size() == 192);
+  CHECK(rows.back().i == 191);
+  w->close();
+  delete w;
+}
+
+TEST_CASE("an unwritable output path fails with the path and a reason") {
+  bool threw = false;
+  try {
+    H5RunWriter w("/nonexistent-dir/x/run.h5", RunAttributes{});
+  } catch (const std::runtime_error& e) {
+    threw = true;
+    CHECK(std::string(e.what()).find("/nonexistent-dir/x/run.h5: cannot create the output file") != std::string::npos);
+  }
+  CHECK(threw);
+}

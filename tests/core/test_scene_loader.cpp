@@ -1,0 +1,166 @@
+// Scene loading and validation: every rule has a test that checks its message (issue 2).
+#include "core/placement.hpp"
+#include "core/scene_loader.hpp"
+#include "test_util.hpp"
+
+#include <doctest/doctest.h>
+
+#include <string>
+
+using namespace millsim;
+
+namespace {
+
+const char* kBase = R"(
+[vial]
+diameter_mm = 38.0
+length_mm = 57.0
+[balls]
+diameter_mm = 4.76
+total_mass_g = 25.0
+[material]
+restitution = 0.7
+)";
+
+/// The ConfigError message for loading kBase with `overrides` (empty if it loads).
+std::string error_of(const std::string& toml, const std::vector<std::string>& overrides = {}) {
+  try {
+    Scene s = load_scene_string(toml, "scene.toml", overrides).scene;
+    VialMotion vm(s);
+    place_balls(s, vm);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+}  // namespace
+
+TEST_CASE("the shipped SPEX scene loads with the paper's numbers in SI") {
+  const LoadedScene l = load_scene_file(test::source_path("configs/spex8000.toml"));
+  const Scene& s = l.scene;
+  CHECK(l.warnings.empty());
+  CHECK(s.balls.count == 56);  // 25 g / 0.4439 g, rounded (DESIGN §9)
+  CHECK(s.balls.ball_mass_kg() == doctest::Approx(0.4439e-3).epsilon(1e-3));
+  CHECK(s.vial.radius_m == doctest::Approx(0.019));
+  CHECK(s.vial.length_m == doctest::Approx(0.057));
+  CHECK(s.frequency_hz == 17.6);
+  REQUIRE(s.translation.size() == 2);
+  CHECK(s.translation[1].phase_rad == doctest::Approx(M_PI / 2));
+  CHECK(s.precession.rate_rad_s == doctest::Approx(1054.0 * 2 * M_PI / 60));
+  CHECK(s.material.youngs_modulus_pa == 200e9);
+  CHECK(s.powder_mass_kg == doctest::Approx(5e-3));
+}
+
+TEST_CASE("the resolved scene written as TOML loads back to the same scene") {
+  const Scene a = load_scene_file(test::source_path("configs/spex8000.toml")).scene;
+  const std::string text = scene_to_toml(a);
+  const Scene b = load_scene_string(text, "resolved.toml").scene;
+  CHECK(scene_to_toml(b) == text);
+  CHECK(b.balls.count == a.balls.count);
+}
+
+TEST_CASE("--set overrides a key and goes through the same validation") {
+  const Scene s = load_scene_string(kBase, "scene.toml", {"balls.diameter_mm=2.36", "soft_sphere.tangential_model=coulomb_spring"}).scene;
+  CHECK(s.balls.radius_m == doctest::Approx(1.18e-3));
+  CHECK(s.balls.count == 462);
+  CHECK(s.soft.tangential_model == TangentialModel::coulomb_spring);
+  const std::string e = error_of(kBase, {"material.restitution=1.5"});
+  CHECK(has(e, "--set material.restitution=1.5"));
+  CHECK(has(e, "must be in (0, 1]"));
+  CHECK(has(error_of(kBase, {"balls.diameter_mm"}), "expected section.key=value"));
+}
+
+TEST_CASE("unknown keys are refused with a did-you-mean and the line") {
+  const std::string e = error_of(std::string(kBase) + "[run]\nduraton_s = 1.0\n");
+  CHECK(has(e, "scene.toml:11"));
+  CHECK(has(e, "unknown key run.duraton_s"));
+  CHECK(has(e, "did you mean run.duration_s?"));
+  CHECK(has(error_of(std::string(kBase) + "[solf_sphere]\nsteps_per_contact = 3\n"), "did you mean soft_sphere?"));
+}
+
+TEST_CASE("wrong types, missing values and invalid TOML are named") {
+  std::string e = error_of(R"([balls]
+diameter_mm = "big"
+count = 3
+)");
+  CHECK(has(e, "scene.toml:2"));
+  CHECK(has(e, "balls.diameter_mm must be a number, got a string"));
+  e = error_of("[balls]\ncount = 3\n");
+  CHECK(has(e, "balls.diameter_mm is missing"));
+  e = error_of("[balls]\ndiameter_mm = 3\n");
+  CHECK(has(e, "needs exactly one of total_mass_g or count"));
+  e = error_of("[balls\ndiameter_mm = 3\n");
+  CHECK(has(e, "not valid TOML"));
+  e = error_of("[balls]\ndiameter_mm = 3\ncount = 2.5\n");
+  CHECK(has(e, "balls.count must be a whole number"));
+  e = error_of(std::string(kBase) + "[gravity]\nvector_m_s2 = [0, 0]\n");
+  CHECK(has(e, "gravity.vector_m_s2 must be an array of 3 numbers"));
+  e = error_of(std::string(kBase) + "[run]\nduration_s = nan\n");
+  CHECK(has(e, "must be a finite number"));
+}
+
+TEST_CASE("restitution outside 0 < e <= 1 and negative friction are refused, never clamped") {
+  for (const char* bad : {"0.0", "-0.2", "1.0001"}) {
+    const std::string e = error_of(kBase, {std::string("material.restitution=") + bad});
+    CHECK(has(e, "material.restitution must be in (0, 1]"));
+  }
+  CHECK(error_of(kBase, {"material.restitution=1.0"}).empty());
+  CHECK(has(error_of(kBase, {"material.friction=-0.1"}), "material.friction must be >= 0"));
+}
+
+TEST_CASE("non-positive sizes and masses are refused") {
+  CHECK(has(error_of(kBase, {"balls.diameter_mm=0"}), "balls.diameter_mm must be > 0"));
+  CHECK(has(error_of(kBase, {"balls.total_mass_g=-1"}), "balls.total_mass_g must be > 0"));
+  CHECK(has(error_of(kBase, {"vial.length_mm=0"}), "vial.length_mm must be > 0"));
+  CHECK(has(error_of(kBase, {"vial.diameter_mm=-3"}), "vial.diameter_mm must be > 0"));
+  CHECK(has(error_of(kBase, {"balls.density_kg_m3=0"}), "balls.density_kg_m3 must be > 0"));
+  CHECK(has(error_of(kBase, {"material.youngs_modulus_gpa=0"}), "material.youngs_modulus_gpa must be > 0"));
+  CHECK(has(error_of(kBase, {"balls.total_mass_g=0.1"}), "less than half a ball"));
+}
+
+TEST_CASE("a ball that does not fit in the vial is refused") {
+  const std::string e = error_of(kBase, {"balls.diameter_mm=40"});
+  CHECK(has(e, "the ball does not fit in the vial"));
+  CHECK(has(e, "--set balls.diameter_mm=40"));
+  const std::string f = error_of("[vial]\ndiameter_mm = 10\n[balls]\ndiameter_mm = 12\ncount = 1\n");
+  CHECK(has(f, "scene.toml:4: balls.diameter_mm = 12 mm: the ball does not fit in the vial"));
+}
+
+TEST_CASE("a load that cannot be placed says how full the vial is") {
+  const std::string e = error_of(kBase, {"balls.total_mass_g=300"});
+  CHECK(has(e, "cannot be placed without overlap"));
+  CHECK(has(e, "% of the vial volume"));
+  // 40 % full by volume still places (dense packs are a use case).
+  const Scene s = load_scene_string(kBase, "scene.toml", {"balls.total_mass_g=210"}).scene;
+  CHECK(fill_fraction(s) > 0.40);
+  CHECK(error_of(kBase, {"balls.total_mass_g=210"}).empty());
+}
+
+TEST_CASE("a duration not longer than the warm-up is refused") {
+  const std::string e = error_of(std::string(kBase) + "[run]\nduration_s = 0.1\nwarmup_s = 0.2\n");
+  CHECK(has(e, "run.duration_s = 0.1 s must be longer than run.warmup_s = 0.2 s"));
+}
+
+TEST_CASE("steps per contact below the integrator's stability limit are refused, few steps warn") {
+  CHECK(has(error_of(kBase, {"soft_sphere.steps_per_contact=1.5"}), "below the stability limit"));
+  const LoadedScene l = load_scene_string(kBase, "scene.toml", {"soft_sphere.steps_per_contact=6"});
+  REQUIRE(l.warnings.size() == 1);
+  CHECK(has(l.warnings[0], "fewer than 10 steps"));
+  CHECK(has(error_of(kBase, {"soft_sphere.tangential_model=\"hertz\""}), "must be \"walton\" or \"coulomb_spring\""));
+}
+
+TEST_CASE("other motion and placement rules") {
+  CHECK(has(error_of(std::string(kBase) + "[motion.precession]\ntilt_deg = 120\n"), "tilt_deg must be in [0, 90]"));
+  CHECK(has(error_of(std::string(kBase) + "[[motion.translation]]\naxis = \"w\"\namplitude_mm = 1\n"),
+            "must be \"x\", \"y\", \"z\""));
+  CHECK(has(error_of(std::string(kBase) + "[motion]\nfrequency_hz = 10\n[[motion.translation]]\naxis = \"x\"\namplitude_mm = 1\nharmonic = 0\n"),
+            "harmonic must be a whole number from 1 to 1000"));
+  CHECK(has(error_of(std::string(kBase) + "[[motion.translation]]\naxis = \"x\"\namplitude_mm = 1\n"),
+            "frequency_hz is 0 but"));
+  CHECK(has(error_of("[balls]\ndiameter_mm = 4\n[[balls.at]]\nposition_mm = [0, 0, 27.0]\n"), "pokes"));
+  CHECK(has(error_of("[balls]\ndiameter_mm = 4\n[[balls.at]]\nposition_mm = [0, 0, 0]\n[[balls.at]]\nposition_mm = [0, 0, 3.9]\n"),
+            "overlaps balls.at[0]"));
+}

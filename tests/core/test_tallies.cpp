@@ -1,0 +1,54 @@
+// Tallies on synthetic impacts with known sums.
+#include "core/tallies.hpp"
+
+#include <doctest/doctest.h>
+
+#include <numeric>
+#include <vector>
+
+using namespace millsim;
+
+TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and normalise spectra") {
+  Tallies t(1.0, 3.0, 1e-5, 4);
+  std::vector<Impact> im(5);
+  im[0] = {.t = 0.5, .dissipated_J = 100, .impact_angle_deg = 10};  // warm-up: not counted
+  im[1] = {.t = 1.1, .dissipated_J = 2e-3, .impact_angle_deg = 29.9, .duration_s = 1e-5};
+  im[2] = {.t = 1.6, .dissipated_J = 6e-3, .impact_angle_deg = 30.0, .duration_s = 2e-3};
+  im[3] = {.t = 2.9, .dissipated_J = 4e-6, .impact_angle_deg = 85, .duration_s = 1e-6};
+  im[4] = {.t = 3.0, .dissipated_J = 1.0, .impact_angle_deg = 1};  // at the end: not counted
+  im[2].kind = ImpactKind::ball_side;
+  im[3].kind = ImpactKind::ball_cap;
+  t.consume(im);
+  CHECK(t.total.count == 3);
+  CHECK(t.before_window == 1);
+  CHECK(t.rate_W(t.total) == doctest::Approx((2e-3 + 6e-3 + 4e-6) / 2.0));
+  CHECK(t.head_on.count == 1);
+  CHECK(t.rate_W(t.head_on) == doctest::Approx(1e-3));
+  CHECK(t.glancing.count == 2);
+  CHECK(t.ball_ball.count == 1);
+  CHECK(t.ball_wall.count == 2);
+  CHECK(t.ball_side.energy_J == 6e-3);
+  CHECK(t.long_contacts.count == 1);
+  CHECK(t.frequency_per_s(t.total) == doctest::Approx(1.5));
+  const auto ef = t.energy_fraction();
+  CHECK(std::accumulate(ef.begin(), ef.end(), 0.0) == doctest::Approx(1.0));
+  const auto af = t.angle_energy_fraction();
+  CHECK(std::accumulate(af.begin(), af.end(), 0.0) == doctest::Approx(1.0));
+  CHECK(af[5] == doctest::Approx(2e-3 / (8e-3 + 4e-6)));  // 29.9 deg in [25, 30)
+  CHECK(af[6] == doctest::Approx(6e-3 / (8e-3 + 4e-6)));  // 30 deg in [30, 35)
+  // energy bins: 2e-3 J falls in the decade bin of [1.78e-3, 3.16e-3)
+  const auto edges = t.energy_edges_J();
+  for (std::size_t k = 0; k + 1 < edges.size(); ++k)
+    if (edges[k] <= 2e-3 && 2e-3 < edges[k + 1]) CHECK(ef[k] == doctest::Approx(1.0 / 3.0));
+}
+
+TEST_CASE("block-average error is zero for a steady rate and positive for an unsteady one") {
+  Tallies steady(0.0, 4.0, 1.0, 4), bursty(0.0, 4.0, 1.0, 4);
+  std::vector<Impact> a, b;
+  for (int k = 0; k < 4; ++k) a.push_back({.t = k + 0.5, .dissipated_J = 1.0});
+  b.push_back({.t = 0.5, .dissipated_J = 4.0});
+  steady.consume(a);
+  bursty.consume(b);
+  CHECK(steady.rate_stderr_W() == doctest::Approx(0.0));
+  CHECK(bursty.rate_stderr_W() == doctest::Approx(1.0));  // block rates 4,0,0,0: sd 2, / sqrt 4
+}

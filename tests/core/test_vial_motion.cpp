@@ -1,0 +1,80 @@
+// VialMotion (DESIGN §2): analytic velocities, accelerations and angular velocity against
+// finite differences of the pose, for both spin conventions and both shipped readings.
+#include "core/vial_motion.hpp"
+#include "test_util.hpp"
+
+#include <doctest/doctest.h>
+
+using namespace millsim;
+
+namespace {
+
+Vec3 vee(const Mat3& m) { return Vec3(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1)) * 0.5; }
+
+void check_against_finite_differences(const VialMotion& vm) {
+  const double h = 1e-6;
+  for (double t : {0.0, 0.0031, 0.0123, 0.0377, 0.51}) {
+    const VialState s = vm.at(t), sp = vm.at(t + h), sm = vm.at(t - h);
+    const Vec3 v_fd = (sp.centre - sm.centre) / (2 * h);
+    const Vec3 a_fd = (sp.velocity - sm.velocity) / (2 * h);
+    CHECK((s.velocity - v_fd).norm() <= 1e-6 * (1 + s.velocity.norm()));
+    CHECK((s.acceleration - a_fd).norm() <= 1e-5 * (1 + s.acceleration.norm()));
+    // Omega^ = Q' Q^T
+    const Mat3 qdot = (sp.rotation - sm.rotation) / (2 * h);
+    const Vec3 om_fd = vee(qdot * s.rotation.transpose());
+    CHECK((s.omega - om_fd).norm() <= 1e-6 * (1 + s.omega.norm()));
+    const Vec3 omdot_fd = (sp.omega - sm.omega) / (2 * h);
+    CHECK((s.omega_dot - omdot_fd).norm() <= 1e-5 * (1 + s.omega_dot.norm()));
+    CHECK((s.rotation * s.rotation.transpose() - Mat3::Identity()).norm() < 1e-12);
+    CHECK((s.axis - s.rotation.col(2)).norm() < 1e-15);
+    Vec3 c, u, om;
+    vm.velocities(t, c, u, om);
+    CHECK((c - s.centre).norm() < 1e-15);
+    CHECK((u - s.velocity).norm() < 1e-12);
+    CHECK((om - s.omega).norm() < 1e-9);
+    // wall velocity of a point fixed in the body = finite difference of its lab position
+    const Vec3 body(0.003, -0.01, 0.02);
+    const Vec3 p = s.centre + s.rotation * body;
+    const Vec3 pdot = ((sp.centre + sp.rotation * body) - (sm.centre + sm.rotation * body)) / (2 * h);
+    CHECK((s.wall_velocity(p) - pdot).norm() <= 1e-6 * (1 + pdot.norm()));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("vial motion matches finite differences of the pose (both readings, spin on and off)") {
+  for (const char* cfg : {"configs/spex8000.toml", "configs/spex8000_literal.toml"})
+    for (const char* spin : {"false", "true"}) {
+      CAPTURE(cfg);
+      CAPTURE(spin);
+      Scene s = load_scene_file(test::source_path(cfg), {std::string("motion.precession.spin=") + spin}).scene;
+      check_against_finite_differences(VialMotion(s));
+    }
+}
+
+TEST_CASE("the vial axis stays on the cone, and without spin Omega has no component along the axis") {
+  Scene s = load_scene_file(test::source_path("configs/spex8000.toml")).scene;
+  const VialMotion vm(s);
+  const double rate = 1054.0 * 2 * M_PI / 60;
+  for (double t = 0; t < 0.06; t += 0.0037) {
+    const VialState st = vm.at(t);
+    CHECK(std::acos(st.axis.dot(Vec3::UnitX())) * 180 / M_PI == doctest::Approx(15.0).epsilon(1e-12));
+    CHECK(std::fabs(st.omega.dot(st.axis)) < 1e-10);
+    CHECK(st.omega.norm() == doctest::Approx(rate * std::sin(15 * M_PI / 180)).epsilon(1e-12));  // ~29 rad/s
+  }
+  // The paper's ellipse: x = 25 mm sin(wt), y = 6 mm cos(wt).
+  const double w = 2 * M_PI * 17.6, t = 0.0042;
+  const VialState st = vm.at(t);
+  CHECK(st.centre.x() == doctest::Approx(0.025 * std::sin(w * t)));
+  CHECK(st.centre.y() == doctest::Approx(0.006 * std::cos(w * t)));
+  CHECK(vm.max_speed() == doctest::Approx((0.025 + 0.006) * w));
+}
+
+TEST_CASE("a vial with no amplitude and no rate is still") {
+  Scene s = test::scene_from("[balls]\ndiameter_mm = 5\ncount = 1\n");
+  const VialMotion vm(s);
+  CHECK(vm.is_still());
+  const VialState st = vm.at(0.3);
+  CHECK(st.velocity.norm() == 0.0);
+  CHECK(st.omega.norm() == 0.0);
+}

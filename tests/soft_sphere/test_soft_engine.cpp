@@ -1,0 +1,290 @@
+// The soft-sphere engine against the analytic answers of DESIGN §4.3 and §8.
+#include "core/contact_scales.hpp"
+#include "core/placement.hpp"
+#include "core/run.hpp"
+#include "core/vial_motion.hpp"
+#include "soft_sphere/soft_engine.hpp"
+#include "test_util.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <random>
+
+using namespace millsim;
+using millsim::soft::SoftSphereEngine;
+
+namespace {
+
+std::string fmt(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
+}
+
+// Two 4.76 mm balls approaching head-on at +-v, or one ball flying at a cap, in a still vial
+// without gravity or friction.
+std::string two_balls(double e, double v) {
+  return "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [-3.0, 0.0, 0.0]\nvelocity_m_s = [" + fmt(v) +
+         ", 0, 0]\n[[balls.at]]\nposition_mm = [3.0, 0.0, 0.0]\nvelocity_m_s = [" + fmt(-v) +
+         ", 0, 0]\n[material]\nfriction = 0\nrestitution = " + fmt(e) +
+         "\n[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.002\nwarmup_s = 0\n";
+}
+std::string ball_at_cap(double e, double v) {
+  return "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, 25.0]\nvelocity_m_s = [0, 0, " + fmt(v) +
+         "]\n[material]\nfriction = 0\nrestitution = " + fmt(e) +
+         "\n[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.004\nwarmup_s = 0\n";
+}
+
+struct Outcome {
+  std::vector<Impact> impacts;
+  std::vector<Vec3> v, w;
+};
+Outcome run_to_end(const Scene& s) {
+  SoftSphereEngine eng(s);
+  test::Collect sink;
+  eng.advance_to(s.run.duration_s, sink);
+  eng.flush_open_impacts(sink);
+  const BallsView b = eng.balls();
+  return {sink.impacts, {b.velocity.begin(), b.velocity.end()}, {b.spin.begin(), b.spin.end()}};
+}
+
+}  // namespace
+
+TEST_CASE("binary head-on ball-ball: restitution, dissipation, duration and peak overlap (DESIGN §4.3, §8)") {
+  for (double e : {0.3, 0.6, 0.9}) {
+    CAPTURE(e);
+    const double v = 1.0;
+    const Scene s = test::scene_from(two_balls(e, v));
+    const Outcome o = run_to_end(s);
+    REQUIRE(o.impacts.size() == 1);
+    const Impact& im = o.impacts[0];
+    const double m = s.balls.ball_mass_kg(), meff = reduced_mass(m, m);
+    const double k1 = stiffness_k1(s.material.youngs_modulus_pa, s.balls.radius_m);
+    const double e_meas = (o.v[1].x() - o.v[0].x()) / (2 * v);
+    CHECK(std::fabs(e_meas - e) < 2e-3);
+    CHECK(im.dissipated_J == doctest::Approx(0.5 * meff * 4 * v * v * (1 - e * e)).epsilon(0.005));
+    CHECK(im.duration_s == doctest::Approx(contact_duration(meff, k1, e)).epsilon(0.02));
+    CHECK(im.max_overlap_m == doctest::Approx(2 * v * std::sqrt(meff / k1)).epsilon(0.02));
+    CHECK(im.kind == ImpactKind::ball_ball);
+    CHECK(im.impact_angle_deg == doctest::Approx(0.0));
+    CHECK(im.v_n == doctest::Approx(2 * v).epsilon(1e-3));
+    CHECK(im.flags == 0u);
+  }
+}
+
+TEST_CASE("binary head-on ball-wall (cap): restitution, dissipation, duration and peak overlap") {
+  for (double e : {0.3, 0.6, 0.9}) {
+    CAPTURE(e);
+    const double v = 1.5;
+    const Scene s = test::scene_from(ball_at_cap(e, v));
+    const Outcome o = run_to_end(s);
+    REQUIRE(o.impacts.size() == 1);
+    const Impact& im = o.impacts[0];
+    const double m = s.balls.ball_mass_kg();
+    const double k1 = stiffness_k1(s.material.youngs_modulus_pa, s.balls.radius_m);
+    CHECK(std::fabs(-o.v[0].z() / v - e) < 2e-3);
+    CHECK(im.kind == ImpactKind::ball_cap);
+    CHECK(im.j == 2);  // the +a cap
+    CHECK(im.dissipated_J == doctest::Approx(0.5 * m * v * v * (1 - e * e)).epsilon(0.005));
+    CHECK(im.duration_s == doctest::Approx(contact_duration(m, k1, e)).epsilon(0.02));
+    CHECK(im.max_overlap_m == doctest::Approx(v * std::sqrt(m / k1)).epsilon(0.02));
+  }
+}
+
+TEST_CASE("ball-side head-on: the cylinder wall restitutes like the caps") {
+  const double e = 0.6, v = 1.0;
+  const Scene s = test::scene_from(
+      "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [10.0, 0, 0]\nvelocity_m_s = [1.0, 0, 0]\n"
+      "[material]\nfriction = 0\nrestitution = 0.6\n[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.01\nwarmup_s = 0\n");
+  const Outcome o = run_to_end(s);
+  REQUIRE(o.impacts.size() == 1);
+  CHECK(o.impacts[0].kind == ImpactKind::ball_side);
+  CHECK(std::fabs(-o.v[0].x() / v - e) < 2e-3);
+}
+
+TEST_CASE("head-on against a moving wall: restitution in the wall frame") {
+  // The vial translates along its axis, x = 25 mm sin(wt): at t = 0 the -a cap moves at
+  // 2.76 m/s towards a ball resting just above it, while the wall's acceleration is ~0.
+  for (double e : {0.3, 0.6, 0.9}) {
+    CAPTURE(e);
+    const Scene s = test::scene_from(
+        "[motion]\nfrequency_hz = 17.6\n[[motion.translation]]\naxis = \"z\"\namplitude_mm = 25\n"
+        "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, -26.115]\n"
+        "[material]\nfriction = 0\nrestitution = " + fmt(e) +
+        "\n[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.0002\nwarmup_s = 0\n");
+    const Outcome o = run_to_end(s);
+    REQUIRE(o.impacts.size() == 1);
+    const Impact& im = o.impacts[0];
+    const VialMotion vm(s);
+    const double u_open = vm.at(im.t).velocity.z(), u_close = vm.at(im.t + im.duration_s).velocity.z();
+    CHECK(im.v_n == doctest::Approx(u_open).epsilon(1e-3));
+    const double e_meas = (o.v[0].z() - u_close) / u_open;
+    CHECK(std::fabs(e_meas - e) < 2e-3);
+    const double m = s.balls.ball_mass_kg();
+    CHECK(im.dissipated_J == doctest::Approx(0.5 * m * u_open * u_open * (1 - e * e)).epsilon(0.005));
+    // The wall's work = the ball's kinetic energy gain + the dissipation.
+    CHECK(im.wall_work_J == doctest::Approx(0.5 * m * o.v[0].squaredNorm() + im.dissipated_J).epsilon(1e-3));
+  }
+}
+
+TEST_CASE("ball released at rest touching the floor: overlap bounds and period (DESIGN §8)") {
+  const Scene s = test::scene_from("[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, -26.12]\n"
+                                   "[material]\nfriction = 0\nrestitution = 0.7\n[run]\nduration_s = 0.01\nwarmup_s = 0\n");
+  SoftSphereEngine eng(s);
+  test::Collect sink;
+  const double m = s.balls.ball_mass_kg(), g = 9.81, r = s.balls.radius_m;
+  const double k1 = eng.normal_law().k1, k2 = eng.normal_law().k2;
+  const double floor_z = -0.0285;
+  std::vector<double> t, d;
+  for (int k = 0; k < 3000; ++k) {
+    eng.advance_to(eng.time() + 0.5 * eng.dt(), sink);
+    t.push_back(eng.time());
+    d.push_back(r - (eng.balls().position[0].z() - floor_z));
+  }
+  const double dmax = *std::max_element(d.begin(), d.end());
+  CHECK(dmax == doctest::Approx(2 * m * g / k1).epsilon(0.01));
+  // After the first loading the ball oscillates on the K2 branch.
+  std::vector<double> minima;
+  double dmin = 1;
+  for (std::size_t k = 1; k + 1 < d.size(); ++k) {
+    if (t[k] < 1e-5) continue;
+    if (d[k] < d[k - 1] && d[k] <= d[k + 1]) {
+      // parabola through the three samples
+      const double a = d[k - 1], b = d[k], c = d[k + 1], h = t[k] - t[k - 1];
+      const double denom = a - 2 * b + c;
+      minima.push_back(t[k] + (denom > 0 ? 0.5 * h * (a - c) / denom : 0.0));
+      dmin = std::fmin(dmin, b - (denom > 0 ? (a - c) * (a - c) / (8 * denom) : 0.0));
+    }
+  }
+  REQUIRE(minima.size() >= 10);
+  CHECK(dmin == doctest::Approx(2 * m * g * (1 / k1 - 1 / k2)).epsilon(0.01));
+  const double period = (minima.back() - minima.front()) / static_cast<double>(minima.size() - 1);
+  CHECK(period == doctest::Approx(2 * M_PI * std::sqrt(m / k2)).epsilon(0.01));
+}
+
+TEST_CASE("a ball settling on a still floor comes to rest at overlap m g / K1 and gains no energy") {
+  const Scene s = test::scene_from(
+      "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, -25.0]\n"
+      "[material]\nrestitution = 0.5\n[run]\nduration_s = 0.1\nwarmup_s = 0\n");
+  SoftSphereEngine eng(s);
+  test::Collect sink;
+  const EnergyLedger l0 = eng.ledger();
+  eng.advance_to(0.1, sink);
+  const EnergyLedger l1 = eng.ledger();
+  CHECK(l1.mechanical_J() + l1.stored_J < l0.mechanical_J());
+  CHECK(l1.wall_work_J == 0.0);
+  const double m = s.balls.ball_mass_kg();
+  const double overlap = s.balls.radius_m - (eng.balls().position[0].z() + 0.0285);
+  // Resting on the K2 branch, delta = delta0 + m g/K2 = delta_max (1 - e^2) + m g/K2: carrying
+  // the weight needs delta_max >= m g/K1, so delta >= m g/K1 (equality for slow loading,
+  // DESIGN §8), and delta_max never exceeds the first impact's peak overlap.
+  REQUIRE(!sink.impacts.empty());
+  CHECK(overlap >= m * 9.81 / eng.normal_law().k1 * (1 - 1e-6));
+  CHECK(overlap <= sink.impacts.front().max_overlap_m);
+  CHECK(std::fabs(eng.balls().velocity[0].z()) < 1e-4);
+}
+
+TEST_CASE("oblique frictional impacts: energy never increases, |T| <= mu N over the impact, mu = 0 leaves spin 0") {
+  for (double mu : {0.0, 0.1, 0.4, 1.0}) {
+    for (double offset_mm : {0.5, 2.0, 3.5, 4.5}) {
+      CAPTURE(mu);
+      CAPTURE(offset_mm);
+      const Scene s = test::scene_from(
+          "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [-2.5, 0, 0]\nvelocity_m_s = [1.0, 0, 0]\n"
+          "[[balls.at]]\nposition_mm = [2.5, " + fmt(offset_mm) + ", 0]\nvelocity_m_s = [-1.0, 0, 0]\n"
+          "[material]\nrestitution = 0.7\nfriction = " + fmt(mu) +
+          "\n[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.004\nwarmup_s = 0\n");
+      SoftSphereEngine eng(s);
+      test::Collect sink;
+      const double e0 = eng.ledger().mechanical_J();
+      bool never_gained = true;
+      while (eng.time() < 0.004) {
+        eng.advance_to(eng.time() + 10 * eng.dt(), sink);
+        never_gained &= eng.ledger().mechanical_J() <= e0 * (1 + 1e-12);
+      }
+      CHECK(never_gained);
+      REQUIRE(sink.impacts.size() == 1);
+      const Impact& im = sink.impacts[0];
+      CHECK(im.dissipated_tangential_J >= 0);
+      CHECK(im.dissipated_normal_J > 0);
+      const BallsView b = eng.balls();
+      CHECK(eng.ledger().mechanical_J() == doctest::Approx(e0 - im.dissipated_J).epsilon(2e-3));
+      // Impulse on ball 0: normal part J_n n, tangential J_t; |J_t| <= mu |J_n| since |T| <= mu N.
+      const Vec3 J = s.balls.ball_mass_kg() * (b.velocity[0] - Vec3(1, 0, 0));
+      // The normal at first touch (the balls move along x only until then); it turns by
+      // ~ v_t t_c / d ~ 2e-3 rad during the contact, hence the 5e-3 allowance.
+      const double o = offset_mm * 1e-3, d = 2 * s.balls.radius_m;
+      const Vec3 n0 = Vec3(-std::sqrt(d * d - o * o), -o, 0) / d;
+      const double Jn = std::fabs(J.dot(n0)), Jt = (J - J.dot(n0) * n0).norm();
+      CHECK(Jt <= (mu + 5e-3) * Jn);
+      if (mu == 0) {
+        CHECK(b.spin[0].norm() == 0.0);
+        CHECK(b.spin[1].norm() == 0.0);
+        CHECK(im.dissipated_tangential_J == 0.0);
+      } else {
+        CHECK(b.spin[0].norm() > 0);
+      }
+    }
+  }
+}
+
+namespace {
+double elastic_gas_drift(double steps_per_contact) {
+  Scene s = test::scene_from("[balls]\ndiameter_mm = 4.76\ncount = 40\n[material]\nfriction = 0\nrestitution = 1.0\n"
+                             "[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.05\nwarmup_s = 0\n");
+  const BallSetup b = place_balls(s, VialMotion(s));
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0, 1.0);
+  for (std::size_t i = 0; i < b.position.size(); ++i)
+    s.balls.explicit_init.push_back({b.position[i], Vec3(g(rng), g(rng), g(rng)), Vec3::Zero()});
+  s.soft.steps_per_contact = steps_per_contact;
+  SoftSphereEngine eng(s);
+  test::Collect sink;
+  const double e0 = eng.ledger().kinetic_J;
+  double worst = 0;
+  for (int k = 1; k <= 50; ++k) {
+    eng.advance_to(1e-3 * k, sink);
+    const EnergyLedger l = eng.ledger();
+    worst = std::fmax(worst, std::fabs(l.kinetic_J + l.stored_J - e0) / e0);
+  }
+  CHECK(sink.impacts.size() > 100);
+  return worst;
+}
+}  // namespace
+
+TEST_CASE("elastic gas (e = 1, mu = 0, no gravity, still vial): energy drift bounded, shrinking with dt") {
+  const double d40 = elastic_gas_drift(40), d80 = elastic_gas_drift(80);
+  MESSAGE("elastic gas energy drift: n=40 " << d40 << ", n=80 " << d80);
+  CHECK(d40 < 1e-3);
+  CHECK(d80 < 0.5 * d40);
+}
+
+TEST_CASE("the energy ledger closes within 1 % on the SPEX scene over 0.1 s") {
+  const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
+  SoftSphereEngine eng(s);
+  RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
+  const double rel = r.summary.number("ledger_residual_rel");
+  MESSAGE("SPEX ledger residual over 0.1 s: " << rel);
+  CHECK(rel < 0.01);
+  CHECK(r.summary.number("ledger_wall_work_J") > 0);
+  CHECK(r.summary.number("impacts") > 1000);
+  // the head-on and glancing parts add up to the total, and so do ball-ball and ball-wall
+  CHECK(r.summary.number("E_d_head_on_W") + r.summary.number("E_d_glancing_W") ==
+        doctest::Approx(r.summary.number("E_d_W")));
+  CHECK(r.summary.number("E_d_ball_ball_W") + r.summary.number("E_d_ball_wall_W") ==
+        doctest::Approx(r.summary.number("E_d_W")));
+  CHECK(r.summary.number("E_d_normal_W") + r.summary.number("E_d_tangential_W") ==
+        doctest::Approx(r.summary.number("E_d_W")));
+}
+
+TEST_CASE("same config and seed give a bit-identical impact log") {
+  const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"run.duration_s=0.03", "run.warmup_s=0"}).scene;
+  const Outcome a = run_to_end(s), b = run_to_end(s);
+  REQUIRE(a.impacts.size() > 100);
+  CHECK(test::identical(a.impacts, b.impacts));
+  Scene s2 = s;
+  s2.run.seed = 99;
+  const Outcome c = run_to_end(s2);
+  CHECK_FALSE(test::identical(a.impacts, c.impacts));
+}

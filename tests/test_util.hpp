@@ -1,0 +1,40 @@
+#pragma once
+// Helpers shared by the suites: scenes from TOML text (through the real loader), impact
+// collectors.
+#include "core/impact.hpp"
+#include "core/scene_loader.hpp"
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace millsim::test {
+
+inline Scene scene_from(const std::string& toml, const std::vector<std::string>& overrides = {}) {
+  return load_scene_string(toml, "test.toml", overrides).scene;
+}
+
+inline std::string source_path(const std::string& rel) { return std::string(MILLSIM_SOURCE_DIR) + "/" + rel; }
+
+/// Bit-for-bit equality of two impact logs, field by field (padding bytes excluded).
+inline bool identical(const std::vector<Impact>& a, const std::vector<Impact>& b) {
+  if (a.size() != b.size()) return false;
+  auto same = [](double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const Impact &p = a[k], &q = b[k];
+    if (!(same(p.t, q.t) && same(p.dissipated_J, q.dissipated_J) && same(p.dissipated_normal_J, q.dissipated_normal_J) &&
+          same(p.dissipated_tangential_J, q.dissipated_tangential_J) && same(p.impact_angle_deg, q.impact_angle_deg) &&
+          same(p.v_n, q.v_n) && same(p.v_t, q.v_t) && same(p.duration_s, q.duration_s) &&
+          same(p.max_overlap_m, q.max_overlap_m) && same(p.wall_work_J, q.wall_work_J) && p.i == q.i && p.j == q.j &&
+          p.flags == q.flags && p.kind == q.kind))
+      return false;
+  }
+  return true;
+}
+
+struct Collect final : ImpactSink {
+  std::vector<Impact> impacts;
+  void consume(std::span<const Impact> im) override { impacts.insert(impacts.end(), im.begin(), im.end()); }
+};
+
+}  // namespace millsim::test
