@@ -7,6 +7,7 @@ struct BenchArgs {
   std::string scene = "configs/spex8000.toml";
   double simulate_s = 0.02;
   double warmup_s = 0.05;
+  int repeats = 5;
   bool paper_cells = false;
   double paper_duration_s = 0.5;
 };

@@ -41,6 +41,14 @@ inline double wall_overlap(const CavityCoords& cc, const Vec3& axis, double r, d
   }
 }
 
+/// True if a ball centre at x is farther than its radius from every wall: rho <= R - r and
+/// |xi| <= L/2 - r, tested without a square root (the common case in the per-step wall loop).
+inline bool clear_of_walls(const Vec3& centre, const Vec3& axis, const Vec3& x, double side_free, double cap_free) {
+  const Vec3 d = x - centre;
+  const double xi = d.dot(axis);
+  return std::fabs(xi) <= cap_free && d.squaredNorm() - xi * xi <= side_free * side_free;
+}
+
 /// Largest overlap of a ball with any wall (<= 0: fully inside the cavity).
 inline double max_wall_overlap(const CavityCoords& cc, double r, double R, double half_L) {
   return std::fmax(r + cc.rho - R, r + std::fabs(cc.xi) - half_L);

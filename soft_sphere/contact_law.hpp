@@ -97,7 +97,7 @@ inline double tangential_update(TangentialSpring& sp, const Vec3& n, const Vec3&
       const double room = limit - star;
       double x = room > 0 ? (s_par - star) / room : 1.0;
       x = x < 0 ? 0 : (x > 1 ? 1 : x);
-      k = law.kt0 * std::pow(1.0 - x, law.gamma);
+      k = law.kt0 * (law.gamma == 1.0 / 3.0 ? std::cbrt(1.0 - x) : std::pow(1.0 - x, law.gamma));
     }
     sp.force += k * ds_t;
   }

@@ -128,7 +128,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
   if (N > 0 && !c.open) {  // the impact opens: record first-touch quantities (DESIGN §3)
     const Vec3 gt = g - gn * n;
     c.open = true;
-    c.v_n = std::fmax(-gn, 0.0);
+    c.v_n = gn < 0 ? -gn : 0.0;
     c.v_t = gt.norm();
     c.angle_deg = std::atan2(c.v_t, std::fabs(gn)) * kRadToDeg;
     // First touch interpolated inside the step from the approach speed.
@@ -154,9 +154,9 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
     c.force_prev = F;
   }
   if (c.open) {
-    c.max_overlap = std::fmax(c.max_overlap, delta);
+    if (delta > c.max_overlap) c.max_overlap = delta;
     if (N == 0) {  // the impact closes where the force returns to zero, interpolated in the step
-      const double vs = std::fmax(gn, 0.0);
+      const double vs = gn > 0 ? gn : 0.0;
       const double over = normal_.delta0(c.delta_max) - delta;
       emit(c, t - (vs > 0 ? std::fmin(dt_, over / vs) : 0.0), kind, i, j, 0);
       c.open = false;
@@ -176,7 +176,8 @@ void SoftSphereEngine::step() {
     v_[i] += (h * inv_m_) * f_[i] + g_h;
     x_[i] += dt * v_[i];
     if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
-    max_disp2 = std::fmax(max_disp2, (x_[i] - x_at_build_[i]).squaredNorm());
+    const double disp2 = (x_[i] - x_at_build_[i]).squaredNorm();
+    max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
   }
   ++step_;
   const double t = time();
@@ -225,9 +226,10 @@ void SoftSphereEngine::step() {
   }
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
   for (std::size_t i = 0; i < n_; ++i) {
-    const CavityCoords cc = cavity_coords(vs.centre, vs.axis, x_[i]);
     std::int32_t* slot = &wall_state_[3 * i];
-    if (cc.rho <= side_free && std::fabs(cc.xi) <= cap_free && slot[0] < 0 && slot[1] < 0 && slot[2] < 0) continue;
+    if (slot[0] < 0 && slot[1] < 0 && slot[2] < 0 && clear_of_walls(vs.centre, vs.axis, x_[i], side_free, cap_free))
+      continue;
+    const CavityCoords cc = cavity_coords(vs.centre, vs.axis, x_[i]);
     for (int w = 0; w < 3; ++w) {
       Vec3 n;
       const double delta = wall_overlap(cc, vs.axis, r_, R_, half_L_, w, n);
