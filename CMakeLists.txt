@@ -41,9 +41,12 @@ target_compile_definitions(millsim_core PRIVATE ${HDF5_C_DEFINITIONS})
 add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/neighbor_list.cpp)
 target_link_libraries(millsim_soft PUBLIC millsim_core)
 
+add_library(millsim_event event_driven/predict.cpp event_driven/event_engine.cpp)
+target_link_libraries(millsim_event PUBLIC millsim_core Boost::boost GSL::gsl)
+
 # The factory is the only place that knows every engine.
 add_library(millsim_engines app/make_engine.cpp)
-target_link_libraries(millsim_engines PUBLIC millsim_soft)
+target_link_libraries(millsim_engines PUBLIC millsim_soft millsim_event)
 
 add_executable(millsim app/main.cpp app/bench.cpp)
 target_link_libraries(millsim PRIVATE millsim_engines CLI11::CLI11)

@@ -1,5 +1,6 @@
 // The engine factory: the one place that knows every engine (DESIGN §6).
 #include "core/engine.hpp"
+#include "event_driven/event_engine.hpp"
 #include "soft_sphere/soft_engine.hpp"
 
 #include <stdexcept>
@@ -17,8 +18,7 @@ const char* engine_name(EngineKind k) { return k == EngineKind::soft ? "soft" : 
 std::unique_ptr<Engine> make_engine(EngineKind kind, const Scene& scene) {
   switch (kind) {
     case EngineKind::soft: return std::make_unique<soft::SoftSphereEngine>(scene);
-    case EngineKind::event:
-      throw std::invalid_argument("the event-driven engine is not built yet (issue: event-driven engine); use --engine soft");
+    case EngineKind::event: return std::make_unique<event::EventDrivenEngine>(scene);
   }
   throw std::invalid_argument("unknown engine kind");
 }

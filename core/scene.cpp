@@ -52,6 +52,9 @@ std::string scene_to_toml(const Scene& s) {
     << (s.soft.tangential_model == TangentialModel::walton ? "walton" : "coulomb_spring")
     << "\"\nkt0_over_k1 = " << num(s.soft.kt0_over_k1) << "\nskin_over_diameter = " << num(s.soft.skin_over_diameter)
     << "\n";
+  o << "\n[event_driven]\ntangential_restitution = " << num(s.event.tangential_restitution)
+    << "\ntc_model = " << (s.event.tc_model ? "true" : "false") << "\ntc_scale = " << num(s.event.tc_scale)
+    << "\nroot_tolerance = " << num(s.event.root_tolerance) << "\n";
   return o.str();
 }
 

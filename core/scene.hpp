@@ -65,6 +65,17 @@ struct SoftSphereSettings {
   double skin_over_diameter = 0.1;   ///< Verlet skin of the neighbour list / ball diameter [-]
 };
 
+/// Numerical and model settings of the event-driven engine (DESIGN §5).
+struct EventDrivenSettings {
+  /// Walton's tangential restitution beta0 in [-1, 1] for sticking impacts: g_t' = -beta0 g_t
+  /// (-1: smooth spheres, +1: perfectly rough). The default matches the soft-sphere engine's
+  /// Walton friction with K_T0 = 2/7 K1 (measured, see configs/README.md).
+  double tangential_restitution = 0.4;
+  bool tc_model = true;           ///< TC model against inelastic collapse (DESIGN §5.5)
+  double tc_scale = 1.0;          ///< t_c = tc_scale x Walton-Braun contact duration of the pair [-]
+  double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]
+};
+
 struct RunSettings {
   double duration_s = 1.0;  ///< end time of the run [s] (the measuring window ends here)
   double warmup_s = 0.1;    ///< start of the measuring window [s]
@@ -83,6 +94,7 @@ struct Scene {
   Vec3 gravity_m_s2{0, 0, -9.81};
   RunSettings run;
   SoftSphereSettings soft;
+  EventDrivenSettings event;
 };
 
 /// The scene as TOML text in the config's units, every key written out (defaults resolved).

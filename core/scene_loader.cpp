@@ -255,7 +255,7 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
   Scene& s = out.scene;
   s.source_name = file;
   TableReader top(&root, "", ctx,
-                  {"vial", "motion", "balls", "material", "powder", "gravity", "run", "soft_sphere"});
+                  {"vial", "motion", "balls", "material", "powder", "gravity", "run", "soft_sphere", "event_driven"});
 
   {  // [vial]
     TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm"});
@@ -402,6 +402,20 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     s.soft.skin_over_diameter = r.number("skin_over_diameter", 0.1);
     if (!(s.soft.skin_over_diameter > 0 && s.soft.skin_over_diameter <= 1))
       r.fail("skin_over_diameter", "must be in (0, 1] (got " + fmt(s.soft.skin_over_diameter) + ")");
+  }
+  {  // [event_driven]
+    TableReader r(subtable(root, "event_driven", file), "event_driven", ctx,
+                  {"tangential_restitution", "tc_model", "tc_scale", "root_tolerance"});
+    s.event.tangential_restitution = r.number("tangential_restitution", s.event.tangential_restitution);
+    if (s.event.tangential_restitution < -1 || s.event.tangential_restitution > 1)
+      r.fail("tangential_restitution", "must be in [-1, 1] (got " + fmt(s.event.tangential_restitution) + ")");
+    s.event.tc_model = r.boolean("tc_model").value_or(true);
+    s.event.tc_scale = r.number("tc_scale", 1.0);
+    if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
+    s.event.root_tolerance = r.number("root_tolerance", 1e-9);
+    if (!(s.event.root_tolerance >= 1e-14 && s.event.root_tolerance <= 1e-3))
+      r.fail("root_tolerance", "must be in [1e-14, 1e-3] (relative to the ball radius; got " +
+                                   fmt(s.event.root_tolerance) + ")");
   }
   return out;
 }

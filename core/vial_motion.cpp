@@ -69,6 +69,26 @@ void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega)
   }
 }
 
+VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
+  AxisFrame f{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+  for (const auto& term : terms_) {
+    const double w = term.harmonic * omega0_, ph = w * t + term.phase_rad;
+    const double sn = std::sin(ph), cs = std::cos(ph);
+    f.centre += term.axis * (term.amplitude_m * sn);
+    f.velocity += term.axis * (term.amplitude_m * w * cs);
+    f.acceleration -= term.axis * (term.amplitude_m * w * w * sn);
+  }
+  // a(t) = Rot(k, phi) a0 = (k.a0) k + cos(phi) a0_perp + sin(phi) k x a0_perp: the same for
+  // spin true and false (the spin convention changes Omega, not the axis).
+  const Vec3 a0 = q_tilt_.col(2);
+  const Vec3 par = k_.dot(a0) * k_, perp = a0 - par, kxp = k_.cross(perp);
+  const double phi = rate_ * t, sp = std::sin(phi), cp = std::cos(phi);
+  f.axis = par + cp * perp + sp * kxp;
+  f.axis_rate = rate_ * (-sp * perp + cp * kxp);
+  f.axis_accel = -rate_ * rate_ * (cp * perp + sp * kxp);
+  return f;
+}
+
 double VialMotion::max_acceleration() const {
   double a = 0;
   for (const auto& t : terms_) a += t.amplitude_m * std::pow(t.harmonic * omega0_, 2);

@@ -4,6 +4,7 @@
 #include "core/scene.hpp"
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <vector>
 
 namespace millsim {
@@ -32,6 +33,16 @@ class VialMotion {
   VialState at(double t) const;
   /// Only the centre velocity and the angular velocity (cheaper, for wall velocities).
   void velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const;
+
+  /// Centre, centre velocity and acceleration, vial axis and its first two time derivatives
+  /// at t: the cheap subset a root finder needs (one sincos per term and one for the cone).
+  struct AxisFrame {
+    Vec3 centre, velocity, acceleration, axis, axis_rate, axis_accel;
+  };
+  AxisFrame axis_frame(double t) const;
+  /// Bounds over all time: |da/dt| = |phi'| sin(alpha), |d2a/dt2| = phi'^2 sin(alpha).
+  double axis_rate_bound() const { return std::fabs(rate_) * std::sin(tilt_); }
+  double axis_accel_bound() const { return rate_ * rate_ * std::sin(tilt_); }
 
   bool translates() const { return translates_; }
   bool rotates() const { return rate_ != 0.0 && (spin_ || tilt_ != 0.0); }

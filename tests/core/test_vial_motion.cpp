@@ -32,6 +32,14 @@ void check_against_finite_differences(const VialMotion& vm) {
     CHECK((c - s.centre).norm() < 1e-15);
     CHECK((u - s.velocity).norm() < 1e-12);
     CHECK((om - s.omega).norm() < 1e-9);
+    const VialMotion::AxisFrame af = vm.axis_frame(t), afp = vm.axis_frame(t + h), afm = vm.axis_frame(t - h);
+    CHECK((af.centre - s.centre).norm() < 1e-15);
+    CHECK((af.acceleration - s.acceleration).norm() < 1e-9);
+    CHECK((af.axis - s.axis).norm() < 1e-12);
+    CHECK((af.axis_rate - s.omega.cross(s.axis)).norm() < 1e-9);
+    CHECK((af.axis_accel - (afp.axis_rate - afm.axis_rate) / (2 * h)).norm() <= 1e-5 * (1 + af.axis_accel.norm()));
+    CHECK(af.axis_rate.norm() <= vm.axis_rate_bound() * (1 + 1e-12));
+    CHECK(af.axis_accel.norm() <= vm.axis_accel_bound() * (1 + 1e-12));
     // wall velocity of a point fixed in the body = finite difference of its lab position
     const Vec3 body(0.003, -0.01, 0.02);
     const Vec3 p = s.centre + s.rotation * body;

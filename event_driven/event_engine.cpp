@@ -1,0 +1,398 @@
+#include "event_driven/event_engine.hpp"
+
+#include "core/cavity.hpp"
+#include "core/contact_scales.hpp"
+#include "core/placement.hpp"
+#include "event_driven/collision.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace millsim::event {
+
+namespace {
+constexpr std::size_t kImpactFlushAt = 8192;
+constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no cells
+constexpr double kRadToDeg = 180.0 / M_PI;
+}  // namespace
+
+EventDrivenEngine::EventDrivenEngine(const Scene& scene)
+    : scene_(scene), motion_(scene), n_(static_cast<std::uint32_t>(scene.balls.count)) {
+  r_ = scene.balls.radius_m;
+  m_ = scene.balls.ball_mass_kg();
+  inv_m_ = 1.0 / m_;
+  inv_inertia_ = 1.0 / (0.4 * m_ * r_ * r_);
+  g_ = scene.gravity_m_s2;
+  lim_ = {scene.vial.radius_m - r_, 0.5 * scene.vial.length_m - r_};
+  tol_m_ = scene.event.root_tolerance * r_;
+  const double e = scene.material.restitution;
+  const double k1 = stiffness_k1(scene.material.youngs_modulus_pa, r_);
+  // TC model (DESIGN §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
+  tc_ball_ball_ = scene.event.tc_scale * contact_duration(reduced_mass(m_, m_), k1, e);
+  tc_ball_wall_ = scene.event.tc_scale * contact_duration(m_, k1, e);
+  if (!scene.event.tc_model) tc_ball_ball_ = tc_ball_wall_ = 0;
+  friction_ = scene.material.friction > 0;
+  moving_ = !motion_.is_still();
+  still_ = motion_.at(0.0);
+  // Prediction horizon for the moving vial: an eighth of the fastest motion's period.
+  double fastest = 0;
+  for (const auto& t : scene.translation) fastest = std::max(fastest, t.harmonic * scene.frequency_hz);
+  fastest = std::max(fastest, std::fabs(scene.precession.rate_rad_s) / (2 * M_PI));
+  horizon_s_ = fastest > 0 ? 0.125 / fastest : kNever;
+
+  BallSetup setup = place_balls(scene, motion_);
+  x0_ = std::move(setup.position);
+  v0_ = std::move(setup.velocity);
+  w_ = std::move(setup.spin);
+  if (!friction_) std::fill(w_.begin(), w_.end(), Vec3::Zero());  // spin plays no part without friction
+  t0_.assign(n_, 0.0);
+  t_last_collision_.assign(n_, -kNever);
+  count_.assign(n_, 0);
+  radius_.assign(n_, r_);
+  mass_.assign(n_, m_);
+  pending_.reserve(2 * kImpactFlushAt);
+
+  use_cells_ = n_ >= kGridMinBalls;
+  if (use_cells_) {
+    // Swept box: centre excursion per lab axis plus the cavity's bounding radius, one cell of margin.
+    Vec3 reach = Vec3::Zero();
+    for (const auto& t : scene.translation) reach += t.amplitude_m * t.axis.cwiseAbs();
+    const double rb = std::hypot(scene.vial.radius_m, 0.5 * scene.vial.length_m);
+    cell_size_ = 2 * r_ * 1.0001;
+    const Vec3 lo = -reach - Vec3::Constant(rb + cell_size_), hi = reach + Vec3::Constant(rb + cell_size_);
+    long total = 1;
+    for (int k = 0; k < 3; ++k) {
+      dims_[k] = std::max(3, static_cast<int>(std::ceil((hi[k] - lo[k]) / cell_size_)));
+      total *= dims_[k];
+    }
+    while (total > 4'000'000) {  // keep the grid's memory bounded for tiny balls
+      cell_size_ *= 1.25;
+      total = 1;
+      for (int k = 0; k < 3; ++k) {
+        dims_[k] = std::max(3, static_cast<int>(std::ceil((hi[k] - lo[k]) / cell_size_)));
+        total *= dims_[k];
+      }
+    }
+    grid_lo_ = lo;
+    head_.assign(static_cast<std::size_t>(total), -1);
+    cell_of_.assign(n_, -1);
+    next_.assign(n_, -1);
+    prev_.assign(n_, -1);
+    for (std::uint32_t i = 0; i < n_; ++i) link(i, cell_index(x0_[i]));
+  }
+  handle_.resize(n_);
+  for (std::uint32_t i = 0; i < n_; ++i) handle_[i] = heap_.push(Event{kNever, i, EventType::none, -1, 0});
+  for (std::uint32_t i = 0; i < n_; ++i) predict(i, 0.0);
+}
+
+int EventDrivenEngine::cell_index(const Vec3& x) const {
+  int c[3];
+  for (int k = 0; k < 3; ++k)
+    c[k] = std::clamp(static_cast<int>(std::floor((x[k] - grid_lo_[k]) / cell_size_)), 0, dims_[k] - 1);
+  return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0];
+}
+
+void EventDrivenEngine::link(std::uint32_t i, int cell) {
+  cell_of_[i] = cell;
+  prev_[i] = -1;
+  next_[i] = head_[cell];
+  if (head_[cell] >= 0) prev_[head_[cell]] = static_cast<std::int32_t>(i);
+  head_[cell] = static_cast<std::int32_t>(i);
+}
+
+void EventDrivenEngine::unlink(std::uint32_t i) {
+  const int cell = cell_of_[i];
+  if (prev_[i] >= 0) next_[prev_[i]] = next_[i];
+  else head_[cell] = next_[i];
+  if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+}
+
+void EventDrivenEngine::move_cell(std::uint32_t i, int code) {
+  const int axis = code / 2, dir = (code % 2) ? 1 : -1;
+  int c = cell_of_[i];
+  int idx[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
+  idx[axis] += dir;
+  if (idx[axis] < 0 || idx[axis] >= dims_[axis]) return;  // the grid has a margin; cannot happen inside the vial
+  unlink(i);
+  link(i, (idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]);
+}
+
+void EventDrivenEngine::stream(std::uint32_t i, double t) {
+  const double s = t - t0_[i];
+  x0_[i] += s * v0_[i] + (0.5 * s * s) * g_;
+  v0_[i] += s * g_;
+  t0_[i] = t;
+}
+
+void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
+  ++predictions_;
+  const BallArc arc{x0_[i], v0_[i], t0_[i]};
+  const Vec3 x = arc.position(t_now, g_), v = arc.velocity(t_now, g_);
+  Event best{kNever, i, EventType::none, -1, 0};
+  const double sigma = 2 * r_;
+  auto consider_ball = [&](std::uint32_t j) {
+    if (j == i) return;
+    const double sj = t_now - t0_[j];
+    const Vec3 xj = x0_[j] + sj * v0_[j] + (0.5 * sj * sj) * g_, vj = v0_[j] + sj * g_;
+    const double s = ball_ball_time(x - xj, v - vj, sigma);
+    if (t_now + s < best.t) best = {t_now + s, i, EventType::ball_ball, static_cast<std::int32_t>(j), count_[j]};
+  };
+  if (use_cells_) {
+    const int c = cell_of_[i];
+    const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int X = cx + dx, Y = cy + dy, Z = cz + dz;
+          if (X < 0 || Y < 0 || Z < 0 || X >= dims_[0] || Y >= dims_[1] || Z >= dims_[2]) continue;
+          for (std::int32_t j = head_[(Z * dims_[1] + Y) * dims_[0] + X]; j >= 0; j = next_[j])
+            consider_ball(static_cast<std::uint32_t>(j));
+        }
+    // leaving the cell
+    const Vec3 lo = grid_lo_ + cell_size_ * Vec3(cx, cy, cz), hi = lo + Vec3::Constant(cell_size_);
+    int axis = 0, dir = 1;
+    const double s = cell_exit_time(x, v, g_, lo, hi, axis, dir);
+    if (t_now + s < best.t) best = {t_now + s, i, EventType::cell, axis * 2 + (dir > 0 ? 1 : 0), 0};
+  } else {
+    for (std::uint32_t j = 0; j < n_; ++j) consider_ball(j);
+  }
+  // walls: closed form for a still vial, the root finder for a moving one
+  WallHit hit;
+  if (moving_) {
+    const double t_to = t_now + horizon_s_;
+    hit = predict_wall_moving(motion_, lim_, arc, g_, t_now, std::min(t_to, best.t), tol_m_);
+    root_iterations_ += static_cast<std::uint64_t>(hit.iterations);
+    if (hit.t < best.t) {
+      best = hit.wall >= 0 ? Event{hit.t, i, EventType::wall, hit.wall, 0} : Event{hit.t, i, EventType::recheck, -1, 0};
+    } else if (hit.t == kNever && t_to < best.t) {
+      best = {t_to, i, EventType::recheck, -1, 0};
+    }
+  } else {
+    hit = predict_wall_still(still_.centre, still_.axis, lim_, arc, g_, t_now);
+    if (hit.t < best.t) best = {hit.t, i, EventType::wall, hit.wall, 0};
+  }
+  heap_.update(handle_[i], best);
+}
+
+void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
+  pending_.push_back(im);
+  dissipated_ += im.dissipated_J;
+  if (pending_.size() >= kImpactFlushAt) {
+    sink.consume(pending_);
+    pending_.clear();
+  }
+}
+
+void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t) {
+  stream(i, t);
+  stream(j, t);
+  const Vec3 n = (x0_[i] - x0_[j]).normalized();
+  Vec3 g = v0_[i] - v0_[j];
+  if (friction_) g -= r_ * (w_[i] + w_[j]).cross(n);
+  CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
+                    scene_.material.friction, scene_.event.tangential_restitution};
+  const bool tc = t - t_last_collision_[i] < tc_ball_ball_ || t - t_last_collision_[j] < tc_ball_ball_;
+  if (tc) {
+    const CollisionResult would = collide(in);
+    tc_undissipated_ += would.dissipated_normal_J + would.dissipated_tangential_J;
+    in.restitution = 1.0, in.friction = 0.0;  // elastic and smooth: no dissipation
+    ++tc_elastic_;
+  }
+  const CollisionResult c = collide(in);
+  v0_[i] += c.dv_i;
+  v0_[j] += c.dv_j;
+  if (friction_) w_[i] += c.dw_i, w_[j] += c.dw_j;
+  ++count_[i];
+  ++count_[j];
+  t_last_collision_[i] = t_last_collision_[j] = t;
+  ++collisions_;
+  Impact im;
+  im.t = t;
+  im.kind = ImpactKind::ball_ball;
+  im.i = static_cast<std::int32_t>(i);
+  im.j = static_cast<std::int32_t>(j);
+  im.dissipated_normal_J = c.dissipated_normal_J;
+  im.dissipated_tangential_J = c.dissipated_tangential_J;
+  im.dissipated_J = c.dissipated_normal_J + c.dissipated_tangential_J;
+  im.v_n = -c.g_n;
+  im.v_t = c.g_t;
+  im.impact_angle_deg = std::atan2(c.g_t, std::fabs(c.g_n)) * kRadToDeg;
+  im.flags = tc ? kImpactTcElastic : 0u;
+  record(im, *sink_);
+}
+
+void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
+  stream(i, t);
+  Vec3 centre, u_c, omega;
+  if (moving_) motion_.velocities(t, centre, u_c, omega);
+  else centre = still_.centre, u_c.setZero(), omega.setZero();
+  const Vec3 axis = moving_ ? motion_.axis_frame(t).axis : still_.axis;
+  const CavityCoords cc = cavity_coords(centre, axis, x0_[i]);
+  Vec3 n;
+  const double overlap = wall_overlap(cc, axis, r_, scene_.vial.radius_m, 0.5 * scene_.vial.length_m, wall, n);
+  if (overlap > tol_m_) {  // beyond the finder's tolerance: put the ball back on the wall, and count it
+    x0_[i] += overlap * n;
+    ++corrections_;
+  }
+  const Vec3 p = x0_[i] - r_ * n;
+  const Vec3 u = u_c + omega.cross(p - centre);
+  Vec3 g = v0_[i] - u;
+  if (friction_) g -= r_ * w_[i].cross(n);
+  CollisionInput in{n, g, inv_m_, 0.0, r_, 0.0, inv_inertia_, 0.0, scene_.material.restitution,
+                    scene_.material.friction, scene_.event.tangential_restitution};
+  const bool tc = t - t_last_collision_[i] < tc_ball_wall_;
+  if (tc) {
+    const CollisionResult would = collide(in);
+    tc_undissipated_ += would.dissipated_normal_J + would.dissipated_tangential_J;
+    in.restitution = 1.0, in.friction = 0.0;
+    ++tc_elastic_;
+  }
+  const CollisionResult c = collide(in);
+  v0_[i] += c.dv_i;
+  if (friction_) w_[i] += c.dw_i;
+  ++count_[i];
+  t_last_collision_[i] = t;
+  ++collisions_;
+  const double work = c.impulse.dot(u);  // the wall's work J.u (DESIGN §5.1)
+  wall_work_ += work;
+  Impact im;
+  im.t = t;
+  im.kind = wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap;
+  im.i = static_cast<std::int32_t>(i);
+  im.j = wall;
+  im.dissipated_normal_J = c.dissipated_normal_J;
+  im.dissipated_tangential_J = c.dissipated_tangential_J;
+  im.dissipated_J = c.dissipated_normal_J + c.dissipated_tangential_J;
+  im.v_n = -c.g_n;
+  im.v_t = c.g_t;
+  im.impact_angle_deg = std::atan2(c.g_t, std::fabs(c.g_n)) * kRadToDeg;
+  im.wall_work_J = work;
+  im.flags = tc ? kImpactTcElastic : 0u;
+  record(im, *sink_);
+}
+
+void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
+  const auto start = std::chrono::steady_clock::now();
+  sink_ = &sink;
+  while (!heap_.empty() && heap_.top().t < t_end) {
+    const Event e = heap_.top();
+    ++events_;
+    switch (e.type) {
+      case EventType::ball_ball: {
+        const auto j = static_cast<std::uint32_t>(e.partner);
+        if (count_[j] != e.partner_count) {  // the partner moved on: stale (lazy invalidation)
+          ++stale_;
+          predict(e.ball, e.t);
+          break;
+        }
+        collide_balls(e.ball, j, e.t);
+        predict(e.ball, e.t);
+        predict(j, e.t);
+        break;
+      }
+      case EventType::wall:
+        collide_wall(e.ball, e.partner, e.t);
+        predict(e.ball, e.t);
+        break;
+      case EventType::cell:
+        ++cell_moves_;
+        move_cell(e.ball, e.partner);
+        predict(e.ball, e.t);
+        break;
+      case EventType::recheck:
+        ++rechecks_;
+        predict(e.ball, e.t);
+        break;
+      case EventType::none:
+        throw std::logic_error("event engine: a ball with no event reached the top of the queue");
+    }
+  }
+  time_ = std::max(time_, t_end);
+  if (!pending_.empty()) {
+    sink.consume(pending_);
+    pending_.clear();
+  }
+  wall_time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // Guard: every ball finite and inside the cavity.
+  const VialState vs = motion_.at(time_);
+  for (std::uint32_t i = 0; i < n_; ++i) {
+    const double s = time_ - t0_[i];
+    const Vec3 x = x0_[i] + s * v0_[i] + (0.5 * s * s) * g_;
+    const bool finite = x.allFinite() && v0_[i].allFinite();
+    const double out = finite ? max_wall_overlap(cavity_coords(vs.centre, vs.axis, x), r_, scene_.vial.radius_m,
+                                                 0.5 * scene_.vial.length_m)
+                              : 0.0;
+    if (!finite || out > 1e-6 * r_) {
+      std::ostringstream o;
+      o << "event-driven engine: ball " << i << (finite ? " is outside the cavity by " : " has a non-finite state")
+        << (finite ? std::to_string(out) + " m" : "") << " at t = " << time_
+        << " s; the likely cause is a missed wall contact (event_driven.root_tolerance = " << scene_.event.root_tolerance
+        << ")";
+      throw std::runtime_error(o.str());
+    }
+  }
+}
+
+void EventDrivenEngine::flush_open_impacts(ImpactSink& sink) {
+  if (!pending_.empty()) {
+    sink.consume(pending_);
+    pending_.clear();
+  }
+}
+
+BallsView EventDrivenEngine::balls() const {
+  view_x_.resize(n_);
+  view_v_.resize(n_);
+  for (std::uint32_t i = 0; i < n_; ++i) {
+    const double s = time_ - t0_[i];
+    view_x_[i] = x0_[i] + s * v0_[i] + (0.5 * s * s) * g_;
+    view_v_[i] = v0_[i] + s * g_;
+  }
+  return {view_x_, view_v_, w_, radius_, mass_};
+}
+
+EnergyLedger EventDrivenEngine::ledger() const {
+  EnergyLedger l;
+  const double inertia = 0.4 * m_ * r_ * r_;
+  for (std::uint32_t i = 0; i < n_; ++i) {
+    const double s = time_ - t0_[i];
+    const Vec3 x = x0_[i] + s * v0_[i] + (0.5 * s * s) * g_, v = v0_[i] + s * g_;
+    l.kinetic_J += 0.5 * m_ * v.squaredNorm();
+    l.rotational_J += 0.5 * inertia * w_[i].squaredNorm();
+    l.potential_J -= m_ * g_.dot(x);
+  }
+  l.wall_work_J = wall_work_;
+  l.dissipated_J = dissipated_;
+  return l;
+}
+
+EngineCounters EventDrivenEngine::counters() const {
+  EngineCounters c;
+  c.events = events_;
+  c.wall_time_s = wall_time_;
+  c.extra = {{"collisions", static_cast<double>(collisions_)},
+             {"stale_events", static_cast<double>(stale_)},
+             {"cell_crossings", static_cast<double>(cell_moves_)},
+             {"rechecks", static_cast<double>(rechecks_)},
+             {"tc_elastic_impacts", static_cast<double>(tc_elastic_)},
+             {"tc_undissipated_J", tc_undissipated_},
+             {"wall_position_corrections", static_cast<double>(corrections_)},
+             {"root_iterations_per_prediction",
+              predictions_ ? static_cast<double>(root_iterations_) / static_cast<double>(predictions_) : 0.0}};
+  return c;
+}
+
+std::vector<std::pair<std::string, double>> EventDrivenEngine::numerical_settings() const {
+  return {{"tangential_restitution", scene_.event.tangential_restitution},
+          {"tc_model", scene_.event.tc_model ? 1.0 : 0.0},
+          {"tc_ball_ball_s", tc_ball_ball_},
+          {"tc_ball_wall_s", tc_ball_wall_},
+          {"root_tolerance", scene_.event.root_tolerance},
+          {"prediction_horizon_s", moving_ ? horizon_s_ : 0.0},
+          {"cell_grid", use_cells_ ? 1.0 : 0.0}};
+}
+
+}  // namespace millsim::event

@@ -1,0 +1,105 @@
+#pragma once
+// Event-driven hard-sphere engine (DESIGN §5): balls fly on exact ballistic arcs, each with
+// its own local time, and only the balls in an event are advanced. Parts kept apart as in
+// DynamO: the collision operator (collision.hpp), the predictors and root finder
+// (predict.hpp), the lab-frame cell grid, and the scheduler (a Boost.Heap with one earliest
+// event per ball, stale events dropped by per-ball counters).
+#include "core/engine.hpp"
+#include "core/vial_motion.hpp"
+#include "event_driven/predict.hpp"
+
+#include <boost/heap/d_ary_heap.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace millsim::event {
+
+enum class EventType : std::uint8_t { ball_ball = 0, wall = 1, cell = 2, recheck = 3, none = 4 };
+
+struct Event {
+  double t = kNever;
+  std::uint32_t ball = 0;
+  EventType type = EventType::none;
+  std::int32_t partner = -1;          ///< ball j, wall id, or cell move (axis * 2 + (dir > 0))
+  std::uint64_t partner_count = 0;    ///< partner's event counter when predicted (lazy invalidation)
+};
+
+/// Earliest first; exact ties broken by ball id, then type (deterministic, DESIGN §5.4).
+struct EventLater {
+  bool operator()(const Event& a, const Event& b) const {
+    if (a.t != b.t) return a.t > b.t;
+    if (a.ball != b.ball) return a.ball > b.ball;
+    return a.type > b.type;
+  }
+};
+
+class EventDrivenEngine final : public Engine {
+ public:
+  explicit EventDrivenEngine(const Scene& scene);
+
+  const char* name() const override { return "event"; }
+  double time() const override { return time_; }
+  void advance_to(double t_end, ImpactSink& sink) override;
+  void flush_open_impacts(ImpactSink& sink) override;
+  BallsView balls() const override;
+  EnergyLedger ledger() const override;
+  EngineCounters counters() const override;
+  std::vector<std::pair<std::string, double>> numerical_settings() const override;
+  double short_contact_s() const override { return 2.0 * tc_ball_ball_ / std::max(scene_.event.tc_scale, 1e-300); }
+
+  std::uint64_t events() const { return events_; }
+
+ private:
+  using Heap = boost::heap::d_ary_heap<Event, boost::heap::arity<4>, boost::heap::mutable_<true>,
+                                       boost::heap::compare<EventLater>>;
+  void predict(std::uint32_t i, double t_now);
+  void collide_balls(std::uint32_t i, std::uint32_t j, double t);
+  void collide_wall(std::uint32_t i, int wall, double t);
+  void stream(std::uint32_t i, double t);
+  void move_cell(std::uint32_t i, int code);
+  int cell_index(const Vec3& x) const;
+  void link(std::uint32_t i, int cell);
+  void unlink(std::uint32_t i);
+  void record(const Impact& im, ImpactSink& sink);
+
+  Scene scene_;
+  VialMotion motion_;
+  std::uint32_t n_;
+  double r_, m_, inv_m_, inv_inertia_;
+  Vec3 g_;
+  CavityLimits lim_;
+  double tol_m_, horizon_s_;
+  double tc_ball_ball_, tc_ball_wall_;
+  bool friction_, moving_, use_cells_;
+  VialState still_;  ///< the vial when it does not move
+
+  // Hot per-ball state: the arc (position and velocity at local time t0), spin, counters.
+  std::vector<Vec3> x0_, v0_, w_;
+  std::vector<double> t0_, t_last_collision_;
+  std::vector<std::uint64_t> count_;
+
+  // Scheduler.
+  Heap heap_;
+  std::vector<Heap::handle_type> handle_;
+
+  // Lab-frame cell grid over the vial's swept box (intrusive lists, no allocation).
+  Vec3 grid_lo_ = Vec3::Zero();
+  double cell_size_ = 1;
+  int dims_[3] = {1, 1, 1};
+  std::vector<std::int32_t> cell_of_, head_, next_, prev_;
+
+  // Time, impacts, counters, ledger terms.
+  double time_ = 0;
+  std::vector<Impact> pending_;
+  ImpactSink* sink_ = nullptr;
+  std::uint64_t events_ = 0, collisions_ = 0, stale_ = 0, cell_moves_ = 0, rechecks_ = 0, tc_elastic_ = 0;
+  std::uint64_t corrections_ = 0, root_iterations_ = 0, predictions_ = 0;
+  double tc_undissipated_ = 0, wall_work_ = 0, dissipated_ = 0, wall_time_ = 0;
+
+  // View cache (balls streamed to time_).
+  mutable std::vector<Vec3> view_x_, view_v_;
+  std::vector<double> radius_, mass_;
+};
+
+}  // namespace millsim::event

@@ -1,0 +1,200 @@
+#include "event_driven/predict.hpp"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_poly.h>
+#include <gsl/gsl_roots.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+
+namespace millsim::event {
+
+namespace {
+
+/// GSL's Brent solver on a bracket [lo, hi] with f(lo) <= 0 < f(hi). One solver per thread,
+/// allocated once: no allocation in the event loop.
+template <class F>
+double brent(const F& fn, double lo, double hi) {
+  struct SolverDeleter {
+    void operator()(gsl_root_fsolver* s) const { gsl_root_fsolver_free(s); }
+  };
+  thread_local std::unique_ptr<gsl_root_fsolver, SolverDeleter> solver(gsl_root_fsolver_alloc(gsl_root_fsolver_brent));
+  gsl_function gf;
+  gf.function = [](double x, void* p) { return (*static_cast<const F*>(p))(x); };
+  gf.params = const_cast<F*>(&fn);
+  gsl_set_error_handler_off();
+  gsl_root_fsolver* s = solver.get();
+  gsl_root_fsolver_set(s, &gf, lo, hi);
+  for (int it = 0; it < 200; ++it) {
+    gsl_root_fsolver_iterate(s);
+    if (gsl_root_test_interval(gsl_root_fsolver_x_lower(s), gsl_root_fsolver_x_upper(s), 0.0, 4e-16) != GSL_CONTINUE)
+      break;
+  }
+  // The bracket's end on the inside (f <= 0): the ball is never placed beyond the wall.
+  const double a = gsl_root_fsolver_x_lower(s);
+  return fn(a) <= 0 ? a : gsl_root_fsolver_root(s);
+}
+
+/// Smallest s in [0, s_max] where P(s) (a polynomial of degree <= 4 with ascending
+/// coefficients c, evaluated accurately by `eval`) crosses from <= 0 to > 0. Splits [0, s_max]
+/// at the real roots of P' into monotone pieces.
+template <class Eval>
+double first_up_crossing(const std::array<double, 5>& c, Eval&& eval, double s_max) {
+  const double p0 = eval(0.0), d0 = c[1];
+  if (p0 > 0) {
+    if (d0 > 0) return 0.0;  // outside and moving out: contact now
+  }
+  std::array<double, 5> br{};
+  int nb = 0;
+  br[nb++] = 0.0;
+  // roots of P'(s) = c1 + 2 c2 s + 3 c3 s^2 + 4 c4 s^3
+  double r[3];
+  int nr = 0;
+  const double a3 = 4 * c[4], a2 = 3 * c[3], a1 = 2 * c[2], a0 = c[1];
+  if (a3 != 0) {
+    nr = gsl_poly_solve_cubic(a2 / a3, a1 / a3, a0 / a3, &r[0], &r[1], &r[2]);
+  } else if (a2 != 0 || a1 != 0) {
+    nr = gsl_poly_solve_quadratic(a2, a1, a0, &r[0], &r[1]);
+  }
+  std::sort(r, r + nr);
+  for (int k = 0; k < nr; ++k)
+    if (r[k] > 0 && r[k] < s_max) br[nb++] = r[k];
+  br[nb++] = s_max;
+  double prev = p0;
+  for (int k = 0; k + 1 < nb; ++k) {
+    const double hi = eval(br[k + 1]);
+    if (prev <= 0 && hi > 0) return brent(eval, br[k], br[k + 1]);
+    prev = hi;
+  }
+  return kNever;
+}
+
+/// Conservative step: the first root of f + r s - M s^2/2 (f >= 0), computed without
+/// cancellation.
+double safe_step(double f, double r, double M) {
+  if (M <= 0) return r < 0 ? f / -r : kNever;
+  const double disc = std::sqrt(r * r + 2 * M * f);
+  return r < 0 ? 2 * f / (disc - r) : (r + disc) / M;
+}
+
+}  // namespace
+
+void wall_gaps(const VialMotion::AxisFrame& f, const CavityLimits& lim, const Vec3& x, const Vec3& v, double gap[3],
+               double rate[3]) {
+  const Vec3 d = x - f.centre, dd = v - f.velocity;
+  const double xi = d.dot(f.axis), xi_rate = dd.dot(f.axis) + d.dot(f.axis_rate);
+  gap[0] = lim.side * lim.side - (d.squaredNorm() - xi * xi);
+  rate[0] = -2.0 * (d.dot(dd) - xi * xi_rate);
+  gap[1] = lim.cap + xi;
+  rate[1] = xi_rate;
+  gap[2] = lim.cap - xi;
+  rate[2] = -xi_rate;
+}
+
+WallHit predict_wall_still(const Vec3& centre, const Vec3& axis, const CavityLimits& lim, const BallArc& arc,
+                           const Vec3& g, double t_from) {
+  const Vec3 d0 = arc.position(t_from, g) - centre, v = arc.velocity(t_from, g);
+  const double xi0 = d0.dot(axis), xi1 = v.dot(axis), xi2 = g.dot(axis);
+  const double s_max = 1e3;  // [s]; a ball under gravity reaches a wall long before
+  WallHit hit;
+  auto consider = [&](double s, int wall) {
+    if (s < kNever && t_from + s < hit.t) hit = {t_from + s, wall, 0};
+  };
+  // caps: xi(s) - h crosses up (cap +a), -xi(s) - h crosses up (cap -a)
+  consider(first_up_crossing({xi0 - lim.cap, xi1, 0.5 * xi2, 0, 0},
+                             [&](double s) { return xi0 + xi1 * s + 0.5 * xi2 * s * s - lim.cap; }, s_max),
+           2);
+  consider(first_up_crossing({-xi0 - lim.cap, -xi1, -0.5 * xi2, 0, 0},
+                             [&](double s) { return -(xi0 + xi1 * s + 0.5 * xi2 * s * s) - lim.cap; }, s_max),
+           1);
+  // side: |p0 + p1 s + q s^2|^2 - (R - r)^2 with p the radial part
+  const Vec3 p0 = d0 - xi0 * axis, p1 = v - xi1 * axis, q = 0.5 * (g - xi2 * axis);
+  const std::array<double, 5> c{p0.squaredNorm() - lim.side * lim.side, 2 * p0.dot(p1),
+                                p1.squaredNorm() + 2 * p0.dot(q), 2 * p1.dot(q), q.squaredNorm()};
+  consider(first_up_crossing(
+               c, [&](double s) { return (p0 + s * p1 + (s * s) * q).squaredNorm() - lim.side * lim.side; }, s_max),
+           0);
+  return hit;
+}
+
+WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, const BallArc& arc, const Vec3& g,
+                            double t_from, double t_to, double tol_m) {
+  constexpr int kMaxIterations = 100000;
+  const double gnorm = g.norm(), A = gnorm + motion.max_acceleration();
+  const double w1 = motion.axis_rate_bound(), w2 = motion.axis_accel_bound();
+  const double D = std::hypot(lim.side, lim.cap);  // |x - c| while the ball is inside
+  const double tol[3] = {2 * lim.side * tol_m, tol_m, tol_m};
+  WallHit hit;
+  double t = t_from;
+  for (int it = 0; it < kMaxIterations && t <= t_to; ++it) {
+    hit.iterations = it + 1;
+    const VialMotion::AxisFrame f = motion.axis_frame(t);
+    const Vec3 x = arc.position(t, g), v = arc.velocity(t, g);
+    double gap[3], rate[3];
+    wall_gaps(f, lim, x, v, gap, rate);
+    // A gap within tolerance and closing: the contact. Polish it (the root lies within
+    // ~2 gap/|rate| of t, far below any time scale of the motion).
+    double best = kNever;
+    int best_wall = -1;
+    for (int k = 0; k < 3; ++k) {
+      if (!(gap[k] <= tol[k] && rate[k] < 0)) continue;
+      auto fk = [&, k](double tt) {
+        const VialMotion::AxisFrame ff = motion.axis_frame(tt);
+        double gg[3], rr[3];
+        wall_gaps(ff, lim, arc.position(tt, g), arc.velocity(tt, g), gg, rr);
+        return -gg[k];  // > 0 outside
+      };
+      double root = t;
+      if (gap[k] > 0) {
+        double span = 2 * gap[k] / -rate[k];
+        for (int tries = 0; tries < 8 && fk(t + span) <= 0; ++tries) span *= 2;
+        if (fk(t + span) > 0) root = brent(fk, t, t + span);
+      }
+      if (root < best) best = root, best_wall = k;
+    }
+    if (best_wall >= 0) {
+      hit.t = best;
+      hit.wall = best_wall;
+      return hit;
+    }
+    // No contact yet: step to the earliest time any gap could close.
+    const double V = v.norm() + motion.max_speed() + gnorm * std::max(0.0, t_to - t);
+    const double M_cap = A + 2 * V * w1 + D * w2;
+    const double M_side = 2 * (V * V + D * A) + 2 * ((V + D * w1) * (V + D * w1) + D * M_cap);
+    const double M[3] = {M_side, M_cap, M_cap};
+    double step = kNever;
+    for (int k = 0; k < 3; ++k) step = std::min(step, safe_step(std::max(gap[k], 0.0), rate[k], M[k]));
+    if (step < 1e-15) {
+      // Touching within tolerance but not closing (grazing, or the wall just left): move on by
+      // the time a gap of tol needs to close at the curvature bound.
+      step = kNever;
+      for (int k = 0; k < 3; ++k) step = std::min(step, std::sqrt(2 * tol[k] / M[k]));
+    }
+    t += step;
+  }
+  if (t <= t_to) hit.t = t;  // iteration budget spent: the caller re-checks from t (counted)
+  return hit;
+}
+
+double cell_exit_time(const Vec3& x, const Vec3& v, const Vec3& g, const Vec3& lo, const Vec3& hi, int& axis,
+                      int& dir) {
+  double best = kNever;
+  for (int k = 0; k < 3; ++k) {
+    for (int side = 0; side < 2; ++side) {
+      const double plane = side ? hi[k] : lo[k];
+      double r[2];
+      const int n = gsl_poly_solve_quadratic(0.5 * g[k], v[k], x[k] - plane, &r[0], &r[1]);
+      for (int m = 0; m < n; ++m) {
+        const double s = r[m];
+        if (!(s > 0) || s >= best) continue;
+        const double vel = v[k] + g[k] * s;  // leaving upwards through hi, downwards through lo
+        if (side ? vel > 0 : vel < 0) best = s, axis = k, dir = side ? 1 : -1;
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace millsim::event

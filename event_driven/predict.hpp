@@ -1,0 +1,79 @@
+#pragma once
+// Event prediction for hard spheres (DESIGN §5.3): ball-ball exactly (a quadratic), ball-wall
+// against the still vial in closed form (polynomials), against the moving vial by a root
+// finder that provably returns the earliest contact. Pure functions of the ball's arc and the
+// vial motion, so a test can compare them with brute force.
+#include "core/scene.hpp"
+#include "core/vial_motion.hpp"
+
+#include <limits>
+
+namespace millsim::event {
+
+inline constexpr double kNever = std::numeric_limits<double>::infinity();
+
+/// A ball's free flight: x(t) = x0 + v0 (t - t0) + 1/2 g (t - t0)^2.
+struct BallArc {
+  Vec3 x0, v0;
+  double t0;
+  Vec3 position(double t, const Vec3& g) const {
+    const double s = t - t0;
+    return x0 + s * v0 + (0.5 * s * s) * g;
+  }
+  Vec3 velocity(double t, const Vec3& g) const { return v0 + (t - t0) * g; }
+};
+
+/// Time from now until two balls touch (|dx + dv s| = sigma, approaching), or kNever.
+/// Gravity cancels in the relative motion. Overlapping and approaching: 0.
+inline double ball_ball_time(const Vec3& dx, const Vec3& dv, double sigma) {
+  const double b = dx.dot(dv);
+  if (b >= 0) return kNever;
+  const double c = dx.squaredNorm() - sigma * sigma;
+  if (c <= 0) return 0.0;
+  const double a = dv.squaredNorm();
+  const double disc = b * b - a * c;
+  if (disc < 0) return kNever;
+  return c / (-b + std::sqrt(disc));  // the smaller root, without cancellation
+}
+
+/// The cavity as the ball centre sees it: free region |xi| <= h, rho <= s.
+struct CavityLimits {
+  double side;  ///< R - r [m]
+  double cap;   ///< L/2 - r [m]
+};
+
+struct WallHit {
+  double t = kNever;   ///< absolute time of contact; kNever if none before `t_to`
+  int wall = -1;       ///< 0 side, 1 cap -a, 2 cap +a
+  int iterations = 0;  ///< root-finder iterations spent
+};
+
+/// Earliest first contact with a still vial (centre c, axis a) after t_from, in closed form:
+/// the caps by a quadratic in time, the side by the first upward crossing of the quartic
+/// rho^2(t) - (R - r)^2, split at the real roots of its derivative (a cubic) into monotone
+/// pieces and polished with GSL's Brent solver. A wall the ball is leaving (gap ~ 0, moving
+/// inwards) is not found again.
+WallHit predict_wall_still(const Vec3& centre, const Vec3& axis, const CavityLimits& lim, const BallArc& arc,
+                           const Vec3& g, double t_from);
+
+/// Earliest first contact with the moving vial in [t_from, t_to]. Conservative advancement:
+/// over the window each gap f_k (caps: L/2 - r -+ xi; side: (R-r)^2 - rho^2) obeys
+/// |f_k''| <= M_k (bounds from the vial's speed, acceleration and axis rates, the ball's speed
+/// and the cavity size), so f_k(t + s) >= f_k + f_k' s - M_k s^2 / 2 and no contact can occur
+/// before the first root of that parabola; the finder steps there, never past a contact. When
+/// a gap is within tolerance and closing, the root is polished with GSL's Brent solver.
+/// tol_m is the contact tolerance [m] (root_tolerance x r).
+WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, const BallArc& arc, const Vec3& g,
+                            double t_from, double t_to, double tol_m);
+
+/// The three gaps (>= 0 inside) and their time derivatives for a ball at (x, v) and the vial
+/// frame `f`: [0] side (R-r)^2 - rho^2 [m^2], [1] cap -a: h + xi, [2] cap +a: h - xi [m].
+void wall_gaps(const VialMotion::AxisFrame& f, const CavityLimits& lim, const Vec3& x, const Vec3& v, double gap[3],
+               double rate[3]);
+
+/// First time s > 0 at which a ball leaves its cell along one lab axis: min over axes of the
+/// crossing of [lo_k, hi_k] by x_k + v_k s + g_k s^2/2. Returns kNever if it never does;
+/// `axis` gets 0..2 and `dir` +-1.
+double cell_exit_time(const Vec3& x, const Vec3& v, const Vec3& g, const Vec3& lo, const Vec3& hi, int& axis, int& dir);
+
+}  // namespace millsim::event
