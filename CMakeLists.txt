@@ -59,7 +59,9 @@ if(MILLSIM_TESTS)
     tests/main.cpp
     tests/core/test_vial_motion.cpp tests/core/test_scene_loader.cpp tests/core/test_placement.cpp
     tests/core/test_tallies.cpp tests/core/test_hdf5.cpp
-    tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp)
+    tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp
+    tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
+    tests/cross/test_cross_engine.cpp)
   target_link_libraries(millsim_tests PRIVATE millsim_engines doctest::doctest ${HDF5_C_LIBRARIES})
   target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(millsim_tests PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,7 +1,7 @@
 #pragma once
 // The scene: everything a run needs, in SI units (DESIGN §1). The loader converts from the
 // config's units (mm, g, GPa, rpm, deg) at the edge; nothing inside sees those units.
-#include <Eigen/Core>
+#include <Eigen/Geometry>  // Vec3::cross
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -70,7 +70,7 @@ struct EventDrivenSettings {
   /// Walton's tangential restitution beta0 in [-1, 1] for sticking impacts: g_t' = -beta0 g_t
   /// (-1: smooth spheres, +1: perfectly rough). The default matches the soft-sphere engine's
   /// Walton friction with K_T0 = 2/7 K1 (measured, see configs/README.md).
-  double tangential_restitution = 0.4;
+  double tangential_restitution = 0.54;
   bool tc_model = true;           ///< TC model against inelastic collapse (DESIGN §5.5)
   double tc_scale = 1.0;          ///< t_c = tc_scale x Walton-Braun contact duration of the pair [-]
   double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]

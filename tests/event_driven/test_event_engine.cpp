@@ -1,0 +1,157 @@
+// The event-driven engine against analytic answers (DESIGN §5, §8).
+#include "core/placement.hpp"
+#include "core/run.hpp"
+#include "event_driven/event_engine.hpp"
+#include "test_util.hpp"
+
+#include <doctest/doctest.h>
+
+#include <random>
+
+using namespace millsim;
+using millsim::event::EventDrivenEngine;
+
+namespace {
+std::string fmt(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
+}
+}  // namespace
+
+TEST_CASE("binary head-on: restitution exactly e, dissipation exactly 1/2 m_eff v^2 (1 - e^2)") {
+  for (double e : {0.3, 0.7, 1.0}) {
+    CAPTURE(e);
+    const Scene s = load_scene_file(test::source_path("configs/binary_head_on.toml"),
+                                    {"material.restitution=" + fmt(e)}).scene;
+    EventDrivenEngine eng(s);
+    test::Collect sink;
+    eng.advance_to(s.run.duration_s, sink);
+    REQUIRE(sink.impacts.size() == 1);
+    const BallsView b = eng.balls();
+    CHECK((b.velocity[1].x() - b.velocity[0].x()) / 2.0 == doctest::Approx(e).epsilon(1e-13));
+    const double meff = 0.5 * s.balls.ball_mass_kg();
+    CHECK(sink.impacts[0].dissipated_J == doctest::Approx(0.5 * meff * 4.0 * (1 - e * e)).epsilon(1e-12).scale(1e-18));
+    CHECK(sink.impacts[0].duration_s == 0.0);
+    // first touch: centres 2r apart, after a (6 - 4.76) mm gap closed at 2 m/s
+    CHECK(sink.impacts[0].t == doctest::Approx((6e-3 - 2 * s.balls.radius_m) / 2.0).epsilon(1e-12));
+  }
+}
+
+namespace {
+/// Impact phases of a ball bouncing on the -a cap of a vial vibrating along its vertical axis,
+/// z = A sin(w t + theta0), started leaving the cap at phase theta0 with the period-1 orbit's
+/// speed pi g / w (DESIGN §8).
+std::vector<double> bouncing_phases(double Gamma, double e, double theta0, double start_offset, int impacts) {
+  const double f = 10.0, w = 2 * M_PI * f, g = 9.81, A = Gamma * g / (w * w);
+  const double theta_start = theta0 + start_offset;
+  const double v_plate = A * w * std::cos(theta_start), v_rel = 2 * e / (1 + e) * M_PI * g / w;
+  const Scene s = test::scene_from(
+      "[motion]\nfrequency_hz = " + fmt(f) + "\n[[motion.translation]]\naxis = \"z\"\namplitude_mm = " + fmt(A * 1e3) +
+      "\nphase_deg = " + fmt(theta_start * 180 / M_PI) +
+      "\n[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, -26.12]\nvelocity_m_s = [0, 0, " +
+      fmt(v_plate + v_rel) + "]\n[material]\nfriction = 0\nrestitution = " + fmt(e) +
+      "\n[event_driven]\ntc_model = false\n[run]\nduration_s = 100\nwarmup_s = 0\n");
+  EventDrivenEngine eng(s);
+  test::Collect sink;
+  while (static_cast<int>(sink.impacts.size()) < impacts && eng.time() < 100) eng.advance_to(eng.time() + 0.5, sink);
+  std::vector<double> phases;
+  for (const Impact& im : sink.impacts) phases.push_back(std::fmod(w * im.t + theta_start, 2 * M_PI));
+  return phases;
+}
+}  // namespace
+
+TEST_CASE("ball on a vibrating cap: the period-1 impact phase is theta* = 0.80547 at Gamma = 1.5116, e = 0.5") {
+  const double e = 0.5, Gamma = 1.5116;
+  const double theta = std::acos(M_PI * (1 - e) / ((1 + e) * Gamma));
+  CHECK(theta == doctest::Approx(0.80547).epsilon(1e-5));
+  const auto ph = bouncing_phases(Gamma, e, theta, 0.0, 60);
+  REQUIRE(ph.size() >= 60);
+  for (std::size_t k = 40; k < ph.size(); ++k) CHECK(std::fabs(ph[k] - 0.80547) < 1e-4);
+}
+
+TEST_CASE("ball on a vibrating cap: just above Gamma_pd = 1.52682 the orbit is period-2") {
+  const double e = 0.5, Gamma = 1.56;
+  const double theta = std::acos(M_PI * (1 - e) / ((1 + e) * Gamma));
+  const auto ph = bouncing_phases(Gamma, e, theta, 1e-3, 400);
+  REQUIRE(ph.size() >= 400);
+  const std::size_t k = ph.size() - 1;
+  MESSAGE("period-2 phases: " << ph[k - 1] << ", " << ph[k]);
+  CHECK(std::fabs(ph[k] - ph[k - 1]) > 0.02);      // alternates between two phases
+  CHECK(std::fabs(ph[k] - ph[k - 2]) < 1e-4);      // and repeats every second impact
+  CHECK(std::fabs(ph[k - 1] - ph[k - 3]) < 1e-4);
+}
+
+TEST_CASE("elastic gas in a still vial: energy conserved to 1e-9 over 1e6 events") {
+  Scene s = test::scene_from("[balls]\ndiameter_mm = 2.36\ncount = 200\n[material]\nfriction = 0\nrestitution = 1.0\n"
+                             "[gravity]\nvector_m_s2 = [0, 0, 0]\n[event_driven]\ntc_model = false\n");
+  const BallSetup b = place_balls(s, VialMotion(s));
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> N(0, 1);
+  const Vec3 c0 = VialMotion(s).at(0).centre;
+  for (std::size_t i = 0; i < b.position.size(); ++i)
+    s.balls.explicit_init.push_back({b.position[i] - c0, Vec3(N(rng), N(rng), N(rng)), Vec3::Zero()});
+  EventDrivenEngine eng(s);
+  test::Collect sink;
+  const double e0 = eng.ledger().kinetic_J;
+  while (eng.events() < 1'000'000) eng.advance_to(eng.time() + 0.5, sink);
+  const double e1 = eng.ledger().kinetic_J;
+  MESSAGE("elastic gas: " << eng.events() << " events, " << sink.impacts.size() << " impacts, relative energy change "
+                          << (e1 - e0) / e0);
+  CHECK(std::fabs(e1 - e0) / e0 < 1e-9);
+  CHECK(sink.impacts.size() > 100000);
+}
+
+TEST_CASE("the energy ledger closes to 1e-8 on the SPEX scene") {
+  const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
+  EventDrivenEngine eng(s);
+  RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
+  MESSAGE("event engine SPEX ledger residual: " << r.summary.number("ledger_residual_rel"));
+  CHECK(r.summary.number("ledger_residual_rel") < 1e-8);
+  CHECK(r.summary.number("impacts") > 1000);
+  CHECK(r.summary.number("wall_position_corrections") == 0);
+}
+
+TEST_CASE("balls settling on a still floor do not stall the run, and gain no energy") {
+  const Scene s = test::scene_from("[motion.precession]\naxis = \"z\"\n[balls]\ndiameter_mm = 4.76\ncount = 20\n"
+                                   "[material]\nrestitution = 0.5\n[run]\nduration_s = 0.6\nwarmup_s = 0\n");
+  EventDrivenEngine eng(s);
+  test::Collect sink;
+  const double e0 = eng.ledger().mechanical_J();
+  eng.advance_to(0.3, sink);
+  const std::uint64_t ev1 = eng.events();
+  const double e1 = eng.ledger().mechanical_J();
+  eng.advance_to(0.6, sink);
+  const double rate = static_cast<double>(eng.events() - ev1) / 0.3;  // once settled
+  MESSAGE("settled pile: " << rate << " events per simulated second for 20 balls");
+  CHECK(e1 < e0);
+  CHECK(eng.ledger().mechanical_J() <= e1 * (1 + 1e-12) + 1e-15);
+  // bounded: at most a few events per ball per TC time (tc ~ 10 us)
+  CHECK(rate < 20 * 4 / 1e-5);
+}
+
+TEST_CASE("mu = 0 leaves every spin zero") {
+  const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"material.friction=0", "run.duration_s=0.05", "run.warmup_s=0"}).scene;
+  EventDrivenEngine eng(s);
+  test::Collect sink;
+  eng.advance_to(0.05, sink);
+  REQUIRE(sink.impacts.size() > 100);
+  for (const Vec3& w : eng.balls().spin) CHECK(w.norm() == 0.0);
+  for (const Impact& im : sink.impacts) CHECK(im.dissipated_tangential_J == 0.0);
+}
+
+TEST_CASE("event engine: same config and seed give a bit-identical impact log") {
+  const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"balls.diameter_mm=2.36", "run.duration_s=0.02", "run.warmup_s=0"}).scene;
+  auto run = [&](const Scene& sc) {
+    EventDrivenEngine eng(sc);
+    test::Collect sink;
+    eng.advance_to(0.02, sink);
+    return sink.impacts;
+  };
+  const auto a = run(s), b = run(s);
+  REQUIRE(a.size() > 1000);
+  CHECK(test::identical(a, b));
+  Scene s2 = s;
+  s2.run.seed = 3;
+  CHECK_FALSE(test::identical(a, run(s2)));
+}
