@@ -125,7 +125,7 @@ TEST_CASE("balls settling on a still floor do not stall the run, and gain no ene
   const double rate = static_cast<double>(eng.events() - ev1) / 0.3;  // once settled
   MESSAGE("settled pile: " << rate << " events per simulated second for 20 balls");
   CHECK(e1 < e0);
-  CHECK(eng.ledger().mechanical_J() <= e1 * (1 + 1e-12) + 1e-15);
+  CHECK(eng.ledger().mechanical_J() <= e1 + 1e-12 * std::fabs(e1));
   // bounded: at most a few events per ball per TC time (tc ~ 10 us)
   CHECK(rate < 20 * 4 / 1e-5);
 }
