@@ -6,18 +6,18 @@
 
 #include <algorithm>
 #include <chrono>
-#include <vector>
 #include <cstdio>
 #include <fstream>
 #include <string>
 #include <sys/resource.h>
 #include <unistd.h>
+#include <vector>
 
 namespace millsim {
 
 namespace {
 
-struct NullSink final : ImpactSink {
+struct CountSink final : ImpactSink {
   std::size_t n = 0;
   void consume(std::span<const Impact> im) override { n += im.size(); }
 };
@@ -36,48 +36,82 @@ double peak_rss_mb() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
+double extra(const EngineCounters& c, const std::string& key) {
+  for (const auto& [k, v] : c.extra)
+    if (k == key) return v;
+  return 0;
+}
+
+std::vector<EngineKind> engines_of(const std::string& which) {
+  if (which == "both") return {EngineKind::soft, EngineKind::event};
+  return {parse_engine_kind(which)};
+}
+
 }  // namespace
 
 int run_bench(const BenchArgs& a) {
-  std::printf("millsim bench on %s, one core (the engine is single-threaded)\n", cpu_model().c_str());
-  std::printf("%-18s %6s %10s %8s %8s %14s %16s %12s\n", "cell", "balls", "steps", "ns/b-s", "median",
-              "wall s/sim s", "steps/contact", "peak RSS MB");
-  std::printf("%-18s %6s %10s %8s %8s %14s %16s %12s\n", "", "", "per rep", "(best)", "", "(best)", "", "");
+  std::printf("millsim bench on %s, one core (the engines are single-threaded)\n", cpu_model().c_str());
+  std::printf("Timed: %d consecutive windows of %g s simulated after %g s of warm-up; best and median.\n\n", a.repeats,
+              a.simulate_s, a.warmup_s);
   const struct { const char* label; const char* d; const char* m; } cells[] = {{"2.36 mm / 50 g", "2.36", "50"},
                                                                                  {"4.76 mm / 25 g", "4.76", "25"}};
-  for (const auto& c : cells) {
-    Scene s = load_scene_file(a.scene, {std::string("balls.diameter_mm=") + c.d, std::string("balls.total_mass_g=") + c.m})
-                  .scene;
-    // Time `repeats` consecutive windows of the same run; report the fastest and the median
-    // (this machine's timings scatter by +-25 % from run to run).
-    auto engine = make_engine(EngineKind::soft, s);
-    NullSink sink;
-    engine->advance_to(a.warmup_s, sink);  // let the balls spread before timing
-    std::vector<double> ns;
-    std::uint64_t steps = 0;
-    double wall_per_sim = 0;
-    for (int rep = 0; rep < a.repeats; ++rep) {
-      const auto steps0 = engine->counters().steps;
-      const auto t0 = std::chrono::steady_clock::now();
-      engine->advance_to(a.warmup_s + (rep + 1) * a.simulate_s, sink);
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      steps = engine->counters().steps - steps0;
-      ns.push_back(1e9 * wall / (static_cast<double>(steps) * s.balls.count));
-      wall_per_sim = std::max(wall_per_sim, wall / a.simulate_s);
+  for (EngineKind kind : engines_of(a.engines)) {
+    if (kind == EngineKind::soft)
+      std::printf("soft-sphere   %-16s %6s %12s %10s %14s %14s %12s\n", "cell", "balls", "ns/ball-step", "median",
+                  "wall s/sim s", "steps/contact", "peak RSS MB");
+    else
+      std::printf("event-driven  %-16s %6s %12s %10s %14s %12s %10s %12s\n", "cell", "balls", "Mevents/s", "median",
+                  "wall s/sim s", "impacts/s", "TC share", "peak RSS MB");
+    for (const auto& c : cells) {
+      Scene s = load_scene_file(a.scene, {std::string("balls.diameter_mm=") + c.d, std::string("balls.total_mass_g=") + c.m})
+                    .scene;
+      // Consecutive windows of one run: this machine's timings scatter by +-25 % run to run.
+      auto engine = make_engine(kind, s);
+      CountSink sink;
+      engine->advance_to(a.warmup_s, sink);
+      std::vector<double> rate;  // ns per ball-step (soft) or events per second (event)
+      double best_wall_per_sim = 1e300, impacts_per_s = 0, tc_share = 0;
+      for (int rep = 0; rep < a.repeats; ++rep) {
+        const EngineCounters c0 = engine->counters();
+        const std::size_t imp0 = sink.n;
+        const auto t0 = std::chrono::steady_clock::now();
+        engine->advance_to(a.warmup_s + (rep + 1) * a.simulate_s, sink);
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const EngineCounters c1 = engine->counters();
+        best_wall_per_sim = std::min(best_wall_per_sim, wall / a.simulate_s);
+        if (kind == EngineKind::soft) {
+          rate.push_back(1e9 * wall / (static_cast<double>(c1.steps - c0.steps) * s.balls.count));
+        } else {
+          rate.push_back(static_cast<double>(c1.events - c0.events) / wall);
+          impacts_per_s = static_cast<double>(sink.n - imp0) / wall;
+          const double coll = extra(c1, "collisions") - extra(c0, "collisions");
+          tc_share = coll > 0 ? (extra(c1, "tc_elastic_impacts") - extra(c0, "tc_elastic_impacts")) / coll : 0;
+        }
+      }
+      std::sort(rate.begin(), rate.end());
+      const double median = rate[rate.size() / 2];
+      if (kind == EngineKind::soft) {
+        double spc = 0;
+        for (const auto& [k, v] : engine->numerical_settings())
+          if (k == "steps_per_ball_ball_contact") spc = v;
+        std::printf("              %-16s %6d %12.1f %10.1f %14.2f %14.1f %12.1f\n", c.label, s.balls.count, rate.front(),
+                    median, best_wall_per_sim, spc, peak_rss_mb());
+      } else {
+        std::printf("              %-16s %6d %12.2f %10.2f %14.3f %12.3g %10.3f %12.1f\n", c.label, s.balls.count,
+                    1e-6 * rate.back(), 1e-6 * median, best_wall_per_sim, impacts_per_s, tc_share, peak_rss_mb());
+      }
+      std::fflush(stdout);
     }
-    std::sort(ns.begin(), ns.end());
-    double spc = 0;
-    for (const auto& [k, v] : engine->numerical_settings())
-      if (k == "steps_per_ball_ball_contact") spc = v;
-    std::printf("%-18s %6d %10llu %8.1f %8.1f %14.2f %16.1f %12.1f\n", c.label, s.balls.count,
-                static_cast<unsigned long long>(steps), ns.front(), ns[ns.size() / 2],
-                ns.front() * 1e-9 * s.balls.count * static_cast<double>(steps) / a.simulate_s, spc, peak_rss_mb());
   }
   if (a.paper_cells) {
-    std::printf("\nPaper cells, soft-sphere engine, %.2f s simulated (window from %.2f s):\n", a.paper_duration_s,
-                0.2 * a.paper_duration_s);
-    std::printf("%8s %8s %6s %12s %12s %14s %10s\n", "d (mm)", "m_b (g)", "balls", "E_d (W)", "+- (W)", "ledger rel",
-                "wall s");
+    const auto kinds = engines_of(a.engines);
+    std::printf("\nPaper cells, %.2f s simulated (window from %.2f s); E_d in W with its block-average error:\n",
+                a.paper_duration_s, 0.2 * a.paper_duration_s);
+    std::printf("%8s %8s %6s", "d (mm)", "m_b (g)", "balls");
+    for (EngineKind k : kinds)
+      std::printf(" %10s %8s %11s %8s", (std::string("E_d ") + engine_name(k)).c_str(), "+-", "ledger rel", "wall s");
+    if (kinds.size() == 2) std::printf(" %11s", "event/soft");
+    std::printf("\n");
     for (const char* d : {"2.36", "3.16", "4.76", "9.52"})
       for (const char* m : {"12.5", "25", "50"}) {
         char dur[64], warm[64];
@@ -86,11 +120,18 @@ int run_bench(const BenchArgs& a) {
         Scene s = load_scene_file(a.scene, {std::string("balls.diameter_mm=") + d,
                                             std::string("balls.total_mass_g=") + m, dur, warm})
                       .scene;
-        auto engine = make_engine(EngineKind::soft, s);
-        RunOutcome r = run_engine(*engine, s, RunOptions{}, nullptr);
-        std::printf("%8s %8s %6d %12.4g %12.2g %14.2e %10.1f\n", d, m, s.balls.count, r.summary.number("E_d_W"),
-                    r.summary.number("E_d_stderr_W"), r.summary.number("ledger_residual_rel"),
-                    r.summary.number("wall_time_s"));
+        std::printf("%8s %8s %6d", d, m, s.balls.count);
+        std::vector<double> ed;
+        for (EngineKind k : kinds) {
+          auto engine = make_engine(k, s);
+          RunOutcome r = run_engine(*engine, s, RunOptions{}, nullptr);
+          ed.push_back(r.summary.number("E_d_W"));
+          std::printf(" %10.4g %8.2g %11.2e %8.1f", r.summary.number("E_d_W"), r.summary.number("E_d_stderr_W"),
+                      r.summary.number("ledger_residual_rel"), r.summary.number("wall_time_s"));
+          std::fflush(stdout);
+        }
+        if (ed.size() == 2) std::printf(" %11.3f", ed[1] / ed[0]);
+        std::printf("\n");
         std::fflush(stdout);
       }
   }

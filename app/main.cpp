@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
   millsim::BenchArgs ba;
   CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
   bench->add_option("--scene", ba.scene, "SPEX scene the benchmark cells are derived from")->capture_default_str();
+  bench->add_option("--engine", ba.engines, "soft | event | both")->capture_default_str();
   bench->add_option("--simulate", ba.simulate_s, "simulated seconds per measurement after warm-up")->capture_default_str();
   bench->add_option("--warmup", ba.warmup_s, "simulated warm-up seconds before timing")->capture_default_str();
   bench->add_option("--repeats", ba.repeats, "timed windows per cell (best and median reported)")->capture_default_str()->check(CLI::PositiveNumber);

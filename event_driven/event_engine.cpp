@@ -83,6 +83,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
     prev_.assign(n_, -1);
     for (std::uint32_t i = 0; i < n_; ++i) link(i, cell_index(x0_[i]));
   }
+  wall_cache_.resize(n_);
   handle_.resize(n_);
   for (std::uint32_t i = 0; i < n_; ++i) handle_[i] = heap_.push(Event{kNever, i, EventType::none, -1, 0});
   for (std::uint32_t i = 0; i < n_; ++i) predict(i, 0.0);
@@ -159,20 +160,29 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
   } else {
     for (std::uint32_t j = 0; j < n_; ++j) consider_ball(j);
   }
-  // walls: closed form for a still vial, the root finder for a moving one
-  WallHit hit;
+  // walls: closed form for a still vial, the root finder for a moving one (cached per trajectory)
+  WallCache& wc = wall_cache_[i];
+  if (wc.count != count_[i]) wc = WallCache{count_[i], t_now, WallHit{}};
   if (moving_) {
-    const double t_to = t_now + horizon_s_;
-    hit = predict_wall_moving(motion_, lim_, arc, g_, t_now, std::min(t_to, best.t), tol_m_);
-    root_iterations_ += static_cast<std::uint64_t>(hit.iterations);
-    if (hit.t < best.t) {
-      best = hit.wall >= 0 ? Event{hit.t, i, EventType::wall, hit.wall, 0} : Event{hit.t, i, EventType::recheck, -1, 0};
-    } else if (hit.t == kNever && t_to < best.t) {
-      best = {t_to, i, EventType::recheck, -1, 0};
+    const double t_limit = std::min(t_now + horizon_s_, best.t);
+    if (wc.hit.t == kNever && wc.searched_to < t_limit) {
+      const WallHit hit = predict_wall_moving(motion_, lim_, arc, g_, wc.searched_to, t_limit, tol_m_);
+      root_iterations_ += static_cast<std::uint64_t>(hit.iterations);
+      ++root_searches_;
+      if (hit.t < kNever && hit.wall >= 0) wc.hit = hit;
+      wc.searched_to = hit.t < kNever ? hit.t : t_limit;  // budget spent: resume from there
+    }
+    if (wc.hit.t < best.t) {
+      best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
+    } else if (wc.hit.t == kNever && wc.searched_to < best.t) {
+      best = {wc.searched_to, i, EventType::recheck, -1, 0};  // horizon reached without a contact
     }
   } else {
-    hit = predict_wall_still(still_.centre, still_.axis, lim_, arc, g_, t_now);
-    if (hit.t < best.t) best = {hit.t, i, EventType::wall, hit.wall, 0};
+    if (wc.hit.t == kNever && wc.searched_to != kNever) {
+      wc.hit = predict_wall_still(still_.centre, still_.axis, lim_, arc, g_, t_now);
+      wc.searched_to = kNever;  // the closed form is complete
+    }
+    if (wc.hit.t < best.t) best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
   }
   heap_.update(handle_[i], best);
 }
@@ -380,8 +390,9 @@ EngineCounters EventDrivenEngine::counters() const {
              {"tc_elastic_impacts", static_cast<double>(tc_elastic_)},
              {"tc_undissipated_J", tc_undissipated_},
              {"wall_position_corrections", static_cast<double>(corrections_)},
-             {"root_iterations_per_prediction",
-              predictions_ ? static_cast<double>(root_iterations_) / static_cast<double>(predictions_) : 0.0}};
+             {"wall_root_searches", static_cast<double>(root_searches_)},
+             {"root_iterations_per_search",
+              root_searches_ ? static_cast<double>(root_iterations_) / static_cast<double>(root_searches_) : 0.0}};
   return c;
 }
 

@@ -79,6 +79,16 @@ class EventDrivenEngine final : public Engine {
   std::vector<double> t0_, t_last_collision_;
   std::vector<std::uint64_t> count_;
 
+  // Wall prediction per ball, kept while the ball's trajectory is unchanged (cell crossings,
+  // stale partners and re-checks do not change it): a found contact stays valid, and a search
+  // that found none resumes where it stopped, since no contact lies before that time.
+  struct WallCache {
+    std::uint64_t count = ~std::uint64_t{0};
+    double searched_to = 0;
+    WallHit hit;
+  };
+  std::vector<WallCache> wall_cache_;
+
   // Scheduler.
   Heap heap_;
   std::vector<Heap::handle_type> handle_;
@@ -94,7 +104,7 @@ class EventDrivenEngine final : public Engine {
   std::vector<Impact> pending_;
   ImpactSink* sink_ = nullptr;
   std::uint64_t events_ = 0, collisions_ = 0, stale_ = 0, cell_moves_ = 0, rechecks_ = 0, tc_elastic_ = 0;
-  std::uint64_t corrections_ = 0, root_iterations_ = 0, predictions_ = 0;
+  std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0, predictions_ = 0;
   double tc_undissipated_ = 0, wall_work_ = 0, dissipated_ = 0, wall_time_ = 0;
 
   // View cache (balls streamed to time_).
