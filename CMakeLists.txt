@@ -48,8 +48,13 @@ target_link_libraries(millsim_event PUBLIC millsim_core Boost::boost GSL::gsl)
 add_library(millsim_engines app/make_engine.cpp)
 target_link_libraries(millsim_engines PUBLIC millsim_soft millsim_event)
 
+# compare depends on the Engine interface and its factory, never on an engine's insides.
+add_library(millsim_compare compare/fits.cpp compare/study.cpp compare/runner.cpp compare/report.cpp)
+target_link_libraries(millsim_compare PUBLIC millsim_core millsim_engines GSL::gsl)
+
 add_executable(millsim app/main.cpp app/bench.cpp)
-target_link_libraries(millsim PRIVATE millsim_engines CLI11::CLI11)
+target_link_libraries(millsim PRIVATE millsim_compare millsim_engines CLI11::CLI11)
+target_compile_definitions(millsim PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(MILLSIM_TESTS)
   enable_testing()
@@ -61,8 +66,8 @@ if(MILLSIM_TESTS)
     tests/core/test_tallies.cpp tests/core/test_hdf5.cpp
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
-    tests/cross/test_cross_engine.cpp)
-  target_link_libraries(millsim_tests PRIVATE millsim_engines doctest::doctest ${HDF5_C_LIBRARIES})
+    tests/cross/test_cross_engine.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp)
+  target_link_libraries(millsim_tests PRIVATE millsim_compare millsim_engines doctest::doctest ${HDF5_C_LIBRARIES})
   target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(millsim_tests PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   doctest_discover_tests(millsim_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <stdexcept>
@@ -93,6 +94,47 @@ hid_t group_path(hid_t file, const std::string& group, const std::string& path) 
 }
 
 }  // namespace
+
+void write_table_file(const std::string& path, const std::string& group, const H5Table& table,
+                      const std::vector<std::pair<std::string, std::string>>& attributes) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error(path + ": cannot create the file");
+  for (const auto& [k, v] : attributes) string_attribute(f, k.c_str(), v, path);
+  hid_t g = group_path(f, group, path);
+  for (const auto& [name, col] : table.numbers) write_1d(g, name, col, path);
+  for (const auto& [name, col] : table.text) {
+    std::size_t width = 1;
+    for (const auto& sv : col) width = std::max(width, sv.size());
+    std::vector<char> buf(col.size() * width, '\0');
+    for (std::size_t k = 0; k < col.size(); ++k) std::copy(col[k].begin(), col[k].end(), buf.begin() + static_cast<long>(k * width));
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, width);
+    H5Tset_strpad(t, H5T_STR_NULLPAD);
+    hsize_t n = col.size();
+    hid_t sp = H5Screate_simple(1, &n, nullptr);
+    hid_t d = checked(H5Dcreate2(g, name.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "creating " + name, path);
+    if (n) check(H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "writing " + name, path);
+    H5Dclose(d);
+    H5Sclose(sp);
+    H5Tclose(t);
+  }
+  for (const auto& [name, rows] : table.rows) {
+    std::size_t width = 0;
+    for (const auto& r : rows) width = std::max(width, r.size());
+    std::vector<double> buf(rows.size() * width, NAN);
+    for (std::size_t k = 0; k < rows.size(); ++k) std::copy(rows[k].begin(), rows[k].end(), buf.begin() + static_cast<long>(k * width));
+    hsize_t dims[2] = {rows.size(), width};
+    hid_t sp = H5Screate_simple(2, dims, nullptr);
+    hid_t d = checked(H5Dcreate2(g, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                      "creating " + name, path);
+    if (!buf.empty()) check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "writing " + name, path);
+    H5Dclose(d);
+    H5Sclose(sp);
+  }
+  H5Gclose(g);
+  H5Fclose(f);
+}
 
 H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts)
     : path_(path), chunk_(chunk_impacts) {

@@ -128,6 +128,8 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
   s.set("collision_rate_ball_ball_per_s", T.frequency_per_s(T.ball_ball));
   s.set("collision_rate_ball_wall_per_s", T.frequency_per_s(T.ball_wall));
   s.set("head_on_dissipation_share", Ed > 0 ? T.rate_W(T.head_on) / Ed : NAN);
+  s.set("impacts_fraction_above_1e-5_J", T.fraction_at_or_above(1e-5));
+  s.set("impacts_fraction_above_1e-2_J", T.fraction_at_or_above(1e-2));
   s.set("mean_impact_energy_J", T.total.count ? T.total.energy_J / static_cast<double>(T.total.count) : NAN);
   // Milling-dose quantities (DESIGN §3): C_R m_p / E_d = m_b / E_d, and D_m = E_d t / m_p.
   s.set("mb_over_E_d_kg_per_W", Ed > 0 ? mb / Ed : NAN);

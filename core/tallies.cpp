@@ -79,6 +79,15 @@ std::vector<double> Tallies::energy_fraction() const {
   for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(energy_counts_[k]) / static_cast<double>(total.count);
   return f;
 }
+double Tallies::fraction_at_or_above(double energy_J) const {
+  if (total.count == 0) return NAN;
+  const auto edges = energy_edges_J();
+  std::uint64_t n = energy_over_;
+  for (std::size_t k = 0; k < energy_counts_.size(); ++k)
+    if (edges[k] >= energy_J * (1 - 1e-12)) n += energy_counts_[k];
+  return static_cast<double>(n) / static_cast<double>(total.count);
+}
+
 std::vector<double> Tallies::angle_edges_deg() const {
   std::vector<double> e(angle_J_.size() + 1);
   for (std::size_t k = 0; k < e.size(); ++k) e[k] = std::min(90.0, spec_.angle_bin_deg * static_cast<double>(k));

@@ -47,6 +47,9 @@ class Tallies final : public ImpactSink {
   /// Energy spectrum (Fig. 2): bin edges [J] (size bins+1) and fraction of impacts per bin.
   std::vector<double> energy_edges_J() const;
   std::vector<double> energy_fraction() const;
+  /// Fraction of impacts dissipating at least `energy_J` (exact when energy_J is a bin edge,
+  /// e.g. 1e-5 or 1e-2 J; otherwise from the first edge at or above it).
+  double fraction_at_or_above(double energy_J) const;
   std::uint64_t energy_below_range() const { return energy_under_; }
   std::uint64_t energy_above_range() const { return energy_over_; }
   /// Angle spectrum (Fig. 3): bin edges [deg] and fraction of dissipated energy per bin.

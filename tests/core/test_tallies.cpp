@@ -36,6 +36,8 @@ TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and no
   CHECK(std::accumulate(af.begin(), af.end(), 0.0) == doctest::Approx(1.0));
   CHECK(af[5] == doctest::Approx(2e-3 / (8e-3 + 4e-6)));  // 29.9 deg in [25, 30)
   CHECK(af[6] == doctest::Approx(6e-3 / (8e-3 + 4e-6)));  // 30 deg in [30, 35)
+  CHECK(t.fraction_at_or_above(1e-5) == doctest::Approx(2.0 / 3.0));  // 2e-3 and 6e-3 J, not 4e-6 J
+  CHECK(t.fraction_at_or_above(1e-2) == 0.0);
   // energy bins: 2e-3 J falls in the decade bin of [1.78e-3, 3.16e-3)
   const auto edges = t.energy_edges_J();
   for (std::size_t k = 0; k + 1 < edges.size(); ++k)

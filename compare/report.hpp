@@ -1,0 +1,36 @@
+#pragma once
+// The study's report: cells.csv, report.md (proportionality verdicts per engine, cross-engine
+// agreement, the paper's findings DESIGN §9.1-9.4 per reading) and study.h5 (the table and the
+// spectra, which scripts/plot_study.py turns into the paper's figures).
+#include "compare/fits.hpp"
+#include "compare/runner.hpp"
+#include "compare/study.hpp"
+
+#include <string>
+#include <vector>
+
+namespace millsim::compare {
+
+/// One point of the study: the cells that differ only by seed, averaged.
+struct Point {
+  std::string reading;
+  EngineKind engine;
+  double diameter_mm, ball_mass_g, powder_mass_g, restitution;
+  int n_seeds = 0;
+  double n_balls = 0;
+  double E_d = 0, E_d_err = 0;  ///< mean over seeds; error from replicas (>= 2 seeds) or blocks
+  double head_on = 0, glancing = 0, ball_ball = 0, ball_wall = 0, long_contacts = 0;  ///< [W]
+  double collision_rate = 0;    ///< [1/s]
+  double frac_above_1e5 = 0, frac_above_1e2 = 0, glancing_impact_share = 0;
+};
+
+std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std::vector<CellResult>& results);
+
+/// E_d against m_b for one reading and engine (and one size if diameter_mm > 0).
+LogLogFit slope_of(const std::vector<Point>& pts, const std::string& reading, EngineKind engine, double diameter_mm = 0);
+
+/// Write cells.csv, report.md and study.h5 into dir; returns the report's text.
+std::string write_report(const Study& study, const std::vector<Cell>& cells, const std::vector<CellResult>& results,
+                         const std::string& dir);
+
+}  // namespace millsim::compare

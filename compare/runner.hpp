@@ -1,0 +1,40 @@
+#pragma once
+// Runs the cells of a study in parallel (threads, one engine per cell), keeps each cell's
+// HDF5 file, and writes a small TOML record of its summary and spectra once it has finished
+// (written aside, then renamed). A restarted study reuses every cell whose record carries the
+// same key; shards of one study, run on different machines, merge through these records.
+#include "compare/study.hpp"
+#include "core/summary.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace millsim::compare {
+
+struct CellResult {
+  Summary summary;
+  std::vector<double> energy_edges_J, energy_fraction, angle_edges_deg, angle_dissipation_fraction;
+  bool reused = false;
+  std::string h5_path;
+};
+
+struct RunnerOptions {
+  std::string out_dir = "out/study";
+  int jobs = 0;                 ///< 0: the number of cores
+  int shard_k = 1, shard_n = 1; ///< run the cells with index % n == k - 1
+  bool progress = true;
+};
+
+/// Where a cell's record and HDF5 file live under `dir`.
+std::string cell_record_path(const std::string& dir, const Cell& c);
+std::string cell_h5_path(const std::string& dir, const Cell& c);
+
+/// The finished cell's record in `dir`, if one with the cell's key is there.
+std::optional<CellResult> load_cell_result(const std::string& dir, const Cell& c);
+
+/// Run or reuse every cell of this shard. Results are indexed like `cells`; cells outside the
+/// shard are nullopt. Throws std::runtime_error naming every cell that failed.
+std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells, const RunnerOptions& opts);
+
+}  // namespace millsim::compare

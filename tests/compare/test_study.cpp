@@ -1,0 +1,126 @@
+// A tiny study end to end through both engines: every output written, finished cells reused on
+// a re-run, and shards merged into the same table as one run.
+#include "compare/report.hpp"
+#include "compare/runner.hpp"
+#include "compare/study.hpp"
+#include "core/scene_loader.hpp"
+#include "test_util.hpp"
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace millsim;
+using namespace millsim::compare;
+namespace fs = std::filesystem;
+
+namespace {
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream o;
+  o << in.rdbuf();
+  return o.str();
+}
+fs::path tiny_study(const fs::path& dir) {
+  fs::create_directories(dir);
+  const fs::path p = dir / "tiny.toml";
+  std::ofstream(p) << "[study]\nname = \"tiny\"\nengines = [\"soft\", \"event\"]\ndiameters_mm = [4.76, 9.52]\n"
+                      "charge_ratios = [2.5, 5.0]\npowder_masses_g = [5.0]\nduration_s = 0.03\nwarmup_s = 0.01\n"
+                   << "[[study.reading]]\nname = \"horizontal\"\nscene = \"" << test::source_path("configs/spex8000.toml")
+                   << "\"\n";
+  return p;
+}
+RunnerOptions quiet(const fs::path& out) {
+  RunnerOptions o;
+  o.out_dir = out.string();
+  o.jobs = 2;
+  o.progress = false;
+  return o;
+}
+std::vector<CellResult> all(std::vector<std::optional<CellResult>> v) {
+  std::vector<CellResult> out;
+  for (auto& r : v) out.push_back(std::move(*r));
+  return out;
+}
+}  // namespace
+
+TEST_CASE("a tiny study runs end to end through both engines, writes every output, and reuses finished cells") {
+  const fs::path base = fs::temp_directory_path() / "millsim_test_study";
+  fs::remove_all(base);
+  const Study st = load_study(tiny_study(base).string(), false);
+  const auto cells = expand_cells(st);
+  REQUIRE(cells.size() == 8);  // 2 sizes x 2 loads x 2 engines
+  CHECK(cells[0].ball_mass_g == doctest::Approx(12.5));
+  const fs::path out = base / "out";
+  auto first = all(run_cells(cells, quiet(out)));
+  for (const auto& r : first) {
+    CHECK_FALSE(r.reused);
+    CHECK(fs::exists(r.h5_path));
+    CHECK(r.summary.number("E_d_W") > 0);
+  }
+  const std::string report = write_report(st, cells, first, out.string());
+  for (const char* f : {"cells.csv", "report.md", "study.h5"}) CHECK(fs::exists(out / f));
+  CHECK(report.find("E_d ∝ m_b") != std::string::npos);
+  CHECK(report.find("How far do the engines agree?") != std::string::npos);
+  CHECK(report.find("9.1") != std::string::npos);
+  // re-running reuses every finished cell, with the same numbers
+  auto second = all(run_cells(cells, quiet(out)));
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    CHECK(second[k].reused);
+    CHECK(second[k].summary.number("E_d_W") == first[k].summary.number("E_d_W"));
+  }
+  // a changed setting changes the key: the cell runs again
+  Study st2 = st;
+  st2.duration_s = 0.031;
+  CHECK(expand_cells(st2)[0].key != cells[0].key);
+}
+
+TEST_CASE("shards merged give the same cells.csv as one run") {
+  const fs::path base = fs::temp_directory_path() / "millsim_test_shards";
+  fs::remove_all(base);
+  const Study st = load_study(tiny_study(base).string(), false, {"event"});
+  const auto cells = expand_cells(st);
+  REQUIRE(cells.size() == 4);
+  const auto single = all(run_cells(cells, quiet(base / "single")));
+  write_report(st, cells, single, (base / "single").string());
+  for (int k = 1; k <= 2; ++k) {
+    RunnerOptions o = quiet(base / ("shard" + std::to_string(k)));
+    o.shard_k = k, o.shard_n = 2;
+    const auto part = run_cells(cells, o);
+    for (const auto& c : cells) CHECK(part[c.index].has_value() == (static_cast<int>(c.index % 2) == k - 1));
+  }
+  std::vector<CellResult> merged;
+  for (const auto& c : cells) {
+    auto r = load_cell_result((base / "shard1").string(), c);
+    if (!r) r = load_cell_result((base / "shard2").string(), c);
+    REQUIRE(r.has_value());
+    merged.push_back(std::move(*r));
+  }
+  write_report(st, cells, merged, (base / "merged").string());
+  CHECK(read(base / "merged" / "cells.csv") == read(base / "single" / "cells.csv"));
+}
+
+TEST_CASE("study validation: a grid too large, an unknown reading, a missing mass list") {
+  const fs::path base = fs::temp_directory_path() / "millsim_test_study_bad";
+  fs::create_directories(base);
+  auto err = [&](const std::string& body) {
+    const fs::path p = base / "s.toml";
+    std::ofstream(p) << body;
+    try {
+      load_study(p.string(), true);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string reading = "[[study.reading]]\nscene = \"x.toml\"\n";
+  CHECK(err("[study]\ndiameters_mm = [1, 2]\ntotal_masses_g = [1, 2]\nmax_cells = 3\n" + reading).find("more than study.max_cells") !=
+        std::string::npos);
+  CHECK(err("[study]\ndiameters_mm = [1]\n" + reading).find("exactly one of charge_ratios") != std::string::npos);
+  CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\n" + reading + "[study.quick]\nreadings = [\"nope\"]\n")
+            .find("unknown reading") != std::string::npos);
+  CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\nengines = [\"hard\"]\n" + reading).find("unknown engine") !=
+        std::string::npos);
+}
