@@ -49,12 +49,25 @@ add_library(millsim_engines app/make_engine.cpp)
 target_link_libraries(millsim_engines PUBLIC millsim_soft millsim_event)
 
 # compare depends on the Engine interface and its factory, never on an engine's insides.
-add_library(millsim_compare compare/fits.cpp compare/study.cpp compare/runner.cpp compare/report.cpp)
+add_library(millsim_compare compare/fits.cpp compare/study.cpp compare/runner.cpp compare/report.cpp compare/command.cpp)
 target_link_libraries(millsim_compare PUBLIC millsim_core millsim_engines GSL::gsl)
+target_compile_definitions(millsim_compare PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# Optional MPI build of `millsim compare`: one shard of the study per rank.
+option(MILLSIM_MPI "Build millsim-mpi (needs OpenMPI)" ON)
+if(MILLSIM_MPI)
+  find_package(MPI COMPONENTS C QUIET)
+endif()
+if(MILLSIM_MPI AND MPI_C_FOUND)
+  add_executable(millsim-mpi app/mpi_main.cpp)
+  target_link_libraries(millsim-mpi PRIVATE millsim_compare CLI11::CLI11 MPI::MPI_C)
+  message(STATUS "millsim-mpi: MPI found, building the MPI compare")
+else()
+  message(STATUS "millsim-mpi: MPI not found or disabled, not built")
+endif()
 
 add_executable(millsim app/main.cpp app/bench.cpp)
 target_link_libraries(millsim PRIVATE millsim_compare millsim_engines CLI11::CLI11)
-target_compile_definitions(millsim PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(MILLSIM_TESTS)
   enable_testing()
@@ -75,6 +88,10 @@ if(MILLSIM_TESTS)
   # End to end: the CLI as a user calls it, and the file read back by h5py.
   add_test(NAME cli.run_writes_h5_readable_by_h5py
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/run_and_read.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  if(TARGET millsim-mpi)
+    add_test(NAME cli.mpi_compare_equals_single_machine
+      COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/mpi_compare.sh $<TARGET_FILE:millsim> $<TARGET_FILE:millsim-mpi> ${CMAKE_BINARY_DIR}/cli_out)
+  endif()
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
 endif()

@@ -1,8 +1,6 @@
 // millsim command line: `millsim run` (one scene, one engine) and `millsim bench`.
 #include "app/bench.hpp"
-#include "compare/report.hpp"
-#include "compare/runner.hpp"
-#include "compare/study.hpp"
+#include "compare/command.hpp"
 #include "core/engine.hpp"
 #include "core/hdf5_writer.hpp"
 #include "core/run.hpp"
@@ -76,87 +74,6 @@ int cmd_run(const RunArgs& a) {
   return 0;
 }
 
-struct CompareArgs {
-  std::string study, output, engines, shard;
-  std::vector<std::string> merge;
-  int jobs = 0;
-  bool quick = false, no_plots = false, quiet = false;
-};
-
-std::vector<std::string> split_commas(const std::string& s) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : s) {
-    if (c == ',') {
-      if (!cur.empty()) out.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  if (!cur.empty()) out.push_back(cur);
-  return out;
-}
-
-int cmd_compare(const CompareArgs& a) {
-  using namespace millsim::compare;
-  Study study = load_study(a.study, a.quick, split_commas(a.engines));
-  const std::string dir = a.output.empty() ? "out/" + study.name + (a.quick ? "_quick" : "") : a.output;
-  RunnerOptions ro;
-  ro.out_dir = dir;
-  ro.jobs = a.jobs;
-  ro.progress = !a.quiet;
-  if (!a.shard.empty()) {
-    int k = 0, n = 0;
-    char slash = 0;
-    std::istringstream in(a.shard);
-    if (!(in >> k >> slash >> n) || slash != '/' || n < 1 || k < 1 || k > n || !in.eof())
-      throw millsim::ConfigError("--shard " + a.shard + ": expected K/N with 1 <= K <= N, e.g. --shard 2/8");
-    ro.shard_k = k, ro.shard_n = n;
-  }
-  const std::vector<Cell> cells = expand_cells(study);
-  std::vector<CellResult> results(cells.size());
-  if (!a.merge.empty()) {
-    std::vector<std::string> missing;
-    for (const Cell& c : cells) {
-      std::optional<CellResult> r;
-      for (const auto& d : a.merge)
-        if (!r) r = load_cell_result(d, c);
-      if (!r) missing.push_back(c.label);
-      else results[c.index] = std::move(*r);
-    }
-    if (!missing.empty())
-      throw std::runtime_error(std::to_string(missing.size()) + " of " + std::to_string(cells.size()) +
-                               " cells have no finished record in the merged folders (first: " + missing.front() +
-                               "); run the missing shards first");
-  } else {
-    auto got = run_cells(cells, ro);
-    if (ro.shard_n > 1) {
-      std::cout << "shard " << ro.shard_k << "/" << ro.shard_n << " finished in " << dir
-                << "; when every shard is done: millsim compare " << a.study << " --merge DIR1 DIR2 ... -o OUT\n";
-      return 0;
-    }
-    for (std::size_t k = 0; k < cells.size(); ++k) results[k] = std::move(*got[k]);
-  }
-  const std::string report = write_report(study, cells, results, dir);
-  if (!a.no_plots) {
-    const char* py = std::getenv("MILLSIM_PYTHON");
-    const std::string script = std::string(MILLSIM_SOURCE_DIR) + "/scripts/plot_study.py";
-    const std::string cmd = std::string(py ? py : "/usr/bin/python3") + " \"" + script + "\" \"" + dir + "\"";
-    if (std::filesystem::exists(script) && std::system(cmd.c_str()) != 0)
-      std::cerr << "warning: the figures could not be drawn (" << cmd << "); the report and tables are written\n";
-  }
-  if (!a.quiet) {
-    for (const auto& rd : study.readings)
-      for (auto e : study.engines)
-        std::cout << rd.name << ", " << millsim::engine_name(e) << ": "
-                  << proportionality_verdict(slope_of(average_over_seeds(cells, results), rd.name, e), study.tolerance).text
-                  << "\n";
-    std::cout << "Report: " << dir << "/report.md, table: " << dir << "/cells.csv, data: " << dir << "/study.h5\n";
-  }
-  return 0;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -176,7 +93,7 @@ int main(int argc, char** argv) {
   run->add_flag("--json", ra.json, "print the summary as one JSON object on stdout");
   run->add_flag("--quiet", ra.quiet, "no progress line or readable summary");
 
-  CompareArgs ca;
+  millsim::compare::CompareCommand ca;
   CLI::App* compare = app.add_subcommand("compare", "run a study over ball sizes x loads with both engines, fit and report");
   compare->add_option("study", ca.study, "study file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
   compare->add_option("-o,--output", ca.output, "output folder (default out/<study name>)");
@@ -202,7 +119,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(ra);
     if (*bench) return millsim::run_bench(ba);
-    if (*compare) return cmd_compare(ca);
+    if (*compare) return millsim::compare::run_compare(ca);
   } catch (const millsim::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -4,6 +4,7 @@
 #include "millsim/version.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -209,11 +210,13 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
   }
 
   // The paper's findings, DESIGN §9.1-9.4.
-  md << "\n## The paper's findings (DESIGN §9.1–9.4), per reading and engine\n\n";
+  std::ostringstream fd;
+  std::map<std::pair<std::string, int>, std::array<std::string, 4>> verdicts;
+  fd << "\n## The paper's findings (DESIGN §9.1–9.4), per reading and engine\n\n";
   const auto sizes = sizes_of(pts);
   for (const std::string& rd : readings_of(pts))
     for (EngineKind e : study.engines) {
-      md << "### " << rd << ", " << engine_name(e) << " engine\n\n";
+      fd << "### " << rd << ", " << engine_name(e) << " engine\n\n";
       // 9.1: proportional and nearly independent of size: per-size k within a factor 1.3
       double kmin = 1e300, kmax = 0;
       for (double d : sizes) {
@@ -225,7 +228,8 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
         kmin = std::min(kmin, k), kmax = std::max(kmax, k);
       }
       const bool p91 = pooled_pass[{rd, static_cast<int>(e)}] && kmax <= 1.3 * kmin;
-      md << "- 9.1 E_d ∝ m_b, nearly independent of ball size: " << (p91 ? "**holds**" : "**fails**") << " ("
+      verdicts[{rd, static_cast<int>(e)}][0] = p91 ? "holds" : "fails";
+      fd << "- 9.1 E_d ∝ m_b, nearly independent of ball size: " << (p91 ? "**holds**" : "**fails**") << " ("
          << proportionality_verdict(slope_of(pts, rd, e), study.tolerance).text << "; E_d/m_b from " << f("%.3g", kmin)
          << " to " << f("%.3g", kmax) << " W/g across sizes, allowed spread 1.3x)\n";
       // 9.2: collision frequency ∝ number of balls
@@ -235,7 +239,8 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
       if (nb.size() >= 3) {
         const LogLogFit lf = fit_log_log(nb, fr);
         const bool ok = lf.p_lo <= 1 + study.tolerance && lf.p_hi >= 1 - study.tolerance && std::fabs(lf.p - 1) <= study.tolerance;
-        md << "- 9.2 collision frequency ∝ number of balls: " << (ok ? "**holds**" : "**fails**") << " (log-log slope "
+        verdicts[{rd, static_cast<int>(e)}][1] = ok ? "holds" : "fails";
+        fd << "- 9.2 collision frequency ∝ number of balls: " << (ok ? "**holds**" : "**fails**") << " (log-log slope "
            << f("%.3f", lf.p) << ", 95 % interval [" << f("%.3f", lf.p_lo) << ", " << f("%.3f", lf.p_hi) << "])\n";
       }
       // 9.3: head-on share grows with size, ~10 % at the largest; most impacts glancing
@@ -256,10 +261,11 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
         bool grows = true;
         for (std::size_t k = 1; k < share.size(); ++k) grows &= share[k] >= share[k - 1] - 0.01;
         const bool ok = grows && share.back() <= 0.2 && glancing / std::max(ng, 1) > 0.5;
-        md << "- 9.3 head-on share of E_d grows with ball size towards ~10 %, most impacts glancing: "
+        verdicts[{rd, static_cast<int>(e)}][2] = ok ? "holds" : "fails";
+        fd << "- 9.3 head-on share of E_d grows with ball size towards ~10 %, most impacts glancing: "
            << (ok ? "**holds**" : "**fails**") << " (head-on share";
-        for (std::size_t k = 0; k < sizes.size(); ++k) md << (k ? ", " : " ") << sizes[k] << " mm " << f("%.1f %%", 100 * share[k]);
-        md << "; glancing impacts " << f("%.0f %%", 100 * glancing / std::max(ng, 1)) << " of all)\n";
+        for (std::size_t k = 0; k < sizes.size(); ++k) fd << (k ? ", " : " ") << sizes[k] << " mm " << f("%.1f %%", 100 * share[k]);
+        fd << "; glancing impacts " << f("%.0f %%", 100 * glancing / std::max(ng, 1)) << " of all)\n";
       }
       // 9.4: energy per impact by size
       std::string detail;
@@ -277,11 +283,30 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
         if (std::fabs(d - 3.16) < 0.01 || std::fabs(d - 4.76) < 0.01) ok94 &= a2 < 0.01, any94 = true;
         if (std::fabs(d - 9.52) < 0.01) ok94 &= a2 > 0, any94 = true;
       }
+      if (any94) verdicts[{rd, static_cast<int>(e)}][3] = ok94 ? "holds" : "fails";
       if (any94)
-        md << "- 9.4 energy per impact mostly < 1e-5 J at 2.36 mm, < 1e-2 J at 3.16 and 4.76 mm, some > 1e-2 J at 9.52 mm: "
+        fd << "- 9.4 energy per impact mostly < 1e-5 J at 2.36 mm, < 1e-2 J at 3.16 and 4.76 mm, some > 1e-2 J at 9.52 mm: "
            << (ok94 ? "**holds**" : "**fails**") << " (" << detail << ")\n";
-      md << "\n";
+      fd << "\n";
     }
+  {  // the summary: each reading's slopes and findings side by side
+    std::ostringstream sm;
+    sm << "## Summary: under which reading do the paper's findings hold?\n\n"
+       << "| reading | engine | p (E_d vs m_b) | 95 % interval | 9.1 E_d ∝ m_b | 9.2 f ∝ N | 9.3 head-on share | 9.4 energy per impact |\n"
+       << "|---|---|---|---|---|---|---|---|\n";
+    for (const std::string& rd : readings_of(pts))
+      for (EngineKind e : study.engines) {
+        const LogLogFit lf = slope_of(pts, rd, e);
+        const auto& v = verdicts[{rd, static_cast<int>(e)}];
+        sm << "| " << rd << " | " << engine_name(e) << " | " << f("%.3f", lf.p) << " | [" << f("%.3f", lf.p_lo) << ", "
+           << f("%.3f", lf.p_hi) << "] | " << (v[0].empty() ? "-" : v[0]) << " | " << (v[1].empty() ? "-" : v[1]) << " | "
+           << (v[2].empty() ? "-" : v[2]) << " | " << (v[3].empty() ? "-" : v[3]) << " |\n";
+      }
+    sm << "\nThe sections below give the numbers behind each verdict.\n\n";
+    const std::string body = md.str();
+    const auto cut = body.find("## Is E_d proportional");
+    md.str(body.substr(0, cut) + sm.str() + body.substr(cut) + fd.str());
+  }
   const std::string report = md.str();
   std::ofstream(fs::path(dir) / "report.md") << report;
 
