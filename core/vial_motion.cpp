@@ -23,15 +23,23 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
   q_tilt_ = rotation_about(u, tilt_) * align;
 }
 
-VialState VialMotion::at(double t) const {
-  VialState s;
+// c(t) = sum of axis A sin(h w t + phase) and its two derivatives (DESIGN §2).
+void VialMotion::translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const {
+  centre.setZero();
+  velocity.setZero();
+  acceleration.setZero();
   for (const auto& term : terms_) {
     const double w = term.harmonic * omega0_, ph = w * t + term.phase_rad;
     const double sn = std::sin(ph), cs = std::cos(ph);
-    s.centre += term.axis * (term.amplitude_m * sn);
-    s.velocity += term.axis * (term.amplitude_m * w * cs);
-    s.acceleration -= term.axis * (term.amplitude_m * w * w * sn);
+    centre += term.axis * (term.amplitude_m * sn);
+    velocity += term.axis * (term.amplitude_m * w * cs);
+    acceleration -= term.axis * (term.amplitude_m * w * w * sn);
   }
+}
+
+VialState VialMotion::at(double t) const {
+  VialState s;
+  translation(t, s.centre, s.velocity, s.acceleration);
   const double phi = rate_ * t;
   if (spin_) {
     // Rigid rotation about k: Q = Rot(k, phi) Q_tilt, Omega = phi' k.
@@ -52,13 +60,8 @@ VialState VialMotion::at(double t) const {
 }
 
 void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const {
-  centre.setZero();
-  velocity.setZero();
-  for (const auto& term : terms_) {
-    const double w = term.harmonic * omega0_, ph = w * t + term.phase_rad;
-    centre += term.axis * (term.amplitude_m * std::sin(ph));
-    velocity += term.axis * (term.amplitude_m * w * std::cos(ph));
-  }
+  Vec3 acceleration;
+  translation(t, centre, velocity, acceleration);
   if (spin_) {
     omega = rate_ * k_;
   } else if (rate_ != 0.0 && tilt_ != 0.0) {
@@ -70,14 +73,8 @@ void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega)
 }
 
 VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
-  AxisFrame f{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
-  for (const auto& term : terms_) {
-    const double w = term.harmonic * omega0_, ph = w * t + term.phase_rad;
-    const double sn = std::sin(ph), cs = std::cos(ph);
-    f.centre += term.axis * (term.amplitude_m * sn);
-    f.velocity += term.axis * (term.amplitude_m * w * cs);
-    f.acceleration -= term.axis * (term.amplitude_m * w * w * sn);
-  }
+  AxisFrame f;
+  translation(t, f.centre, f.velocity, f.acceleration);
   // a(t) = Rot(k, phi) a0 = (k.a0) k + cos(phi) a0_perp + sin(phi) k x a0_perp: the same for
   // spin true and false (the spin convention changes Omega, not the axis).
   const Vec3 a0 = q_tilt_.col(2);

@@ -53,6 +53,7 @@ class VialMotion {
   double max_speed() const;
 
  private:
+  void translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const;
   double omega0_;  // 2 pi f
   std::vector<TranslationTerm> terms_;
   Vec3 k_;

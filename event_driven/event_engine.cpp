@@ -17,6 +17,26 @@ namespace {
 constexpr std::size_t kImpactFlushAt = 8192;
 constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no cells
 constexpr double kRadToDeg = 180.0 / M_PI;
+/// The impact record of an instantaneous collision (DESIGN §3): duration 0, angle and speeds
+/// from the contact-point relative velocity before the impact.
+Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::uint32_t i, std::int32_t j, bool tc,
+                     double wall_work) {
+  Impact im;
+  im.t = t;
+  im.kind = kind;
+  im.i = static_cast<std::int32_t>(i);
+  im.j = j;
+  im.dissipated_normal_J = c.dissipated_normal_J;
+  im.dissipated_tangential_J = c.dissipated_tangential_J;
+  im.dissipated_J = c.dissipated_normal_J + c.dissipated_tangential_J;
+  im.v_n = -c.g_n;
+  im.v_t = c.g_t;
+  im.impact_angle_deg = std::atan2(c.g_t, std::fabs(c.g_n)) * kRadToDeg;
+  im.wall_work_J = wall_work;
+  im.flags = tc ? kImpactTcElastic : 0u;
+  return im;
+}
+
 }  // namespace
 
 EventDrivenEngine::EventDrivenEngine(const Scene& scene)
@@ -219,19 +239,7 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   ++count_[j];
   t_last_collision_[i] = t_last_collision_[j] = t;
   ++collisions_;
-  Impact im;
-  im.t = t;
-  im.kind = ImpactKind::ball_ball;
-  im.i = static_cast<std::int32_t>(i);
-  im.j = static_cast<std::int32_t>(j);
-  im.dissipated_normal_J = c.dissipated_normal_J;
-  im.dissipated_tangential_J = c.dissipated_tangential_J;
-  im.dissipated_J = c.dissipated_normal_J + c.dissipated_tangential_J;
-  im.v_n = -c.g_n;
-  im.v_t = c.g_t;
-  im.impact_angle_deg = std::atan2(c.g_t, std::fabs(c.g_n)) * kRadToDeg;
-  im.flags = tc ? kImpactTcElastic : 0u;
-  record(im, *sink_);
+  record(impact_record(c, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc, 0.0), *sink_);
 }
 
 void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
@@ -268,20 +276,8 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   ++collisions_;
   const double work = c.impulse.dot(u);  // the wall's work J.u (DESIGN §5.1)
   wall_work_ += work;
-  Impact im;
-  im.t = t;
-  im.kind = wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap;
-  im.i = static_cast<std::int32_t>(i);
-  im.j = wall;
-  im.dissipated_normal_J = c.dissipated_normal_J;
-  im.dissipated_tangential_J = c.dissipated_tangential_J;
-  im.dissipated_J = c.dissipated_normal_J + c.dissipated_tangential_J;
-  im.v_n = -c.g_n;
-  im.v_t = c.g_t;
-  im.impact_angle_deg = std::atan2(c.g_t, std::fabs(c.g_n)) * kRadToDeg;
-  im.wall_work_J = work;
-  im.flags = tc ? kImpactTcElastic : 0u;
-  record(im, *sink_);
+  record(impact_record(c, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc, work),
+         *sink_);
 }
 
 void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {

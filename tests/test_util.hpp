@@ -4,6 +4,7 @@
 #include "core/impact.hpp"
 #include "core/scene_loader.hpp"
 
+#include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -12,6 +13,13 @@ namespace millsim::test {
 
 inline Scene scene_from(const std::string& toml, const std::vector<std::string>& overrides = {}) {
   return load_scene_string(toml, "test.toml", overrides).scene;
+}
+
+/// A number as TOML text, exactly (round-trips through the loader).
+inline std::string fmt(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
 }
 
 inline std::string source_path(const std::string& rel) { return std::string(MILLSIM_SOURCE_DIR) + "/" + rel; }

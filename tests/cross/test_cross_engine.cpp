@@ -8,11 +8,7 @@
 using namespace millsim;
 
 namespace {
-std::string fmt(double x) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
+using test::fmt;
 struct Result {
   std::vector<Impact> impacts;
   Vec3 v, w;

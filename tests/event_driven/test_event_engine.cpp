@@ -12,11 +12,7 @@ using namespace millsim;
 using millsim::event::EventDrivenEngine;
 
 namespace {
-std::string fmt(double x) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
+using test::fmt;
 }  // namespace
 
 TEST_CASE("binary head-on: restitution exactly e, dissipation exactly 1/2 m_eff v^2 (1 - e^2)") {

@@ -16,11 +16,7 @@ using millsim::soft::SoftSphereEngine;
 
 namespace {
 
-std::string fmt(double x) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", x);
-  return b;
-}
+using test::fmt;
 
 // Two 4.76 mm balls approaching head-on at +-v, or one ball flying at a cap, in a still vial
 // without gravity or friction.
