@@ -51,6 +51,8 @@ struct Balls {
   int count = 0;                     ///< number of balls (from total_mass_g or count)
   std::vector<BallInit> explicit_init; ///< if non-empty, count == size and no random placement
   double ball_mass_kg() const;
+  /// Moment of inertia of a solid sphere, I = 2/5 m r^2 (DESIGN §1) [kg m^2].
+  double inertia_kg_m2() const { return 0.4 * ball_mass_kg() * radius_m * radius_m; }
   double total_mass_kg() const { return ball_mass_kg() * count; }
 };
 

@@ -44,7 +44,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   r_ = scene.balls.radius_m;
   m_ = scene.balls.ball_mass_kg();
   inv_m_ = 1.0 / m_;
-  inv_inertia_ = 1.0 / (0.4 * m_ * r_ * r_);
+  inv_inertia_ = 1.0 / scene.balls.inertia_kg_m2();
   g_ = scene.gravity_m_s2;
   lim_ = {scene.vial.radius_m - r_, 0.5 * scene.vial.length_m - r_};
   tol_m_ = scene.event.root_tolerance * r_;
@@ -362,7 +362,7 @@ BallsView EventDrivenEngine::balls() const {
 
 EnergyLedger EventDrivenEngine::ledger() const {
   EnergyLedger l;
-  const double inertia = 0.4 * m_ * r_ * r_;
+  const double inertia = scene_.balls.inertia_kg_m2();
   for (std::uint32_t i = 0; i < n_; ++i) {
     const double s = time_ - t0_[i];
     const Vec3 x = x0_[i] + s * v0_[i] + (0.5 * s * s) * g_, v = v0_[i] + s * g_;

@@ -22,7 +22,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   r_ = scene.balls.radius_m;
   m_ = scene.balls.ball_mass_kg();
   inv_m_ = 1.0 / m_;
-  inv_inertia_ = 1.0 / (0.4 * m_ * r_ * r_);  // solid sphere, I = 2/5 m r^2 (DESIGN §1)
+  inv_inertia_ = 1.0 / scene.balls.inertia_kg_m2();
   R_ = scene.vial.radius_m;
   half_L_ = 0.5 * scene.vial.length_m;
   gravity_ = scene.gravity_m_s2;
@@ -319,7 +319,7 @@ BallsView SoftSphereEngine::balls() const { return {x_, v_, w_, radius_, mass_};
 
 EnergyLedger SoftSphereEngine::ledger() const {
   EnergyLedger l;
-  const double inertia = 0.4 * m_ * r_ * r_;
+  const double inertia = scene_.balls.inertia_kg_m2();
   for (std::size_t i = 0; i < n_; ++i) {
     l.kinetic_J += 0.5 * m_ * v_[i].squaredNorm();
     l.rotational_J += 0.5 * inertia * w_[i].squaredNorm();
