@@ -21,6 +21,10 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
   const Vec3 ref = std::fabs(k_.z()) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX();
   const Vec3 u = k_.cross(ref).normalized();
   q_tilt_ = rotation_about(u, tilt_) * align;
+  const Vec3 a0 = q_tilt_.col(2);
+  axis_par_ = k_.dot(a0) * k_;
+  axis_perp_ = a0 - axis_par_;
+  axis_kxp_ = k_.cross(axis_perp_);
 }
 
 // c(t) = sum of axis A sin(h w t + phase) and its two derivatives (DESIGN §2).
@@ -65,7 +69,8 @@ void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega)
   if (spin_) {
     omega = rate_ * k_;
   } else if (rate_ != 0.0 && tilt_ != 0.0) {
-    const Vec3 a = rotation_about(k_, rate_ * t) * q_tilt_.col(2);
+    const double phi = rate_ * t;
+    const Vec3 a = axis_par_ + std::cos(phi) * axis_perp_ + std::sin(phi) * axis_kxp_;
     omega = rate_ * (k_ - k_.dot(a) * a);
   } else {
     omega.setZero();
@@ -77,12 +82,10 @@ VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
   translation(t, f.centre, f.velocity, f.acceleration);
   // a(t) = Rot(k, phi) a0 = (k.a0) k + cos(phi) a0_perp + sin(phi) k x a0_perp: the same for
   // spin true and false (the spin convention changes Omega, not the axis).
-  const Vec3 a0 = q_tilt_.col(2);
-  const Vec3 par = k_.dot(a0) * k_, perp = a0 - par, kxp = k_.cross(perp);
   const double phi = rate_ * t, sp = std::sin(phi), cp = std::cos(phi);
-  f.axis = par + cp * perp + sp * kxp;
-  f.axis_rate = rate_ * (-sp * perp + cp * kxp);
-  f.axis_accel = -rate_ * rate_ * (cp * perp + sp * kxp);
+  f.axis = axis_par_ + cp * axis_perp_ + sp * axis_kxp_;
+  f.axis_rate = rate_ * (-sp * axis_perp_ + cp * axis_kxp_);
+  f.axis_accel = -rate_ * rate_ * (cp * axis_perp_ + sp * axis_kxp_);
   return f;
 }
 

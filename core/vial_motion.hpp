@@ -61,6 +61,7 @@ class VialMotion {
   bool spin_;
   bool translates_;
   Mat3 q_tilt_;
+  Vec3 axis_par_, axis_perp_, axis_kxp_;  // a(t) = par + cos(phi) perp + sin(phi) k x perp
 };
 
 /// Rotation matrix about unit axis u by angle [rad].

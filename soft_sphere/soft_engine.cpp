@@ -39,6 +39,9 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   skin_ = scene.soft.skin_over_diameter * 2 * r_;
   cutoff_ = 2 * r_ + skin_;
 
+  const VialState v0 = motion_.at(0.0);
+  still_centre_ = v0.centre;
+  still_axis_ = v0.axis;
   BallSetup setup = place_balls(scene, motion_);
   x_ = std::move(setup.position);
   v_ = std::move(setup.velocity);
@@ -182,14 +185,15 @@ void SoftSphereEngine::step() {
   ++step_;
   const double t = time();
 
-  // Stage 2: the vial at the new time; wall velocities at mid-step, where the velocities are.
-  VialState vs;
+  // Stage 2: the vial's centre and axis at the new time; wall velocities at mid-step, where
+  // the ball velocities are.
+  Vec3 centre = still_centre_, axis = still_axis_;
   Vec3 c_mid = Vec3::Zero(), u_mid = Vec3::Zero(), om_mid = Vec3::Zero();
   if constexpr (kMovingVial) {
-    vs = motion_.at(t);
+    const VialMotion::AxisFrame af = motion_.axis_frame(t);
+    centre = af.centre;
+    axis = af.axis;
     motion_.velocities(t - h, c_mid, u_mid, om_mid);
-  } else {
-    vs = motion_.at(0.0);
   }
 
   // Stage 3: neighbour list.
@@ -227,12 +231,11 @@ void SoftSphereEngine::step() {
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
   for (std::size_t i = 0; i < n_; ++i) {
     std::int32_t* slot = &wall_state_[3 * i];
-    if (slot[0] < 0 && slot[1] < 0 && slot[2] < 0 && clear_of_walls(vs.centre, vs.axis, x_[i], side_free, cap_free))
-      continue;
-    const CavityCoords cc = cavity_coords(vs.centre, vs.axis, x_[i]);
+    if (slot[0] < 0 && slot[1] < 0 && slot[2] < 0 && clear_of_walls(centre, axis, x_[i], side_free, cap_free)) continue;
+    const CavityCoords cc = cavity_coords(centre, axis, x_[i]);
     for (int w = 0; w < 3; ++w) {
       Vec3 n;
-      const double delta = wall_overlap(cc, vs.axis, r_, R_, half_L_, w, n);
+      const double delta = wall_overlap(cc, axis, r_, R_, half_L_, w, n);
       if (delta <= 0 && slot[w] < 0) continue;
       if (slot[w] < 0) slot[w] = acquire_state();
       ContactState& c = pool_[slot[w]];

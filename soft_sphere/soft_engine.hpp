@@ -65,6 +65,7 @@ class SoftSphereEngine final : public Engine {
   double r_, m_, inv_m_, inv_inertia_, dt_;
   double R_, half_L_;
   Vec3 gravity_;
+  Vec3 still_centre_, still_axis_;  ///< the vial when it does not move
   NormalLaw normal_;
   TangentialLaw tangential_;
   double tc_ball_ball_, tc_ball_wall_;
