@@ -79,6 +79,7 @@ std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std:
       p.collision_rate += s.number("collision_rate_per_s") / n;
       p.frac_above_1e5 += s.number("impacts_fraction_above_1e-5_J") / n;
       p.frac_above_1e2 += s.number("impacts_fraction_above_1e-2_J") / n;
+      p.mean_impact_energy += s.number("mean_impact_energy_J") / n;
       const double imp = s.number("impacts");
       p.glancing_impact_share += (imp > 0 ? 1.0 - s.number("impacts_head_on") / imp : NAN) / n;
     }
@@ -177,7 +178,7 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
        << "Ratio E_d(event) / E_d(soft) per cell with its 1-sigma uncertainty; 'differs' where it is more than 2 sigma "
           "from 1, with the impact class whose dissipation differs most. Collision frequencies side by side.\n\n";
     md << "| reading | d (mm) | m_b (g) | m_p (g) | E_d soft (W) | E_d event (W) | ratio | | largest difference | "
-          "f soft (1/s) | f event (1/s) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+          "f soft (1/s) | f event (1/s) | energy per impact soft / event (J) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const std::string& rd : readings_of(pts)) {
       double lo = 1e300, hi = -1e300;
       for (const Point& s : pts) {
@@ -203,7 +204,8 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
            << f("%.4g", s.E_d) << " ± " << f("%.2g", s.E_d_err) << " | " << f("%.4g", ev->E_d) << " ± "
            << f("%.2g", ev->E_d_err) << " | " << f("%.3f", ratio) << " ± " << f("%.3f", sig) << " | "
            << (differs ? "differs" : "agrees") << " | " << where << " | " << f("%.4g", s.collision_rate) << " | "
-           << f("%.4g", ev->collision_rate) << " |\n";
+           << f("%.4g", ev->collision_rate) << " | " << f("%.3g", s.mean_impact_energy) << " / "
+           << f("%.3g", ev->mean_impact_energy) << " |\n";
       }
       if (lo <= hi) md << "\n" << rd << ": E_d(event)/E_d(soft) ranges from " << f("%.3f", lo) << " to " << f("%.3f", hi) << ".\n\n";
     }

@@ -22,6 +22,7 @@ struct Point {
   double head_on = 0, glancing = 0, ball_ball = 0, ball_wall = 0, long_contacts = 0;  ///< [W]
   double collision_rate = 0;    ///< [1/s]
   double frac_above_1e5 = 0, frac_above_1e2 = 0, glancing_impact_share = 0;
+  double mean_impact_energy = 0;  ///< [J]
 };
 
 std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std::vector<CellResult>& results);
