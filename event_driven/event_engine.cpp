@@ -64,13 +64,11 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   horizon_s_ = fastest > 0 ? 0.125 / fastest : kNever;
 
   BallSetup setup = place_balls(scene, motion_);
-  x0_ = std::move(setup.position);
-  v0_ = std::move(setup.velocity);
+  hot_.resize(n_);
+  for (std::uint32_t i = 0; i < n_; ++i) hot_[i] = {setup.position[i], setup.velocity[i], 0.0, 0};
   w_ = std::move(setup.spin);
   if (!friction_) std::fill(w_.begin(), w_.end(), Vec3::Zero());  // spin plays no part without friction
-  t0_.assign(n_, 0.0);
   t_last_collision_.assign(n_, -kNever);
-  count_.assign(n_, 0);
   radius_.assign(n_, r_);
   mass_.assign(n_, m_);
   pending_.reserve(2 * kImpactFlushAt);
@@ -101,7 +99,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
     cell_of_.assign(n_, -1);
     next_.assign(n_, -1);
     prev_.assign(n_, -1);
-    for (std::uint32_t i = 0; i < n_; ++i) link(i, cell_index(x0_[i]));
+    for (std::uint32_t i = 0; i < n_; ++i) link(i, cell_index(hot_[i].x0));
   }
   wall_cache_.resize(n_);
   handle_.resize(n_);
@@ -142,24 +140,24 @@ void EventDrivenEngine::move_cell(std::uint32_t i, int code) {
 }
 
 void EventDrivenEngine::stream(std::uint32_t i, double t) {
-  const double s = t - t0_[i];
-  x0_[i] += s * v0_[i] + (0.5 * s * s) * g_;
-  v0_[i] += s * g_;
-  t0_[i] = t;
+  const double s = t - hot_[i].t0;
+  hot_[i].x0 += s * hot_[i].v0 + (0.5 * s * s) * g_;
+  hot_[i].v0 += s * g_;
+  hot_[i].t0 = t;
 }
 
 void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
   ++predictions_;
-  const BallArc arc{x0_[i], v0_[i], t0_[i]};
+  const BallArc arc{hot_[i].x0, hot_[i].v0, hot_[i].t0};
   const Vec3 x = arc.position(t_now, g_), v = arc.velocity(t_now, g_);
   Event best{kNever, i, EventType::none, -1, 0};
   const double sigma = 2 * r_;
   auto consider_ball = [&](std::uint32_t j) {
     if (j == i) return;
-    const double sj = t_now - t0_[j];
-    const Vec3 xj = x0_[j] + sj * v0_[j] + (0.5 * sj * sj) * g_, vj = v0_[j] + sj * g_;
+    const double sj = t_now - hot_[j].t0;
+    const Vec3 xj = hot_[j].x0 + sj * hot_[j].v0 + (0.5 * sj * sj) * g_, vj = hot_[j].v0 + sj * g_;
     const double s = ball_ball_time(x - xj, v - vj, sigma);
-    if (t_now + s < best.t) best = {t_now + s, i, EventType::ball_ball, static_cast<std::int32_t>(j), count_[j]};
+    if (t_now + s < best.t) best = {t_now + s, i, EventType::ball_ball, static_cast<std::int32_t>(j), hot_[j].count};
   };
   if (use_cells_) {
     const int c = cell_of_[i];
@@ -182,7 +180,7 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
   }
   // walls: closed form for a still vial, the root finder for a moving one (cached per trajectory)
   WallCache& wc = wall_cache_[i];
-  if (wc.count != count_[i]) wc = WallCache{count_[i], t_now, WallHit{}};
+  if (wc.count != hot_[i].count) wc = WallCache{hot_[i].count, t_now, WallHit{}};
   if (moving_) {
     const double t_limit = std::min(t_now + horizon_s_, best.t);
     if (wc.hit.t == kNever && wc.searched_to < t_limit) {
@@ -219,8 +217,8 @@ void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
 void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t) {
   stream(i, t);
   stream(j, t);
-  const Vec3 n = (x0_[i] - x0_[j]).normalized();
-  Vec3 g = v0_[i] - v0_[j];
+  const Vec3 n = (hot_[i].x0 - hot_[j].x0).normalized();
+  Vec3 g = hot_[i].v0 - hot_[j].v0;
   if (friction_) g -= r_ * (w_[i] + w_[j]).cross(n);
   CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
@@ -232,11 +230,11 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
     ++tc_elastic_;
   }
   const CollisionResult c = collide(in);
-  v0_[i] += c.dv_i;
-  v0_[j] += c.dv_j;
+  hot_[i].v0 += c.dv_i;
+  hot_[j].v0 += c.dv_j;
   if (friction_) w_[i] += c.dw_i, w_[j] += c.dw_j;
-  ++count_[i];
-  ++count_[j];
+  ++hot_[i].count;
+  ++hot_[j].count;
   t_last_collision_[i] = t_last_collision_[j] = t;
   ++collisions_;
   record(impact_record(c, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc, 0.0), *sink_);
@@ -248,16 +246,16 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   if (moving_) motion_.velocities(t, centre, u_c, omega);
   else centre = still_.centre, u_c.setZero(), omega.setZero();
   const Vec3 axis = moving_ ? motion_.axis_frame(t).axis : still_.axis;
-  const CavityCoords cc = cavity_coords(centre, axis, x0_[i]);
+  const CavityCoords cc = cavity_coords(centre, axis, hot_[i].x0);
   Vec3 n;
   const double overlap = wall_overlap(cc, axis, r_, scene_.vial.radius_m, 0.5 * scene_.vial.length_m, wall, n);
   if (overlap > tol_m_) {  // beyond the finder's tolerance: put the ball back on the wall, and count it
-    x0_[i] += overlap * n;
+    hot_[i].x0 += overlap * n;
     ++corrections_;
   }
-  const Vec3 p = x0_[i] - r_ * n;
+  const Vec3 p = hot_[i].x0 - r_ * n;
   const Vec3 u = u_c + omega.cross(p - centre);
-  Vec3 g = v0_[i] - u;
+  Vec3 g = hot_[i].v0 - u;
   if (friction_) g -= r_ * w_[i].cross(n);
   CollisionInput in{n, g, inv_m_, 0.0, r_, 0.0, inv_inertia_, 0.0, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
@@ -269,9 +267,9 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
     ++tc_elastic_;
   }
   const CollisionResult c = collide(in);
-  v0_[i] += c.dv_i;
+  hot_[i].v0 += c.dv_i;
   if (friction_) w_[i] += c.dw_i;
-  ++count_[i];
+  ++hot_[i].count;
   t_last_collision_[i] = t;
   ++collisions_;
   const double work = c.impulse.dot(u);  // the wall's work J.u (DESIGN §5.1)
@@ -289,7 +287,7 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
     switch (e.type) {
       case EventType::ball_ball: {
         const auto j = static_cast<std::uint32_t>(e.partner);
-        if (count_[j] != e.partner_count) {  // the partner moved on: stale (lazy invalidation)
+        if (hot_[j].count != e.partner_count) {  // the partner moved on: stale (lazy invalidation)
           ++stale_;
           predict(e.ball, e.t);
           break;
@@ -325,9 +323,9 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
   // Guard: every ball finite and inside the cavity.
   const VialState vs = motion_.at(time_);
   for (std::uint32_t i = 0; i < n_; ++i) {
-    const double s = time_ - t0_[i];
-    const Vec3 x = x0_[i] + s * v0_[i] + (0.5 * s * s) * g_;
-    const bool finite = x.allFinite() && v0_[i].allFinite();
+    const double s = time_ - hot_[i].t0;
+    const Vec3 x = hot_[i].x0 + s * hot_[i].v0 + (0.5 * s * s) * g_;
+    const bool finite = x.allFinite() && hot_[i].v0.allFinite();
     const double out = finite ? max_wall_overlap(cavity_coords(vs.centre, vs.axis, x), r_, scene_.vial.radius_m,
                                                  0.5 * scene_.vial.length_m)
                               : 0.0;
@@ -353,9 +351,9 @@ BallsView EventDrivenEngine::balls() const {
   view_x_.resize(n_);
   view_v_.resize(n_);
   for (std::uint32_t i = 0; i < n_; ++i) {
-    const double s = time_ - t0_[i];
-    view_x_[i] = x0_[i] + s * v0_[i] + (0.5 * s * s) * g_;
-    view_v_[i] = v0_[i] + s * g_;
+    const double s = time_ - hot_[i].t0;
+    view_x_[i] = hot_[i].x0 + s * hot_[i].v0 + (0.5 * s * s) * g_;
+    view_v_[i] = hot_[i].v0 + s * g_;
   }
   return {view_x_, view_v_, w_, radius_, mass_};
 }
@@ -364,8 +362,8 @@ EnergyLedger EventDrivenEngine::ledger() const {
   EnergyLedger l;
   const double inertia = scene_.balls.inertia_kg_m2();
   for (std::uint32_t i = 0; i < n_; ++i) {
-    const double s = time_ - t0_[i];
-    const Vec3 x = x0_[i] + s * v0_[i] + (0.5 * s * s) * g_, v = v0_[i] + s * g_;
+    const double s = time_ - hot_[i].t0;
+    const Vec3 x = hot_[i].x0 + s * hot_[i].v0 + (0.5 * s * s) * g_, v = hot_[i].v0 + s * g_;
     l.kinetic_J += 0.5 * m_ * v.squaredNorm();
     l.rotational_J += 0.5 * inertia * w_[i].squaredNorm();
     l.potential_J -= m_ * g_.dot(x);

@@ -74,10 +74,17 @@ class EventDrivenEngine final : public Engine {
   bool friction_, moving_, use_cells_;
   VialState still_;  ///< the vial when it does not move
 
-  // Hot per-ball state: the arc (position and velocity at local time t0), spin, counters.
-  std::vector<Vec3> x0_, v0_, w_;
-  std::vector<double> t0_, t_last_collision_;
-  std::vector<std::uint64_t> count_;
+  // Hot per-ball state, one cache line per ball: the arc (position and velocity at local time
+  // t0) and the event counter, read together for every neighbour a prediction looks at.
+  struct alignas(64) HotBall {
+    Vec3 x0, v0;
+    double t0;
+    std::uint64_t count;
+  };
+  std::vector<HotBall> hot_;
+  // Colder per-ball state.
+  std::vector<Vec3> w_;
+  std::vector<double> t_last_collision_;
 
   // Wall prediction per ball, kept while the ball's trajectory is unchanged (cell crossings,
   // stale partners and re-checks do not change it): a found contact stays valid, and a search

@@ -180,18 +180,27 @@ WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, c
 
 double cell_exit_time(const Vec3& x, const Vec3& v, const Vec3& g, const Vec3& lo, const Vec3& hi, int& axis,
                       int& dir) {
+  // Per axis: the first s > 0 with x + v s + g s^2 / 2 on a face, leaving through it (moving up
+  // through hi, down through lo). Roots without cancellation; inline (called for every event).
   double best = kNever;
+  auto consider = [&](double s, int k, int side) {
+    if (!(s > 0) || s >= best) return;
+    const double vel = v[k] + g[k] * s;
+    if (side > 0 ? vel > 0 : vel < 0) best = s, axis = k, dir = side;
+  };
   for (int k = 0; k < 3; ++k) {
-    for (int side = 0; side < 2; ++side) {
-      const double plane = side ? hi[k] : lo[k];
-      double r[2];
-      const int n = gsl_poly_solve_quadratic(0.5 * g[k], v[k], x[k] - plane, &r[0], &r[1]);
-      for (int m = 0; m < n; ++m) {
-        const double s = r[m];
-        if (!(s > 0) || s >= best) continue;
-        const double vel = v[k] + g[k] * s;  // leaving upwards through hi, downwards through lo
-        if (side ? vel > 0 : vel < 0) best = s, axis = k, dir = side ? 1 : -1;
+    const double a = 0.5 * g[k], b = v[k];
+    for (int side : {-1, 1}) {
+      const double c = x[k] - (side > 0 ? hi[k] : lo[k]);
+      if (a == 0) {
+        if (b != 0) consider(-c / b, k, side);
+        continue;
       }
+      const double disc = b * b - 4 * a * c;
+      if (disc < 0) continue;
+      const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+      if (q != 0) consider(c / q, k, side);
+      consider(q / a, k, side);
     }
   }
   return best;
