@@ -134,23 +134,33 @@ WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, c
     const Vec3 x = arc.position(t, g), v = arc.velocity(t, g);
     double gap[3], rate[3];
     wall_gaps(f, lim, x, v, gap, rate);
-    // A gap within tolerance and closing: the contact. Polish it (the root lies within
-    // ~2 gap/|rate| of t, far below any time scale of the motion).
+    // No contact can occur before the conservative step below; compute the bounds first.
+    const double V = v.norm() + motion.max_speed() + gnorm * std::max(0.0, t_to - t);
+    const double M_cap = A + 2 * V * w1 + D * w2;
+    const double M_side = 2 * (V * V + D * A) + 2 * ((V + D * w1) * (V + D * w1) + D * M_cap);
+    const double M[3] = {M_side, M_cap, M_cap};
+    // A gap within tolerance that surely closes: f + f' s + M s^2/2 (an upper bound) reaches 0
+    // at s* while f' + M s < 0 on [0, s*], so f falls monotonically and has exactly one root in
+    // [t, t + s*]: the contact, polished by Brent on that bracket. A gap within tolerance that
+    // does not surely close is a graze: the step below moves past it (it cannot sink deeper
+    // than a few tolerances).
     double best = kNever;
     int best_wall = -1;
     for (int k = 0; k < 3; ++k) {
       if (!(gap[k] <= tol[k] && rate[k] < 0)) continue;
-      auto fk = [&, k](double tt) {
-        const VialMotion::AxisFrame ff = motion.axis_frame(tt);
-        double gg[3], rr[3];
-        wall_gaps(ff, lim, arc.position(tt, g), arc.velocity(tt, g), gg, rr);
-        return -gg[k];  // > 0 outside
-      };
+      const double f0 = std::max(gap[k], 0.0);
+      const double disc = rate[k] * rate[k] - 2 * M[k] * f0;
+      if (disc <= 0) continue;
       double root = t;
-      if (gap[k] > 0) {
-        double span = 2 * gap[k] / -rate[k];
-        for (int tries = 0; tries < 8 && fk(t + span) <= 0; ++tries) span *= 2;
-        if (fk(t + span) > 0) root = brent(fk, t, t + span);
+      if (f0 > 0) {
+        const double s_star = 2 * f0 / (-rate[k] + std::sqrt(disc));  // smaller root, no cancellation
+        auto fk = [&, k](double tt) {
+          const VialMotion::AxisFrame ff = motion.axis_frame(tt);
+          double gg[3], rr[3];
+          wall_gaps(ff, lim, arc.position(tt, g), arc.velocity(tt, g), gg, rr);
+          return -gg[k];  // > 0 outside
+        };
+        root = fk(t + s_star) > 0 ? brent(fk, t, t + s_star) : t + s_star;
       }
       if (root < best) best = root, best_wall = k;
     }
@@ -160,10 +170,6 @@ WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, c
       return hit;
     }
     // No contact yet: step to the earliest time any gap could close.
-    const double V = v.norm() + motion.max_speed() + gnorm * std::max(0.0, t_to - t);
-    const double M_cap = A + 2 * V * w1 + D * w2;
-    const double M_side = 2 * (V * V + D * A) + 2 * ((V + D * w1) * (V + D * w1) + D * M_cap);
-    const double M[3] = {M_side, M_cap, M_cap};
     double step = kNever;
     for (int k = 0; k < 3; ++k) step = std::min(step, safe_step(std::max(gap[k], 0.0), rate[k], M[k]));
     if (step < 1e-15) {

@@ -170,3 +170,17 @@ TEST_CASE("cell exit time under gravity: through the ceiling, or back down throu
   const double s2 = cell_exit_time(Vec3(0.5, 0.5, 0.0), Vec3(0, 0, 1), Vec3(0, 0, -9.81), Vec3::Zero(), Vec3::Ones(), axis, dir);
   CHECK(s2 == doctest::Approx(2 / 9.81));  // just entered through the floor: leaves through it again
 }
+
+TEST_CASE("regression: a ball leaving the side wall almost tangentially still finds the cap it is heading for") {
+  // Found in the paper study (literal reading, 2.36 mm, 10 g): the side gap was 0 and opening
+  // at 1.5e-8 m^2/s when a cap was 0.5 mm away and closing at 0.14 m/s. The polish bracket of
+  // the grazing side gap once reached far into the future and returned a later side contact.
+  Setup s("configs/spex8000_literal.toml", {"balls.diameter_mm=2.36", "balls.total_mass_g=10"});
+  const Vec3 g = s.scene.gravity_m_s2;
+  const BallArc arc{Vec3(0.0068972234158938741, -0.014375890489947868, 0.030151891998625585),
+                    Vec3(-3.3686627912270253, -1.4948511558273281, -0.14363197284290125), 0.99455423304584145};
+  const WallHit hit = predict_wall_moving(s.vm, s.lim, arc, g, arc.t0, arc.t0 + 0.0071, 1e-9 * s.r);
+  const double bf = brute_force(s.vm, s.lim, arc, g, arc.t0 + 1e-6, arc.t0 + 0.0071, 2e-6);
+  CHECK(hit.wall == 2);
+  CHECK(std::fabs(hit.t - bf) < 1e-9);
+}
