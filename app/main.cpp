@@ -20,13 +20,6 @@
 
 namespace {
 
-std::string utc_now() {
-  std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 std::string default_output(const std::string& scene_path, const std::string& engine) {
   return "out/" + std::filesystem::path(scene_path).stem().string() + "_" + engine + ".h5";
 }
@@ -57,7 +50,7 @@ int cmd_run(const RunArgs& a) {
     if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
   }
   auto engine = make_engine(kind, scene);  // validates placement before the file is created
-  H5RunWriter writer(out, RunAttributes{kVersion, engine->name(), scene_to_toml(scene), utc_now(), scene.run.seed});
+  H5RunWriter writer(out, RunAttributes{kVersion, engine->name(), scene_to_toml(scene), utc_timestamp(), scene.run.seed});
   if (!a.quiet && !a.json)
     std::cerr << "millsim " << kVersion << ": " << scene.balls.count << " balls, engine " << engine->name() << ", "
               << scene.run.duration_s << " s simulated (window from " << scene.run.warmup_s << " s) -> " << out << "\n";

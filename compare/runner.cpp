@@ -89,10 +89,8 @@ CellResult run_one(const Cell& c, const std::string& dir) {
   CellResult r;
   r.h5_path = cell_h5_path(dir, c);
   auto engine = make_engine(c.engine, c.scene);
-  std::time_t now = std::time(nullptr);
-  char ts[32];
-  std::strftime(ts, sizeof ts, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  H5RunWriter writer(r.h5_path, RunAttributes{kVersion, engine->name(), scene_to_toml(c.scene), ts, c.scene.run.seed});
+  H5RunWriter writer(r.h5_path,
+                     RunAttributes{kVersion, engine->name(), scene_to_toml(c.scene), utc_timestamp(), c.scene.run.seed});
   RunOutcome out = run_engine(*engine, c.scene, RunOptions{}, &writer);
   writer.close();
   r.summary = std::move(out.summary);

@@ -28,6 +28,17 @@ struct EnergyLedger {
   double mechanical_J() const { return kinetic_J + rotational_J + potential_J; }
 };
 
+/// Adds the balls' kinetic, rotational and potential energy (-m g.x) to the ledger: the one
+/// sum both engines' ledgers use (DESIGN §3). Equal balls of mass m and inertia I.
+inline void add_ball_energies(EnergyLedger& l, std::span<const Vec3> x, std::span<const Vec3> v,
+                              std::span<const Vec3> w, double m, double inertia, const Vec3& g) {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    l.kinetic_J += 0.5 * m * v[i].squaredNorm();
+    l.rotational_J += 0.5 * inertia * w[i].squaredNorm();
+    l.potential_J -= m * g.dot(x[i]);
+  }
+}
+
 struct EngineCounters {
   std::uint64_t steps = 0;   ///< time steps (soft) 
   std::uint64_t events = 0;  ///< processed events (event-driven)

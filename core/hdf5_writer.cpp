@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <ctime>
 #include <stdexcept>
 
 namespace millsim {
@@ -94,6 +95,15 @@ hid_t group_path(hid_t file, const std::string& group, const std::string& path) 
 }
 
 }  // namespace
+
+std::string utc_timestamp() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
 
 void write_table_file(const std::string& path, const std::string& group, const H5Table& table,
                       const std::vector<std::pair<std::string, std::string>>& attributes) {

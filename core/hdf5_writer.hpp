@@ -34,6 +34,9 @@ struct H5Table {
 void write_table_file(const std::string& path, const std::string& group, const H5Table& table,
                       const std::vector<std::pair<std::string, std::string>>& attributes);
 
+/// The current time as ISO 8601 UTC ("2026-12-14T18:55:45Z"), for RunAttributes.
+std::string utc_timestamp();
+
 class H5RunWriter final : public ImpactSink {
  public:
   /// Creates (truncates) the file and writes the root attributes. Throws std::runtime_error

@@ -1,5 +1,6 @@
 #pragma once
 // The impact record, DESIGN §3: one per collision (not per contact step).
+#include <cmath>
 #include <cstdint>
 #include <span>
 
@@ -33,6 +34,12 @@ struct Impact {
 /// Head-on: impact angle below 30 degrees (the paper, DESIGN §3).
 inline constexpr double kHeadOnMaxAngleDeg = 30.0;
 inline bool is_head_on(const Impact& im) { return im.impact_angle_deg < kHeadOnMaxAngleDeg; }
+
+/// Impact angle (DESIGN §3): between the relative velocity and the contact normal, from the
+/// tangential speed and the normal component; 0 head-on, 90 grazing [deg].
+inline double impact_angle_deg(double v_t, double v_normal) {
+  return std::atan2(v_t, std::fabs(v_normal)) * (180.0 / 3.14159265358979323846);
+}
 
 /// Receives impacts in batches (one virtual call per batch, not per impact).
 class ImpactSink {

@@ -16,7 +16,6 @@ namespace millsim::event {
 namespace {
 constexpr std::size_t kImpactFlushAt = 8192;
 constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no cells
-constexpr double kRadToDeg = 180.0 / M_PI;
 /// The impact record of an instantaneous collision (DESIGN §3): duration 0, angle and speeds
 /// from the contact-point relative velocity before the impact.
 Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::uint32_t i, std::int32_t j, bool tc,
@@ -31,7 +30,7 @@ Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::u
   im.dissipated_J = c.dissipated_normal_J + c.dissipated_tangential_J;
   im.v_n = -c.g_n;
   im.v_t = c.g_t;
-  im.impact_angle_deg = std::atan2(c.g_t, std::fabs(c.g_n)) * kRadToDeg;
+  im.impact_angle_deg = impact_angle_deg(c.g_t, c.g_n);
   im.wall_work_J = wall_work;
   im.flags = tc ? kImpactTcElastic : 0u;
   return im;
@@ -51,9 +50,10 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   const double e = scene.material.restitution;
   const double k1 = stiffness_k1(scene.material.youngs_modulus_pa, r_);
   // TC model (DESIGN §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
-  tc_ball_ball_ = scene.event.tc_scale * contact_duration(reduced_mass(m_, m_), k1, e);
-  tc_ball_wall_ = scene.event.tc_scale * contact_duration(m_, k1, e);
-  if (!scene.event.tc_model) tc_ball_ball_ = tc_ball_wall_ = 0;
+  contact_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
+  const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
+  tc_ball_ball_ = tc * contact_ball_ball_;
+  tc_ball_wall_ = tc * contact_duration(m_, k1, e);
   friction_ = scene.material.friction > 0;
   moving_ = !motion_.is_still();
   still_ = motion_.at(0.0);
@@ -140,23 +140,20 @@ void EventDrivenEngine::move_cell(std::uint32_t i, int code) {
 }
 
 void EventDrivenEngine::stream(std::uint32_t i, double t) {
-  const double s = t - hot_[i].t0;
-  hot_[i].x0 += s * hot_[i].v0 + (0.5 * s * s) * g_;
-  hot_[i].v0 += s * g_;
-  hot_[i].t0 = t;
+  HotBall& b = hot_[i];
+  b.x0 = b.position(t, g_);
+  b.v0 = b.velocity(t, g_);
+  b.t0 = t;
 }
 
 void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
-  ++predictions_;
   const BallArc arc{hot_[i].x0, hot_[i].v0, hot_[i].t0};
   const Vec3 x = arc.position(t_now, g_), v = arc.velocity(t_now, g_);
   Event best{kNever, i, EventType::none, -1, 0};
   const double sigma = 2 * r_;
   auto consider_ball = [&](std::uint32_t j) {
     if (j == i) return;
-    const double sj = t_now - hot_[j].t0;
-    const Vec3 xj = hot_[j].x0 + sj * hot_[j].v0 + (0.5 * sj * sj) * g_, vj = hot_[j].v0 + sj * g_;
-    const double s = ball_ball_time(x - xj, v - vj, sigma);
+    const double s = ball_ball_time(x - hot_[j].position(t_now, g_), v - hot_[j].velocity(t_now, g_), sigma);
     if (t_now + s < best.t) best = {t_now + s, i, EventType::ball_ball, static_cast<std::int32_t>(j), hot_[j].count};
   };
   if (use_cells_) {
@@ -323,8 +320,7 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
   // Guard: every ball finite and inside the cavity.
   const VialState vs = motion_.at(time_);
   for (std::uint32_t i = 0; i < n_; ++i) {
-    const double s = time_ - hot_[i].t0;
-    const Vec3 x = hot_[i].x0 + s * hot_[i].v0 + (0.5 * s * s) * g_;
+    const Vec3 x = hot_[i].position(time_, g_);
     const bool finite = x.allFinite() && hot_[i].v0.allFinite();
     const double out = finite ? max_wall_overlap(cavity_coords(vs.centre, vs.axis, x), r_, scene_.vial.radius_m,
                                                  0.5 * scene_.vial.length_m)
@@ -351,23 +347,16 @@ BallsView EventDrivenEngine::balls() const {
   view_x_.resize(n_);
   view_v_.resize(n_);
   for (std::uint32_t i = 0; i < n_; ++i) {
-    const double s = time_ - hot_[i].t0;
-    view_x_[i] = hot_[i].x0 + s * hot_[i].v0 + (0.5 * s * s) * g_;
-    view_v_[i] = hot_[i].v0 + s * g_;
+    view_x_[i] = hot_[i].position(time_, g_);
+    view_v_[i] = hot_[i].velocity(time_, g_);
   }
   return {view_x_, view_v_, w_, radius_, mass_};
 }
 
 EnergyLedger EventDrivenEngine::ledger() const {
   EnergyLedger l;
-  const double inertia = scene_.balls.inertia_kg_m2();
-  for (std::uint32_t i = 0; i < n_; ++i) {
-    const double s = time_ - hot_[i].t0;
-    const Vec3 x = hot_[i].x0 + s * hot_[i].v0 + (0.5 * s * s) * g_, v = hot_[i].v0 + s * g_;
-    l.kinetic_J += 0.5 * m_ * v.squaredNorm();
-    l.rotational_J += 0.5 * inertia * w_[i].squaredNorm();
-    l.potential_J -= m_ * g_.dot(x);
-  }
+  const BallsView b = balls();  // every ball streamed to the current time
+  add_ball_energies(l, b.position, b.velocity, b.spin, m_, scene_.balls.inertia_kg_m2(), g_);
   l.wall_work_J = wall_work_;
   l.dissipated_J = dissipated_;
   return l;

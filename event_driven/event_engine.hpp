@@ -46,7 +46,7 @@ class EventDrivenEngine final : public Engine {
   EnergyLedger ledger() const override;
   EngineCounters counters() const override;
   std::vector<std::pair<std::string, double>> numerical_settings() const override;
-  double short_contact_s() const override { return 2.0 * tc_ball_ball_ / std::max(scene_.event.tc_scale, 1e-300); }
+  double short_contact_s() const override { return 2.0 * contact_ball_ball_; }
 
   std::uint64_t events() const { return events_; }
 
@@ -70,7 +70,8 @@ class EventDrivenEngine final : public Engine {
   Vec3 g_;
   CavityLimits lim_;
   double tol_m_, horizon_s_;
-  double tc_ball_ball_, tc_ball_wall_;
+  double contact_ball_ball_;           ///< Walton-Braun contact duration of a ball pair [s]
+  double tc_ball_ball_, tc_ball_wall_;  ///< TC windows: tc_scale x contact duration, 0 with TC off
   bool friction_, moving_, use_cells_;
   VialState still_;  ///< the vial when it does not move
 
@@ -80,6 +81,8 @@ class EventDrivenEngine final : public Engine {
     Vec3 x0, v0;
     double t0;
     std::uint64_t count;
+    Vec3 position(double t, const Vec3& g) const { return BallArc{x0, v0, t0}.position(t, g); }
+    Vec3 velocity(double t, const Vec3& g) const { return BallArc{x0, v0, t0}.velocity(t, g); }
   };
   std::vector<HotBall> hot_;
   // Colder per-ball state.
@@ -111,7 +114,7 @@ class EventDrivenEngine final : public Engine {
   std::vector<Impact> pending_;
   ImpactSink* sink_ = nullptr;
   std::uint64_t events_ = 0, collisions_ = 0, stale_ = 0, cell_moves_ = 0, rechecks_ = 0, tc_elastic_ = 0;
-  std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0, predictions_ = 0;
+  std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0;
   double tc_undissipated_ = 0, wall_work_ = 0, dissipated_ = 0, wall_time_ = 0;
 
   // View cache (balls streamed to time_).

@@ -14,7 +14,6 @@ namespace millsim::soft {
 
 namespace {
 constexpr std::size_t kImpactFlushAt = 8192;
-constexpr double kRadToDeg = 180.0 / M_PI;
 }  // namespace
 
 SoftSphereEngine::SoftSphereEngine(const Scene& scene)
@@ -112,7 +111,7 @@ void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind ki
   im.wall_work_J = c.wall_work;
   im.flags = c.flags | extra_flags;
   pending_.push_back(im);
-  if (!(extra_flags & kImpactOpenAtEnd)) dissipated_closed_ += im.dissipated_J, ++impacts_closed_;
+  if (!(extra_flags & kImpactOpenAtEnd)) dissipated_closed_ += im.dissipated_J;
 }
 
 // One contact for one step: normal force, tangential spring, the impact's record. Walton-Braun
@@ -133,7 +132,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
     c.open = true;
     c.v_n = gn < 0 ? -gn : 0.0;
     c.v_t = gt.norm();
-    c.angle_deg = std::atan2(c.v_t, std::fabs(gn)) * kRadToDeg;
+    c.angle_deg = impact_angle_deg(c.v_t, gn);
     // First touch interpolated inside the step from the approach speed.
     c.t_open = t - (c.v_n > 0 ? std::fmin(dt_, (delta - delta0_before) / c.v_n) : 0.0);
     c.normal_dissipated_at_open = dissipated_before;
@@ -322,22 +321,15 @@ BallsView SoftSphereEngine::balls() const { return {x_, v_, w_, radius_, mass_};
 
 EnergyLedger SoftSphereEngine::ledger() const {
   EnergyLedger l;
-  const double inertia = scene_.balls.inertia_kg_m2();
-  for (std::size_t i = 0; i < n_; ++i) {
-    l.kinetic_J += 0.5 * m_ * v_[i].squaredNorm();
-    l.rotational_J += 0.5 * inertia * w_[i].squaredNorm();
-    l.potential_J -= m_ * gravity_.dot(x_[i]);
-  }
+  add_ball_energies(l, x_, v_, w_, m_, scene_.balls.inertia_kg_m2(), gravity_);
   l.wall_work_J = wall_work_;
   l.dissipated_J = dissipated_closed_;
   for (const ContactState& c : pool_) {
     if (!c.live) continue;
-    const double stored = normal_stored(c.delta, c.delta_max, normal_) +
-                          (friction_ ? tangential_stored(c.spring, tangential_) : 0.0);
-    l.stored_J += stored;
+    const double stored_t = friction_ ? tangential_stored(c.spring, tangential_) : 0.0;
+    l.stored_J += normal_stored(c.delta, c.delta_max, normal_) + stored_t;
     if (c.open)
-      l.dissipated_J += normal_dissipated(c.delta_max, normal_) - c.normal_dissipated_at_open + c.tangential_work -
-                        (friction_ ? tangential_stored(c.spring, tangential_) : 0.0);
+      l.dissipated_J += normal_dissipated(c.delta_max, normal_) - c.normal_dissipated_at_open + c.tangential_work - stored_t;
   }
   return l;
 }

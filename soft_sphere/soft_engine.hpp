@@ -95,7 +95,6 @@ class SoftSphereEngine final : public Engine {
   double wall_work_ = 0;          ///< cumulative work of the walls on the balls [J]
   double dissipated_closed_ = 0;  ///< dissipation of impacts already closed [J]
   double wall_time_ = 0;
-  std::uint64_t impacts_closed_ = 0;
 };
 
 }  // namespace millsim::soft
