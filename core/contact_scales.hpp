@@ -19,6 +19,13 @@ inline double contact_duration(double m_eff, double k1, double restitution) {
 inline double soft_time_step(double mass, double k1, double restitution, double steps_per_contact) {
   return M_PI * restitution * std::sqrt(mass / (2.0 * k1)) / steps_per_contact;
 }
+/// omega_max dt of the soft engine's stiffest spring for equal balls (DESIGN §4.3): the
+/// unloading spring K2 on m_eff = m/2 gives pi/n; the tangential spring K_T0 on the tangential
+/// mass m_t = m/7 (1/m_t = 2/m + 2 r^2/I) gives (pi/n) e sqrt(3.5 K_T0/K1). Velocity Verlet is
+/// unstable for omega dt >= 2. Independent of E, r and the stiffness scale (dt follows K1).
+inline double soft_stability_omega_dt(double restitution, double steps_per_contact, double kt0_over_k1) {
+  return M_PI / steps_per_contact * std::fmax(1.0, restitution * std::sqrt(3.5 * kt0_over_k1));
+}
 /// Reduced mass m_i m_j / (m_i + m_j).
 inline double reduced_mass(double mi, double mj) { return mi * mj / (mi + mj); }
 

@@ -209,8 +209,8 @@ void H5RunWriter::flush() {
   check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flushing (is the disk full?)", path_);
 }
 
-void H5RunWriter::write_summary(const Summary& s) {
-  hid_t g = group_path(file_, "summary", path_);
+void H5RunWriter::write_summary(const Summary& s, const std::string& group) {
+  hid_t g = group_path(file_, group, path_);
   for (const auto& [key, value] : s.items) {
     hid_t sp = H5Screate(H5S_SCALAR);
     hid_t d;

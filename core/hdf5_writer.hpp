@@ -48,7 +48,8 @@ class H5RunWriter final : public ImpactSink {
 
   void consume(std::span<const Impact> impacts) override;
   void flush();  ///< write buffered impacts and flush the file to disk
-  void write_summary(const Summary& s);
+  /// Scalars of `s` as datasets of `group` ("summary"; "failure" for a guard's report).
+  void write_summary(const Summary& s, const std::string& group = "summary");
   void write_columns(const std::string& group, const Columns& c);
   void close();
   std::uint64_t impacts_written() const { return written_; }

@@ -44,6 +44,44 @@ void print_progress(double t, double t_end, double wall, bool final) {
   std::fflush(stderr);
 }
 
+/// The balls' state as columns (lab frame, SI), for the failure report in the HDF5 file.
+Columns ball_state_columns(const BallsView& b) {
+  Columns c;
+  const char* names[3][3] = {{"x_m", "y_m", "z_m"}, {"vx_m_s", "vy_m_s", "vz_m_s"}, {"wx_rad_s", "wy_rad_s", "wz_rad_s"}};
+  const std::span<const Vec3> src[3] = {b.position, b.velocity, b.spin};
+  for (int q = 0; q < 3; ++q)
+    for (int k = 0; k < 3; ++k) {
+      std::vector<double> col(src[q].size());
+      for (std::size_t i = 0; i < col.size(); ++i) col[i] = src[q][i][k];
+      c.columns.emplace_back(names[q][k], std::move(col));
+    }
+  return c;
+}
+
+/// Ledger guard: a residual beyond this share of the energy turned over is a blow-up, not
+/// integration error (the soft engine's is ~1e-3 at n = 40, the event engine's ~1e-15).
+constexpr double kLedgerGuard = 0.5;
+
+void check_ledger(const Engine& engine, const EnergyLedger& a, const EnergyLedger& b) {
+  const double scale = std::fmax(std::fmax(std::fabs(b.wall_work_J - a.wall_work_J),
+                                           std::fabs(b.dissipated_J - a.dissipated_J + b.stored_J - a.stored_J)),
+                                 std::fmax(a.kinetic_J + a.rotational_J, b.kinetic_J + b.rotational_J));
+  const double res = ledger_residual_J(a, b);
+  if (!(res <= kLedgerGuard * scale)) {  // also catches NaN
+    const BallsView v = engine.balls();
+    std::size_t fastest = 0;
+    for (std::size_t i = 1; i < v.velocity.size(); ++i)
+      if (!(v.velocity[i].squaredNorm() <= v.velocity[fastest].squaredNorm())) fastest = i;
+    std::ostringstream o;
+    o << engine.name() << " engine: the energy ledger does not close at t = " << engine.time() << " s (residual "
+      << res << " J against " << scale << " J turned over); the fastest ball is " << fastest << " at "
+      << (v.velocity.empty() ? 0.0 : v.velocity[fastest].norm()) << " m/s; the likely cause is "
+      << (std::string(engine.name()) == "soft" ? "a time step too large for this stiffness (soft_sphere.steps_per_contact)"
+                                               : "missed or corrected wall contacts (event_driven.root_tolerance)");
+    throw std::runtime_error(o.str());
+  }
+}
+
 }  // namespace
 
 RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts, H5RunWriter* writer) {
@@ -64,24 +102,42 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     diss.push_back(l.dissipated_J);
     work.push_back(l.wall_work_J);
     stored.push_back(l.stored_J);
+    return l;
   };
   out.ledger_start = engine.ledger();
   sample();
   const auto start = clock::now();
   auto last_print = start;
   bool printed = false;
-  for (long k = 1; engine.time() < t_end; ++k) {
-    const double target = std::fmin(t_end, static_cast<double>(k) * dt_series);
-    if (target <= engine.time()) continue;
-    engine.advance_to(target, sink);
-    sample();
-    const auto now = clock::now();
-    if (opts.progress && now - last_print > std::chrono::milliseconds(500) &&
-        now - start > std::chrono::seconds(2)) {
-      print_progress(engine.time(), t_end, std::chrono::duration<double>(now - start).count(), false);
-      last_print = now;
-      printed = true;
+  try {
+    for (long k = 1; engine.time() < t_end; ++k) {
+      const double target = std::fmin(t_end, static_cast<double>(k) * dt_series);
+      if (target <= engine.time()) continue;
+      engine.advance_to(target, sink);
+      check_ledger(engine, out.ledger_start, sample());
+      const auto now = clock::now();
+      if (opts.progress && now - last_print > std::chrono::milliseconds(500) &&
+          now - start > std::chrono::seconds(2)) {
+        print_progress(engine.time(), t_end, std::chrono::duration<double>(now - start).count(), false);
+        last_print = now;
+        printed = true;
+      }
     }
+  } catch (const std::exception& ex) {
+    // A guard stopped the run: keep what was recorded and write the state it stopped in
+    // (DESIGN §7: a run that dies leaves a valid file), then report the error and where that state is.
+    if (printed) std::fputc('\n', stderr);
+    if (writer) {
+      writer->flush();
+      Summary f;
+      f.set("message", std::string(ex.what()));
+      f.set("time_s", engine.time());
+      writer->write_summary(f, "failure");
+      writer->write_columns("failure/balls", ball_state_columns(engine.balls()));
+      throw std::runtime_error(std::string(ex.what()) + "; the balls' state at the stop is in " + writer->path() +
+                               ", group /failure");
+    }
+    throw;
   }
   engine.flush_open_impacts(sink);
   const double wall = std::chrono::duration<double>(clock::now() - start).count();

@@ -48,7 +48,7 @@ std::string scene_to_toml(const Scene& s) {
   o << "\n[gravity]\nvector_m_s2 = " << vec(s.gravity_m_s2) << "\n";
   o << "\n[run]\nduration_s = " << num(s.run.duration_s) << "\nwarmup_s = " << num(s.run.warmup_s)
     << "\nseed = " << s.run.seed << "\n";
-  o << "\n[soft_sphere]\nsteps_per_contact = " << num(s.soft.steps_per_contact) << "\ntangential_model = \""
+  o << "\n[soft_sphere]\nsteps_per_contact = " << num(s.soft.steps_per_contact) << "\nstiffness_scale = " << num(s.soft.stiffness_scale) << "\ntangential_model = \""
     << (s.soft.tangential_model == TangentialModel::walton ? "walton" : "coulomb_spring")
     << "\"\nkt0_over_k1 = " << num(s.soft.kt0_over_k1) << "\nskin_over_diameter = " << num(s.soft.skin_over_diameter)
     << "\n";

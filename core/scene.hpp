@@ -62,6 +62,9 @@ enum class TangentialModel { walton, coulomb_spring };
 /// configs/README.md; these are the defaults.
 struct SoftSphereSettings {
   double steps_per_contact = 40.0;   ///< n of eq. 2, dt = pi e sqrt(m/2K1)/n [-]
+  /// K1 = stiffness_scale x 0.01 pi E r [-]. Below 1 is the classic "softer springs for speed"
+  /// trick: dt grows as 1/sqrt(scale); contacts last longer and overlap more (DESIGN §4.2).
+  double stiffness_scale = 1.0;
   TangentialModel tangential_model = TangentialModel::walton;
   double kt0_over_k1 = 2.0 / 7.0;    ///< initial tangential stiffness K_T0 / K1 [-]
   double skin_over_diameter = 0.1;   ///< Verlet skin of the neighbour list / ball diameter [-]

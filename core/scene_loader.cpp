@@ -1,5 +1,7 @@
 #include "core/scene_loader.hpp"
 
+#include "core/contact_scales.hpp"
+
 #include "core/toml_reader.hpp"
 
 #include <toml++/toml.h>
@@ -232,18 +234,11 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
   }
   {  // [soft_sphere]
     TableReader r(subtable(root, "soft_sphere", file), "soft_sphere", ctx,
-                  {"steps_per_contact", "tangential_model", "kt0_over_k1", "skin_over_diameter"});
+                  {"steps_per_contact", "stiffness_scale", "tangential_model", "kt0_over_k1", "skin_over_diameter"});
     s.soft.steps_per_contact = r.number("steps_per_contact", 40.0);
-    // Velocity Verlet on the stiffest spring (K2, ball-ball) is unstable for omega*dt >= 2, i.e.
-    // n <= pi/2 (DESIGN §4.3); below ~10 steps the restitution error exceeds a few per cent.
-    if (s.soft.steps_per_contact < 2)
-      r.fail("steps_per_contact", "= " + fmt(s.soft.steps_per_contact) +
-                                      " is below the stability limit: velocity Verlet needs n > pi/2 (use >= 10; 40 is the paper's)");
-    if (s.soft.steps_per_contact < 10)
-      out.warnings.push_back(r.at("steps_per_contact") + ": soft_sphere.steps_per_contact = " +
-                             fmt(s.soft.steps_per_contact) +
-                             " resolves a contact in fewer than 10 steps: restitution and dissipation will be off by "
-                             "several per cent");
+    if (!(s.soft.steps_per_contact > 0)) r.fail("steps_per_contact", "must be > 0 (got " + fmt(s.soft.steps_per_contact) + ")");
+    s.soft.stiffness_scale = r.number("stiffness_scale", 1.0);
+    if (!(s.soft.stiffness_scale > 0)) r.fail("stiffness_scale", "must be > 0 (got " + fmt(s.soft.stiffness_scale) + ")");
     if (auto m = r.string("tangential_model")) {
       if (*m == "walton") s.soft.tangential_model = TangentialModel::walton;
       else if (*m == "coulomb_spring") s.soft.tangential_model = TangentialModel::coulomb_spring;
@@ -254,6 +249,24 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     s.soft.skin_over_diameter = r.number("skin_over_diameter", 0.1);
     if (!(s.soft.skin_over_diameter > 0 && s.soft.skin_over_diameter <= 1))
       r.fail("skin_over_diameter", "must be in (0, 1] (got " + fmt(s.soft.skin_over_diameter) + ")");
+    // Velocity Verlet on the stiffest spring is unstable for omega dt >= 2 (DESIGN §4.3); we
+    // refuse above pi/2 (n < 2 with the default springs: a contact is then barely sampled) and
+    // warn above pi/10 (n < 10: the restitution error exceeds a few per cent, see docs/tradeoff).
+    const double wdt = soft_stability_omega_dt(s.material.restitution, s.soft.steps_per_contact, s.soft.kt0_over_k1);
+    if (wdt > M_PI / 2) {
+      const bool tangential = s.material.restitution * std::sqrt(3.5 * s.soft.kt0_over_k1) > 1.0;
+      r.fail(tangential ? "kt0_over_k1" : "steps_per_contact",
+             "gives omega dt = " + fmt(wdt) + " for the stiffest contact spring (steps_per_contact = " +
+                 fmt(s.soft.steps_per_contact) + ", kt0_over_k1 = " + fmt(s.soft.kt0_over_k1) +
+                 "), beyond what the engine supports (pi/2; velocity Verlet is unstable at 2): " +
+                 (tangential ? "use a softer tangential spring or more steps per contact"
+                             : "use n >= 10 (40 is the paper's)"));
+    }
+    if (wdt > M_PI / 10)
+      out.warnings.push_back(r.at("steps_per_contact") + ": soft_sphere.steps_per_contact = " +
+                             fmt(s.soft.steps_per_contact) + " gives omega dt = " + fmt(wdt) +
+                             " (fewer than 10 steps per contact): restitution and dissipation will be off by "
+                             "several per cent");
   }
   {  // [event_driven]
     TableReader r(subtable(root, "event_driven", file), "event_driven", ctx,

@@ -16,6 +16,10 @@ namespace millsim::event {
 namespace {
 constexpr std::size_t kImpactFlushAt = 8192;
 constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no cells
+/// Inelastic-collapse guard: this many events within a millionth of a ball-wall contact
+/// duration is no physical motion, it is a collapse (DESIGN §5.5) the run cannot leave.
+constexpr std::uint64_t kCollapseEvents = 1u << 20;
+constexpr double kCollapseWindowOverContact = 1e-6;
 /// The impact record of an instantaneous collision (DESIGN §3): duration 0, angle and speeds
 /// from the contact-point relative velocity before the impact.
 Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::uint32_t i, std::int32_t j, bool tc,
@@ -54,6 +58,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
   tc_ball_ball_ = tc * contact_ball_ball_;
   tc_ball_wall_ = tc * contact_duration(m_, k1, e);
+  collapse_window_s_ = kCollapseWindowOverContact * contact_duration(m_, k1, e);
   friction_ = scene.material.friction > 0;
   moving_ = !motion_.is_still();
   still_ = motion_.at(0.0);
@@ -281,6 +286,11 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
   while (!heap_.empty() && heap_.top().t < t_end) {
     const Event e = heap_.top();
     ++events_;
+    if (events_ - collapse_mark_events_ >= kCollapseEvents) {
+      if (e.t - collapse_mark_t_ < collapse_window_s_) fail_collapse(e);
+      collapse_mark_t_ = e.t;
+      collapse_mark_events_ = events_;
+    }
     switch (e.type) {
       case EventType::ball_ball: {
         const auto j = static_cast<std::uint32_t>(e.partner);
@@ -336,6 +346,18 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
   }
 }
 
+void EventDrivenEngine::fail_collapse(const Event& e) const {
+  std::ostringstream o;
+  o << "event-driven engine: inelastic collapse at t = " << e.t << " s: " << kCollapseEvents << " events within "
+    << e.t - collapse_mark_t_ << " s of simulated time, the last one of ball " << e.ball;
+  if (e.type == EventType::ball_ball) o << " with ball " << e.partner;
+  else if (e.type == EventType::wall) o << " with the " << (e.partner == kWallSide ? "side wall" : e.partner == kWallCapMinus ? "-a cap" : "+a cap");
+  o << "; the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
+    << (scene_.event.tc_model ? "true" : "false") << ", tc_scale = " << scene_.event.tc_scale
+    << "): with constant restitution a resting ball collides infinitely often (DESIGN §5.5)";
+  throw std::runtime_error(o.str());
+}
+
 void EventDrivenEngine::flush_open_impacts(ImpactSink& sink) {
   if (!pending_.empty()) {
     sink.consume(pending_);
@@ -382,6 +404,7 @@ EngineCounters EventDrivenEngine::counters() const {
 std::vector<std::pair<std::string, double>> EventDrivenEngine::numerical_settings() const {
   return {{"tangential_restitution", scene_.event.tangential_restitution},
           {"tc_model", scene_.event.tc_model ? 1.0 : 0.0},
+          {"tc_scale", scene_.event.tc_scale},
           {"tc_ball_ball_s", tc_ball_ball_},
           {"tc_ball_wall_s", tc_ball_wall_},
           {"root_tolerance", scene_.event.root_tolerance},

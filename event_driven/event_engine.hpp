@@ -62,6 +62,7 @@ class EventDrivenEngine final : public Engine {
   void link(std::uint32_t i, int cell);
   void unlink(std::uint32_t i);
   void record(const Impact& im, ImpactSink& sink);
+  [[noreturn]] void fail_collapse(const Event& e) const;
 
   Scene scene_;
   VialMotion motion_;
@@ -116,6 +117,9 @@ class EventDrivenEngine final : public Engine {
   std::uint64_t events_ = 0, collisions_ = 0, stale_ = 0, cell_moves_ = 0, rechecks_ = 0, tc_elastic_ = 0;
   std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0;
   double tc_undissipated_ = 0, wall_work_ = 0, dissipated_ = 0, wall_time_ = 0;
+  // Collapse guard: kCollapseEvents events within collapse_window_s_ of simulated time.
+  double collapse_window_s_ = 0, collapse_mark_t_ = 0;
+  std::uint64_t collapse_mark_events_ = 0;
 
   // View cache (balls streamed to time_).
   mutable std::vector<Vec3> view_x_, view_v_;

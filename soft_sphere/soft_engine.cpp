@@ -26,8 +26,9 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   half_L_ = 0.5 * scene.vial.length_m;
   gravity_ = scene.gravity_m_s2;
   const double e = scene.material.restitution;
-  // One ball size: K1 from the ball radius for ball-ball and ball-wall contacts (DESIGN §4.2).
-  const double k1 = stiffness_k1(scene.material.youngs_modulus_pa, r_);
+  // One ball size: K1 from the ball radius for ball-ball and ball-wall contacts (DESIGN §4.2),
+  // times the user's stiffness scale (1 = the paper's eq. 3).
+  const double k1 = scene.soft.stiffness_scale * stiffness_k1(scene.material.youngs_modulus_pa, r_);
   normal_ = {k1, stiffness_k2(k1, e)};
   dt_ = soft_time_step(m_, k1, e, scene.soft.steps_per_contact);  // eq. 2, DESIGN §4.3
   tc_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
@@ -347,6 +348,7 @@ EngineCounters SoftSphereEngine::counters() const {
 std::vector<std::pair<std::string, double>> SoftSphereEngine::numerical_settings() const {
   return {{"dt_s", dt_},
           {"steps_per_contact", scene_.soft.steps_per_contact},
+          {"stiffness_scale", scene_.soft.stiffness_scale},
           {"k1_N_m", normal_.k1},
           {"k2_N_m", normal_.k2},
           {"kt0_N_m", tangential_.kt0},

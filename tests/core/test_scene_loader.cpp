@@ -145,7 +145,10 @@ TEST_CASE("a duration not longer than the warm-up is refused") {
 }
 
 TEST_CASE("steps per contact below the integrator's stability limit are refused, few steps warn") {
-  CHECK(has(error_of(kBase, {"soft_sphere.steps_per_contact=1.5"}), "below the stability limit"));
+  CHECK(has(error_of(kBase, {"soft_sphere.steps_per_contact=1.5"}), "beyond what the engine supports"));
+  // A very stiff tangential spring is the stiffest one: refused even at the default n = 40.
+  CHECK(has(error_of(kBase, {"soft_sphere.kt0_over_k1=1000"}), "kt0_over_k1 gives omega dt = 3.25"));
+  CHECK(has(error_of(kBase, {"soft_sphere.stiffness_scale=0"}), "stiffness_scale must be > 0"));
   const LoadedScene l = load_scene_string(kBase, "scene.toml", {"soft_sphere.steps_per_contact=6"});
   REQUIRE(l.warnings.size() == 1);
   CHECK(has(l.warnings[0], "fewer than 10 steps"));
