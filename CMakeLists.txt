@@ -49,7 +49,8 @@ add_library(millsim_engines app/make_engine.cpp)
 target_link_libraries(millsim_engines PUBLIC millsim_soft millsim_event)
 
 # compare depends on the Engine interface and its factory, never on an engine's insides.
-add_library(millsim_compare compare/fits.cpp compare/study.cpp compare/runner.cpp compare/report.cpp compare/command.cpp)
+add_library(millsim_compare compare/fits.cpp compare/study.cpp compare/runner.cpp compare/report.cpp compare/command.cpp
+  compare/plots.cpp compare/tradeoff.cpp)
 target_link_libraries(millsim_compare PUBLIC millsim_core millsim_engines GSL::gsl)
 target_compile_definitions(millsim_compare PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
@@ -79,7 +80,8 @@ if(MILLSIM_TESTS)
     tests/core/test_tallies.cpp tests/core/test_hdf5.cpp
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
-    tests/cross/test_cross_engine.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp)
+    tests/cross/test_cross_engine.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
+    tests/compare/test_tradeoff.cpp)
   target_link_libraries(millsim_tests PRIVATE millsim_compare millsim_engines doctest::doctest ${HDF5_C_LIBRARIES})
   target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(millsim_tests PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

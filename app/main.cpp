@@ -1,6 +1,8 @@
-// millsim command line: `millsim run` (one scene, one engine) and `millsim bench`.
+// millsim command line: `millsim run` (one scene, one engine), `millsim compare` (a study),
+// `millsim tradeoff` (speed against accuracy on one scene) and `millsim bench`.
 #include "app/bench.hpp"
 #include "compare/command.hpp"
+#include "compare/tradeoff.hpp"
 #include "core/engine.hpp"
 #include "core/hdf5_writer.hpp"
 #include "core/run.hpp"
@@ -98,6 +100,19 @@ int main(int argc, char** argv) {
   compare->add_flag("--no-plots", ca.no_plots, "skip the figures");
   compare->add_flag("--quiet", ca.quiet, "no progress lines");
 
+  millsim::compare::TradeoffCommand ta;
+  CLI::App* tradeoff = app.add_subcommand("tradeoff", "measure speed against accuracy of each engine's numerical settings on one scene");
+  tradeoff->add_option("scene", ta.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
+  tradeoff->add_option("-o,--output", ta.output, "output folder (default out/tradeoff_<scene>)");
+  tradeoff->add_option("--reference", ta.reference, "reference setting, ENGINE:key=value,... (soft: n, k_scale; event: tc, tol)")->capture_default_str();
+  tradeoff->add_option("--settings", ta.settings, "settings to measure instead of the default ladder (same form as --reference)")->expected(1, -1);
+  tradeoff->add_option("--duration", ta.duration, "end time of every run [s] (overrides run.duration_s)");
+  tradeoff->add_option("--warmup", ta.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
+  tradeoff->add_option("--set", ta.sets, "override a scene key for every run: section.key=value (repeatable)");
+  tradeoff->add_option("--budget", ta.budget_s, "wall-time limit per setting [s]; a run beyond it is reported as failed")->capture_default_str();
+  tradeoff->add_flag("--no-plots", ta.no_plots, "skip the Pareto figure");
+  tradeoff->add_flag("--quiet", ta.quiet, "no progress lines");
+
   millsim::BenchArgs ba;
   CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
   bench->add_option("--scene", ba.scene, "SPEX scene the benchmark cells are derived from")->capture_default_str();
@@ -113,6 +128,7 @@ int main(int argc, char** argv) {
     if (*run) return cmd_run(ra);
     if (*bench) return millsim::run_bench(ba);
     if (*compare) return millsim::compare::run_compare(ca);
+    if (*tradeoff) return millsim::compare::run_tradeoff(ta);
   } catch (const millsim::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -1,5 +1,6 @@
 #include "compare/command.hpp"
 
+#include "compare/plots.hpp"
 #include "compare/report.hpp"
 #include "compare/runner.hpp"
 #include "compare/study.hpp"
@@ -90,13 +91,7 @@ int run_compare(const CompareCommand& a, const std::function<void()>& barrier, i
     for (std::size_t k = 0; k < cells.size(); ++k) results[k] = std::move(*got[k]);
   }
   const std::string report = write_report(study, cells, results, dir);
-  if (!a.no_plots) {
-    const char* py = std::getenv("MILLSIM_PYTHON");
-    const std::string script = std::string(MILLSIM_SOURCE_DIR) + "/scripts/plot_study.py";
-    const std::string cmd = std::string(py ? py : "/usr/bin/python3") + " \"" + script + "\" \"" + dir + "\"";
-    if (std::filesystem::exists(script) && std::system(cmd.c_str()) != 0)
-      std::cerr << "warning: the figures could not be drawn (" << cmd << "); the report and tables are written\n";
-  }
+  if (!a.no_plots) draw_figures("plot_study.py", dir);
   if (!a.quiet) {
     for (const auto& rd : study.readings)
       for (auto e : study.engines)

@@ -116,6 +116,12 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
       engine.advance_to(target, sink);
       check_ledger(engine, out.ledger_start, sample());
       const auto now = clock::now();
+      if (opts.max_wall_s > 0 && now - start > std::chrono::duration<double>(opts.max_wall_s)) {
+        std::ostringstream o;
+        o << engine.name() << " engine: the wall-time budget of " << opts.max_wall_s << " s ran out at t = " << engine.time()
+          << " s of " << t_end << " s";
+        throw std::runtime_error(o.str());
+      }
       if (opts.progress && now - last_print > std::chrono::milliseconds(500) &&
           now - start > std::chrono::seconds(2)) {
         print_progress(engine.time(), t_end, std::chrono::duration<double>(now - start).count(), false);
