@@ -5,11 +5,14 @@
 #include "core/scene_loader.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <gsl/gsl_fit.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
 
@@ -45,6 +48,91 @@ double extra(const EngineCounters& c, const std::string& key) {
 std::vector<EngineKind> engines_of(const std::string& which) {
   if (which == "both") return {EngineKind::soft, EngineKind::event};
   return {parse_engine_kind(which)};
+}
+
+/// One scaling point, measured in a child process so that its peak RSS is its own.
+struct ScalePoint {
+  int balls = 0;
+  double wall_per_sim = 0, rate = 0, peak_mb = 0;  // rate: ns per ball-step (soft) or events/s (event)
+};
+
+ScalePoint measure_scaling(EngineKind kind, const std::string& scene_path, int n_balls) {
+  // 2.36 mm balls in one larger vial, the SPEX vial scaled by (5000/924)^(1/3) = 1.756 in
+  // length (66.7 mm x 100 mm), so that 5000 balls fill it as 924 fill the SPEX vial (9.8 % by
+  // volume); the motion is the SPEX motion. Fewer balls fly in the same vial.
+  const double scale = std::cbrt(5000 / 924.0);
+  char dia[64], len[64], mass[64];
+  std::snprintf(dia, sizeof dia, "vial.diameter_mm=%.6f", 38.0 * scale);
+  std::snprintf(len, sizeof len, "vial.length_mm=%.6f", 57.0 * scale);
+  std::snprintf(mass, sizeof mass, "balls.total_mass_g=%.9g", n_balls * 7860.0 * M_PI / 6 * std::pow(2.36e-3, 3) * 1e3);
+  const Scene s = load_scene_file(scene_path, {"balls.diameter_mm=2.36", mass, dia, len}).scene;
+  const bool soft = kind == EngineKind::soft;
+  const double warm = soft ? 0.01 : 0.05, window = soft ? 0.002 : 0.02;
+  int fd[2];
+  if (pipe(fd) != 0) return {};
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fd[0]);
+    auto engine = make_engine(kind, s);
+    CountSink sink;
+    engine->advance_to(warm, sink);
+    const EngineCounters c0 = engine->counters();
+    const auto t0 = std::chrono::steady_clock::now();
+    engine->advance_to(warm + window, sink);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const EngineCounters c1 = engine->counters();
+    ScalePoint p{s.balls.count, wall / window,
+                 soft ? 1e9 * wall / (static_cast<double>(c1.steps - c0.steps) * s.balls.count)
+                      : static_cast<double>(c1.events - c0.events) / wall,
+                 peak_rss_mb()};
+    const ssize_t w = write(fd[1], &p, sizeof p);
+    _exit(w == sizeof p ? 0 : 1);
+  }
+  close(fd[1]);
+  ScalePoint p;
+  const ssize_t got = read(fd[0], &p, sizeof p);
+  close(fd[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (got != sizeof p || !WIFEXITED(status) || WEXITSTATUS(status) != 0) return {};
+  return p;
+}
+
+void run_scaling(const BenchArgs& a) {
+  std::printf("\nScaling: N balls of 2.36 mm in one larger vial (66.7 mm x 100 mm, the SPEX motion; 5000 balls fill "
+              "9.8 %%), one child process per point (its own peak RSS); soft: 0.002 s after 0.01 s, event: 0.02 s after "
+              "0.05 s.\n");
+  for (EngineKind kind : engines_of(a.engines)) {
+    const bool soft = kind == EngineKind::soft;
+    std::printf("%-13s %7s %14s %14s %16s %12s\n", soft ? "soft-sphere" : "event-driven", "balls", "wall s/sim s",
+                soft ? "ns/ball-step" : "Mevents/s", soft ? "" : "events/ball/s", "peak RSS MB");
+    std::vector<double> logn, logc, logu;
+    for (int n : {10, 100, 1000, 5000}) {
+      const ScalePoint p = measure_scaling(kind, a.scene, n);
+      if (p.balls == 0) {
+        std::printf("%13s %7d  (the measurement failed)\n", "", n);
+        continue;
+      }
+      std::printf("%13s %7d %14.4g %14.4g %16s %12.1f\n", "", p.balls, p.wall_per_sim, soft ? p.rate : 1e-6 * p.rate,
+                  soft ? "" : std::to_string(static_cast<long>(p.rate * p.wall_per_sim / p.balls)).c_str(), p.peak_mb);
+      std::fflush(stdout);
+      logn.push_back(std::log(p.balls));
+      logc.push_back(std::log(p.wall_per_sim));
+      logu.push_back(std::log(soft ? p.rate : 1.0 / p.rate));  // cost per ball-step or per event
+    }
+    if (logn.size() >= 2) {
+      // Log-log least squares. The cost of a simulated second also carries the physics (more
+      // balls in the same vial collide more often); the cost per unit of work (ball-step or
+      // event) is the algorithm's: exponent 0 there is linear scaling.
+      auto slope = [&](const std::vector<double>& y) {
+        double c0, c1, cov00, cov01, cov11, sumsq;
+        gsl_fit_linear(logn.data(), 1, y.data(), 1, logn.size(), &c0, &c1, &cov00, &cov01, &cov11, &sumsq);
+        return c1;
+      };
+      std::printf("%13s growth exponent against N: wall s per sim s %.3f; cost per %s %.3f (0 = linear scaling)\n", "",
+                  slope(logc), soft ? "ball-step" : "event", slope(logu));
+    }
+  }
 }
 
 }  // namespace
@@ -103,6 +191,7 @@ int run_bench(const BenchArgs& a) {
       std::fflush(stdout);
     }
   }
+  if (a.scaling) run_scaling(a);
   if (a.paper_cells) {
     const auto kinds = engines_of(a.engines);
     std::printf("\nPaper cells, %.2f s simulated (window from %.2f s); E_d in W with its block-average error:\n",

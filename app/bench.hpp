@@ -11,12 +11,15 @@ struct BenchArgs {
   int repeats = 5;
   bool paper_cells = false;
   double paper_duration_s = 0.5;
+  bool scaling = false;          ///< also measure the cost against N = 10, 100, 1000, 5000
 };
 
 /// Prints, for the SPEX scene at 2.36 mm / 50 g and 4.76 mm / 25 g: soft-sphere ns per
 /// ball-step, event-driven events per second, impacts per second and TC share, and wall seconds
 /// per simulated second; optionally E_d, its error and the ledger residual of the 12 paper cells
-/// under each engine and their ratio. A benchmark prints figures; it asserts nothing.
+/// under each engine and their ratio; optionally (scaling) the cost and peak memory against the
+/// number of balls at a constant fill of the vial, with the fitted growth exponent. A benchmark
+/// prints figures; it asserts nothing.
 int run_bench(const BenchArgs& args);
 
 }  // namespace millsim

@@ -121,6 +121,7 @@ int main(int argc, char** argv) {
   bench->add_option("--warmup", ba.warmup_s, "simulated warm-up seconds before timing")->capture_default_str();
   bench->add_option("--repeats", ba.repeats, "timed windows per cell (best and median reported)")->capture_default_str()->check(CLI::PositiveNumber);
   bench->add_flag("--paper-cells", ba.paper_cells, "also run the 12 paper cells and report E_d and the ledger");
+  bench->add_flag("--scaling", ba.scaling, "also measure cost and peak memory against N = 10, 100, 1000, 5000 balls");
   bench->add_option("--paper-duration", ba.paper_duration_s, "simulated seconds per paper cell")->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
