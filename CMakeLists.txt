@@ -30,7 +30,8 @@ configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/millsim/version
 # core knows nothing of either engine (DESIGN §6).
 add_library(millsim_core
   core/scene.cpp core/scene_loader.cpp core/vial_motion.cpp
-  core/placement.cpp core/tallies.cpp core/hdf5_writer.cpp core/run.cpp core/json.cpp)
+  core/placement.cpp core/tallies.cpp core/hdf5_writer.cpp core/run.cpp core/json.cpp
+  core/xdmf.cpp)
 target_include_directories(millsim_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(millsim_core PUBLIC Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus
   PRIVATE ${HDF5_C_LIBRARIES})
@@ -77,7 +78,7 @@ if(MILLSIM_TESTS)
   add_executable(millsim_tests
     tests/main.cpp
     tests/core/test_vial_motion.cpp tests/core/test_scene_loader.cpp tests/core/test_placement.cpp
-    tests/core/test_tallies.cpp tests/core/test_hdf5.cpp
+    tests/core/test_tallies.cpp tests/core/test_hdf5.cpp tests/core/test_frames.cpp
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
@@ -94,6 +95,8 @@ if(MILLSIM_TESTS)
     add_test(NAME cli.mpi_compare_equals_single_machine
       COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/mpi_compare.sh $<TARGET_FILE:millsim> $<TARGET_FILE:millsim-mpi> ${CMAKE_BINARY_DIR}/cli_out)
   endif()
+  add_test(NAME cli.frames_xdmf_and_render
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/frames_render.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
 endif()

@@ -2,11 +2,13 @@
 // `millsim tradeoff` (speed against accuracy on one scene) and `millsim bench`.
 #include "app/bench.hpp"
 #include "compare/command.hpp"
+#include "compare/plots.hpp"
 #include "compare/tradeoff.hpp"
 #include "core/engine.hpp"
 #include "core/hdf5_writer.hpp"
 #include "core/run.hpp"
 #include "core/scene_loader.hpp"
+#include "core/xdmf.hpp"
 #include "millsim/version.hpp"
 
 #include <CLI/CLI.hpp>
@@ -28,7 +30,7 @@ std::string default_output(const std::string& scene_path, const std::string& eng
 
 struct RunArgs {
   std::string scene, engine = "soft", output;
-  std::optional<double> duration, warmup;
+  std::optional<double> duration, warmup, frames_every;
   std::optional<std::uint64_t> seed;
   std::vector<std::string> sets;
   bool json = false, quiet = false;
@@ -58,7 +60,16 @@ int cmd_run(const RunArgs& a) {
               << scene.run.duration_s << " s simulated (window from " << scene.run.warmup_s << " s) -> " << out << "\n";
   RunOptions opts;
   opts.progress = !a.quiet && isatty(STDERR_FILENO);
+  if (a.frames_every) opts.frames_every_s = *a.frames_every;
   RunOutcome r = run_engine(*engine, scene, opts, &writer);
+  if (writer.frames_written() > 0) {
+    // ParaView reads the frames through an XDMF file next to the HDF5 file.
+    const std::filesystem::path h5(out);
+    const std::string xmf = (h5.parent_path() / h5.stem()).string() + ".xmf";
+    write_xdmf(xmf, h5.filename().string(), writer.frame_times(), writer.frame_balls(), writer.vial_mesh_points(),
+               vial_mesh(scene.vial.radius_m, scene.vial.length_m).triangles.size());
+    if (!a.quiet && !a.json) std::cerr << writer.frames_written() << " frames; open " << xmf << " in ParaView\n";
+  }
   writer.close();
   if (a.json) {
     std::cout << summary_json(r.summary) << "\n";
@@ -85,6 +96,8 @@ int main(int argc, char** argv) {
   run->add_option("--seed", ra.seed, "placement seed (overrides run.seed)");
   run->add_option("--set", ra.sets, "override a config key: section.key=value (repeatable)");
   run->add_option("-o,--output", ra.output, "output HDF5 file (default out/<scene>_<engine>.h5)");
+  run->add_option("--frames-every", ra.frames_every, "store ball and vial frames every S simulated seconds (/frames, plus an .xmf for ParaView)")
+      ->check(CLI::PositiveNumber);
   run->add_flag("--json", ra.json, "print the summary as one JSON object on stdout");
   run->add_flag("--quiet", ra.quiet, "no progress line or readable summary");
 
@@ -113,6 +126,20 @@ int main(int argc, char** argv) {
   tradeoff->add_flag("--no-plots", ta.no_plots, "skip the Pareto figure");
   tradeoff->add_flag("--quiet", ta.quiet, "no progress lines");
 
+  struct RenderArgs {
+    std::vector<std::string> runs;
+    std::string output = "out/movie.gif", color = "speed", heatmap;
+    std::optional<double> from, to;
+  } rna;
+  CLI::App* render = app.add_subcommand("render", "draw a run's frames: PNG frames or an animated GIF, and a heat map of wall impacts");
+  render->add_option("runs", rna.runs, "HDF5 files of runs with frames (several: drawn side by side)")->required()->check(CLI::ExistingFile);
+  render->add_option("-o,--output", rna.output, "movie.gif, or a folder for PNG frames")->capture_default_str();
+  render->add_option("--from", rna.from, "first frame time [s]");
+  render->add_option("--to", rna.to, "last frame time [s]");
+  render->add_option("--color", rna.color, "colour balls by speed or by impact_energy (dissipated since the last frame)")
+      ->check(CLI::IsMember({"speed", "impact_energy"}))->capture_default_str();
+  render->add_option("--heatmap", rna.heatmap, "heat map PNG (default: next to the output, *_heatmap.png)");
+
   millsim::BenchArgs ba;
   CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
   bench->add_option("--scene", ba.scene, "SPEX scene the benchmark cells are derived from")->capture_default_str();
@@ -130,6 +157,18 @@ int main(int argc, char** argv) {
     if (*bench) return millsim::run_bench(ba);
     if (*compare) return millsim::compare::run_compare(ca);
     if (*tradeoff) return millsim::compare::run_tradeoff(ta);
+    if (*render) {
+      std::vector<std::string> args = rna.runs;
+      auto num = [](double x) { return std::to_string(x); };
+      args.insert(args.end(), {"-o", rna.output, "--color", rna.color});
+      if (rna.from) args.insert(args.end(), {"--from", num(*rna.from)});
+      if (rna.to) args.insert(args.end(), {"--to", num(*rna.to)});
+      if (!rna.heatmap.empty()) args.insert(args.end(), {"--heatmap", rna.heatmap});
+      if (auto dir = std::filesystem::path(rna.output).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+      const int rc = millsim::compare::run_python_script("render.py", args);
+      if (rc != 0) std::cerr << "error: scripts/render.py failed (exit " << rc << ")\n";
+      return rc == 0 ? 0 : 1;
+    }
   } catch (const millsim::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -1,24 +1,47 @@
 #include "compare/plots.hpp"
 
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
+
+extern char** environ;
 
 namespace millsim::compare {
 
-bool draw_figures(const std::string& script, const std::string& dir) {
-  const char* py = std::getenv("MILLSIM_PYTHON");
+int run_python_script(const std::string& script, const std::vector<std::string>& args) {
+  const char* py_env = std::getenv("MILLSIM_PYTHON");
+  const std::string py = py_env ? py_env : "/usr/bin/python3";
   const std::string path = std::string(MILLSIM_SOURCE_DIR) + "/scripts/" + script;
-  const std::string cmd = std::string(py ? py : "/usr/bin/python3") + " \"" + path + "\" \"" + dir + "\"";
-  if (!std::filesystem::exists(path)) {
-    std::cerr << "warning: " << path << " is missing; the figures are not drawn\n";
-    return false;
+  if (!std::filesystem::exists(path)) throw std::runtime_error(path + " is missing");
+  std::vector<std::string> all{py, path};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (const int rc = posix_spawnp(&pid, py.c_str(), nullptr, nullptr, argv.data(), environ); rc != 0)
+    throw std::runtime_error("cannot start " + py + " (" + std::strerror(rc) +
+                             "): install python3-matplotlib and python3-h5py, or set MILLSIM_PYTHON");
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  if (std::system(cmd.c_str()) != 0) {
-    std::cerr << "warning: the figures could not be drawn (" << cmd << "); the report and tables are written\n";
-    return false;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+bool draw_figures(const std::string& script, const std::string& dir) {
+  try {
+    if (run_python_script(script, {dir}) == 0) return true;
+    std::cerr << "warning: scripts/" << script << " failed on " << dir << "; the report and tables are written\n";
+  } catch (const std::exception& e) {
+    std::cerr << "warning: the figures are not drawn: " << e.what() << "\n";
   }
-  return true;
+  return false;
 }
 
 }  // namespace millsim::compare

@@ -2,8 +2,14 @@
 // The figures are drawn by Python scripts in scripts/ (matplotlib, Debian's python3-matplotlib
 // and python3-h5py in /usr/bin/python3; MILLSIM_PYTHON overrides the interpreter).
 #include <string>
+#include <vector>
 
 namespace millsim::compare {
+
+/// Runs scripts/`script` with `args` (no shell: arguments pass as they are) and waits for it.
+/// Returns the script's exit status; throws std::runtime_error if the script or the
+/// interpreter cannot be started.
+int run_python_script(const std::string& script, const std::vector<std::string>& args);
 
 /// Runs scripts/`script` on folder `dir`. A missing script or a failing interpreter is a
 /// warning on stderr (the tables are written already), never an error; returns success.

@@ -71,6 +71,9 @@ hid_t impact_type() {
   H5Tinsert(t, "max_overlap_m", offsetof(Impact, max_overlap_m), H5T_NATIVE_DOUBLE);
   H5Tinsert(t, "wall_work_J", offsetof(Impact, wall_work_J), H5T_NATIVE_DOUBLE);
   H5Tinsert(t, "flags", offsetof(Impact, flags), H5T_NATIVE_UINT32);
+  H5Tinsert(t, "contact_x_m", offsetof(Impact, contact_x_m), H5T_NATIVE_DOUBLE);
+  H5Tinsert(t, "contact_y_m", offsetof(Impact, contact_y_m), H5T_NATIVE_DOUBLE);
+  H5Tinsert(t, "contact_z_m", offsetof(Impact, contact_z_m), H5T_NATIVE_DOUBLE);
   H5Tclose(kind);
   return t;
 }
@@ -94,7 +97,62 @@ hid_t group_path(hid_t file, const std::string& group, const std::string& path) 
   return g;
 }
 
+/// A chunked dataset of `tail` doubles per row, extendible along rows (frames).
+hid_t extendible(hid_t g, const char* name, std::vector<hsize_t> tail, const std::string& path) {
+  std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{16};
+  for (hsize_t d : tail) dims.push_back(d), maxdims.push_back(d), chunk.push_back(d);
+  hid_t sp = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data());
+  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+  H5Pset_deflate(dcpl, 4);
+  hid_t d = checked(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+                    std::string("creating /frames/") + name, path);
+  H5Pclose(dcpl);
+  H5Sclose(sp);
+  return d;
+}
+
+void append_row(hid_t d, hsize_t row, const double* data, const std::string& path) {
+  hid_t fs = H5Dget_space(d);
+  const int rank = H5Sget_simple_extent_ndims(fs);
+  std::vector<hsize_t> dims(rank);
+  H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
+  H5Sclose(fs);
+  dims[0] = row + 1;
+  check(H5Dset_extent(d, dims.data()), "extending /frames", path);
+  fs = H5Dget_space(d);
+  std::vector<hsize_t> offset(rank, 0), count = dims;
+  offset[0] = row;
+  count[0] = 1;
+  H5Sselect_hyperslab(fs, H5S_SELECT_SET, offset.data(), nullptr, count.data(), nullptr);
+  hid_t ms = H5Screate_simple(rank, count.data(), nullptr);
+  check(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, data), "writing /frames (is the disk full?)", path);
+  H5Sclose(ms);
+  H5Sclose(fs);
+}
+
 }  // namespace
+
+VialMesh vial_mesh(double radius_m, double length_m, int segments) {
+  VialMesh m;
+  const double h = 0.5 * length_m;
+  for (double z : {-h, h})
+    for (int k = 0; k < segments; ++k) {
+      const double phi = 2 * M_PI * k / segments;
+      m.points.emplace_back(radius_m * std::cos(phi), radius_m * std::sin(phi), z);
+    }
+  m.points.emplace_back(0, 0, -h);
+  m.points.emplace_back(0, 0, h);
+  const int lo_c = 2 * segments, hi_c = 2 * segments + 1;
+  for (int k = 0; k < segments; ++k) {
+    const int a = k, b = (k + 1) % segments, c = segments + k, d = segments + (k + 1) % segments;
+    m.triangles.push_back({a, b, d});
+    m.triangles.push_back({a, d, c});
+    m.triangles.push_back({lo_c, b, a});
+    m.triangles.push_back({hi_c, c, d});
+  }
+  return m;
+}
 
 std::string utc_timestamp() {
   const std::time_t t = std::time(nullptr);
@@ -244,9 +302,67 @@ void H5RunWriter::write_columns(const std::string& group, const Columns& c) {
   check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flushing", path_);
 }
 
+void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const Vec3> v, std::span<const Vec3> w,
+                              double ball_diameter_m, const VialState& vial, double vial_radius_m,
+                              double vial_length_m) {
+  enum { kTime, kPos, kVel, kSpin, kCentre, kRot, kMesh };
+  if (frames_ == 0) {
+    frame_balls_ = x.size();
+    const hsize_t n = frame_balls_;
+    const VialMesh mesh = vial_mesh(vial_radius_m, vial_length_m);
+    mesh_body_ = mesh.points;
+    hid_t g = group_path(file_, "frames", path_);
+    string_attribute(g, "frames", "ball state and vial pose at fixed simulated-time intervals (lab frame, SI); "
+                                  "vial_rotation is Q (body -> lab, row-major), body z is the vial axis", path_);
+    frame_sets_ = {extendible(g, "time_s", {}, path_),        extendible(g, "position_m", {n, 3}, path_),
+                   extendible(g, "velocity_m_s", {n, 3}, path_), extendible(g, "spin_rad_s", {n, 3}, path_),
+                   extendible(g, "vial_centre_m", {3}, path_),  extendible(g, "vial_rotation", {3, 3}, path_),
+                   extendible(g, "vial_mesh_points_m", {mesh_body_.size(), 3}, path_)};
+    write_1d(g, "ball_diameter_m", std::vector<double>(frame_balls_, ball_diameter_m), path_);
+    write_1d(g, "vial_mesh_body_points_m", [&] {
+      std::vector<double> p;
+      for (const Vec3& q : mesh_body_) p.insert(p.end(), {q.x(), q.y(), q.z()});
+      return p;
+    }(), path_);
+    {  // triangle connectivity (int, tri x 3)
+      std::vector<std::int32_t> tri;
+      for (const auto& t3 : mesh.triangles) tri.insert(tri.end(), t3.begin(), t3.end());
+      hsize_t dims[2] = {mesh.triangles.size(), 3};
+      hid_t sp = H5Screate_simple(2, dims, nullptr);
+      hid_t d = checked(H5Dcreate2(g, "vial_mesh_triangles", H5T_NATIVE_INT32, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                        "creating /frames/vial_mesh_triangles", path_);
+      check(H5Dwrite(d, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, tri.data()), "writing triangles", path_);
+      H5Dclose(d);
+      H5Sclose(sp);
+    }
+    H5Gclose(g);
+  }
+  if (x.size() != frame_balls_) throw std::logic_error("write_frame: the number of balls changed");
+  auto rows = [&](std::span<const Vec3> a) {
+    frame_buf_.clear();
+    for (const Vec3& q : a) frame_buf_.insert(frame_buf_.end(), {q.x(), q.y(), q.z()});
+    return frame_buf_.data();
+  };
+  append_row(frame_sets_[kTime], frames_, &t, path_);
+  append_row(frame_sets_[kPos], frames_, rows(x), path_);
+  append_row(frame_sets_[kVel], frames_, rows(v), path_);
+  append_row(frame_sets_[kSpin], frames_, rows(w), path_);
+  append_row(frame_sets_[kCentre], frames_, vial.centre.data(), path_);
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q = vial.rotation;
+  append_row(frame_sets_[kRot], frames_, q.data(), path_);
+  std::vector<Vec3> placed(mesh_body_.size());
+  for (std::size_t k = 0; k < placed.size(); ++k) placed[k] = vial.centre + vial.rotation * mesh_body_[k];
+  append_row(frame_sets_[kMesh], frames_, rows(placed), path_);
+  ++frames_;
+  frame_times_.push_back(t);
+  check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flushing (is the disk full?)", path_);
+}
+
 void H5RunWriter::close() {
   if (file_ < 0) return;
   flush();
+  for (std::int64_t d : frame_sets_) H5Dclose(d);
+  frame_sets_.clear();
   H5Dclose(impacts_);
   H5Tclose(type_);
   H5Fclose(file_);

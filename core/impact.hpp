@@ -25,6 +25,9 @@ struct Impact {
   double duration_s = 0;               ///< force-contact duration (0 for hard spheres) [s]
   double max_overlap_m = 0;            ///< largest overlap during the impact (soft) [m]
   double wall_work_J = 0;              ///< work of the wall on the ball during the impact [J]
+  /// Contact point at first touch in the vial's body frame (origin at the vial centre, z along
+  /// its axis; DESIGN §2's Q(t)^T (p - c(t))) [m]: where on the vial, or in it, the impact was.
+  double contact_x_m = 0, contact_y_m = 0, contact_z_m = 0;
   std::int32_t i = 0;                  ///< ball id
   std::int32_t j = 0;                  ///< partner ball id, or wall id (0 side, 1 cap -a, 2 cap +a)
   std::uint32_t flags = 0;             ///< ImpactFlag bits

@@ -104,16 +104,33 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     stored.push_back(l.stored_J);
     return l;
   };
+  // Frames (issue 7): the state at fixed simulated-time intervals. Reaching a frame time is one
+  // more advance_to, which changes nothing in either engine's trajectory.
+  const VialMotion motion(scene);
+  const double dt_frames = writer ? opts.frames_every_s : 0.0;
+  auto frame = [&] {
+    const BallsView b = engine.balls();
+    writer->write_frame(engine.time(), b.position, b.velocity, b.spin, 2 * scene.balls.radius_m, motion.at(engine.time()),
+                        scene.vial.radius_m, scene.vial.length_m);
+  };
   out.ledger_start = engine.ledger();
   sample();
+  if (dt_frames > 0) frame();
   const auto start = clock::now();
   auto last_print = start;
   bool printed = false;
   try {
-    for (long k = 1; engine.time() < t_end; ++k) {
-      const double target = std::fmin(t_end, static_cast<double>(k) * dt_series);
+    for (long k = 1, kf = 1; engine.time() < t_end;) {
+      const double t_series = std::fmin(t_end, static_cast<double>(k) * dt_series);
+      const double t_frame = dt_frames > 0 ? static_cast<double>(kf) * dt_frames : INFINITY;
+      const double target = std::fmin(t_series, t_frame);
+      const bool series_due = t_series <= target, frame_due = t_frame <= target;
+      k += series_due;
+      kf += frame_due;
       if (target <= engine.time()) continue;
       engine.advance_to(target, sink);
+      if (frame_due) frame();
+      if (!series_due) continue;
       check_ledger(engine, out.ledger_start, sample());
       const auto now = clock::now();
       if (opts.max_wall_s > 0 && now - start > std::chrono::duration<double>(opts.max_wall_s)) {

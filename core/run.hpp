@@ -16,6 +16,7 @@ struct RunOptions {
   bool progress = false;          ///< progress line on stderr (runs longer than a few seconds)
   double series_interval_s = 0;   ///< energy series sampling interval [s]; 0 = duration / 1000
   double max_wall_s = 0;          ///< wall-time budget [s]; beyond it the run stops with an error; 0 = none
+  double frames_every_s = 0;      ///< ball and vial frames into the HDF5 file every this many simulated s; 0 = none
 };
 
 struct RunOutcome {

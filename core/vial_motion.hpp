@@ -23,6 +23,8 @@ struct VialState {
 
   /// Wall velocity at lab point p: u(p, t) = c' + Omega x (p - c)  (DESIGN §2).
   Vec3 wall_velocity(const Vec3& p) const { return velocity + omega.cross(p - centre); }
+  /// Lab point p in the vial's body frame, Q^T (p - c): z along the axis, origin at the centre.
+  Vec3 to_body(const Vec3& p) const { return rotation.transpose() * (p - centre); }
 };
 
 class VialMotion {

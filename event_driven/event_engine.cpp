@@ -23,8 +23,11 @@ constexpr double kCollapseWindowOverContact = 1e-6;
 /// The impact record of an instantaneous collision (DESIGN §3): duration 0, angle and speeds
 /// from the contact-point relative velocity before the impact.
 Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::uint32_t i, std::int32_t j, bool tc,
-                     double wall_work) {
+                     double wall_work, const Vec3& contact_body) {
   Impact im;
+  im.contact_x_m = contact_body.x();
+  im.contact_y_m = contact_body.y();
+  im.contact_z_m = contact_body.z();
   im.t = t;
   im.kind = kind;
   im.i = static_cast<std::int32_t>(i);
@@ -216,6 +219,10 @@ void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
   }
 }
 
+Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
+  return (moving_ ? motion_.at(t) : still_).to_body(p);
+}
+
 void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t) {
   stream(i, t);
   stream(j, t);
@@ -239,7 +246,9 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   ++hot_[j].count;
   t_last_collision_[i] = t_last_collision_[j] = t;
   ++collisions_;
-  record(impact_record(c, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc, 0.0), *sink_);
+  record(impact_record(c, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc, 0.0,
+                       vial_body_point(hot_[j].x0 + r_ * n, t)),
+         *sink_);
 }
 
 void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
@@ -276,7 +285,8 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   ++collisions_;
   const double work = c.impulse.dot(u);  // the wall's work J.u (DESIGN §5.1)
   wall_work_ += work;
-  record(impact_record(c, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc, work),
+  record(impact_record(c, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc, work,
+                       vial_body_point(p, t)),
          *sink_);
 }
 

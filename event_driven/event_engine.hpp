@@ -62,6 +62,7 @@ class EventDrivenEngine final : public Engine {
   void link(std::uint32_t i, int cell);
   void unlink(std::uint32_t i);
   void record(const Impact& im, ImpactSink& sink);
+  Vec3 vial_body_point(const Vec3& p, double t) const;  ///< lab point -> vial body frame at t
   [[noreturn]] void fail_collapse(const Event& e) const;
 
   Scene scene_;

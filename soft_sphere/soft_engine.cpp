@@ -111,6 +111,9 @@ void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind ki
   im.max_overlap_m = c.max_overlap;
   im.wall_work_J = c.wall_work;
   im.flags = c.flags | extra_flags;
+  im.contact_x_m = c.contact_body.x();
+  im.contact_y_m = c.contact_body.y();
+  im.contact_z_m = c.contact_body.z();
   pending_.push_back(im);
   if (!(extra_flags & kImpactOpenAtEnd)) dissipated_closed_ += im.dissipated_J;
 }
@@ -121,8 +124,8 @@ void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind ki
 // hysteresis-loop area for the normal part, trapezoid sum for the tangential part.
 template <bool kFriction, bool kWallWork>
 Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g,
-                                       const Vec3& wall_u, double t, ImpactKind kind, std::int32_t i,
-                                       std::int32_t j) {
+                                       const Vec3& wall_u, const Vec3& point, double t, ImpactKind kind,
+                                       std::int32_t i, std::int32_t j) {
   const double dissipated_before = normal_dissipated(c.delta_max, normal_);
   const double delta0_before = normal_.delta0(c.delta_max);
   const double N = normal_force(delta, c.delta_max, normal_);
@@ -141,6 +144,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
     c.wall_work = 0;
     c.max_overlap = delta;
     c.flags = dissipated_before > 0 ? kImpactReload : 0u;
+    c.contact_body = motion_.at(t).to_body(point);  // once per impact, not per step
   }
   Vec3 F = N * n;
   if constexpr (kFriction) {
@@ -215,7 +219,8 @@ void SoftSphereEngine::step() {
     Vec3 g = v_[p.i] - v_[p.j];
     if constexpr (kFriction) g -= r_ * (w_[p.i] + w_[p.j]).cross(n);
     const double delta = contact - dist;
-    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, no_wall, t, ImpactKind::ball_ball, p.i, p.j);
+    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, no_wall, x_[p.j] + (0.5 * dist) * n, t,
+                                                     ImpactKind::ball_ball, p.i, p.j);
     f_[p.i] += F;
     f_[p.j] -= F;
     if constexpr (kFriction) {
@@ -240,14 +245,12 @@ void SoftSphereEngine::step() {
       if (slot[w] < 0) slot[w] = acquire_state();
       ContactState& c = pool_[slot[w]];
       Vec3 u = Vec3::Zero();
-      if constexpr (kMovingVial) {
-        const Vec3 p_contact = x_[i] - (r_ - delta) * n;  // point on the wall surface
-        u = u_mid + om_mid.cross(p_contact - c_mid);
-      }
+      const Vec3 p_contact = x_[i] - (r_ - delta) * n;  // point on the wall surface
+      if constexpr (kMovingVial) u = u_mid + om_mid.cross(p_contact - c_mid);
       Vec3 g = v_[i] - u;
       if constexpr (kFriction) g -= r_ * w_[i].cross(n);
       const Vec3 F = resolve_contact<kFriction, kMovingVial>(
-          c, delta, n, g, u, t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+          c, delta, n, g, u, p_contact, t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
           static_cast<std::int32_t>(i), w);
       f_[i] += F;
       if constexpr (kFriction) tq_[i] += r_ * n.cross(c.spring.force);

@@ -22,6 +22,7 @@ struct ContactState {
   bool open = false;
   double t_open = 0, normal_dissipated_at_open = 0, tangential_work = 0, wall_work = 0;
   double angle_deg = 0, v_n = 0, v_t = 0, max_overlap = 0;
+  Vec3 contact_body = Vec3::Zero();  ///< contact point at first touch, vial body frame [m]
   std::uint32_t flags = 0;
 };
 
@@ -46,8 +47,8 @@ class SoftSphereEngine final : public Engine {
   template <bool kFriction, bool kMovingVial>
   void step();
   template <bool kFriction, bool kWallWork>
-  Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& wall_u, double t,
-                       ImpactKind kind, std::int32_t i, std::int32_t j);
+  Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& wall_u,
+                       const Vec3& point, double t, ImpactKind kind, std::int32_t i, std::int32_t j);
   void emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j, std::uint32_t extra_flags);
   void rebuild_neighbors();
   std::int32_t acquire_state();

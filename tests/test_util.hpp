@@ -33,7 +33,8 @@ inline bool identical(const std::vector<Impact>& a, const std::vector<Impact>& b
     if (!(same(p.t, q.t) && same(p.dissipated_J, q.dissipated_J) && same(p.dissipated_normal_J, q.dissipated_normal_J) &&
           same(p.dissipated_tangential_J, q.dissipated_tangential_J) && same(p.impact_angle_deg, q.impact_angle_deg) &&
           same(p.v_n, q.v_n) && same(p.v_t, q.v_t) && same(p.duration_s, q.duration_s) &&
-          same(p.max_overlap_m, q.max_overlap_m) && same(p.wall_work_J, q.wall_work_J) && p.i == q.i && p.j == q.j &&
+          same(p.max_overlap_m, q.max_overlap_m) && same(p.wall_work_J, q.wall_work_J) &&
+          same(p.contact_x_m, q.contact_x_m) && same(p.contact_y_m, q.contact_y_m) && same(p.contact_z_m, q.contact_z_m) && p.i == q.i && p.j == q.j &&
           p.flags == q.flags && p.kind == q.kind))
       return false;
   }

@@ -1,0 +1,111 @@
+// Frames (issue 7): the stored vial pose is VialMotion's at the frame times, every ball of
+// every frame lies inside the cavity, and storing frames does not change the impact log.
+#include "core/cavity.hpp"
+#include "core/engine.hpp"
+#include "core/hdf5_writer.hpp"
+#include "core/run.hpp"
+#include "core/scene_loader.hpp"
+#include "core/vial_motion.hpp"
+#include "test_util.hpp"
+
+#include <doctest/doctest.h>
+#include <hdf5.h>
+
+#include <cstring>
+#include <filesystem>
+
+using namespace millsim;
+
+namespace {
+
+std::vector<double> read_doubles(hid_t f, const char* name, std::vector<hsize_t>& dims) {
+  hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+  REQUIRE(d >= 0);
+  hid_t sp = H5Dget_space(d);
+  dims.assign(static_cast<std::size_t>(H5Sget_simple_extent_ndims(sp)), 0);
+  H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
+  hsize_t n = 1;
+  for (hsize_t k : dims) n *= k;
+  std::vector<double> v(n);
+  if (n) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  return v;
+}
+
+/// The raw bytes of /impacts in the file's own (native) layout: equal bytes = equal logs.
+std::vector<unsigned char> impact_bytes(const std::string& path) {
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = H5Dopen2(f, "impacts", H5P_DEFAULT);
+  hid_t ft = H5Dget_type(d), mt = H5Tget_native_type(ft, H5T_DIR_DEFAULT);
+  hid_t sp = H5Dget_space(d);
+  hsize_t n = 0;
+  H5Sget_simple_extent_dims(sp, &n, nullptr);
+  std::vector<unsigned char> buf(n * H5Tget_size(mt));
+  if (n) H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data());
+  H5Sclose(sp);
+  H5Tclose(mt);
+  H5Tclose(ft);
+  H5Dclose(d);
+  H5Fclose(f);
+  return buf;
+}
+
+void run_to(const std::string& path, EngineKind kind, const Scene& s, double frames_every) {
+  auto eng = make_engine(kind, s);
+  H5RunWriter w(path, RunAttributes{"test", eng->name(), scene_to_toml(s), "", s.run.seed});
+  RunOptions o;
+  o.frames_every_s = frames_every;
+  run_engine(*eng, s, o, &w);
+  w.close();
+}
+
+}  // namespace
+
+TEST_CASE("frames: the vial pose is VialMotion's, every ball is inside, and frames leave the impact log unchanged") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "millsim_test_frames").string();
+  std::filesystem::create_directories(dir);
+  // The spinning-vial variant, so the stored rotation carries the spin as well as the tilt.
+  const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"),
+                                  {"run.duration_s=0.04", "run.warmup_s=0.01", "motion.precession.spin=true"})
+                      .scene;
+  const VialMotion motion(s);
+  for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
+    const std::string name = engine_name(kind);
+    CAPTURE(name);
+    const std::string with = dir + "/" + name + "_frames.h5", without = dir + "/" + name + "_plain.h5";
+    run_to(with, kind, s, 0.002);
+    run_to(without, kind, s, 0.0);
+    const auto a = impact_bytes(with), b = impact_bytes(without);
+    CHECK(a.size() > 0);
+    CHECK((a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size()) == 0));
+
+    hid_t f = H5Fopen(with.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    std::vector<hsize_t> dt, dx, dc, dq;
+    const auto t = read_doubles(f, "frames/time_s", dt);
+    const auto x = read_doubles(f, "frames/position_m", dx);
+    const auto c = read_doubles(f, "frames/vial_centre_m", dc);
+    const auto q = read_doubles(f, "frames/vial_rotation", dq);
+    H5Fclose(f);
+    REQUIRE(dt[0] == 21);  // t = 0, 0.002, ..., 0.04
+    REQUIRE(dx == std::vector<hsize_t>{21, static_cast<hsize_t>(s.balls.count), 3});
+    const double slack = kind == EngineKind::soft ? 0.2 * s.balls.radius_m : 1e-9;
+    int outside = 0;
+    double pose_err = 0;
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      CHECK(t[k] == doctest::Approx(0.002 * k).epsilon(1e-4).scale(1e-6));
+      const VialState vs = motion.at(t[k]);
+      for (int r = 0; r < 3; ++r) {
+        pose_err = std::fmax(pose_err, std::fabs(c[3 * k + r] - vs.centre[r]));
+        for (int col = 0; col < 3; ++col) pose_err = std::fmax(pose_err, std::fabs(q[9 * k + 3 * r + col] - vs.rotation(r, col)));
+      }
+      for (int i = 0; i < s.balls.count; ++i) {
+        const Vec3 p(x[(k * s.balls.count + i) * 3], x[(k * s.balls.count + i) * 3 + 1], x[(k * s.balls.count + i) * 3 + 2]);
+        outside += max_wall_overlap(cavity_coords(vs.centre, vs.axis, p), s.balls.radius_m, s.vial.radius_m,
+                                    0.5 * s.vial.length_m) > slack;
+      }
+    }
+    CHECK(pose_err == 0.0);  // the same function at the same time, bit for bit
+    CHECK(outside == 0);
+  }
+}
