@@ -102,11 +102,12 @@ def main(d):
             fig, ax = plt.subplots(figsize=(6, 4.5))
             y = cols[col][:n] * 1e3  # kg/W -> g/W
             for e in engines:
-                for c in sorted(set(cr[sel & (engine == e)])):
-                    m = sel & (engine == e) & (cr == c)
+                # one line per (C_R, m_p): the grid holds each C_R with two powder masses
+                for c, p in sorted(set(zip(cr[sel & (engine == e)], mp[sel & (engine == e)]))):
+                    m = sel & (engine == e) & (cr == c) & (mp == p)
                     order = np.argsort(d_mm[m])
                     ax.plot(d_mm[m][order], y[m][order], ls=STYLE[e]["ls"], marker=STYLE[e]["marker"],
-                            label=f"{e}, C_R = {c:g}")
+                            label=f"{e}, C_R = {c:g}, m_p = {p:g} g")
             ax.set_xlabel("ball diameter (mm)")
             ax.set_ylabel(f"{title} (g/W)")
             ax.set_title(f"{title} against ball size ({rd})")
