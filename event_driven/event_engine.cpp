@@ -16,10 +16,12 @@ namespace millsim::event {
 namespace {
 constexpr std::size_t kImpactFlushAt = 8192;
 constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no cells
-/// Inelastic-collapse guard: this many events within a millionth of a ball-wall contact
-/// duration is no physical motion, it is a collapse (DESIGN §5.5) the run cannot leave.
-constexpr std::uint64_t kCollapseEvents = 1u << 20;
-constexpr double kCollapseWindowOverContact = 1e-6;
+/// Inelastic-collapse guard (DESIGN §5.5): a ball with this many collisions in a row, each
+/// within kCollapseGapOverContact contact durations of the previous one (and of a tenth of the
+/// TC window when TC is on), is resting on or riding a wall by infinitely many impacts, frozen
+/// or crawling: a collapse the run cannot leave. TC-on chatter keeps its gaps near t_c.
+constexpr std::uint32_t kCollapseCollisions = 100000;
+constexpr double kCollapseGapOverContact = 0.01;
 /// The impact record of an instantaneous collision (DESIGN §3): duration 0, angle and speeds
 /// from the contact-point relative velocity before the impact.
 Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::uint32_t i, std::int32_t j, bool tc,
@@ -61,7 +63,8 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
   tc_ball_ball_ = tc * contact_ball_ball_;
   tc_ball_wall_ = tc * contact_duration(m_, k1, e);
-  collapse_window_s_ = kCollapseWindowOverContact * contact_duration(m_, k1, e);
+  collapse_gap_s_ = kCollapseGapOverContact * contact_duration(reduced_mass(m_, m_), k1, e);
+  if (tc_ball_ball_ > 0) collapse_gap_s_ = std::min(collapse_gap_s_, 0.1 * tc_ball_ball_);
   friction_ = scene.material.friction > 0;
   moving_ = !motion_.is_still();
   still_ = motion_.at(0.0);
@@ -77,6 +80,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   w_ = std::move(setup.spin);
   if (!friction_) std::fill(w_.begin(), w_.end(), Vec3::Zero());  // spin plays no part without friction
   t_last_collision_.assign(n_, -kNever);
+  rapid_.assign(n_, 0);
   radius_.assign(n_, r_);
   mass_.assign(n_, m_);
   pending_.reserve(2 * kImpactFlushAt);
@@ -232,6 +236,8 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
   const bool tc = t - t_last_collision_[i] < tc_ball_ball_ || t - t_last_collision_[j] < tc_ball_ball_;
+  count_rapid(i, t, static_cast<std::int32_t>(j));
+  count_rapid(j, t, static_cast<std::int32_t>(i));
   if (tc) {
     const CollisionResult would = collide(in);
     tc_undissipated_ += would.dissipated_normal_J + would.dissipated_tangential_J;
@@ -271,6 +277,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   CollisionInput in{n, g, inv_m_, 0.0, r_, 0.0, inv_inertia_, 0.0, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
   const bool tc = t - t_last_collision_[i] < tc_ball_wall_;
+  count_rapid(i, t, -1 - wall);
   if (tc) {
     const CollisionResult would = collide(in);
     tc_undissipated_ += would.dissipated_normal_J + would.dissipated_tangential_J;
@@ -296,11 +303,6 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
   while (!heap_.empty() && heap_.top().t < t_end) {
     const Event e = heap_.top();
     ++events_;
-    if (events_ - collapse_mark_events_ >= kCollapseEvents) {
-      if (e.t - collapse_mark_t_ < collapse_window_s_) fail_collapse(e);
-      collapse_mark_t_ = e.t;
-      collapse_mark_events_ = events_;
-    }
     switch (e.type) {
       case EventType::ball_ball: {
         const auto j = static_cast<std::uint32_t>(e.partner);
@@ -356,15 +358,20 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
   }
 }
 
-void EventDrivenEngine::fail_collapse(const Event& e) const {
+void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t partner) {
+  if (t - t_last_collision_[i] >= collapse_gap_s_) {
+    rapid_[i] = 0;
+    return;
+  }
+  if (++rapid_[i] < kCollapseCollisions) return;
   std::ostringstream o;
-  o << "event-driven engine: inelastic collapse at t = " << e.t << " s: " << kCollapseEvents << " events within "
-    << e.t - collapse_mark_t_ << " s of simulated time, the last one of ball " << e.ball;
-  if (e.type == EventType::ball_ball) o << " with ball " << e.partner;
-  else if (e.type == EventType::wall) o << " with the " << (e.partner == kWallSide ? "side wall" : e.partner == kWallCapMinus ? "-a cap" : "+a cap");
-  o << "; the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
+  o << "event-driven engine: inelastic collapse at t = " << t << " s: ball " << i << " had " << kCollapseCollisions
+    << " collisions in a row, each within " << collapse_gap_s_ << " s of the last (the last with "
+    << (partner >= 0 ? "ball " + std::to_string(partner)
+                     : std::string(-1 - partner == kWallSide ? "the side wall" : -1 - partner == kWallCapMinus ? "the -a cap" : "the +a cap"))
+    << "); the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
     << (scene_.event.tc_model ? "true" : "false") << ", tc_scale = " << scene_.event.tc_scale
-    << "): with constant restitution a resting ball collides infinitely often (DESIGN §5.5)";
+    << "): with constant restitution a ball resting on or riding a wall collides infinitely often (DESIGN §5.5)";
   throw std::runtime_error(o.str());
 }
 

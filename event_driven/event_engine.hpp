@@ -63,7 +63,9 @@ class EventDrivenEngine final : public Engine {
   void unlink(std::uint32_t i);
   void record(const Impact& im, ImpactSink& sink);
   Vec3 vial_body_point(const Vec3& p, double t) const;  ///< lab point -> vial body frame at t
-  [[noreturn]] void fail_collapse(const Event& e) const;
+  /// Collapse guard: counts ball i's collisions in a row within collapse_gap_s_ of the last
+  /// one (before t_last_collision_ is updated) and throws with the ball and partner at the limit.
+  void count_rapid(std::uint32_t i, double t, std::int32_t partner);
 
   Scene scene_;
   VialMotion motion_;
@@ -118,9 +120,8 @@ class EventDrivenEngine final : public Engine {
   std::uint64_t events_ = 0, collisions_ = 0, stale_ = 0, cell_moves_ = 0, rechecks_ = 0, tc_elastic_ = 0;
   std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0;
   double tc_undissipated_ = 0, wall_work_ = 0, dissipated_ = 0, wall_time_ = 0;
-  // Collapse guard: kCollapseEvents events within collapse_window_s_ of simulated time.
-  double collapse_window_s_ = 0, collapse_mark_t_ = 0;
-  std::uint64_t collapse_mark_events_ = 0;
+  double collapse_gap_s_ = 0;       ///< collapse guard: a collision this soon after the last is "rapid"
+  std::vector<std::uint32_t> rapid_;  ///< per ball: rapid collisions in a row
 
   // View cache (balls streamed to time_).
   mutable std::vector<Vec3> view_x_, view_v_;

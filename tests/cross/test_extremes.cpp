@@ -393,7 +393,8 @@ TEST_CASE("guards: a ledger blow-up, a ball driven out of the cavity and an inel
     auto eng = make_engine(EngineKind::event, s);
     const std::string msg = guard_message(*eng, s, dir + "/collapse.h5");
     CHECK(msg.find("inelastic collapse") != std::string::npos);
-    CHECK(msg.find("ball 0 with the -a cap") != std::string::npos);
+    CHECK(msg.find("ball 0 had 100000 collisions in a row") != std::string::npos);
+    CHECK(msg.find("the last with the -a cap") != std::string::npos);
     CHECK(msg.find("event_driven.tc_model = false") != std::string::npos);
     CHECK(h5_has(dir + "/collapse.h5", "/failure/balls/vz_m_s"));
   }
