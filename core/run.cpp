@@ -88,7 +88,12 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
   using clock = std::chrono::steady_clock;
   const double t_end = scene.run.duration_s, t_warm = scene.run.warmup_s;
   RunOutcome out;
-  out.tallies = std::make_unique<Tallies>(t_warm, t_end, engine.short_contact_s());
+  // Error blocks of whole motion periods (the translation's base frequency, or the precession).
+  const double f_motion = scene.frequency_hz > 0 && !scene.translation.empty()
+                              ? scene.frequency_hz
+                              : std::fabs(scene.precession.rate_rad_s) / (2 * M_PI);
+  out.tallies = std::make_unique<Tallies>(t_warm, t_end, engine.short_contact_s(),
+                                          block_plan(t_end - t_warm, f_motion > 0 ? 1 / f_motion : 0.0));
   TeeSink sink(*out.tallies, writer);
   const double dt_series = opts.series_interval_s > 0 ? opts.series_interval_s : t_end / 1000.0;
 

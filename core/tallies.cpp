@@ -6,12 +6,21 @@
 
 namespace millsim {
 
-Tallies::Tallies(double t_start, double t_end, double short_contact_s, int blocks, SpectrumSettings spectra)
+BlockPlan block_plan(double window_s, double period_s, int max_blocks) {
+  max_blocks = std::max(max_blocks, 1);
+  if (!(period_s > 0) || window_s < 2 * period_s) return {max_blocks, window_s / max_blocks};
+  const double periods = std::floor(window_s / period_s * (1 + 1e-12));
+  const double k = std::ceil(periods / max_blocks);
+  return {static_cast<int>(std::floor(periods / k)), k * period_s};
+}
+
+Tallies::Tallies(double t_start, double t_end, double short_contact_s, BlockPlan blocks, SpectrumSettings spectra)
     : t_start_(t_start),
       t_end_(t_end),
       short_s_(short_contact_s),
       spec_(spectra),
-      block_J_(static_cast<std::size_t>(std::max(blocks, 1)), 0.0),
+      plan_(blocks.length_s > 0 ? blocks : BlockPlan{std::max(blocks.count, 1), (t_end - t_start) / std::max(blocks.count, 1)}),
+      block_J_(static_cast<std::size_t>(plan_.count), 0.0),
       energy_counts_(static_cast<std::size_t>(spectra.energy_decades * spectra.bins_per_decade), 0),
       angle_J_(static_cast<std::size_t>(std::ceil(90.0 / spectra.angle_bin_deg)), 0.0),
       angle_counts_(angle_J_.size(), 0) {}
@@ -36,9 +45,9 @@ void Tallies::consume(std::span<const Impact> impacts) {
     tangential_J += im.dissipated_tangential_J;
     open_at_end += (im.flags & kImpactOpenAtEnd) != 0;
 
-    const auto nb = block_J_.size();
-    auto b = static_cast<std::size_t>((im.t - t_start_) / window_s() * static_cast<double>(nb));
-    block_J_[std::min(b, nb - 1)] += e;
+    const auto b = static_cast<std::size_t>((im.t - t_start_) / plan_.length_s);
+    if (b < block_J_.size()) block_J_[b] += e;
+    else if (plan_.count * plan_.length_s >= window_s() * (1 - 1e-12)) block_J_.back() += e;  // round-off at the end
 
     if (e < spec_.energy_min_J) {
       ++energy_under_;
@@ -57,7 +66,7 @@ void Tallies::consume(std::span<const Impact> impacts) {
 double Tallies::rate_stderr_W() const {
   const auto nb = block_J_.size();
   if (nb < 2) return NAN;
-  const double tb = window_s() / static_cast<double>(nb);
+  const double tb = plan_.length_s;
   double mean = 0;
   for (double b : block_J_) mean += b / tb;
   mean /= static_cast<double>(nb);

@@ -24,11 +24,25 @@ struct SpectrumSettings {
   double angle_bin_deg = 5.0;    ///< angle bin width [deg]
 };
 
+/// Blocks for the block-average error of E_d: `count` consecutive blocks of `length_s` from the
+/// window's start. The vial motion makes the dissipation rate swing with its phase, so blocks
+/// shorter than a period, or not whole periods, see that swing as noise and overstate the error:
+/// blocks are whole periods where the window holds at least two.
+struct BlockPlan {
+  int count = 10;
+  double length_s = 0;
+};
+/// Up to max_blocks blocks, each k whole periods (k as small as keeps count <= max_blocks); the
+/// window's tail beyond the last whole block counts in E_d but not in its error. Without a
+/// period (still vial) or with a window under two periods: max_blocks equal blocks.
+BlockPlan block_plan(double window_s, double period_s, int max_blocks = 10);
+
 class Tallies final : public ImpactSink {
  public:
   /// window = [t_start, t_end); short_contact_s splits impacts by duration (DESIGN §3);
-  /// blocks = number of equal sub-windows for the block-average error of E_d.
-  Tallies(double t_start, double t_end, double short_contact_s, int blocks = 10, SpectrumSettings spectra = {});
+  /// blocks: the sub-windows of the block-average error of E_d (default: 10 equal blocks).
+  Tallies(double t_start, double t_end, double short_contact_s, BlockPlan blocks = {}, SpectrumSettings spectra = {});
+  const BlockPlan& blocks() const { return plan_; }
   void consume(std::span<const Impact> impacts) override;
 
   double window_s() const { return t_end_ - t_start_; }
@@ -60,6 +74,7 @@ class Tallies final : public ImpactSink {
  private:
   double t_start_, t_end_, short_s_;
   SpectrumSettings spec_;
+  BlockPlan plan_;
   std::vector<double> block_J_;
   std::vector<std::uint64_t> energy_counts_;
   std::uint64_t energy_under_ = 0, energy_over_ = 0;

@@ -9,7 +9,7 @@
 using namespace millsim;
 
 TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and normalise spectra") {
-  Tallies t(1.0, 3.0, 1e-5, 4);
+  Tallies t(1.0, 3.0, 1e-5, BlockPlan{4, 0.5});
   std::vector<Impact> im(5);
   im[0] = {.t = 0.5, .dissipated_J = 100, .impact_angle_deg = 10};  // warm-up: not counted
   im[1] = {.t = 1.1, .dissipated_J = 2e-3, .impact_angle_deg = 29.9, .duration_s = 1e-5};
@@ -45,7 +45,7 @@ TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and no
 }
 
 TEST_CASE("block-average error is zero for a steady rate and positive for an unsteady one") {
-  Tallies steady(0.0, 4.0, 1.0, 4), bursty(0.0, 4.0, 1.0, 4);
+  Tallies steady(0.0, 4.0, 1.0, BlockPlan{4, 1.0}), bursty(0.0, 4.0, 1.0, BlockPlan{4, 1.0});
   std::vector<Impact> a, b;
   for (int k = 0; k < 4; ++k) a.push_back({.t = k + 0.5, .dissipated_J = 1.0});
   b.push_back({.t = 0.5, .dissipated_J = 4.0});
@@ -53,4 +53,32 @@ TEST_CASE("block-average error is zero for a steady rate and positive for an uns
   bursty.consume(b);
   CHECK(steady.rate_stderr_W() == doctest::Approx(0.0));
   CHECK(bursty.rate_stderr_W() == doctest::Approx(1.0));  // block rates 4,0,0,0: sd 2, / sqrt 4
+}
+
+TEST_CASE("error blocks are whole motion periods, so a rate that swings with the phase is not taken for noise") {
+  const double period = 1 / 17.6;
+  const BlockPlan a = block_plan(0.2, period);  // 3.52 periods: three blocks of one period
+  CHECK(a.count == 3);
+  CHECK(a.length_s == doctest::Approx(period));
+  const BlockPlan b = block_plan(0.8, period);  // 14.08 periods: seven blocks of two periods
+  CHECK(b.count == 7);
+  CHECK(b.length_s == doctest::Approx(2 * period));
+  const BlockPlan still = block_plan(0.8, 0.0);  // no motion: ten equal blocks
+  CHECK(still.count == 10);
+  CHECK(still.length_s == doctest::Approx(0.08));
+  // Impacts whose energy follows the phase exactly, 100 per period over 14 periods: steady in
+  // the mean, so whole-period blocks give no error; tenth-of-window blocks see the swing.
+  std::vector<Impact> ims;
+  for (int k = 0; k < 1400; ++k) {
+    Impact im;
+    im.t = (k + 0.5) * period / 100;
+    im.dissipated_J = 1e-4 * (1.5 + std::sin(2 * M_PI * im.t / period));
+    ims.push_back(im);
+  }
+  Tallies whole(0.0, 14 * period, 1e-5, block_plan(14 * period, period)), tenth(0.0, 14 * period, 1e-5);
+  whole.consume(ims);
+  tenth.consume(ims);
+  CHECK(whole.rate_W(whole.total) == doctest::Approx(tenth.rate_W(tenth.total)));
+  CHECK(whole.rate_stderr_W() < 1e-6 * whole.rate_W(whole.total));
+  CHECK(tenth.rate_stderr_W() > 0.01 * tenth.rate_W(tenth.total));
 }
