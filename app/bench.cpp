@@ -64,7 +64,9 @@ ScalePoint measure_scaling(EngineKind kind, const std::string& scene_path, int n
   char dia[64], len[64], mass[64];
   std::snprintf(dia, sizeof dia, "vial.diameter_mm=%.6f", 38.0 * scale);
   std::snprintf(len, sizeof len, "vial.length_mm=%.6f", 57.0 * scale);
-  std::snprintf(mass, sizeof mass, "balls.total_mass_g=%.9g", n_balls * 7860.0 * M_PI / 6 * std::pow(2.36e-3, 3) * 1e3);
+  Balls ball;  // steel (the default density), 2.36 mm
+  ball.radius_m = 1.18e-3;
+  std::snprintf(mass, sizeof mass, "balls.total_mass_g=%.9g", n_balls * ball.ball_mass_kg() * 1e3);
   const Scene s = load_scene_file(scene_path, {"balls.diameter_mm=2.36", mass, dia, len}).scene;
   const bool soft = kind == EngineKind::soft;
   const double warm = soft ? 0.01 : 0.05, window = soft ? 0.002 : 0.02;

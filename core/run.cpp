@@ -132,7 +132,10 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
       const bool series_due = t_series <= target, frame_due = t_frame <= target;
       k += series_due;
       kf += frame_due;
-      if (target <= engine.time()) continue;
+      if (target <= engine.time()) {  // the last step overshot: the state is already past the target
+        if (frame_due) frame();         // a frame is still stored (at the time it has), never dropped
+        continue;
+      }
       engine.advance_to(target, sink);
       if (frame_due) frame();
       if (!series_due) continue;

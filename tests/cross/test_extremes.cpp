@@ -60,7 +60,9 @@ Scene spex(std::vector<std::string> overrides) {
 
 /// The total mass [g] of `count` steel balls of diameter d_mm (the loader rounds mass to a count).
 std::string mass_of(int count, double d_mm) {
-  return fmt(count * 7860.0 * M_PI / 6 * std::pow(d_mm * 1e-3, 3) * 1e3);
+  Balls steel;  // the default density
+  steel.radius_m = 0.5e-3 * d_mm;
+  return fmt(count * steel.ball_mass_kg() * 1e3);
 }
 
 /// Every ball inside the cavity (within `slack` of the walls) at the engine's time, all finite.
