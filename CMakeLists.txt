@@ -97,6 +97,8 @@ if(MILLSIM_TESTS)
   endif()
   add_test(NAME cli.frames_xdmf_and_render
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/frames_render.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  add_test(NAME cli.sigint_sigterm_stop_with_summary
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/interrupt.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
 endif()

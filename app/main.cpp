@@ -14,6 +14,9 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <atomic>
+#include <csignal>
+
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -23,6 +26,22 @@
 #include <sstream>
 
 namespace {
+
+// SIGINT / SIGTERM during `millsim run`: the handler only records the signal; the run driver
+// stops at its next sample point and the summary is written as usual.
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int sig) {
+  g_signal = sig;
+  g_stop.store(true);
+}
+void install_stop_handlers() {
+  struct sigaction sa{};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
 
 std::string default_output(const std::string& scene_path, const std::string& engine) {
   return "out/" + std::filesystem::path(scene_path).stem().string() + "_" + engine + ".h5";
@@ -61,6 +80,8 @@ int cmd_run(const RunArgs& a) {
   RunOptions opts;
   opts.progress = !a.quiet && isatty(STDERR_FILENO);
   if (a.frames_every) opts.frames_every_s = *a.frames_every;
+  opts.stop = &g_stop;
+  install_stop_handlers();
   RunOutcome r = run_engine(*engine, scene, opts, &writer);
   if (writer.frames_written() > 0) {
     // ParaView reads the frames through an XDMF file next to the HDF5 file.
@@ -71,6 +92,15 @@ int cmd_run(const RunArgs& a) {
     if (!a.quiet && !a.json) std::cerr << writer.frames_written() << " frames; open " << xmf << " in ParaView\n";
   }
   writer.close();
+  if (r.interrupted) {
+    const int sig = g_signal;
+    std::cerr << "millsim: stopped by " << (sig == SIGTERM ? "SIGTERM" : "SIGINT") << " at t = " << r.summary.number("simulated_s")
+              << " s of " << scene.run.duration_s << " s. " << out
+              << " holds every impact so far and the summary over the window simulated (summary/interrupted_at_s). "
+                 "A run cannot be resumed yet: run it again to finish.\n";
+    if (a.json) std::cout << summary_json(r.summary) << "\n";
+    return 128 + (sig ? sig : SIGINT);
+  }
   if (a.json) {
     std::cout << summary_json(r.summary) << "\n";
   } else if (!a.quiet) {

@@ -58,6 +58,9 @@ Columns ball_state_columns(const BallsView& b) {
   return c;
 }
 
+/// How often a run with a stop flag looks at it [simulated s].
+constexpr double kStopPoll_s = 0.01;
+
 /// Ledger guard: a residual beyond this share of the energy turned over is a blow-up, not
 /// integration error (the soft engine's is ~1e-3 at n = 40, the event engine's ~1e-15).
 constexpr double kLedgerGuard = 0.5;
@@ -92,8 +95,7 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
   const double f_motion = scene.frequency_hz > 0 && !scene.translation.empty()
                               ? scene.frequency_hz
                               : std::fabs(scene.precession.rate_rad_s) / (2 * M_PI);
-  out.tallies = std::make_unique<Tallies>(t_warm, t_end, engine.short_contact_s(),
-                                          block_plan(t_end - t_warm, f_motion > 0 ? 1 / f_motion : 0.0));
+  out.tallies = std::make_unique<Tallies>(t_warm, t_end, engine.short_contact_s(), f_motion > 0 ? 1 / f_motion : 0.0);
   TeeSink sink(*out.tallies, writer);
   const double dt_series = opts.series_interval_s > 0 ? opts.series_interval_s : t_end / 1000.0;
 
@@ -128,7 +130,9 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     for (long k = 1, kf = 1; engine.time() < t_end;) {
       const double t_series = std::fmin(t_end, static_cast<double>(k) * dt_series);
       const double t_frame = dt_frames > 0 ? static_cast<double>(kf) * dt_frames : INFINITY;
-      const double target = std::fmin(t_series, t_frame);
+      // With a stop flag, look at it at least every kStopPoll_s of simulated time.
+      const double t_poll = opts.stop ? engine.time() + kStopPoll_s : INFINITY;
+      const double target = std::fmin(std::fmin(t_series, t_frame), t_poll);
       const bool series_due = t_series <= target, frame_due = t_frame <= target;
       k += series_due;
       kf += frame_due;
@@ -138,6 +142,11 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
       }
       engine.advance_to(target, sink);
       if (frame_due) frame();
+      if (opts.stop && opts.stop->load()) {
+        check_ledger(engine, out.ledger_start, sample());
+        out.interrupted = true;
+        break;
+      }
       if (!series_due) continue;
       check_ledger(engine, out.ledger_start, sample());
       const auto now = clock::now();
@@ -171,6 +180,7 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     throw;
   }
   engine.flush_open_impacts(sink);
+  if (out.interrupted) out.tallies->end_window_at(engine.time());
   const double wall = std::chrono::duration<double>(clock::now() - start).count();
   if (printed) print_progress(engine.time(), t_end, wall, true);
   out.ledger_end = engine.ledger();
@@ -192,6 +202,7 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
   s.set("friction", scene.material.friction);
   s.set("seed", static_cast<long long>(scene.run.seed));
   s.set("simulated_s", engine.time());
+  if (out.interrupted) s.set("interrupted_at_s", engine.time());
   s.set("measured_s", T.window_s());
   s.set("E_d_W", Ed);
   s.set("E_d_stderr_W", T.rate_stderr_W());

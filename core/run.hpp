@@ -7,6 +7,7 @@
 #include "core/summary.hpp"
 #include "core/tallies.hpp"
 
+#include <atomic>
 #include <memory>
 #include <string>
 
@@ -17,6 +18,9 @@ struct RunOptions {
   double series_interval_s = 0;   ///< energy series sampling interval [s]; 0 = duration / 1000
   double max_wall_s = 0;          ///< wall-time budget [s]; beyond it the run stops with an error; 0 = none
   double frames_every_s = 0;      ///< ball and vial frames into the HDF5 file every this many simulated s; 0 = none
+  /// Set (e.g. by a SIGINT/SIGTERM handler) to stop at the next sample point: the run then ends
+  /// there with a complete summary over the window simulated so far (`interrupted_at_s`).
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct RunOutcome {
@@ -24,6 +28,7 @@ struct RunOutcome {
   Columns series;                 ///< time, kinetic, rotational, potential, dissipated, wall work, stored
   std::unique_ptr<Tallies> tallies;
   EnergyLedger ledger_start, ledger_end;
+  bool interrupted = false;       ///< stopped early through RunOptions::stop
 };
 
 /// Ledger residual over [0, t]: |W - dE_mech - dissipated - stored|, DESIGN §3 [J].

@@ -14,13 +14,22 @@ BlockPlan block_plan(double window_s, double period_s, int max_blocks) {
   return {static_cast<int>(std::floor(periods / k)), k * period_s};
 }
 
-Tallies::Tallies(double t_start, double t_end, double short_contact_s, BlockPlan blocks, SpectrumSettings spectra)
+namespace {
+/// Bin width of the dissipation record: one motion period when the window holds two or more,
+/// else a thousandth of the window (grouped by block_plan into ten equal blocks); at most 1e6 bins.
+double bin_width(double window_s, double period_s) {
+  const double w = period_s > 0 && window_s >= 2 * period_s ? period_s : window_s / 1000;
+  return std::fmax(w, window_s / 1e6);
+}
+}  // namespace
+
+Tallies::Tallies(double t_start, double t_end, double short_contact_s, double motion_period_s, SpectrumSettings spectra)
     : t_start_(t_start),
       t_end_(t_end),
       short_s_(short_contact_s),
       spec_(spectra),
-      plan_(blocks.length_s > 0 ? blocks : BlockPlan{std::max(blocks.count, 1), (t_end - t_start) / std::max(blocks.count, 1)}),
-      block_J_(static_cast<std::size_t>(plan_.count), 0.0),
+      bin_s_(bin_width(t_end - t_start, motion_period_s)),
+      bin_J_(bin_s_ > 0 ? static_cast<std::size_t>(std::ceil((t_end - t_start) / bin_s_)) + 1 : 1, 0.0),
       energy_counts_(static_cast<std::size_t>(spectra.energy_decades * spectra.bins_per_decade), 0),
       angle_J_(static_cast<std::size_t>(std::ceil(90.0 / spectra.angle_bin_deg)), 0.0),
       angle_counts_(angle_J_.size(), 0) {}
@@ -45,9 +54,7 @@ void Tallies::consume(std::span<const Impact> impacts) {
     tangential_J += im.dissipated_tangential_J;
     open_at_end += (im.flags & kImpactOpenAtEnd) != 0;
 
-    const auto b = static_cast<std::size_t>((im.t - t_start_) / plan_.length_s);
-    if (b < block_J_.size()) block_J_[b] += e;
-    else if (plan_.count * plan_.length_s >= window_s() * (1 - 1e-12)) block_J_.back() += e;  // round-off at the end
+    if (bin_s_ > 0) bin_J_[std::min(static_cast<std::size_t>((im.t - t_start_) / bin_s_), bin_J_.size() - 1)] += e;
 
     if (e < spec_.energy_min_J) {
       ++energy_under_;
@@ -63,17 +70,21 @@ void Tallies::consume(std::span<const Impact> impacts) {
   }
 }
 
+void Tallies::end_window_at(double t) { t_end_ = std::fmax(t_start_, std::fmin(t_end_, t)); }
+
 double Tallies::rate_stderr_W() const {
-  const auto nb = block_J_.size();
-  if (nb < 2) return NAN;
-  const double tb = plan_.length_s;
-  double mean = 0;
-  for (double b : block_J_) mean += b / tb;
-  mean /= static_cast<double>(nb);
+  const BlockPlan plan = blocks();
+  if (plan.count < 2 || !(bin_s_ > 0)) return NAN;
+  const auto k = static_cast<std::size_t>(std::llround(plan.length_s / bin_s_));
+  std::vector<double> rate(static_cast<std::size_t>(plan.count));
+  for (std::size_t blk = 0; blk < rate.size(); ++blk)
+    rate[blk] = std::accumulate(bin_J_.begin() + static_cast<long>(blk * k), bin_J_.begin() + static_cast<long>((blk + 1) * k), 0.0) /
+                plan.length_s;
+  const double mean = std::accumulate(rate.begin(), rate.end(), 0.0) / static_cast<double>(rate.size());
   double var = 0;
-  for (double b : block_J_) var += (b / tb - mean) * (b / tb - mean);
-  var /= static_cast<double>(nb - 1);
-  return std::sqrt(var / static_cast<double>(nb));
+  for (double r : rate) var += (r - mean) * (r - mean);
+  var /= static_cast<double>(rate.size() - 1);
+  return std::sqrt(var / static_cast<double>(rate.size()));
 }
 
 std::vector<double> Tallies::energy_edges_J() const {

@@ -40,10 +40,17 @@ BlockPlan block_plan(double window_s, double period_s, int max_blocks = 10);
 class Tallies final : public ImpactSink {
  public:
   /// window = [t_start, t_end); short_contact_s splits impacts by duration (DESIGN §3);
-  /// blocks: the sub-windows of the block-average error of E_d (default: 10 equal blocks).
-  Tallies(double t_start, double t_end, double short_contact_s, BlockPlan blocks = {}, SpectrumSettings spectra = {});
-  const BlockPlan& blocks() const { return plan_; }
+  /// motion_period_s: the vial motion's period, for the error blocks (block_plan); 0: none.
+  /// Dissipation is binned by period (or by a thousandth of the window) and grouped into
+  /// blocks at the end, so a window cut short (end_window_at) still gets whole-period blocks.
+  Tallies(double t_start, double t_end, double short_contact_s, double motion_period_s = 0,
+          SpectrumSettings spectra = {});
+  /// The error blocks over the current window.
+  BlockPlan blocks() const { return block_plan(window_s(), bin_s_); }
   void consume(std::span<const Impact> impacts) override;
+  /// A run stopped early at t: the window ends there (never before it starts), and the error
+  /// blocks that do not fit in it are dropped.
+  void end_window_at(double t);
 
   double window_s() const { return t_end_ - t_start_; }
   EnergyCount total, head_on, glancing, ball_ball, ball_wall, ball_side, ball_cap, short_contacts, long_contacts;
@@ -74,8 +81,8 @@ class Tallies final : public ImpactSink {
  private:
   double t_start_, t_end_, short_s_;
   SpectrumSettings spec_;
-  BlockPlan plan_;
-  std::vector<double> block_J_;
+  double bin_s_;
+  std::vector<double> bin_J_;
   std::vector<std::uint64_t> energy_counts_;
   std::uint64_t energy_under_ = 0, energy_over_ = 0;
   std::vector<double> angle_J_;

@@ -9,7 +9,7 @@
 using namespace millsim;
 
 TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and normalise spectra") {
-  Tallies t(1.0, 3.0, 1e-5, BlockPlan{4, 0.5});
+  Tallies t(1.0, 3.0, 1e-5, 0.5);  // 4 periods of 0.5 s: 4 error blocks
   std::vector<Impact> im(5);
   im[0] = {.t = 0.5, .dissipated_J = 100, .impact_angle_deg = 10};  // warm-up: not counted
   im[1] = {.t = 1.1, .dissipated_J = 2e-3, .impact_angle_deg = 29.9, .duration_s = 1e-5};
@@ -45,7 +45,7 @@ TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and no
 }
 
 TEST_CASE("block-average error is zero for a steady rate and positive for an unsteady one") {
-  Tallies steady(0.0, 4.0, 1.0, BlockPlan{4, 1.0}), bursty(0.0, 4.0, 1.0, BlockPlan{4, 1.0});
+  Tallies steady(0.0, 4.0, 1.0, 1.0), bursty(0.0, 4.0, 1.0, 1.0);
   std::vector<Impact> a, b;
   for (int k = 0; k < 4; ++k) a.push_back({.t = k + 0.5, .dissipated_J = 1.0});
   b.push_back({.t = 0.5, .dissipated_J = 4.0});
@@ -75,10 +75,20 @@ TEST_CASE("error blocks are whole motion periods, so a rate that swings with the
     im.dissipated_J = 1e-4 * (1.5 + std::sin(2 * M_PI * im.t / period));
     ims.push_back(im);
   }
-  Tallies whole(0.0, 14 * period, 1e-5, block_plan(14 * period, period)), tenth(0.0, 14 * period, 1e-5);
+  Tallies whole(0.0, 14 * period, 1e-5, period), tenth(0.0, 14 * period, 1e-5);
   whole.consume(ims);
   tenth.consume(ims);
   CHECK(whole.rate_W(whole.total) == doctest::Approx(tenth.rate_W(tenth.total)));
   CHECK(whole.rate_stderr_W() < 1e-6 * whole.rate_W(whole.total));
   CHECK(tenth.rate_stderr_W() > 0.01 * tenth.rate_W(tenth.total));
+  // A run stopped after 7 of its 14 periods keeps whole-period blocks over the shorter window,
+  // and its rate is the full run's.
+  Tallies cut(0.0, 14 * period, 1e-5, period);
+  cut.consume(std::span<const Impact>(ims.data(), 700));
+  cut.end_window_at(7 * period);
+  CHECK(cut.window_s() == doctest::Approx(7 * period));
+  CHECK(cut.blocks().count == 7);
+  CHECK(cut.blocks().length_s == doctest::Approx(period));
+  CHECK(cut.rate_W(cut.total) == doctest::Approx(whole.rate_W(whole.total)));
+  CHECK(cut.rate_stderr_W() < 1e-6 * cut.rate_W(cut.total));
 }
