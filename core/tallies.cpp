@@ -76,6 +76,7 @@ double Tallies::rate_stderr_W() const {
   const BlockPlan plan = blocks();
   if (plan.count < 2 || !(bin_s_ > 0)) return NAN;
   const auto k = static_cast<std::size_t>(std::llround(plan.length_s / bin_s_));
+  if (k == 0) return NAN;  // a window cut below two bins: too short for an error estimate
   std::vector<double> rate(static_cast<std::size_t>(plan.count));
   for (std::size_t blk = 0; blk < rate.size(); ++blk)
     rate[blk] = std::accumulate(bin_J_.begin() + static_cast<long>(blk * k), bin_J_.begin() + static_cast<long>((blk + 1) * k), 0.0) /

@@ -12,14 +12,14 @@ check() {  # engine signal expected-exit-code
   "$millsim" run "$src/configs/spex8000.toml" --engine "$1" --duration 1000 --warmup 0.1 --quiet \
     -o "$out/$1.h5" 2> "$out/$1.err" &
   pid=$!
-  # wait until the run has simulated past the warm-up (its impact table has grown), at most 120 s
+  # wait until the flushed impacts reach 0.4 s (five motion periods past the warm-up), at most 120 s
   for _ in $(seq 1 240); do
     sleep 0.5
     if "$py" - "$out/$1.h5" 2>/dev/null <<'PY'
 import sys, h5py
 with h5py.File(sys.argv[1], "r", locking=False) as f:
     imp = f["impacts"]
-    sys.exit(0 if imp.shape[0] > 0 and imp[imp.shape[0] - 1]["t"] > 0.2 else 1)
+    sys.exit(0 if imp.shape[0] > 0 and imp[imp.shape[0] - 1]["t"] > 0.4 else 1)
 PY
     then break; fi
   done
@@ -35,7 +35,7 @@ import math, sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
     s = {k: f["summary"][k][()] for k in f["summary"]}
     t = s["interrupted_at_s"]
-    assert 0.2 < t < 1000, t
+    assert 0.4 < t < 1000, t
     assert abs(s["measured_s"] - (t - 0.1)) < 1e-9, (s["measured_s"], t)
     assert s["E_d_W"] > 0 and math.isfinite(s["E_d_stderr_W"]), s["E_d_W"]
     imp = f["impacts"][:]
