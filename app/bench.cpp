@@ -205,12 +205,10 @@ int run_bench(const BenchArgs& a) {
     std::printf("\n");
     for (const char* d : {"2.36", "3.16", "4.76", "9.52"})
       for (const char* m : {"12.5", "25", "50"}) {
-        char dur[64], warm[64];
-        std::snprintf(dur, sizeof dur, "run.duration_s=%g", a.paper_duration_s);
-        std::snprintf(warm, sizeof warm, "run.warmup_s=%g", 0.2 * a.paper_duration_s);
-        Scene s = load_scene_file(a.scene, {std::string("balls.diameter_mm=") + d,
-                                            std::string("balls.total_mass_g=") + m, dur, warm})
-                      .scene;
+        std::vector<std::string> o = window_overrides(a.paper_duration_s, 0.2 * a.paper_duration_s);
+        o.push_back(std::string("balls.diameter_mm=") + d);
+        o.push_back(std::string("balls.total_mass_g=") + m);
+        Scene s = load_scene_file(a.scene, o).scene;
         std::printf("%8s %8s %6d", d, m, s.balls.count);
         std::vector<double> ed;
         for (EngineKind k : kinds) {

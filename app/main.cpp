@@ -58,9 +58,7 @@ struct RunArgs {
 int cmd_run(const RunArgs& a) {
   using namespace millsim;
   std::vector<std::string> overrides = a.sets;
-  char buf[64];
-  if (a.duration) std::snprintf(buf, sizeof buf, "run.duration_s=%.17g", *a.duration), overrides.push_back(buf);
-  if (a.warmup) std::snprintf(buf, sizeof buf, "run.warmup_s=%.17g", *a.warmup), overrides.push_back(buf);
+  for (auto& w : window_overrides(a.duration, a.warmup)) overrides.push_back(w);
   if (a.seed) overrides.push_back("run.seed=" + std::to_string(*a.seed));
   LoadedScene loaded = load_scene_file(a.scene, overrides);
   for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
@@ -88,7 +86,7 @@ int cmd_run(const RunArgs& a) {
     const std::filesystem::path h5(out);
     const std::string xmf = (h5.parent_path() / h5.stem()).string() + ".xmf";
     write_xdmf(xmf, h5.filename().string(), writer.frame_times(), writer.frame_balls(), writer.vial_mesh_points(),
-               vial_mesh(scene.vial.radius_m, scene.vial.length_m).triangles.size());
+               writer.vial_mesh_triangles());
     if (!a.quiet && !a.json) std::cerr << writer.frames_written() << " frames; open " << xmf << " in ParaView\n";
   }
   writer.close();

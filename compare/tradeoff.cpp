@@ -230,9 +230,7 @@ int run_tradeoff(const TradeoffCommand& a) {
   if (!(a.budget_s > 0)) throw ConfigError("--budget must be > 0 s (got " + g(a.budget_s) + ")");
 
   std::vector<std::string> base = a.sets;
-  char b[64];
-  if (a.duration) std::snprintf(b, sizeof b, "run.duration_s=%.17g", *a.duration), base.push_back(b);
-  if (a.warmup) std::snprintf(b, sizeof b, "run.warmup_s=%.17g", *a.warmup), base.push_back(b);
+  for (auto& w : window_overrides(a.duration, a.warmup)) base.push_back(w);
   const LoadedScene loaded = load_scene_file(a.scene, base);  // validate before any run
   for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
   const std::string dir =

@@ -306,11 +306,14 @@ void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const
                               double ball_diameter_m, const VialState& vial, double vial_radius_m,
                               double vial_length_m) {
   enum { kTime, kPos, kVel, kSpin, kCentre, kRot, kMesh };
-  if (frames_ == 0) {
+  const std::size_t frame = frame_times_.size();
+  if (frame == 0) {
     frame_balls_ = x.size();
     const hsize_t n = frame_balls_;
     const VialMesh mesh = vial_mesh(vial_radius_m, vial_length_m);
     mesh_body_ = mesh.points;
+    mesh_placed_.resize(mesh_body_.size());
+    mesh_triangles_ = mesh.triangles.size();
     hid_t g = group_path(file_, "frames", path_);
     string_attribute(g, "frames", "ball state and vial pose at fixed simulated-time intervals (lab frame, SI); "
                                   "vial_rotation is Q (body -> lab, row-major), body z is the vial axis", path_);
@@ -343,17 +346,15 @@ void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const
     for (const Vec3& q : a) frame_buf_.insert(frame_buf_.end(), {q.x(), q.y(), q.z()});
     return frame_buf_.data();
   };
-  append_row(frame_sets_[kTime], frames_, &t, path_);
-  append_row(frame_sets_[kPos], frames_, rows(x), path_);
-  append_row(frame_sets_[kVel], frames_, rows(v), path_);
-  append_row(frame_sets_[kSpin], frames_, rows(w), path_);
-  append_row(frame_sets_[kCentre], frames_, vial.centre.data(), path_);
+  append_row(frame_sets_[kTime], frame, &t, path_);
+  append_row(frame_sets_[kPos], frame, rows(x), path_);
+  append_row(frame_sets_[kVel], frame, rows(v), path_);
+  append_row(frame_sets_[kSpin], frame, rows(w), path_);
+  append_row(frame_sets_[kCentre], frame, vial.centre.data(), path_);
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q = vial.rotation;
-  append_row(frame_sets_[kRot], frames_, q.data(), path_);
-  std::vector<Vec3> placed(mesh_body_.size());
-  for (std::size_t k = 0; k < placed.size(); ++k) placed[k] = vial.centre + vial.rotation * mesh_body_[k];
-  append_row(frame_sets_[kMesh], frames_, rows(placed), path_);
-  ++frames_;
+  append_row(frame_sets_[kRot], frame, q.data(), path_);
+  for (std::size_t k = 0; k < mesh_placed_.size(); ++k) mesh_placed_[k] = vial.centre + vial.rotation * mesh_body_[k];
+  append_row(frame_sets_[kMesh], frame, rows(mesh_placed_), path_);
   frame_times_.push_back(t);
   check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flushing (is the disk full?)", path_);
 }

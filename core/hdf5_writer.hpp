@@ -71,6 +71,7 @@ class H5RunWriter final : public ImpactSink {
   const std::vector<double>& frame_times() const { return frame_times_; }
   std::size_t frame_balls() const { return frame_balls_; }
   std::size_t vial_mesh_points() const { return mesh_body_.size(); }
+  std::size_t vial_mesh_triangles() const { return mesh_triangles_; }
   void close();
   std::uint64_t impacts_written() const { return written_; }
   const std::string& path() const { return path_; }
@@ -83,10 +84,11 @@ class H5RunWriter final : public ImpactSink {
   std::vector<Impact> buffer_;
   std::uint64_t written_ = 0;
   // /frames datasets, created at the first frame.
-  std::size_t frames_ = 0, frame_balls_ = 0;
+  std::size_t frame_balls_ = 0;
   std::vector<double> frame_times_;
   std::vector<std::int64_t> frame_sets_;
-  std::vector<Vec3> mesh_body_;
+  std::vector<Vec3> mesh_body_, mesh_placed_;
+  std::size_t mesh_triangles_ = 0;
   std::vector<double> frame_buf_;
 };
 

@@ -7,6 +7,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -305,6 +306,14 @@ LoadedScene load_scene_string(std::string_view toml_text, const std::string& sou
     throw ConfigError(o.str());
   }
   return load_from_table(std::move(root), source_name, overrides);
+}
+
+std::vector<std::string> window_overrides(std::optional<double> duration_s, std::optional<double> warmup_s) {
+  std::vector<std::string> o;
+  char b[64];
+  if (duration_s) std::snprintf(b, sizeof b, "run.duration_s=%.17g", *duration_s), o.push_back(b);
+  if (warmup_s) std::snprintf(b, sizeof b, "run.warmup_s=%.17g", *warmup_s), o.push_back(b);
+  return o;
 }
 
 LoadedScene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {

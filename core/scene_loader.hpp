@@ -5,6 +5,7 @@
 #include "core/scene.hpp"
 
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,6 +27,10 @@ LoadedScene load_scene_file(const std::string& path, const std::vector<std::stri
 /// Same, from TOML text; `source_name` is used in messages.
 LoadedScene load_scene_string(std::string_view toml_text, const std::string& source_name,
                               const std::vector<std::string>& overrides = {});
+
+/// The --set overrides of a run window, exactly (%.17g): run.duration_s and run.warmup_s for
+/// those given. Used by every command that takes --duration / --warmup.
+std::vector<std::string> window_overrides(std::optional<double> duration_s, std::optional<double> warmup_s);
 
 /// Levenshtein distance (for "did you mean" suggestions).
 std::size_t edit_distance(std::string_view a, std::string_view b);

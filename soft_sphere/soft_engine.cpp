@@ -124,8 +124,8 @@ void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind ki
 // hysteresis-loop area for the normal part, trapezoid sum for the tangential part.
 template <bool kFriction, bool kWallWork>
 Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g,
-                                       const Vec3& wall_u, const Vec3& point, double t, ImpactKind kind,
-                                       std::int32_t i, std::int32_t j) {
+                                       const Vec3& wall_u, const Vec3& anchor, double along_n, double t,
+                                       ImpactKind kind, std::int32_t i, std::int32_t j) {
   const double dissipated_before = normal_dissipated(c.delta_max, normal_);
   const double delta0_before = normal_.delta0(c.delta_max);
   const double N = normal_force(delta, c.delta_max, normal_);
@@ -144,7 +144,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
     c.wall_work = 0;
     c.max_overlap = delta;
     c.flags = dissipated_before > 0 ? kImpactReload : 0u;
-    c.contact_body = motion_.at(t).to_body(point);  // once per impact, not per step
+    c.contact_body = motion_.at(t).to_body(anchor + along_n * n);  // once per impact, not per step
   }
   Vec3 F = N * n;
   if constexpr (kFriction) {
@@ -219,7 +219,7 @@ void SoftSphereEngine::step() {
     Vec3 g = v_[p.i] - v_[p.j];
     if constexpr (kFriction) g -= r_ * (w_[p.i] + w_[p.j]).cross(n);
     const double delta = contact - dist;
-    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, no_wall, x_[p.j] + (0.5 * dist) * n, t,
+    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, no_wall, x_[p.j], 0.5 * dist, t,
                                                      ImpactKind::ball_ball, p.i, p.j);
     f_[p.i] += F;
     f_[p.j] -= F;
@@ -245,12 +245,12 @@ void SoftSphereEngine::step() {
       if (slot[w] < 0) slot[w] = acquire_state();
       ContactState& c = pool_[slot[w]];
       Vec3 u = Vec3::Zero();
-      const Vec3 p_contact = x_[i] - (r_ - delta) * n;  // point on the wall surface
-      if constexpr (kMovingVial) u = u_mid + om_mid.cross(p_contact - c_mid);
+      const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
+      if constexpr (kMovingVial) u = u_mid + om_mid.cross(x_[i] + along_n * n - c_mid);
       Vec3 g = v_[i] - u;
       if constexpr (kFriction) g -= r_ * w_[i].cross(n);
       const Vec3 F = resolve_contact<kFriction, kMovingVial>(
-          c, delta, n, g, u, p_contact, t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+          c, delta, n, g, u, x_[i], along_n, t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
           static_cast<std::int32_t>(i), w);
       f_[i] += F;
       if constexpr (kFriction) tq_[i] += r_ * n.cross(c.spring.force);

@@ -47,8 +47,10 @@ class SoftSphereEngine final : public Engine {
   template <bool kFriction, bool kMovingVial>
   void step();
   template <bool kFriction, bool kWallWork>
+  /// The contact point is anchor + along_n * n; it is formed only when an impact opens.
   Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& wall_u,
-                       const Vec3& point, double t, ImpactKind kind, std::int32_t i, std::int32_t j);
+                       const Vec3& anchor, double along_n, double t, ImpactKind kind, std::int32_t i,
+                       std::int32_t j);
   void emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j, std::uint32_t extra_flags);
   void rebuild_neighbors();
   std::int32_t acquire_state();

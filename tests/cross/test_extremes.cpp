@@ -6,6 +6,7 @@
 #include "core/hdf5_writer.hpp"
 #include "core/run.hpp"
 #include "core/scene_loader.hpp"
+#include "core/vial_motion.hpp"
 #include "test_util.hpp"
 
 #include <doctest/doctest.h>
@@ -238,7 +239,7 @@ TEST_CASE("a vial at 100 Hz and 10x the amplitude (1e4 g): both engines stay ins
       CAPTURE(engine);
     const Scene s = spex({"motion.frequency_hz=100", "motion.translation.0.amplitude_mm=250",
                           "motion.translation.1.amplitude_mm=60", "run.duration_s=0.03", "run.warmup_s=0"});
-    const double accel_g = 0.25 * std::pow(2 * M_PI * 100, 2) / 9.81;
+    const double accel_g = VialMotion(s).max_acceleration() / 9.81;  // the overrides took effect
     CHECK(accel_g > 1e4);
     const Driven d = drive(k, s);
     MESSAGE(std::string(engine_name(k)) << " at " << accel_g << " g: E_d " << d.summary.number("E_d_W") << " W, ledger "
