@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -48,61 +49,175 @@ std::string default_output(const std::string& scene_path, const std::string& eng
 }
 
 struct RunArgs {
-  std::string scene, engine = "soft", output;
-  std::optional<double> duration, warmup, frames_every;
+  std::string scene, engine = "soft", output, resume;
+  bool engine_given = false;
+  std::optional<double> duration, warmup, frames_every, checkpoint_every;
   std::optional<std::uint64_t> seed;
   std::vector<std::string> sets;
   bool json = false, quiet = false;
 };
 
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw millsim::ConfigError(path + ": cannot open the scene file");
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  return buf.str();
+}
+
+/// The first line where two scene texts differ, for the refusal of a resume with another scene.
+std::string first_difference(const std::string& a, const std::string& b) {
+  std::istringstream sa(a), sb(b);
+  for (std::string la, lb;;) {
+    const bool more_a = static_cast<bool>(std::getline(sa, la)), more_b = static_cast<bool>(std::getline(sb, lb));
+    if (!more_a && !more_b) break;
+    if (!more_a) la.clear();
+    if (!more_b) lb.clear();
+    if (la != lb) return "checkpoint '" + la + "', now '" + lb + "'";
+  }
+  return "(no line differs)";
+}
+
+/// `millsim run --resume FILE.h5`: the checkpoint next to FILE.h5, checked against this build
+/// and against any scene the command line also gives. Exits through exceptions with reasons.
+struct ResumeSetup {
+  millsim::RunCheckpoint checkpoint;
+  millsim::Scene scene;
+};
+ResumeSetup prepare_resume(const RunArgs& a) {
+  using namespace millsim;
+  const std::string ckpt = checkpoint_path_for(a.resume);
+  if (!std::filesystem::exists(ckpt))
+    throw std::runtime_error(a.resume + ": no checkpoint " + ckpt +
+                             " next to it; only a run started with --checkpoint-every, or stopped by Ctrl-C/SIGTERM, can be resumed");
+  ResumeSetup r{read_checkpoint_file(ckpt), {}};
+  const RunCheckpoint& c = r.checkpoint;
+  if (c.version != kVersion)
+    throw std::runtime_error(ckpt + ": written by millsim " + c.version + ", this is millsim " + kVersion +
+                             "; a run resumes only with the version that started it (the state and the physics may differ)");
+  if (c.scene_source_toml.empty()) throw std::runtime_error(ckpt + ": holds no scene source to rebuild the scene from");
+  r.scene = load_scene_string(c.scene_source_toml, c.scene_source_name, c.scene_overrides).scene;
+  if (scene_to_toml(r.scene) != c.scene_toml)
+    throw std::runtime_error(ckpt + ": its scene source no longer gives its scene (damaged file)");
+  if (!a.scene.empty()) {  // a scene on the command line too: it must be the checkpoint's
+    std::vector<std::string> overrides = a.sets;
+    for (auto& w : window_overrides(a.duration, a.warmup)) overrides.push_back(w);
+    if (a.seed) overrides.push_back("run.seed=" + std::to_string(*a.seed));
+    const Scene given = load_scene_file(a.scene, overrides).scene;
+    if (scene_to_toml(given) != c.scene_toml)
+      throw std::runtime_error("--resume " + a.resume + ": the scene " + a.scene + " (with its --set, --duration, --warmup, "
+                               "--seed) is not the scene of the checkpoint: " + first_difference(c.scene_toml, scene_to_toml(given)) +
+                               "; resume without a scene file to continue the run as it was");
+  } else if (!a.sets.empty() || a.duration || a.warmup || a.seed) {
+    throw std::runtime_error("--resume continues the run with its own scene; --set, --duration, --warmup and --seed "
+                             "need the scene file as well, and must give the same scene");
+  }
+  if (a.engine_given && engine_name(parse_engine_kind(a.engine)) != c.engine)
+    throw std::runtime_error("--resume " + a.resume + ": the run used engine " + c.engine + ", not " + a.engine);
+  if (a.frames_every && *a.frames_every != c.frames_every_s)
+    throw std::runtime_error("--resume " + a.resume + ": the run stores frames every " + std::to_string(c.frames_every_s) +
+                             " s; a resumed run keeps that interval");
+  if (!a.output.empty() && std::filesystem::path(a.output) != std::filesystem::path(a.resume))
+    throw std::runtime_error("--resume continues " + a.resume + " in place; -o cannot name another file");
+  return r;
+}
+
+/// Fails before the run, not after it: the output folder must take a file of the size the
+/// run will reach (a guess from the impacts of a short probe would cost a run; this checks
+/// the folder's free space against a floor and the writability by creating the file).
+void check_free_space(const std::string& out) {
+  const std::filesystem::path dir = std::filesystem::absolute(out).parent_path();
+  std::error_code ec;
+  const auto sp = std::filesystem::space(dir, ec);
+  constexpr std::uintmax_t kFloor = 64ull << 20;  // 64 MiB: a few million impacts
+  if (!ec && sp.available < kFloor)
+    throw std::runtime_error(out + ": only " + std::to_string(sp.available >> 20) + " MiB free in " + dir.string() +
+                             "; a run needs room for its impact table (at least 64 MiB free)");
+}
+
 int cmd_run(const RunArgs& a) {
   using namespace millsim;
+  std::optional<ResumeSetup> resume;
+  Scene scene;
   std::vector<std::string> overrides = a.sets;
-  for (auto& w : window_overrides(a.duration, a.warmup)) overrides.push_back(w);
-  if (a.seed) overrides.push_back("run.seed=" + std::to_string(*a.seed));
-  LoadedScene loaded = load_scene_file(a.scene, overrides);
-  for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
-  const Scene& scene = loaded.scene;
-  const EngineKind kind = parse_engine_kind(a.engine);
-  const std::string out = a.output.empty() ? default_output(a.scene, engine_name(kind)) : a.output;
+  std::string source_text;
+  if (!a.resume.empty()) {
+    resume = prepare_resume(a);
+    scene = resume->scene;
+  } else {
+    if (a.scene.empty()) throw ConfigError("millsim run: give a scene file, or --resume FILE.h5");
+    for (auto& w : window_overrides(a.duration, a.warmup)) overrides.push_back(w);
+    if (a.seed) overrides.push_back("run.seed=" + std::to_string(*a.seed));
+    source_text = read_text_file(a.scene);
+    LoadedScene loaded = load_scene_string(source_text, a.scene, overrides);
+    for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
+    scene = loaded.scene;
+  }
+  const EngineKind kind = parse_engine_kind(resume ? resume->checkpoint.engine : a.engine);
+  const std::string out = resume ? a.resume : a.output.empty() ? default_output(a.scene, engine_name(kind)) : a.output;
   if (auto dir = std::filesystem::path(out).parent_path(); !dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
   }
+  check_free_space(out);
   auto engine = make_engine(kind, scene);  // validates placement before the file is created
-  H5RunWriter writer(out, RunAttributes{kVersion, engine->name(), scene_to_toml(scene), utc_timestamp(), scene.run.seed});
-  if (!a.quiet && !a.json)
-    std::cerr << "millsim " << kVersion << ": " << scene.balls.count << " balls, engine " << engine->name() << ", "
-              << scene.run.duration_s << " s simulated (window from " << scene.run.warmup_s << " s) -> " << out << "\n";
+  std::unique_ptr<H5RunWriter> writer;
+  if (resume) {
+    const RunCheckpoint& c = resume->checkpoint;
+    writer = std::make_unique<H5RunWriter>(out, ResumePoint{c.version, c.engine, c.scene_toml, c.impacts_in_file, c.frames_in_file});
+  } else {
+    writer = std::make_unique<H5RunWriter>(out, RunAttributes{kVersion, engine->name(), scene_to_toml(scene), utc_timestamp(), scene.run.seed});
+  }
   RunOptions opts;
   opts.progress = !a.quiet && isatty(STDERR_FILENO);
-  if (a.frames_every) opts.frames_every_s = *a.frames_every;
+  opts.frames_every_s = resume ? resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0);
+  opts.checkpoint_every_s = a.checkpoint_every ? *a.checkpoint_every : resume ? resume->checkpoint.checkpoint_every_s : 0.0;
+  opts.checkpoint_path = checkpoint_path_for(out);
+  if (resume) {
+    opts.resume = &resume->checkpoint;
+    opts.scene_source_name = resume->checkpoint.scene_source_name;
+    opts.scene_source_toml = resume->checkpoint.scene_source_toml;
+    opts.scene_overrides = resume->checkpoint.scene_overrides;
+  } else {
+    opts.scene_source_name = a.scene;
+    opts.scene_source_toml = source_text;
+    opts.scene_overrides = overrides;
+    std::filesystem::remove(opts.checkpoint_path);  // a checkpoint of an earlier run into this file is stale
+  }
+  if (!a.quiet && !a.json) {
+    std::cerr << "millsim " << kVersion << ": " << scene.balls.count << " balls, engine " << engine->name() << ", "
+              << scene.run.duration_s << " s simulated (window from " << scene.run.warmup_s << " s) -> " << out;
+    if (resume) std::cerr << ", resumed at t = " << resume->checkpoint.time_s << " s";
+    if (opts.checkpoint_every_s > 0) std::cerr << ", checkpoint every " << opts.checkpoint_every_s << " s";
+    std::cerr << "\n";
+  }
   opts.stop = &g_stop;
   install_stop_handlers();
-  RunOutcome r = run_engine(*engine, scene, opts, &writer);
-  if (writer.frames_written() > 0) {
+  RunOutcome r = run_engine(*engine, scene, opts, writer.get());
+  if (writer->frames_written() > 0) {
     // ParaView reads the frames through an XDMF file next to the HDF5 file.
     const std::filesystem::path h5(out);
     const std::string xmf = (h5.parent_path() / h5.stem()).string() + ".xmf";
-    write_xdmf(xmf, h5.filename().string(), writer.frame_times(), writer.frame_balls(), writer.vial_mesh_points(),
-               writer.vial_mesh_triangles());
-    if (!a.quiet && !a.json) std::cerr << writer.frames_written() << " frames; open " << xmf << " in ParaView\n";
+    write_xdmf(xmf, h5.filename().string(), writer->frame_times(), writer->frame_balls(), writer->vial_mesh_points(),
+               writer->vial_mesh_triangles());
+    if (!a.quiet && !a.json) std::cerr << writer->frames_written() << " frames; open " << xmf << " in ParaView\n";
   }
-  writer.close();
+  writer->close();
   if (r.interrupted) {
     const int sig = g_signal;
     std::cerr << "millsim: stopped by " << (sig == SIGTERM ? "SIGTERM" : "SIGINT") << " at t = " << r.summary.number("simulated_s")
               << " s of " << scene.run.duration_s << " s. " << out
-              << " holds every impact so far and the summary over the window simulated (summary/interrupted_at_s). "
-                 "A run cannot be resumed yet: run it again to finish.\n";
+              << " holds every impact so far and the summary over the window simulated (summary/interrupted_at_s); "
+              << "the state is saved in " << opts.checkpoint_path << ". To finish the run: millsim run --resume " << out << "\n";
     if (a.json) std::cout << summary_json(r.summary) << "\n";
     return 128 + (sig ? sig : SIGINT);
   }
   if (a.json) {
     std::cout << summary_json(r.summary) << "\n";
   } else if (!a.quiet) {
-    std::cout << "Run summary (" << a.scene << ", engine " << engine->name() << ")\n"
+    std::cout << "Run summary (" << (a.scene.empty() ? resume->checkpoint.scene_source_name : a.scene) << ", engine "
+              << engine->name() << ")\n"
               << readable_summary(r.summary) << "Impact log and summary written to " << out << "\n";
   }
   return 0;
@@ -117,8 +232,8 @@ int main(int argc, char** argv) {
 
   RunArgs ra;
   CLI::App* run = app.add_subcommand("run", "simulate one scene with one engine, write an HDF5 file");
-  run->add_option("scene", ra.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
-  run->add_option("--engine", ra.engine, "soft | event")->capture_default_str();
+  run->add_option("scene", ra.scene, "scene file (TOML, see configs/README.md); with --resume optional")->check(CLI::ExistingFile);
+  auto* engine_opt = run->add_option("--engine", ra.engine, "soft | event")->capture_default_str();
   run->add_option("--duration", ra.duration, "end time of the run [s] (overrides run.duration_s)");
   run->add_option("--warmup", ra.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
   run->add_option("--seed", ra.seed, "placement seed (overrides run.seed)");
@@ -126,6 +241,11 @@ int main(int argc, char** argv) {
   run->add_option("-o,--output", ra.output, "output HDF5 file (default out/<scene>_<engine>.h5)");
   run->add_option("--frames-every", ra.frames_every, "store ball and vial frames every S simulated seconds (/frames, plus an .xmf for ParaView)")
       ->check(CLI::PositiveNumber);
+  run->add_option("--checkpoint-every", ra.checkpoint_every,
+                  "save the whole state every S simulated seconds into <output>.checkpoint.h5 (for --resume)")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--resume", ra.resume, "continue the run in FILE.h5 from its last checkpoint, bit for bit as if never stopped")
+      ->check(CLI::ExistingFile);
   run->add_flag("--json", ra.json, "print the summary as one JSON object on stdout");
   run->add_flag("--quiet", ra.quiet, "no progress line or readable summary");
 
@@ -181,6 +301,7 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
+    ra.engine_given = engine_opt->count() > 0;
     if (*run) return cmd_run(ra);
     if (*bench) return millsim::run_bench(ba);
     if (*compare) return millsim::compare::run_compare(ca);

@@ -3,6 +3,7 @@
 // types inside each engine. core knows nothing of the engines; make_engine (app/) does.
 #include "core/impact.hpp"
 #include "core/scene.hpp"
+#include "core/state_archive.hpp"
 
 #include <memory>
 #include <span>
@@ -69,6 +70,11 @@ class Engine {
   virtual std::vector<std::pair<std::string, double>> numerical_settings() const = 0;
   /// Short contact threshold [s] for the duration split of DESIGN §3 (2 t_c of a ball-ball impact).
   virtual double short_contact_s() const = 0;
+  /// Checkpoint (issue 6): the whole dynamic state, bit for bit, between two advance_to calls
+  /// (no impact is pending then). load_state restores it into an engine freshly built from the
+  /// same scene, which then continues exactly as the saved one would have.
+  virtual void save_state(StateWriter& out) const = 0;
+  virtual void load_state(StateReader& in) = 0;
 };
 
 std::unique_ptr<Engine> make_engine(EngineKind kind, const Scene& scene);

@@ -5,8 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <ctime>
 #include <stdexcept>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 namespace millsim {
 
@@ -46,6 +50,55 @@ void u64_attribute(hid_t obj, const char* name, std::uint64_t value, const std::
   check(H5Awrite(a, H5T_NATIVE_UINT64, &value), "writing attribute", path);
   H5Aclose(a);
   H5Sclose(sp);
+}
+
+std::string read_string_attribute(hid_t obj, const char* name) {
+  if (H5Aexists(obj, name) <= 0) return {};
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  hid_t t = H5Aget_type(a);
+  std::string v;
+  if (H5Tget_class(t) == H5T_STRING && !H5Tis_variable_str(t)) {
+    v.resize(H5Tget_size(t));
+    hid_t mt = H5Tcopy(t);
+    if (H5Aread(a, mt, v.data()) < 0) v.clear();
+    H5Tclose(mt);
+    while (!v.empty() && v.back() == '\0') v.pop_back();
+  }
+  H5Tclose(t);
+  H5Aclose(a);
+  return v;
+}
+
+/// File access for run files: the latest format, which SWMR needs. `clear_flags` lets a run
+/// reopen its own file after a kill (the superblock still marks it open for writing, as
+/// `h5clear -s` would clear it).
+hid_t run_file_access(bool clear_flags) {
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  if (clear_flags) {
+    hbool_t clear = 1;
+    H5Pset(fapl, "clear_status_flags", &clear);
+  }
+  return fapl;
+}
+
+/// Rows of a dataset extendible along its first dimension.
+hsize_t rows_of(hid_t d) {
+  hid_t fs = H5Dget_space(d);
+  hsize_t dims[4] = {0, 0, 0, 0};
+  H5Sget_simple_extent_dims(fs, dims, nullptr);
+  H5Sclose(fs);
+  return dims[0];
+}
+
+void set_rows(hid_t d, hsize_t rows, const std::string& what, const std::string& path) {
+  hid_t fs = H5Dget_space(d);
+  const int rank = H5Sget_simple_extent_ndims(fs);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
+  H5Sclose(fs);
+  dims[0] = rows;
+  check(H5Dset_extent(d, dims.data()), "cutting " + what + " back to the checkpoint", path);
 }
 
 hid_t impact_type() {
@@ -207,7 +260,9 @@ void write_table_file(const std::string& path, const std::string& group, const H
 H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts)
     : path_(path), chunk_(chunk_impacts) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by exceptions, not printed
-  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t fapl = run_file_access(false);
+  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
   if (file_ < 0)
     throw std::runtime_error(path + ": cannot create the output file (does the folder exist and is it writable?)");
   string_attribute(file_, "millsim_version", attrs.version, path_);
@@ -231,6 +286,218 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
   string_attribute(impacts_, "flag_bits", "1 open at end of run, 2 reload of an unseparated contact, 4 TC-elastic", path_);
   buffer_.reserve(chunk_);
   check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flushing", path_);
+}
+
+namespace {
+constexpr const char* kCheckpointFormat = "millsim checkpoint 1";
+constexpr char kOverrideSeparator = '\x1f';  // ASCII unit separator: not in any --set value
+
+void double_attribute(hid_t obj, const char* name, double value, const std::string& path) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = checked(H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT), "writing attribute", path);
+  check(H5Awrite(a, H5T_NATIVE_DOUBLE, &value), "writing attribute", path);
+  H5Aclose(a);
+  H5Sclose(sp);
+}
+template <class T>
+T read_number_attribute(hid_t obj, const char* name, hid_t type, const std::string& path) {
+  T v{};
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0 || H5Aread(a, type, &v) < 0) {
+    if (a >= 0) H5Aclose(a);
+    throw std::runtime_error(path + ": not a millsim checkpoint (attribute " + name + " missing)");
+  }
+  H5Aclose(a);
+  return v;
+}
+/// Make a file's content durable before it is renamed into place.
+void sync_file(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  const bool ok = fd >= 0 && ::fsync(fd) == 0;
+  if (fd >= 0) ::close(fd);
+  if (!ok) throw std::runtime_error(path + ": cannot sync the checkpoint to disk");
+}
+}  // namespace
+
+std::string checkpoint_path_for(const std::string& run_file) {
+  const std::string ext = ".h5";
+  const bool h5 = run_file.size() > ext.size() && run_file.compare(run_file.size() - ext.size(), ext.size(), ext) == 0;
+  return (h5 ? run_file.substr(0, run_file.size() - ext.size()) : run_file) + ".checkpoint.h5";
+}
+
+void write_checkpoint_file(const std::string& path, const RunCheckpoint& c, const Columns& balls) {
+  const std::string tmp = path + ".tmp";
+  hid_t fapl = run_file_access(false);  // the latest format stores attributes of any size (scene text)
+  hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
+  if (f < 0) throw std::runtime_error(tmp + ": cannot create the checkpoint (is the folder writable?)");
+  try {
+    string_attribute(f, "format", kCheckpointFormat, tmp);
+    string_attribute(f, "millsim_version", c.version, tmp);
+    string_attribute(f, "engine", c.engine, tmp);
+    string_attribute(f, "scene_toml", c.scene_toml, tmp);
+    string_attribute(f, "scene_source_name", c.scene_source_name, tmp);
+    string_attribute(f, "scene_source_toml", c.scene_source_toml, tmp);
+    std::string joined;
+    for (const auto& o : c.scene_overrides) joined += o + kOverrideSeparator;
+    string_attribute(f, "scene_overrides", joined, tmp);
+    double_attribute(f, "time_s", c.time_s, tmp);
+    u64_attribute(f, "impacts_in_file", c.impacts_in_file, tmp);
+    u64_attribute(f, "frames_in_file", c.frames_in_file, tmp);
+    double_attribute(f, "frames_every_s", c.frames_every_s, tmp);
+    double_attribute(f, "checkpoint_every_s", c.checkpoint_every_s, tmp);
+    hsize_t n = c.state.size();
+    hid_t sp = H5Screate_simple(1, &n, nullptr);
+    hid_t d = checked(H5Dcreate2(f, "state", H5T_NATIVE_UINT8, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "creating /state", tmp);
+    if (n) check(H5Dwrite(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.state.data()), "writing /state (is the disk full?)", tmp);
+    H5Dclose(d);
+    H5Sclose(sp);
+    hid_t g = group_path(f, "balls", tmp);
+    for (const auto& [name, v] : balls.columns) write_1d(g, name, v, tmp);
+    H5Gclose(g);
+  } catch (...) {
+    H5Fclose(f);
+    std::remove(tmp.c_str());
+    throw;
+  }
+  if (H5Fclose(f) < 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(tmp + ": cannot write the checkpoint (is the disk full?)");
+  }
+  sync_file(tmp);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot move the checkpoint into place");
+}
+
+RunCheckpoint read_checkpoint_file(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error(path + ": cannot open the checkpoint (missing, or not an HDF5 file)");
+  RunCheckpoint c;
+  try {
+    if (read_string_attribute(f, "format") != kCheckpointFormat)
+      throw std::runtime_error(path + ": not a millsim checkpoint of this format (format '" +
+                               read_string_attribute(f, "format") + "', this build reads '" + kCheckpointFormat + "')");
+    c.version = read_string_attribute(f, "millsim_version");
+    c.engine = read_string_attribute(f, "engine");
+    c.scene_toml = read_string_attribute(f, "scene_toml");
+    c.scene_source_name = read_string_attribute(f, "scene_source_name");
+    c.scene_source_toml = read_string_attribute(f, "scene_source_toml");
+    const std::string joined = read_string_attribute(f, "scene_overrides");
+    for (std::size_t a = 0, b; (b = joined.find(kOverrideSeparator, a)) != std::string::npos; a = b + 1)
+      c.scene_overrides.push_back(joined.substr(a, b - a));
+    c.time_s = read_number_attribute<double>(f, "time_s", H5T_NATIVE_DOUBLE, path);
+    c.impacts_in_file = read_number_attribute<std::uint64_t>(f, "impacts_in_file", H5T_NATIVE_UINT64, path);
+    c.frames_in_file = read_number_attribute<std::uint64_t>(f, "frames_in_file", H5T_NATIVE_UINT64, path);
+    c.frames_every_s = read_number_attribute<double>(f, "frames_every_s", H5T_NATIVE_DOUBLE, path);
+    c.checkpoint_every_s = read_number_attribute<double>(f, "checkpoint_every_s", H5T_NATIVE_DOUBLE, path);
+    hid_t d = H5Dopen2(f, "state", H5P_DEFAULT);
+    if (d < 0) throw std::runtime_error(path + ": the checkpoint has no /state");
+    c.state.resize(rows_of(d));
+    const herr_t st = c.state.empty() ? 0 : H5Dread(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.state.data());
+    H5Dclose(d);
+    if (st < 0) throw std::runtime_error(path + ": cannot read the checkpoint's /state (damaged file)");
+  } catch (...) {
+    H5Fclose(f);
+    throw;
+  }
+  H5Fclose(f);
+  return c;
+}
+
+H5RunWriter::H5RunWriter(const std::string& path, const ResumePoint& at, std::size_t chunk_impacts)
+    : path_(path), chunk_(chunk_impacts) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  open_existing("the run file to resume");
+  auto refuse = [&](const std::string& why) {
+    close();
+    throw std::runtime_error(path_ + ": cannot resume into this file: " + why);
+  };
+  const std::string version = read_string_attribute(file_, "millsim_version");
+  if (version != at.version) refuse("it was written by millsim " + version + ", the checkpoint by " + at.version);
+  if (read_string_attribute(file_, "engine") != at.engine)
+    refuse("it holds a run of engine " + read_string_attribute(file_, "engine") + ", the checkpoint one of " + at.engine);
+  if (read_string_attribute(file_, "scene_toml") != at.scene_toml) refuse("its scene differs from the checkpoint's");
+  if (rows_of(impacts_) < at.impacts)
+    refuse("it holds " + std::to_string(rows_of(impacts_)) + " impacts, fewer than the " + std::to_string(at.impacts) +
+           " the checkpoint had written");
+  set_rows(impacts_, at.impacts, "/impacts", path_);
+  written_ = at.impacts;
+  if (!frame_sets_.empty()) {
+    if (frame_times_.size() < at.frames) refuse("it holds fewer frames than the checkpoint had written");
+    frame_times_.resize(at.frames);
+    for (std::int64_t d : frame_sets_) set_rows(d, at.frames, "/frames", path_);
+  } else if (at.frames > 0) {
+    refuse("its /frames group is missing");
+  }
+  for (const char* g : {"summary", "series", "spectra", "failure"})
+    if (H5Lexists(file_, g, H5P_DEFAULT) > 0) check(H5Ldelete(file_, g, H5P_DEFAULT), std::string("removing /") + g, path_);
+  buffer_.reserve(chunk_);
+  check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flushing", path_);
+}
+
+void H5RunWriter::open_existing(const std::string& what) {
+  hid_t fapl = run_file_access(true);
+  file_ = H5Fopen(path_.c_str(), H5F_ACC_RDWR, fapl);
+  H5Pclose(fapl);
+  if (file_ < 0) throw std::runtime_error(path_ + ": cannot open " + what + " (missing, not HDF5, or not writable)");
+  impacts_ = H5Dopen2(file_, "impacts", H5P_DEFAULT);
+  if (impacts_ < 0) {
+    H5Fclose(file_);
+    file_ = -1;
+    throw std::runtime_error(path_ + ": " + what + " has no /impacts table (not a millsim run file)");
+  }
+  type_ = impact_type();
+  open_frames();
+}
+
+void H5RunWriter::open_frames() {
+  if (H5Lexists(file_, "frames", H5P_DEFAULT) <= 0) return;
+  const char* names[] = {"time_s", "position_m", "velocity_m_s", "spin_rad_s", "vial_centre_m", "vial_rotation",
+                         "vial_mesh_points_m"};
+  for (const char* n : names)
+    frame_sets_.push_back(checked(H5Dopen2(file_, (std::string("frames/") + n).c_str(), H5P_DEFAULT),
+                                  std::string("opening /frames/") + n, path_));
+  frame_times_.assign(rows_of(frame_sets_[0]), 0.0);
+  if (!frame_times_.empty())
+    check(H5Dread(frame_sets_[0], H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, frame_times_.data()),
+          "reading /frames/time_s", path_);
+  hid_t fs = H5Dget_space(frame_sets_[1]);
+  hsize_t dims[3] = {0, 0, 0};
+  H5Sget_simple_extent_dims(fs, dims, nullptr);
+  H5Sclose(fs);
+  frame_balls_ = dims[1];
+  hid_t pts = checked(H5Dopen2(file_, "frames/vial_mesh_body_points_m", H5P_DEFAULT), "opening the vial mesh", path_);
+  std::vector<double> p(rows_of(pts));
+  if (!p.empty()) check(H5Dread(pts, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()), "reading the vial mesh", path_);
+  H5Dclose(pts);
+  mesh_body_.clear();
+  for (std::size_t k = 0; k + 2 < p.size(); k += 3) mesh_body_.emplace_back(p[k], p[k + 1], p[k + 2]);
+  mesh_placed_.resize(mesh_body_.size());
+  hid_t tri = checked(H5Dopen2(file_, "frames/vial_mesh_triangles", H5P_DEFAULT), "opening the vial mesh", path_);
+  mesh_triangles_ = rows_of(tri);
+  H5Dclose(tri);
+}
+
+void H5RunWriter::begin_streaming() {
+  if (streaming_ || file_ < 0) return;
+  flush();
+  check(H5Fstart_swmr_write(file_), "entering SWMR mode", path_);
+  streaming_ = true;
+}
+
+void H5RunWriter::end_streaming() {
+  if (!streaming_ || file_ < 0) return;
+  flush();
+  for (std::int64_t d : frame_sets_) H5Dclose(d);
+  frame_sets_.clear();
+  const std::vector<double> times = frame_times_;
+  H5Dclose(impacts_);
+  H5Tclose(type_);
+  H5Fclose(file_);
+  file_ = impacts_ = type_ = -1;
+  streaming_ = false;
+  open_existing("the run file");
+  frame_times_ = times;
 }
 
 H5RunWriter::~H5RunWriter() {
@@ -268,6 +535,7 @@ void H5RunWriter::flush() {
 }
 
 void H5RunWriter::write_summary(const Summary& s, const std::string& group) {
+  end_streaming();  // SWMR mode cannot create groups
   hid_t g = group_path(file_, group, path_);
   for (const auto& [key, value] : s.items) {
     hid_t sp = H5Screate(H5S_SCALAR);
@@ -296,6 +564,7 @@ void H5RunWriter::write_summary(const Summary& s, const std::string& group) {
 }
 
 void H5RunWriter::write_columns(const std::string& group, const Columns& c) {
+  end_streaming();
   hid_t g = group_path(file_, group, path_);
   for (const auto& [name, v] : c.columns) write_1d(g, name, v, path_);
   H5Gclose(g);
@@ -307,7 +576,8 @@ void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const
                               double vial_length_m) {
   enum { kTime, kPos, kVel, kSpin, kCentre, kRot, kMesh };
   const std::size_t frame = frame_times_.size();
-  if (frame == 0) {
+  if (frame_sets_.empty()) {
+    if (streaming_) throw std::logic_error("write_frame: the first frame must come before begin_streaming");
     frame_balls_ = x.size();
     const hsize_t n = frame_balls_;
     const VialMesh mesh = vial_mesh(vial_radius_m, vial_length_m);

@@ -48,16 +48,60 @@ VialMesh vial_mesh(double radius_m, double length_m, int segments = 32);
 /// The current time as ISO 8601 UTC ("2026-12-14T18:55:45Z"), for RunAttributes.
 std::string utc_timestamp();
 
+/// A checkpoint (issue 6): what a run needs to continue exactly where it was, kept in its own
+/// HDF5 file next to the run's (`checkpoint_path_for`). The run file grows by appends while the
+/// run goes; a checkpoint is replaced whole, atomically, so it lives apart from it.
+struct RunCheckpoint {
+  std::string version, engine, scene_toml;
+  /// How the scene was built (`millsim run`: the scene file's text, its name and the --set
+  /// overrides), so a resume rebuilds it bit for bit; scene_toml's mm and degrees do not
+  /// round-trip exactly. Empty when the caller rebuilds the scene itself (a study cell).
+  std::string scene_source_name, scene_source_toml;
+  std::vector<std::string> scene_overrides;
+  double time_s = 0;                ///< simulated time of the state [s]
+  std::uint64_t impacts_in_file = 0, frames_in_file = 0;
+  double frames_every_s = 0;        ///< the run's frame interval (a resumed run keeps it) [s]
+  double checkpoint_every_s = 0;    ///< the run's checkpoint interval [s]
+  std::vector<std::uint8_t> state;  ///< engine and run-driver state (StateWriter bytes)
+};
+/// "out/run.h5" -> "out/run.checkpoint.h5".
+std::string checkpoint_path_for(const std::string& run_file);
+/// Writes `c` (and the balls' state as readable columns, /balls) to path + ".tmp", syncs it to
+/// disk and renames it over `path`: a kill at any instant leaves the previous checkpoint whole.
+void write_checkpoint_file(const std::string& path, const RunCheckpoint& c, const Columns& balls);
+/// Reads a checkpoint; throws with the path and the reason for a missing, foreign or damaged file.
+RunCheckpoint read_checkpoint_file(const std::string& path);
+
+/// Where a resumed run continues its file (issue 6): the run's identity, checked against the
+/// file's attributes, and how many impacts and frames the checkpoint had written.
+struct ResumePoint {
+  std::string version, engine, scene_toml;
+  std::uint64_t impacts = 0, frames = 0;
+};
+
+/// The HDF5 file of one run. While the run goes (between begin_streaming and end_streaming)
+/// the file is in HDF5's single-writer/multiple-reader mode (SWMR), whose ordered metadata
+/// writes keep it readable at any instant: after a SIGKILL it opens (h5py: swmr=True, or after
+/// `h5clear -s`) with every impact up to the last flush. The summary and other groups are
+/// written after end_streaming, outside SWMR mode, which cannot create objects.
 class H5RunWriter final : public ImpactSink {
  public:
   /// Creates (truncates) the file and writes the root attributes. Throws std::runtime_error
   /// with the path and the reason if the file cannot be created.
   H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts = 4096);
+  /// Reopens the file of an interrupted run: checks that it belongs to the same version,
+  /// engine and scene, cuts /impacts and /frames back to the checkpoint's counts (what came
+  /// after is written again, identically) and removes the groups a stopped run wrote at its end.
+  H5RunWriter(const std::string& path, const ResumePoint& at, std::size_t chunk_impacts = 4096);
   ~H5RunWriter() override;
   H5RunWriter(const H5RunWriter&) = delete;
   H5RunWriter& operator=(const H5RunWriter&) = delete;
 
   void consume(std::span<const Impact> impacts) override;
+  /// Enter SWMR mode: from here on only appends (impacts, frames) until end_streaming.
+  void begin_streaming();
+  /// Flush, leave SWMR mode (close and reopen the file) so groups can be written again.
+  void end_streaming();
   void flush();  ///< write buffered impacts and flush the file to disk
   /// Scalars of `s` as datasets of `group` ("summary"; "failure" for a guard's report).
   void write_summary(const Summary& s, const std::string& group = "summary");
@@ -78,6 +122,8 @@ class H5RunWriter final : public ImpactSink {
 
  private:
   void append(const Impact* data, std::size_t n);
+  void open_existing(const std::string& what);
+  void open_frames();
   std::string path_;
   std::int64_t file_ = -1, impacts_ = -1, type_ = -1;
   std::size_t chunk_;
@@ -89,6 +135,7 @@ class H5RunWriter final : public ImpactSink {
   std::vector<std::int64_t> frame_sets_;
   std::vector<Vec3> mesh_body_, mesh_placed_;
   std::size_t mesh_triangles_ = 0;
+  bool streaming_ = false;
   std::vector<double> frame_buf_;
 };
 

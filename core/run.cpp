@@ -1,6 +1,7 @@
 #include "core/run.hpp"
 
 #include "core/json.hpp"
+#include "millsim/version.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -120,47 +121,109 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     writer->write_frame(engine.time(), b.position, b.velocity, b.spin, 2 * scene.balls.radius_m, motion.at(engine.time()),
                         scene.vial.radius_m, scene.vial.length_m);
   };
-  out.ledger_start = engine.ledger();
-  sample();
-  if (dt_frames > 0) frame();
+  // Checkpoints (issue 6): the driver's own state (loop counters, series, ledger at t = 0,
+  // tallies), then the engine's. Saved only at the end of a loop pass, when every action due
+  // at this target has been taken, so a resumed run takes the next pass exactly as this one.
+  long k = 1, kf = 1, kc = 1;
+  double wall_before = 0;  // wall time of the run before the checkpoint it resumed from
+  const double dt_ckpt = opts.checkpoint_path.empty() ? 0.0 : opts.checkpoint_every_s;
+  std::vector<double>* series_columns[] = {&ts, &kin, &rot, &pot, &diss, &work, &stored};
   const auto start = clock::now();
+  auto save_checkpoint = [&] {
+    StateWriter w;
+    w.tag("run");
+    for (long x : {k, kf, kc}) w.put(x);
+    for (const auto* col : series_columns) w.put(*col);
+    w.put(out.ledger_start);
+    w.put(wall_before + std::chrono::duration<double>(clock::now() - start).count());
+    out.tallies->save_state(w);
+    engine.save_state(w);
+    w.tag("end");
+    RunCheckpoint c;
+    c.version = kVersion;
+    c.engine = engine.name();
+    c.scene_toml = scene_to_toml(scene);
+    c.scene_source_name = opts.scene_source_name;
+    c.scene_source_toml = opts.scene_source_toml;
+    c.scene_overrides = opts.scene_overrides;
+    c.time_s = engine.time();
+    if (writer) {
+      writer->flush();  // the file holds every impact the tallies have seen
+      c.impacts_in_file = writer->impacts_written();
+      c.frames_in_file = writer->frames_written();
+    }
+    c.frames_every_s = opts.frames_every_s;
+    c.checkpoint_every_s = opts.checkpoint_every_s;
+    c.state = w.bytes();
+    write_checkpoint_file(opts.checkpoint_path, c, ball_state_columns(engine.balls()));
+    ++out.checkpoints;
+    out.last_checkpoint_s = engine.time();
+  };
+  if (opts.resume) {
+    const RunCheckpoint& c = *opts.resume;
+    if (c.engine != engine.name() || c.scene_toml != scene_to_toml(scene) || c.version != kVersion)
+      throw std::invalid_argument("run_engine: the checkpoint belongs to another engine, scene or version");
+    StateReader r(c.state);
+    r.tag("run");
+    for (long* x : {&k, &kf, &kc}) r.get(*x);
+    for (auto* col : series_columns) r.get(*col);
+    r.get(out.ledger_start);
+    r.get(wall_before);
+    out.tallies->load_state(r);
+    engine.load_state(r);
+    r.tag("end");
+    if (!r.at_end()) throw std::runtime_error("checkpoint state: bytes left over after the end (damaged file)");
+  } else {
+    out.ledger_start = engine.ledger();
+    sample();
+    if (dt_frames > 0) frame();
+  }
+  if (writer) writer->begin_streaming();  // from here on the file only grows (SWMR, crash-safe)
   auto last_print = start;
   bool printed = false;
   try {
-    for (long k = 1, kf = 1; engine.time() < t_end;) {
+    while (engine.time() < t_end) {
       const double t_series = std::fmin(t_end, static_cast<double>(k) * dt_series);
       const double t_frame = dt_frames > 0 ? static_cast<double>(kf) * dt_frames : INFINITY;
+      const double t_ckpt = dt_ckpt > 0 ? static_cast<double>(kc) * dt_ckpt : INFINITY;
       // With a stop flag, look at it at least every kStopPoll_s of simulated time.
       const double t_poll = opts.stop ? engine.time() + kStopPoll_s : INFINITY;
-      const double target = std::fmin(std::fmin(t_series, t_frame), t_poll);
-      const bool series_due = t_series <= target, frame_due = t_frame <= target;
+      const double target = std::fmin(std::fmin(t_series, t_frame), std::fmin(t_ckpt, t_poll));
+      const bool series_due = t_series <= target, frame_due = t_frame <= target, ckpt_due = t_ckpt <= target;
       k += series_due;
       kf += frame_due;
+      kc += ckpt_due;
       if (target <= engine.time()) {  // the last step overshot: the state is already past the target
         if (frame_due) frame();         // a frame is still stored (at the time it has), never dropped
+        if (ckpt_due) save_checkpoint();
         continue;
       }
+      // Reaching a target is one more advance_to, which changes neither engine's trajectory:
+      // frames, polls and checkpoints leave the impact log as it is.
       engine.advance_to(target, sink);
       if (frame_due) frame();
-      if (opts.stop && opts.stop->load()) {
+      if (series_due) {
         check_ledger(engine, out.ledger_start, sample());
+        const auto now = clock::now();
+        if (opts.max_wall_s > 0 && now - start > std::chrono::duration<double>(opts.max_wall_s)) {
+          std::ostringstream o;
+          o << engine.name() << " engine: the wall-time budget of " << opts.max_wall_s << " s ran out at t = " << engine.time()
+            << " s of " << t_end << " s";
+          throw std::runtime_error(o.str());
+        }
+        if (opts.progress && now - last_print > std::chrono::milliseconds(500) &&
+            now - start > std::chrono::seconds(2)) {
+          print_progress(engine.time(), t_end, std::chrono::duration<double>(now - start).count(), false);
+          last_print = now;
+          printed = true;
+        }
+      }
+      const bool stopping = opts.stop && opts.stop->load();
+      if (ckpt_due || (stopping && !opts.checkpoint_path.empty())) save_checkpoint();
+      if (stopping) {
+        if (!series_due) check_ledger(engine, out.ledger_start, sample());  // the series ends where the run stopped
         out.interrupted = true;
         break;
-      }
-      if (!series_due) continue;
-      check_ledger(engine, out.ledger_start, sample());
-      const auto now = clock::now();
-      if (opts.max_wall_s > 0 && now - start > std::chrono::duration<double>(opts.max_wall_s)) {
-        std::ostringstream o;
-        o << engine.name() << " engine: the wall-time budget of " << opts.max_wall_s << " s ran out at t = " << engine.time()
-          << " s of " << t_end << " s";
-        throw std::runtime_error(o.str());
-      }
-      if (opts.progress && now - last_print > std::chrono::milliseconds(500) &&
-          now - start > std::chrono::seconds(2)) {
-        print_progress(engine.time(), t_end, std::chrono::duration<double>(now - start).count(), false);
-        last_print = now;
-        printed = true;
       }
     }
   } catch (const std::exception& ex) {
@@ -181,7 +244,7 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
   }
   engine.flush_open_impacts(sink);
   if (out.interrupted) out.tallies->end_window_at(engine.time());
-  const double wall = std::chrono::duration<double>(clock::now() - start).count();
+  const double wall = wall_before + std::chrono::duration<double>(clock::now() - start).count();
   if (printed) print_progress(engine.time(), t_end, wall, true);
   out.ledger_end = engine.ledger();
   out.series.columns = {{"time_s", ts},        {"kinetic_J", kin},   {"rotational_J", rot},

@@ -8,6 +8,7 @@
 #include "core/tallies.hpp"
 
 #include <atomic>
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -21,6 +22,18 @@ struct RunOptions {
   /// Set (e.g. by a SIGINT/SIGTERM handler) to stop at the next sample point: the run then ends
   /// there with a complete summary over the window simulated so far (`interrupted_at_s`).
   const std::atomic<bool>* stop = nullptr;
+  /// Checkpoints (issue 6): the whole state every this many simulated seconds, into
+  /// checkpoint_path (written aside and renamed, so a kill leaves the last good one); 0 = none.
+  /// With a stop flag and a checkpoint_path, a stopped run also writes one where it stopped.
+  double checkpoint_every_s = 0;
+  std::string checkpoint_path;
+  /// Continue from this checkpoint instead of starting at t = 0. The engine must be freshly
+  /// built from the checkpoint's scene and the writer reopened at its ResumePoint.
+  const RunCheckpoint* resume = nullptr;
+  /// Stored in every checkpoint so `millsim run --resume` can rebuild the scene exactly (see
+  /// RunCheckpoint::scene_source_toml); left empty by callers that rebuild it themselves.
+  std::string scene_source_name, scene_source_toml;
+  std::vector<std::string> scene_overrides;
 };
 
 struct RunOutcome {
@@ -29,6 +42,8 @@ struct RunOutcome {
   std::unique_ptr<Tallies> tallies;
   EnergyLedger ledger_start, ledger_end;
   bool interrupted = false;       ///< stopped early through RunOptions::stop
+  std::uint64_t checkpoints = 0;  ///< checkpoints written by this call
+  double last_checkpoint_s = NAN; ///< simulated time of the last one [s]
 };
 
 /// Ledger residual over [0, t]: |W - dE_mech - dissipated - stored|, DESIGN §3 [J].

@@ -70,6 +70,32 @@ void Tallies::consume(std::span<const Impact> impacts) {
   }
 }
 
+void Tallies::save_state(StateWriter& out) const {
+  out.tag("tallies");
+  for (const EnergyCount* c : {&total, &head_on, &glancing, &ball_ball, &ball_wall, &ball_side, &ball_cap, &short_contacts,
+                               &long_contacts})
+    out.put(*c);
+  for (double x : {normal_J, tangential_J, t_start_, t_end_}) out.put(x);
+  for (std::uint64_t x : {open_at_end, before_window, energy_under_, energy_over_}) out.put(x);
+  out.put(bin_J_);
+  out.put(energy_counts_);
+  out.put(angle_J_);
+  out.put(angle_counts_);
+}
+
+void Tallies::load_state(StateReader& in) {
+  in.tag("tallies");
+  for (EnergyCount* c : {&total, &head_on, &glancing, &ball_ball, &ball_wall, &ball_side, &ball_cap, &short_contacts,
+                         &long_contacts})
+    in.get(*c);
+  for (double* x : {&normal_J, &tangential_J, &t_start_, &t_end_}) in.get(*x);
+  for (std::uint64_t* x : {&open_at_end, &before_window, &energy_under_, &energy_over_}) in.get(*x);
+  in.get_sized(bin_J_, bin_J_.size(), "the dissipation bins");
+  in.get_sized(energy_counts_, energy_counts_.size(), "the energy spectrum");
+  in.get_sized(angle_J_, angle_J_.size(), "the angle spectrum");
+  in.get_sized(angle_counts_, angle_counts_.size(), "the angle counts");
+}
+
 void Tallies::end_window_at(double t) { t_end_ = std::fmax(t_start_, std::fmin(t_end_, t)); }
 
 double Tallies::rate_stderr_W() const {

@@ -3,6 +3,7 @@
 // collision frequencies, energy and angle spectra, block averages for the statistical error,
 // and the split by impact duration. Impacts are counted by their start time.
 #include "core/impact.hpp"
+#include "core/state_archive.hpp"
 
 #include <array>
 #include <cstdint>
@@ -51,6 +52,10 @@ class Tallies final : public ImpactSink {
   /// A run stopped early at t: the window ends there (never before it starts), and the error
   /// blocks that do not fit in it are dropped.
   void end_window_at(double t);
+  /// Checkpoint (issue 6): every sum, bin and count, bit for bit. load_state expects a Tallies
+  /// built with the same window and settings and refuses bins of another size.
+  void save_state(StateWriter& out) const;
+  void load_state(StateReader& in);
 
   double window_s() const { return t_end_ - t_start_; }
   EnergyCount total, head_on, glancing, ball_ball, ball_wall, ball_side, ball_cap, short_contacts, long_contacts;

@@ -375,6 +375,75 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
   throw std::runtime_error(o.str());
 }
 
+// Checkpoint (issue 6). The queue holds one event per ball and its order (time, then ball) is
+// total, so pushing the saved events into a new heap gives the same pops as the old heap. The
+// cell lists are saved link for link: their order decides which of two equal-time predictions
+// a ball keeps.
+void EventDrivenEngine::save_state(StateWriter& out) const {
+  out.tag("event_driven");
+  out.put(time_);
+  for (std::uint64_t c : {events_, collisions_, stale_, cell_moves_, rechecks_, tc_elastic_, corrections_, root_iterations_,
+                          root_searches_})
+    out.put(c);
+  for (double x : {tc_undissipated_, wall_work_, dissipated_, wall_time_}) out.put(x);
+  out.put(hot_);
+  out.put(w_);
+  out.put(t_last_collision_);
+  out.put(rapid_);
+  out.put(wall_cache_);
+  std::vector<Event> events(n_);
+  for (std::uint32_t i = 0; i < n_; ++i) events[i] = *handle_[i];
+  out.put(events);
+  out.put(cell_of_);
+  out.put(next_);
+  out.put(prev_);
+  std::vector<std::int32_t> heads;  // (cell, first ball) of the occupied cells
+  for (std::size_t c = 0; c < head_.size(); ++c)
+    if (head_[c] >= 0) heads.insert(heads.end(), {static_cast<std::int32_t>(c), head_[c]});
+  out.put(heads);
+}
+
+void EventDrivenEngine::load_state(StateReader& in) {
+  if (!pending_.empty()) throw std::logic_error("event engine: load_state with impacts pending");
+  in.tag("event_driven");
+  in.get(time_);
+  for (std::uint64_t* c : {&events_, &collisions_, &stale_, &cell_moves_, &rechecks_, &tc_elastic_, &corrections_,
+                           &root_iterations_, &root_searches_})
+    in.get(*c);
+  for (double* x : {&tc_undissipated_, &wall_work_, &dissipated_, &wall_time_}) in.get(*x);
+  in.get_sized(hot_, n_, "the balls");
+  in.get_sized(w_, n_, "the spins");
+  in.get_sized(t_last_collision_, n_, "the last collision times");
+  in.get_sized(rapid_, n_, "the collapse counters");
+  in.get_sized(wall_cache_, n_, "the wall predictions");
+  std::vector<Event> events;
+  in.get_sized(events, n_, "the event queue");
+  const std::size_t per_ball = use_cells_ ? n_ : 0;
+  in.get_sized(cell_of_, per_ball, "the cell of each ball");
+  in.get_sized(next_, per_ball, "the cell links");
+  in.get_sized(prev_, per_ball, "the cell links");
+  std::vector<std::int32_t> heads;
+  in.get(heads);
+  const auto cells = static_cast<std::int32_t>(head_.size()), balls = static_cast<std::int32_t>(n_);
+  std::fill(head_.begin(), head_.end(), -1);
+  for (std::size_t k = 0; k + 1 < heads.size(); k += 2) {
+    if (heads[k] < 0 || heads[k] >= cells || heads[k + 1] < 0 || heads[k + 1] >= balls)
+      throw std::runtime_error("checkpoint state: a cell list is out of range (damaged file)");
+    head_[static_cast<std::size_t>(heads[k])] = heads[k + 1];
+  }
+  for (std::size_t i = 0; i < per_ball; ++i)
+    if (cell_of_[i] < -1 || cell_of_[i] >= cells || next_[i] < -1 || next_[i] >= balls || prev_[i] < -1 || prev_[i] >= balls)
+      throw std::runtime_error("checkpoint state: a cell link is out of range (damaged file)");
+  heap_.clear();
+  for (std::uint32_t i = 0; i < n_; ++i) {
+    const Event& e = events[i];
+    if (e.ball != i || e.type > EventType::none ||
+        (e.type == EventType::ball_ball && (e.partner < 0 || e.partner >= balls)))
+      throw std::runtime_error("checkpoint state: an event in the queue is out of range (damaged file)");
+    handle_[i] = heap_.push(e);
+  }
+}
+
 void EventDrivenEngine::flush_open_impacts(ImpactSink& sink) {
   if (!pending_.empty()) {
     sink.consume(pending_);

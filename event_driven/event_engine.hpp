@@ -46,6 +46,8 @@ class EventDrivenEngine final : public Engine {
   EnergyLedger ledger() const override;
   EngineCounters counters() const override;
   std::vector<std::pair<std::string, double>> numerical_settings() const override;
+  void save_state(StateWriter& out) const override;
+  void load_state(StateReader& in) override;
   double short_contact_s() const override { return 2.0 * contact_ball_ball_; }
 
   std::uint64_t events() const { return events_; }

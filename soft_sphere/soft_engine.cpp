@@ -321,6 +321,43 @@ void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
   flush_impacts(sink);
 }
 
+// Checkpoint (issue 6). Besides the balls, the contact pool is saved slot for slot with its
+// free list and the pair list in its order: the order of contacts fixes the order of the force
+// sums, and a resumed run must add them in the same order to stay bit-identical.
+void SoftSphereEngine::save_state(StateWriter& out) const {
+  out.tag("soft_sphere");
+  out.put(step_);
+  out.put(rebuilds_);
+  for (double x : {wall_work_, dissipated_closed_, wall_time_}) out.put(x);
+  for (const auto* a : {&x_, &v_, &w_, &f_, &tq_, &x_at_build_}) out.put(*a);
+  out.put(pairs_);
+  out.put(wall_state_);
+  out.put(pool_);
+  out.put(free_states_);
+}
+
+void SoftSphereEngine::load_state(StateReader& in) {
+  if (!pending_.empty()) throw std::logic_error("soft engine: load_state with impacts pending");
+  in.tag("soft_sphere");
+  in.get(step_);
+  in.get(rebuilds_);
+  for (double* x : {&wall_work_, &dissipated_closed_, &wall_time_}) in.get(*x);
+  for (auto* a : {&x_, &v_, &w_, &f_, &tq_, &x_at_build_}) in.get_sized(*a, n_, "a ball array");
+  in.get(pairs_);
+  in.get_sized(wall_state_, 3 * n_, "the wall contacts");
+  in.get(pool_);
+  in.get(free_states_);
+  const auto slots = static_cast<std::int32_t>(pool_.size());
+  auto bad = [&](std::int32_t s) { return s < -1 || s >= slots; };
+  for (const Pair& p : pairs_)
+    if (p.i < 0 || p.j <= p.i || static_cast<std::size_t>(p.j) >= n_ || bad(p.state))
+      throw std::runtime_error("checkpoint state: a soft-sphere contact pair is out of range (damaged file)");
+  for (std::int32_t s : wall_state_)
+    if (bad(s)) throw std::runtime_error("checkpoint state: a soft-sphere wall contact is out of range (damaged file)");
+  for (std::int32_t s : free_states_)
+    if (s < 0 || s >= slots) throw std::runtime_error("checkpoint state: the contact free list is out of range (damaged file)");
+}
+
 BallsView SoftSphereEngine::balls() const { return {x_, v_, w_, radius_, mass_}; }
 
 EnergyLedger SoftSphereEngine::ledger() const {

@@ -17,7 +17,7 @@ check() {  # engine signal expected-exit-code
     sleep 0.5
     if "$py" - "$out/$1.h5" 2>/dev/null <<'PY'
 import sys, h5py
-with h5py.File(sys.argv[1], "r", locking=False) as f:
+with h5py.File(sys.argv[1], "r", swmr=True, locking=False) as f:
     imp = f["impacts"]
     sys.exit(0 if imp.shape[0] > 0 and imp[imp.shape[0] - 1]["t"] > 0.4 else 1)
 PY

@@ -350,6 +350,8 @@ struct LeakyEngine final : Engine {
   EngineCounters counters() const override { return {}; }
   std::vector<std::pair<std::string, double>> numerical_settings() const override { return {}; }
   double short_contact_s() const override { return 1e-5; }
+  void save_state(StateWriter& out) const override { out.put(t); }
+  void load_state(StateReader& in) override { in.get(t); }
 };
 bool h5_has(const std::string& file, const char* path) {
   hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
