@@ -193,8 +193,12 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
       k += series_due;
       kf += frame_due;
       kc += ckpt_due;
-      if (target <= engine.time()) {  // the last step overshot: the state is already past the target
-        if (frame_due) frame();         // a frame is still stored (at the time it has), never dropped
+      if (target <= engine.time()) {
+        // The last step overshot: the state is already the first one at or past the target,
+        // exactly what advance_to(target) would give. Samples, frames and checkpoints due are
+        // taken from it, never dropped, so extra targets (polls, checkpoints) change nothing.
+        if (frame_due) frame();
+        if (series_due) check_ledger(engine, out.ledger_start, sample());
         if (ckpt_due) save_checkpoint();
         continue;
       }

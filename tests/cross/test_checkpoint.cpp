@@ -1,0 +1,208 @@
+// Checkpoints and exact resume (issue 6): a restored engine, and a resumed run, continue bit
+// for bit as the uninterrupted one; damaged or foreign checkpoints are refused with reasons.
+#include "core/engine.hpp"
+#include "core/hdf5_writer.hpp"
+#include "core/run.hpp"
+#include "core/scene_loader.hpp"
+#include "millsim/version.hpp"
+#include "test_util.hpp"
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+
+using namespace millsim;
+
+namespace {
+
+Scene spex(const std::vector<std::string>& overrides = {}) {
+  return load_scene_file(test::source_path("configs/spex8000.toml"), overrides).scene;
+}
+
+bool same_bits(std::span<const Vec3> a, std::span<const Vec3> b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+}
+
+std::string error_of(auto&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Two balls side by side, no friction, a vial that does not move.
+const char* two_balls_still = R"(
+[vial]
+diameter_mm = 38.0
+length_mm = 57.0
+[motion]
+frequency_hz = 0.0
+[balls]
+diameter_mm = 4.76
+[[balls.at]]
+position_mm = [-5.0, 0.0, 0.0]
+velocity_m_s = [2.0, 0.3, 0.0]
+[[balls.at]]
+position_mm = [5.0, 0.0, 0.0]
+velocity_m_s = [-1.5, 0.0, 0.4]
+[material]
+friction = 0.0
+restitution = 0.8
+)";
+
+std::string temp(const char* name) { return (std::filesystem::temp_directory_path() / name).string(); }
+
+}  // namespace
+
+TEST_CASE("an engine restored from its saved state continues bit for bit (both engines)") {
+  struct Case {
+    const char* what;
+    Scene scene;
+    double t_save, t_end;
+  };
+  const Case cases[] = {
+      // 56 balls, friction, the shaking tilted vial: cell grids, open contacts, tangential springs.
+      {"SPEX 4.76 mm / 25 g", spex(), 0.05, 0.08},
+      // 924 balls: the soft cell grid and the event engine's cells with many moves.
+      {"2.36 mm / 50 g", spex({"balls.diameter_mm=2.36", "balls.total_mass_g=50"}), 0.01, 0.015},
+      // Two balls, no friction, a still vial: all-pairs search, no spin.
+      {"two balls, still, frictionless",
+       test::scene_from(two_balls_still),
+       0.2, 0.4},
+  };
+  for (const Case& c : cases)
+    for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
+      CAPTURE(c.what);
+      CAPTURE(engine_name(kind));
+      auto a = make_engine(kind, c.scene);
+      test::Collect before, after_a, after_b;
+      a->advance_to(c.t_save, before);
+      StateWriter w;
+      a->save_state(w);
+      a->advance_to(c.t_end, after_a);
+      a->flush_open_impacts(after_a);
+
+      auto b = make_engine(kind, c.scene);
+      StateReader r(w.bytes());
+      b->load_state(r);
+      CHECK(r.at_end());
+      CHECK(b->time() == doctest::Approx(c.t_save).epsilon(1e-3));
+      b->advance_to(c.t_end, after_b);
+      b->flush_open_impacts(after_b);
+      CHECK(after_a.impacts.size() > 0);
+      CHECK(test::identical(after_a.impacts, after_b.impacts));
+      CHECK(same_bits(a->balls().position, b->balls().position));
+      CHECK(same_bits(a->balls().velocity, b->balls().velocity));
+      CHECK(same_bits(a->balls().spin, b->balls().spin));
+      CHECK(a->counters().events == b->counters().events);
+      CHECK(a->counters().steps == b->counters().steps);
+      const EnergyLedger la = a->ledger(), lb = b->ledger();
+      CHECK(std::memcmp(&la, &lb, sizeof la) == 0);
+    }
+}
+
+TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's summary, series and impacts") {
+  for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
+    CAPTURE(engine_name(kind));
+    const Scene s = spex({"run.duration_s=0.1", "run.warmup_s=0.02"});
+    const std::string h5_full = temp("millsim_ckpt_full.h5"), h5_part = temp("millsim_ckpt_part.h5");
+    const std::string ckpt = checkpoint_path_for(h5_part);
+    RunOutcome full;
+    {
+      auto e = make_engine(kind, s);
+      H5RunWriter w(h5_full, RunAttributes{kVersion, e->name(), scene_to_toml(s), "", s.run.seed});
+      full = run_engine(*e, s, RunOptions{}, &w);
+    }
+    {  // the same run with checkpoints every 0.03 s: the last one, at 0.09 s, stays behind
+      auto e = make_engine(kind, s);
+      H5RunWriter w(h5_part, RunAttributes{kVersion, e->name(), scene_to_toml(s), "", s.run.seed});
+      RunOptions o;
+      o.checkpoint_every_s = 0.03;
+      o.checkpoint_path = ckpt;
+      const RunOutcome r = run_engine(*e, s, o, &w);
+      CHECK(r.checkpoints == 3);
+      CHECK(r.last_checkpoint_s == doctest::Approx(0.09).epsilon(1e-3));
+    }
+    const RunCheckpoint c = read_checkpoint_file(ckpt);
+    CHECK(c.engine == engine_name(kind));
+    CHECK(c.impacts_in_file > 0);
+    auto e = make_engine(kind, s);
+    RunOutcome resumed;
+    {
+      H5RunWriter w(h5_part, ResumePoint{c.version, c.engine, c.scene_toml, c.impacts_in_file, c.frames_in_file});
+      CHECK(w.impacts_written() == c.impacts_in_file);
+      RunOptions o;
+      o.resume = &c;
+      resumed = run_engine(*e, s, o, &w);
+      CHECK(w.impacts_written() == full.tallies->total.count + full.tallies->before_window);
+    }
+    for (const auto& [key, value] : full.summary.items) {
+      if (key == "wall_time_s") continue;
+      CAPTURE(key);
+      const SummaryValue* v = resumed.summary.find(key);
+      REQUIRE(v != nullptr);
+      const auto* x = std::get_if<double>(v);
+      const auto* y = std::get_if<double>(&value);
+      CHECK((x && y ? std::memcmp(x, y, sizeof *x) == 0 : *v == value));  // bits: NaN equals NaN
+    }
+    REQUIRE(resumed.series.columns.size() == full.series.columns.size());
+    for (std::size_t k = 0; k < full.series.columns.size(); ++k) CHECK(resumed.series.columns[k].second == full.series.columns[k].second);
+    std::filesystem::remove(h5_full);
+    std::filesystem::remove(h5_part);
+    std::filesystem::remove(ckpt);
+  }
+}
+
+TEST_CASE("a checkpoint of another engine, another ball count, or cut short is refused with a reason") {
+  const Scene s = spex();
+  auto soft = make_engine(EngineKind::soft, s);
+  test::Collect sink;
+  soft->advance_to(0.002, sink);
+  StateWriter w;
+  soft->save_state(w);
+
+  auto event = make_engine(EngineKind::event, s);
+  StateReader r1(w.bytes());
+  CHECK(error_of([&] { event->load_state(r1); }).find("expected part 'event_driven', found 'soft_sphere'") != std::string::npos);
+
+  auto fewer = make_engine(EngineKind::soft, spex({"balls.total_mass_g=1.4"}));
+  StateReader r2(w.bytes());
+  CHECK(error_of([&] { fewer->load_state(r2); }).find("has 56 entries, the scene needs 3") != std::string::npos);
+
+  const std::vector<std::uint8_t> cut(w.bytes().begin(), w.bytes().begin() + static_cast<long>(w.bytes().size() / 2));
+  auto again = make_engine(EngineKind::soft, s);
+  StateReader r3(cut);
+  CHECK(error_of([&] { again->load_state(r3); }).find("truncated or damaged") != std::string::npos);
+}
+
+TEST_CASE("reading a checkpoint that is missing, not HDF5, or a run file names the path and the reason") {
+  CHECK(error_of([] { read_checkpoint_file("/nonexistent/x.checkpoint.h5"); }).find("cannot open the checkpoint") !=
+        std::string::npos);
+  const std::string junk = temp("millsim_junk.checkpoint.h5");
+  std::ofstream(junk) << "not hdf5";
+  CHECK(error_of([&] { read_checkpoint_file(junk); }).find(junk + ": cannot open the checkpoint") != std::string::npos);
+  const std::string run_file = temp("millsim_plain_run.h5");
+  { H5RunWriter w(run_file, RunAttributes{kVersion, "soft", "", "", 1}); }
+  CHECK(error_of([&] { read_checkpoint_file(run_file); }).find("not a millsim checkpoint of this format") != std::string::npos);
+  CHECK(checkpoint_path_for("out/run.h5") == "out/run.checkpoint.h5");
+  CHECK(checkpoint_path_for("out/run") == "out/run.checkpoint.h5");
+  std::filesystem::remove(junk);
+  std::filesystem::remove(run_file);
+}
+
+TEST_CASE("resuming into a run file of another scene or version is refused, and the file is left as it was") {
+  const std::string path = temp("millsim_other_scene.h5");
+  { H5RunWriter w(path, RunAttributes{kVersion, "soft", "[vial]\n", "", 1}); }
+  CHECK(error_of([&] { H5RunWriter w(path, ResumePoint{kVersion, "soft", "[balls]\n", 0, 0}); })
+            .find("cannot resume into this file: its scene differs") != std::string::npos);
+  CHECK(error_of([&] { H5RunWriter w(path, ResumePoint{"0.0.1", "soft", "[vial]\n", 0, 0}); })
+            .find(std::string("written by millsim ") + kVersion + ", the checkpoint by 0.0.1") != std::string::npos);
+  CHECK(error_of([&] { H5RunWriter w(path, ResumePoint{kVersion, "event", "[vial]\n", 0, 0}); })
+            .find("a run of engine soft") != std::string::npos);
+  CHECK(error_of([&] { H5RunWriter w(path, ResumePoint{kVersion, "soft", "[vial]\n", 10, 0}); })
+            .find("fewer than the 10 the checkpoint had written") != std::string::npos);
+  std::filesystem::remove(path);
+}
