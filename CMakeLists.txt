@@ -99,6 +99,8 @@ if(MILLSIM_TESTS)
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/frames_render.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.sigint_sigterm_stop_with_summary
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/interrupt.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  add_test(NAME cli.sigkill_and_resume_bit_identical
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/kill_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
 endif()

@@ -57,7 +57,17 @@ std::string read_string_attribute(hid_t obj, const char* name) {
   hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
   hid_t t = H5Aget_type(a);
   std::string v;
-  if (H5Tget_class(t) == H5T_STRING && !H5Tis_variable_str(t)) {
+  if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {  // as h5py writes them
+    char* p = nullptr;
+    hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, H5T_VARIABLE);
+    H5Tset_cset(mt, H5Tget_cset(t));  // HDF5 converts no string between ASCII and UTF-8
+    if (H5Aread(a, mt, &p) >= 0 && p) {
+      v = p;
+      H5free_memory(p);
+    }
+    H5Tclose(mt);
+  } else if (H5Tget_class(t) == H5T_STRING) {
     v.resize(H5Tget_size(t));
     hid_t mt = H5Tcopy(t);
     if (H5Aread(a, mt, v.data()) < 0) v.clear();

@@ -1,0 +1,119 @@
+#!/usr/bin/env bash
+# Kill and resume (issue 6). For each engine: one uninterrupted reference run, then runs with
+# --checkpoint-every killed by SIGKILL at random moments (and one stopped by SIGINT), each
+# resumed with `millsim run --resume`. Every resumed file must equal the reference bit for bit:
+# impacts, summary (wall time aside), series, spectra and frames. After each SIGKILL the file
+# must open in h5py (SWMR) with every impact up to the last flush, identical to the reference's
+# first impacts. Also: resuming with another scene or from another version is refused.
+set -euo pipefail
+millsim=$1
+out=$2/kill_resume
+src=$(cd "$(dirname "$0")/../.." && pwd)
+rm -rf "$out"
+mkdir -p "$out"
+py=/usr/bin/python3
+scene=$src/configs/spex8000.toml
+trials=${MILLSIM_KILL_TRIALS:-4}
+seed=${MILLSIM_KILL_SEED:-$RANDOM}
+echo "kill points drawn with seed $seed ($trials per engine; MILLSIM_KILL_SEED to repeat)"
+
+same_as_reference() {  # reference.h5 resumed.h5
+  "$py" - "$1" "$2" <<'PY'
+import sys, h5py
+a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
+assert a["impacts"][:].tobytes() == b["impacts"][:].tobytes(), ("impacts differ", a["impacts"].shape, b["impacts"].shape)
+for k in a["summary"]:
+    if k != "wall_time_s":
+        assert a["summary"][k][()] == b["summary"][k][()] or (a["summary"][k][()] != a["summary"][k][()]), ("summary", k)
+assert set(a["summary"]) == set(b["summary"]), "summary keys differ"
+for g in ["series", "spectra/energy", "spectra/angle", "frames"]:
+    if g in a:
+        for k in a[g]:
+            assert a[g][k][:].tobytes() == b[g][k][:].tobytes(), ("differs", g, k)
+print(f"    identical: {a['impacts'].shape[0]} impacts, summary, series, spectra" + (", frames" if "frames" in a else ""))
+PY
+}
+
+killed_file_readable() {  # reference.h5 killed.h5 checkpoint.h5
+  "$py" - "$1" "$2" "$3" <<'PY'
+import sys, h5py
+ref = h5py.File(sys.argv[1], "r")["impacts"]
+with h5py.File(sys.argv[2], "r", swmr=True) as f:   # the writer died in SWMR mode
+    imp = f["impacts"][:]
+n_ckpt = int(h5py.File(sys.argv[3], "r").attrs["impacts_in_file"])
+assert len(imp) >= n_ckpt, (len(imp), n_ckpt)
+assert imp.tobytes() == ref[:len(imp)].tobytes(), "the flushed impacts are not the reference's first ones"
+print(f"    after SIGKILL: {len(imp)} impacts readable (checkpoint holds {n_ckpt}), identical to the reference's first")
+PY
+}
+
+for engine in soft event; do
+  if [ "$engine" = soft ]; then args=(--duration 0.3 --warmup 0.1); every=0.02; else args=(--duration 3 --warmup 0.2 --frames-every 0.05); every=0.1; fi
+  start=$(date +%s.%N)
+  "$millsim" run "$scene" --engine $engine "${args[@]}" --quiet -o "$out/${engine}_ref.h5"
+  wall=$("$py" -c "import sys; print(float(sys.argv[2]) - float(sys.argv[1]))" "$start" "$(date +%s.%N)")
+  echo "$engine: reference run $wall s"
+  done_trials=0
+  attempt=0
+  while [ "$done_trials" -lt "$trials" ]; do
+    attempt=$((attempt + 1))
+    [ "$attempt" -le $((trials * 4)) ] || { echo "too many kills before the first checkpoint"; exit 1; }
+    t_kill=$("$py" -c "import random, sys; random.seed(int(sys.argv[1]) * 100 + int(sys.argv[2])); print(round(random.uniform(0.15, 0.85) * float(sys.argv[3]), 3))" "$seed" "$attempt" "$wall")
+    f=$out/${engine}_$attempt.h5
+    "$millsim" run "$scene" --engine $engine "${args[@]}" --quiet --checkpoint-every $every -o "$f" &
+    pid=$!
+    sleep "$t_kill"
+    kill -KILL $pid 2>/dev/null || true
+    wait $pid 2>/dev/null || true
+    ckpt=${f%.h5}.checkpoint.h5
+    if [ ! -f "$ckpt" ]; then  # killed before the first checkpoint: nothing to resume, and it says so
+      if "$millsim" run --resume "$f" --quiet 2> "$out/err"; then echo "resume without a checkpoint succeeded"; exit 1; fi
+      grep -q "no checkpoint" "$out/err"
+      continue
+    fi
+    t_ckpt=$("$py" -c "import h5py, sys; print(h5py.File(sys.argv[1], 'r').attrs['time_s'])" "$ckpt")
+    echo "  SIGKILL at $t_kill s wall, last checkpoint at t = $t_ckpt s"
+    if "$py" -c "import h5py, sys; sys.exit(0 if 'summary' in h5py.File(sys.argv[1], 'r', swmr=True) else 1)" "$f" 2>/dev/null; then
+      echo "    (the run had finished before the kill)"
+    else
+      killed_file_readable "$out/${engine}_ref.h5" "$f" "$ckpt"
+    fi
+    "$millsim" run --resume "$f" --quiet
+    same_as_reference "$out/${engine}_ref.h5" "$f"
+    done_trials=$((done_trials + 1))
+  done
+
+  # SIGINT: the run stops, writes a checkpoint and a summary, says how to resume.
+  f=$out/${engine}_int.h5
+  "$millsim" run "$scene" --engine $engine "${args[@]}" --quiet -o "$f" 2> "$out/err" &
+  pid=$!
+  sleep "$("$py" -c "import sys; print(0.5 * float(sys.argv[1]))" "$wall")"
+  kill -INT $pid
+  set +e
+  wait $pid
+  rc=$?
+  set -e
+  if [ "$rc" -eq 130 ]; then
+    grep -q "To finish the run: millsim run --resume $f" "$out/err"
+    echo "  SIGINT: stopped $(grep -o 'at t = [0-9.e-]* s' "$out/err" | head -1)"
+    "$millsim" run --resume "$f" --quiet
+  else
+    echo "  (SIGINT came after the end; exit $rc)"
+  fi
+  same_as_reference "$out/${engine}_ref.h5" "$f"
+done
+
+# Refusals. The checkpoint of the SIGINT'ed event run is still there after its resume.
+f=$out/event_int.h5
+ckpt=${f%.h5}.checkpoint.h5
+cp "$f" "$out/x.h5"
+cp "$ckpt" "$out/x.checkpoint.h5"
+if "$millsim" run "$scene" --resume "$out/x.h5" --set material.friction=0.1 --quiet 2> "$out/err"; then
+  echo "resume with another scene succeeded"; exit 1
+fi
+grep -q "is not the scene of the checkpoint: checkpoint 'friction = 0.40000000000000002', now 'friction = 0.10000000000000001'" "$out/err" \
+  || { cat "$out/err"; exit 1; }
+"$py" -c "import h5py, sys; f = h5py.File(sys.argv[1], 'r+'); f.attrs['millsim_version'] = '0.0.0'" "$out/x.checkpoint.h5"
+if "$millsim" run --resume "$out/x.h5" --quiet 2> "$out/err"; then echo "resume from another version succeeded"; exit 1; fi
+grep -q "written by millsim 0.0.0, this is millsim" "$out/err" || { cat "$out/err"; exit 1; }
+echo "refused: another scene, another version"
