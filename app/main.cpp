@@ -122,9 +122,10 @@ ResumeSetup prepare_resume(const RunArgs& a) {
   return r;
 }
 
-/// Fails before the run, not after it: the output folder must take a file of the size the
-/// run will reach (a guess from the impacts of a short probe would cost a run; this checks
-/// the folder's free space against a floor and the writability by creating the file).
+/// Fails before the run, not after it: the output folder needs room for the impact table.
+/// The size a run reaches is not known before it runs, so this checks a floor (64 MiB, a few
+/// hundred thousand impacts); a disk that fills later fails at the next flush, with the
+/// impacts up to the last flush and the last checkpoint kept.
 void check_free_space(const std::string& out) {
   const std::filesystem::path dir = std::filesystem::absolute(out).parent_path();
   std::error_code ec;
@@ -160,7 +161,6 @@ int cmd_run(const RunArgs& a) {
     std::filesystem::create_directories(dir, ec);
     if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
   }
-  check_free_space(out);
   auto engine = make_engine(kind, scene);  // validates placement before the file is created
   std::unique_ptr<H5RunWriter> writer;
   if (resume) {
@@ -168,6 +168,13 @@ int cmd_run(const RunArgs& a) {
     writer = std::make_unique<H5RunWriter>(out, ResumePoint{c.version, c.engine, c.scene_toml, c.impacts_in_file, c.frames_in_file});
   } else {
     writer = std::make_unique<H5RunWriter>(out, RunAttributes{kVersion, engine->name(), scene_to_toml(scene), utc_timestamp(), scene.run.seed});
+  }
+  try {  // the file could be created; is there room for it to grow?
+    check_free_space(out);
+  } catch (...) {
+    writer->close();
+    if (!resume) std::filesystem::remove(out);
+    throw;
   }
   RunOptions opts;
   opts.progress = !a.quiet && isatty(STDERR_FILENO);

@@ -1,6 +1,7 @@
 #include "core/scene_loader.hpp"
 
 #include "core/contact_scales.hpp"
+#include "core/vial_motion.hpp"
 
 #include "core/toml_reader.hpp"
 
@@ -158,6 +159,9 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     s.balls.radius_m = 0.5e-3 * d;
     s.balls.density_kg_m3 = r.number("density_kg_m3", 7860.0);
     if (s.balls.density_kg_m3 <= 0) r.fail("density_kg_m3", "must be > 0 (got " + fmt(s.balls.density_kg_m3) + ")");
+    if (const double m1 = s.balls.ball_mass_kg(); !(m1 > 0 && std::isfinite(m1)))
+      r.fail("density_kg_m3", "= " + fmt(s.balls.density_kg_m3) + " with diameter_mm = " + fmt(d) + " gives a ball mass of " +
+                                  fmt(m1) + " kg, not a positive finite number");
     if (d >= 2e3 * s.vial.radius_m || d >= 1e3 * s.vial.length_m)
       r.fail("diameter_mm", "= " + fmt(d) + " mm: the ball does not fit in the vial (" + fmt(2e3 * s.vial.radius_m) +
                                 " mm x " + fmt(1e3 * s.vial.length_m) + " mm); it must be smaller than both");
@@ -185,7 +189,7 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
                         ": [balls] needs exactly one of total_mass_g or count" + (has_mass ? " (both are given)" : ""));
     } else if (has_count) {
       auto c = *r.integer("count");
-      if (c < 1 || c > 10'000'000) r.fail("count", "must be a whole number >= 1 (got " + std::to_string(c) + ")");
+      if (c < 1 || c > 10'000'000) r.fail("count", "must be a whole number from 1 to 10000000 (got " + std::to_string(c) + ")");
       s.balls.count = static_cast<int>(c);
     } else {
       double mb = *r.number("total_mass_g");
@@ -282,6 +286,30 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     if (!(s.event.root_tolerance >= 1e-14 && s.event.root_tolerance <= 1e-3))
       r.fail("root_tolerance", "must be in [1e-14, 1e-3] (relative to the ball radius; got " +
                                    fmt(s.event.root_tolerance) + ")");
+  }
+  {  // Ranges the engines are built for. Numbers finite in the file can overflow once converted
+     // (GPa -> Pa) or combined (ball mass, accelerations): refuse them here, with the key,
+     // rather than let an engine meet inf or 0.
+    auto refuse = [&](const std::string& key, const std::string& why) { throw ConfigError(file + ": " + key + " " + why); };
+    const double m = s.balls.ball_mass_kg(), inertia = s.balls.inertia_kg_m2();
+    if (!(m > 0 && std::isfinite(m) && inertia > 0 && std::isfinite(inertia)))
+      refuse("balls.density_kg_m3", "= " + fmt(s.balls.density_kg_m3) + " with balls.diameter_mm = " + fmt(2e3 * s.balls.radius_m) +
+                                        " gives a ball mass of " + fmt(m) + " kg, not a positive finite number");
+    if (!std::isfinite(s.material.youngs_modulus_pa))
+      refuse("material.youngs_modulus_gpa", "is too large: it overflows a double once converted to Pa");
+    constexpr double kMaxVial_m = 1e3;  // positions keep ~1e-13 relative resolution to the ball scale well inside this
+    if (s.vial.radius_m > kMaxVial_m || s.vial.length_m > kMaxVial_m)
+      refuse("vial", "is larger than 1 km (diameter " + fmt(2e3 * s.vial.radius_m) + " mm, length " + fmt(1e3 * s.vial.length_m) +
+                         " mm): beyond the sizes the engines are built for");
+    // 1e6 g: a hundred times the extremes suite's 1e4 g; beyond it a ball crosses the vial in
+    // less than a contact time and neither engine's guards have been validated.
+    constexpr double kMaxAcceleration = 1e7;
+    if (!(s.gravity_m_s2.norm() <= kMaxAcceleration))
+      refuse("gravity.vector_m_s2", "has magnitude " + fmt(s.gravity_m_s2.norm()) + " m/s^2, beyond the 1e7 m/s^2 (1e6 g) the engines support");
+    const double a_max = VialMotion(s).max_acceleration();
+    if (!(a_max <= kMaxAcceleration))
+      refuse("motion", "accelerates the vial by up to " + fmt(a_max) + " m/s^2, beyond the 1e7 m/s^2 (1e6 g) the engines support "
+                       "(amplitude x (2 pi f)^2; check motion.frequency_hz and amplitude_mm)");
   }
   return out;
 }

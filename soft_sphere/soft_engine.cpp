@@ -31,6 +31,25 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   const double k1 = scene.soft.stiffness_scale * stiffness_k1(scene.material.youngs_modulus_pa, r_);
   normal_ = {k1, stiffness_k2(k1, e)};
   dt_ = soft_time_step(m_, k1, e, scene.soft.steps_per_contact);  // eq. 2, DESIGN §4.3
+  // The clock is step x dt, exact in steps up to 2^53: refuse runs beyond 1e15 steps, which
+  // only absurdly stiff balls or long runs reach (a thousand years of compute at 1e-8 s a step).
+  if (const double steps = scene.run.duration_s / dt_; !(dt_ > 0) || !(steps < 1e15)) {
+    std::ostringstream o;
+    o << "soft engine: run.duration_s = " << scene.run.duration_s << " s at a time step of " << dt_ << " s needs " << steps
+      << " steps, beyond the 1e15 the engine's clock resolves; shorten the run, or soften the balls "
+         "(material.youngs_modulus_gpa, soft_sphere.stiffness_scale) or use fewer soft_sphere.steps_per_contact";
+    throw std::invalid_argument(o.str());
+  }
+  // Balls so soft that gravity alone presses a resting contact a tenth of a radius deep, or a
+  // step longer than a twentieth of the vial's period, are outside what the contact law models.
+  const double sag_m = m_ * scene.gravity_m_s2.norm() / k1, period_s = scene.frequency_hz > 0 ? 1 / scene.frequency_hz : INFINITY;
+  if (!(sag_m < 0.1 * r_) || !(dt_ < period_s / 20)) {
+    std::ostringstream o;
+    o << "soft engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): gravity presses a resting contact "
+      << sag_m << " m deep (the limit is a tenth of the radius, " << 0.1 * r_ << " m) and the time step is " << dt_
+      << " s (the limit is a twentieth of the vial period); raise material.youngs_modulus_gpa or soft_sphere.stiffness_scale";
+    throw std::invalid_argument(o.str());
+  }
   tc_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
   tc_ball_wall_ = contact_duration(m_, k1, e);
   tangential_ = {scene.soft.kt0_over_k1 * k1, scene.material.friction,

@@ -5,6 +5,7 @@ millsim=$1
 out=$2
 src=$(cd "$(dirname "$0")/../.." && pwd)
 mkdir -p "$out"
+py=/usr/bin/python3
 fail=0
 expect() {  # expect CODE "message part" -- command...
   local code=$1 part=$2
@@ -26,5 +27,51 @@ expect 1 "cannot create the output file" -- "$millsim" run "$src/configs/binary_
 expect 1 "unknown engine 'hard'" -- "$millsim" run "$src/configs/binary_head_on.toml" --engine hard -o "$out/x.h5"
 printf '[balls]\ndiameter_mm = 3\ncount = "many"\n' > "$out/bad.toml"
 expect 2 "bad.toml:3: balls.count must be a whole number" -- "$millsim" run "$out/bad.toml" -o "$out/x.h5"
+# Hardened input (issue 6): files that are not TOML, empty files, huge numbers, NaN and inf,
+# negative zero, unicode keys, numbers that overflow once converted, a million-cell study,
+# resume files that do not fit.
+spex=$src/configs/spex8000.toml
+: > "$out/empty.toml"
+expect 2 "empty.toml: the [balls] section is missing" -- "$millsim" run "$out/empty.toml" -o "$out/x.h5"
+head -c 256 "$millsim" > "$out/binary.toml"
+expect 2 "binary.toml:1:" -- "$millsim" run "$out/binary.toml" -o "$out/x.h5"
+printf '[balls\ndiameter_mm = 3\n' > "$out/broken.toml"
+expect 2 "broken.toml:1:" -- "$millsim" run "$out/broken.toml" -o "$out/x.h5"
+expect 2 "material.youngs_modulus_gpa must be a number" -- "$millsim" run "$spex" --set material.youngs_modulus_gpa=1e400 -o "$out/x.h5"
+expect 2 "overflows a double once converted to Pa" -- "$millsim" run "$spex" --set material.youngs_modulus_gpa=1e308 -o "$out/x.h5"
+expect 2 "must be a finite number, got nan" -- "$millsim" run "$spex" --set material.friction=nan -o "$out/x.h5"
+expect 2 "must be a finite number, got inf" -- "$millsim" run "$spex" --set run.duration_s=inf -o "$out/x.h5"
+expect 2 "must be a finite number, got -inf" -- "$millsim" run "$spex" --set motion.frequency_hz=-inf -o "$out/x.h5"
+expect 2 "vial.diameter_mm must be > 0 (got -0)" -- "$millsim" run "$spex" --set vial.diameter_mm=-0.0 -o "$out/x.h5"
+expect 2 "gives a ball mass of 0 kg" -- "$millsim" run "$spex" --set balls.density_kg_m3=1e-320 --set balls.total_mass_g=0.001 -o "$out/x.h5"
+expect 2 "vial is larger than 1 km" -- "$millsim" run "$spex" --set vial.diameter_mm=1e300 -o "$out/x.h5"
+expect 2 "beyond the 1e7 m/s^2 (1e6 g)" -- "$millsim" run "$spex" --set "gravity.vector_m_s2=[0, 0, -1e308]" -o "$out/x.h5"
+expect 2 "beyond the 1e7 m/s^2 (1e6 g) the engines support (amplitude" -- "$millsim" run "$spex" --set motion.frequency_hz=1e6 -o "$out/x.h5"
+expect 1 "needs 4.72" -- "$millsim" run "$spex" --set run.duration_s=1e300 -o "$out/x.h5"
+expect 1 "the balls are too soft for this scene" -- "$millsim" run "$spex" --set material.youngs_modulus_gpa=1e-300 -o "$out/x.h5"
+printf '[balls]\n"diamètre_mm" = 3\n' > "$out/unicode.toml"
+expect 2 "unicode.toml:2: unknown key balls.diamètre_mm" -- "$millsim" run "$out/unicode.toml" -o "$out/x.h5"
+expect 2 "unknown key" -- "$millsim" run "$spex" --set "balls.ø=3" -o "$out/x.h5"
+printf '[balls]\ndiameter_mm = 3\ncount = 99999999999999999999\n' > "$out/huge_count.toml"
+expect 2 "huge_count.toml:3:" -- "$millsim" run "$out/huge_count.toml" -o "$out/x.h5"
+printf '[balls]\ndiameter_mm = 3\ncount = 9000000000000000000\n' > "$out/big_count.toml"
+expect 2 "balls.count must be a whole number from 1 to 10000000 (got 9000000000000000000)" -- "$millsim" run "$out/big_count.toml" -o "$out/x.h5"
+# A study grid of a million cells is refused at once, before any cell runs.
+"$py" - "$out/million.toml" "$spex" <<'PY'
+import sys
+d = ", ".join(f"{1 + k * 0.001:.3f}" for k in range(1000))
+m = ", ".join(f"{1 + k * 0.1:.1f}" for k in range(500))
+open(sys.argv[1], "w").write(f'[study]\nname = "million"\ndiameters_mm = [{d}]\ntotal_masses_g = [{m}]\n'
+                             f'[[study.reading]]\nname = "h"\nscene = "{sys.argv[2]}"\n')
+PY
+expect 2 "the study grid has 1000000 cells, more than study.max_cells = 100000" -- "$millsim" compare "$out/million.toml" -o "$out/million" --no-plots
+# Resume: no checkpoint, and a file that is not a run.
+"$millsim" run "$src/configs/binary_head_on.toml" -o "$out/done.h5" --quiet
+expect 1 "no checkpoint $out/done.checkpoint.h5 next to it" -- "$millsim" run --resume "$out/done.h5"
+cp "$out/empty.toml" "$out/fake.h5"
+cp "$out/empty.toml" "$out/fake.checkpoint.h5"
+expect 1 "fake.checkpoint.h5: cannot open the checkpoint (missing, or not an HDF5 file)" -- "$millsim" run --resume "$out/fake.h5"
+expect 2 "give a scene file, or --resume FILE.h5" -- "$millsim" run -o "$out/x.h5"
+
 [[ $fail -eq 0 ]] && echo "bad input messages: ok"
 exit $fail
