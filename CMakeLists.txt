@@ -103,4 +103,26 @@ if(MILLSIM_TESTS)
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/kill_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+
+  # The scene-loader fuzzer (libFuzzer + ASan + UBSan), a clang project of its own built next
+  # to this one, run for a bounded time in the suite. Not in the sanitizer build, which checks
+  # the same code under GCC's sanitizers.
+  option(MILLSIM_FUZZ "Build the scene-loader fuzzer with clang and run it in the suite" ON)
+  set(MILLSIM_FUZZ_SECONDS 60 CACHE STRING "How long the suite fuzzes the scene loader [s]")
+  find_program(MILLSIM_CLANGXX NAMES clang++-14 clang++)
+  if(MILLSIM_FUZZ AND MILLSIM_CLANGXX AND NOT MILLSIM_SANITIZE)
+    include(ExternalProject)
+    ExternalProject_Add(millsim_fuzz
+      SOURCE_DIR ${CMAKE_SOURCE_DIR}/tests/fuzz
+      BINARY_DIR ${CMAKE_BINARY_DIR}/fuzz
+      CMAKE_ARGS -DCMAKE_CXX_COMPILER=${MILLSIM_CLANGXX} -DMILLSIM_ROOT=${CMAKE_SOURCE_DIR} -DCMAKE_BUILD_TYPE=RelWithDebInfo
+      INSTALL_COMMAND ""
+      BUILD_ALWAYS ON)
+    add_test(NAME fuzz.scene_loader_and_set
+      COMMAND ${CMAKE_SOURCE_DIR}/tests/fuzz/run.sh ${CMAKE_BINARY_DIR}/fuzz/fuzz_scene ${CMAKE_SOURCE_DIR}/configs
+              ${CMAKE_BINARY_DIR}/fuzz_work ${MILLSIM_FUZZ_SECONDS})
+    message(STATUS "fuzz: ${MILLSIM_CLANGXX} found, building the scene-loader fuzzer")
+  elseif(MILLSIM_FUZZ AND NOT MILLSIM_SANITIZE)
+    message(WARNING "fuzz: clang++ not found (apt-get install clang libclang-rt-14-dev); the fuzz test is not built")
+  endif()
 endif()

@@ -37,8 +37,9 @@ std::string scene_to_toml(const Scene& s) {
   o << "\n[motion.precession]\naxis = " << vec(s.precession.cone_axis) << "\ntilt_deg = " << num(s.precession.tilt_rad * kDeg)
     << "\nrate_rpm = " << num(s.precession.rate_rad_s * 60.0 / (2 * std::numbers::pi))
     << "\nspin = " << (s.precession.spin ? "true" : "false") << "\n";
-  o << "\n[balls]\ndiameter_mm = " << num(2e3 * s.balls.radius_m) << "\ncount = " << s.balls.count
-    << "\ndensity_kg_m3 = " << num(s.balls.density_kg_m3) << "\n";
+  o << "\n[balls]\ndiameter_mm = " << num(2e3 * s.balls.radius_m);
+  if (s.balls.explicit_init.empty()) o << "\ncount = " << s.balls.count;  // else the count is that of [[balls.at]]
+  o << "\ndensity_kg_m3 = " << num(s.balls.density_kg_m3) << "\n";
   for (const auto& b : s.balls.explicit_init)
     o << "\n[[balls.at]]\nposition_mm = " << vec(1e3 * b.position_m) << "\nvelocity_m_s = " << vec(b.velocity_m_s)
       << "\nspin_rad_s = " << vec(b.spin_rad_s) << "\n";
