@@ -101,6 +101,8 @@ if(MILLSIM_TESTS)
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/interrupt.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.sigkill_and_resume_bit_identical
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/kill_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  add_test(NAME cli.compare_killed_resumes_cells_bit_identical
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/compare_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
 

@@ -85,14 +85,43 @@ std::vector<double> read_array(const toml::table& t, const char* key) {
   return v;
 }
 
-CellResult run_one(const Cell& c, const std::string& dir) {
+/// A cell's checkpoint if it belongs to this build, engine and scene, else nothing (the cell
+/// then starts afresh; a checkpoint of an older study or version is never resumed).
+std::optional<RunCheckpoint> fitting_checkpoint(const Cell& c, const std::string& h5, const std::string& ckpt) {
+  if (!fs::exists(ckpt) || !fs::exists(h5)) return std::nullopt;
+  try {
+    RunCheckpoint k = read_checkpoint_file(ckpt);
+    if (k.version == kVersion && k.engine == engine_name(c.engine) && k.scene_toml == scene_to_toml(c.scene)) return k;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+CellResult run_one(const Cell& c, const std::string& dir, double checkpoint_every_s) {
   CellResult r;
   r.h5_path = cell_h5_path(dir, c);
+  const std::string ckpt = checkpoint_path_for(r.h5_path);
   auto engine = make_engine(c.engine, c.scene);
-  H5RunWriter writer(r.h5_path,
-                     RunAttributes{kVersion, engine->name(), scene_to_toml(c.scene), utc_timestamp(), c.scene.run.seed});
-  RunOutcome out = run_engine(*engine, c.scene, RunOptions{}, &writer);
-  writer.close();
+  std::optional<RunCheckpoint> resume = fitting_checkpoint(c, r.h5_path, ckpt);
+  std::unique_ptr<H5RunWriter> writer;
+  if (resume) {
+    try {
+      writer = std::make_unique<H5RunWriter>(r.h5_path, ResumePoint{resume->version, resume->engine, resume->scene_toml,
+                                                                    resume->impacts_in_file, resume->frames_in_file});
+    } catch (const std::exception&) {  // the cell's file does not fit its checkpoint: start afresh
+      resume.reset();
+    }
+  }
+  if (!writer)
+    writer = std::make_unique<H5RunWriter>(
+        r.h5_path, RunAttributes{kVersion, engine->name(), scene_to_toml(c.scene), utc_timestamp(), c.scene.run.seed});
+  RunOptions opts;
+  opts.checkpoint_every_s = checkpoint_every_s;
+  opts.checkpoint_path = ckpt;
+  opts.resume = resume ? &*resume : nullptr;
+  r.resumed_from_s = resume ? resume->time_s : NAN;
+  RunOutcome out = run_engine(*engine, c.scene, opts, writer.get());
+  writer->close();
   r.summary = std::move(out.summary);
   r.energy_edges_J = out.tallies->energy_edges_J();
   r.energy_fraction = out.tallies->energy_fraction();
@@ -166,18 +195,21 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
       const Cell& c = cells[todo[k]];
       const auto t0 = std::chrono::steady_clock::now();
       try {
-        CellResult r = run_one(c, opts.out_dir);
+        CellResult r = run_one(c, opts.out_dir, opts.checkpoint_every_s);
         write_record(cell_record_path(opts.out_dir, c), c, r);
+        fs::remove(checkpoint_path_for(r.h5_path));  // the record is written: the checkpoint is done with
         std::lock_guard<std::mutex> lock(mu);
         ++done;
         const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         const double eta = el / static_cast<double>(done) * static_cast<double>(todo.size() - done);
         if (opts.progress) {
           const int width = 24, fill = static_cast<int>(width * done / todo.size());
-          std::fprintf(stderr, "  [%.*s%.*s] %zu/%zu  %-40s E_d = %.4g W  (%.1f s)  ETA %s\n", fill,
+          char resumed[48] = "";
+          if (std::isfinite(r.resumed_from_s)) std::snprintf(resumed, sizeof resumed, ", resumed at t = %.3g s", r.resumed_from_s);
+          std::fprintf(stderr, "  [%.*s%.*s] %zu/%zu  %-40s E_d = %.4g W  (%.1f s%s)  ETA %s\n", fill,
                        "########################", width - fill, "........................", done, todo.size(),
                        c.label.c_str(), r.summary.number("E_d_W"),
-                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), duration(eta).c_str());
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), resumed, duration(eta).c_str());
         }
         results[c.index] = std::move(r);
       } catch (const std::exception& e) {

@@ -7,6 +7,7 @@
 #include "core/summary.hpp"
 
 #include <optional>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@ struct CellResult {
   std::vector<double> energy_edges_J, energy_fraction, angle_edges_deg, angle_dissipation_fraction;
   bool reused = false;
   std::string h5_path;
+  double resumed_from_s = NAN;  ///< the checkpoint time this run of the cell resumed from [s]; NaN: from t = 0
 };
 
 struct RunnerOptions {
@@ -24,6 +26,9 @@ struct RunnerOptions {
   int jobs = 0;                 ///< 0: the number of cores
   int shard_k = 1, shard_n = 1; ///< run the cells with index % n == k - 1
   bool progress = true;
+  /// Each cell checkpoints this often (simulated s) next to its HDF5 file; a cell whose record
+  /// is missing but whose checkpoint fits resumes from it, bit for bit. 0 = no checkpoints.
+  double checkpoint_every_s = 0.1;
 };
 
 /// Where a cell's record and HDF5 file live under `dir`.

@@ -41,7 +41,7 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
   const std::vector<std::string> keys{"name", "engines", "diameters_mm", "charge_ratios", "powder_masses_g",
                                       "total_masses_g", "seeds", "duration_s", "warmup_s", "proportionality_tolerance",
                                       "restitution", "restitution_model", "restitution_range", "reading", "quick",
-                                      "max_cells"};
+                                      "max_cells", "checkpoint_every_s"};
   TableReader r(st, "study", ctx, keys);
   const toml::table* qt = config::subtable(*st, "quick", path);
   TableReader q(qt, "study.quick", ctx, {"duration_s", "warmup_s", "diameters_mm", "readings", "seeds"});
@@ -83,6 +83,8 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
   s.tolerance = r.number("proportionality_tolerance", 0.1);
   if (s.tolerance <= 0) r.fail("proportionality_tolerance", "must be > 0");
   s.max_cells = static_cast<std::size_t>(r.integer("max_cells").value_or(100000));
+  s.checkpoint_every_s = r.number("checkpoint_every_s", s.checkpoint_every_s);
+  if (s.checkpoint_every_s < 0) r.fail("checkpoint_every_s", "must be >= 0 (0: no checkpoints)");
   const std::string model = r.string("restitution_model").value_or("fixed");
   if (model == "fixed") {
     s.restitution_model = RestitutionModel::fixed;

@@ -38,6 +38,7 @@ struct Study {
   RestitutionModel restitution_model = RestitutionModel::fixed;
   double restitution = 0.7, e_min = 0.5, e_max = 0.8;
   std::size_t max_cells = 100000;  ///< a grid larger than this is refused
+  double checkpoint_every_s = 0.1; ///< each cell checkpoints this often (simulated s), so a killed study resumes mid-cell; 0 = off
 };
 
 struct Cell {
