@@ -234,17 +234,25 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     // A guard stopped the run: keep what was recorded and write the state it stopped in
     // (DESIGN §7: a run that dies leaves a valid file), then report the error and where that state is.
     if (printed) std::fputc('\n', stderr);
+    std::string msg = ex.what();
     if (writer) {
-      writer->flush();
-      Summary f;
-      f.set("message", std::string(ex.what()));
-      f.set("time_s", engine.time());
-      writer->write_summary(f, "failure");
-      writer->write_columns("failure/balls", ball_state_columns(engine.balls()));
-      throw std::runtime_error(std::string(ex.what()) + "; the balls' state at the stop is in " + writer->path() +
-                               ", group /failure");
+      try {
+        writer->flush();
+        Summary f;
+        f.set("message", msg);
+        f.set("time_s", engine.time());
+        writer->write_summary(f, "failure");
+        writer->write_columns("failure/balls", ball_state_columns(engine.balls()));
+        msg += "; the balls' state at the stop is in " + writer->path() + ", group /failure";
+      } catch (const std::exception& io) {  // e.g. the disk is full: keep the first error, say what is saved
+        msg += "; the failure report could not be written either (" + std::string(io.what()) + "); " + writer->path() +
+               " holds the impacts up to the last flush";
+      }
     }
-    throw;
+    if (out.checkpoints > 0 || opts.resume)
+      msg += "; the last checkpoint (t = " + std::to_string(out.checkpoints > 0 ? out.last_checkpoint_s : opts.resume->time_s) +
+             " s) is in " + opts.checkpoint_path + ", for millsim run --resume once the cause is removed";
+    throw std::runtime_error(msg);
   }
   engine.flush_open_impacts(sink);
   if (out.interrupted) out.tallies->end_window_at(engine.time());
