@@ -103,6 +103,9 @@ if(MILLSIM_TESTS)
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/kill_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.compare_killed_resumes_cells_bit_identical
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/compare_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  add_test(NAME cli.full_disk_refused_early_or_stops_cleanly
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/disk_full.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  set_tests_properties(cli.full_disk_refused_early_or_stops_cleanly PROPERTIES SKIP_RETURN_CODE 77)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
 

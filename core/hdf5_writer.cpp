@@ -531,17 +531,32 @@ void H5RunWriter::append(const Impact* data, std::size_t n) {
   hid_t fs = H5Dget_space(impacts_);
   H5Sselect_hyperslab(fs, H5S_SELECT_SET, &offset, nullptr, &count, nullptr);
   hid_t ms = H5Screate_simple(1, &count, nullptr);
-  check(H5Dwrite(impacts_, type_, ms, fs, H5P_DEFAULT, data), "writing /impacts (is the disk full?)", path_);
+  const herr_t st = H5Dwrite(impacts_, type_, ms, fs, H5P_DEFAULT, data);
   H5Sclose(ms);
   H5Sclose(fs);
+  if (st < 0) {
+    // Take the extent back, as flush() does, so the file shows no fill values as impacts.
+    hsize_t back = written_;
+    H5Dset_extent(impacts_, &back);
+    H5Fflush(file_, H5F_SCOPE_GLOBAL);
+    throw std::runtime_error(path_ + ": HDF5 error while writing /impacts (is the disk full?)");
+  }
   written_ += n;
 }
 
 void H5RunWriter::flush() {
   if (file_ < 0) return;
+  const std::uint64_t before = written_;
   append(buffer_.data(), buffer_.size());
   buffer_.clear();
-  check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flushing (is the disk full?)", path_);
+  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) {
+    // The rows of this flush may not be on disk: take the extent back to the rows that are, so
+    // the file never shows fill values as impacts (on a full disk the metadata may shrink still).
+    hsize_t back = written_ = before;
+    H5Dset_extent(impacts_, &back);
+    H5Fflush(file_, H5F_SCOPE_GLOBAL);
+    throw std::runtime_error(path_ + ": HDF5 error while flushing (is the disk full?)");
+  }
 }
 
 void H5RunWriter::write_summary(const Summary& s, const std::string& group) {
