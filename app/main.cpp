@@ -89,7 +89,8 @@ ResumeSetup prepare_resume(const RunArgs& a) {
   const std::string ckpt = checkpoint_path_for(a.resume);
   if (!std::filesystem::exists(ckpt))
     throw std::runtime_error(a.resume + ": no checkpoint " + ckpt +
-                             " next to it; only a run started with --checkpoint-every, or stopped by Ctrl-C/SIGTERM, can be resumed");
+                             " next to it; only a run started with --checkpoint-every, or stopped by Ctrl-C/SIGTERM, can be resumed "
+                             "(a run that finished removes its checkpoint)");
   ResumeSetup r{read_checkpoint_file(ckpt), {}};
   const RunCheckpoint& c = r.checkpoint;
   if (c.version != kVersion)
@@ -220,6 +221,7 @@ int cmd_run(const RunArgs& a) {
     if (a.json) std::cout << summary_json(r.summary) << "\n";
     return 128 + (sig ? sig : SIGINT);
   }
+  std::filesystem::remove(opts.checkpoint_path);  // the run is complete: nothing is left to resume
   if (a.json) {
     std::cout << summary_json(r.summary) << "\n";
   } else if (!a.quiet) {

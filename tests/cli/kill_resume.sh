@@ -95,6 +95,8 @@ for engine in soft event; do
   set -e
   if [ "$rc" -eq 130 ]; then
     grep -q "To finish the run: millsim run --resume $f" "$out/err"
+    cp "$f" "$out/${engine}_int_stopped.h5"  # kept for the refusals below: a finished run removes its checkpoint
+    cp "${f%.h5}.checkpoint.h5" "$out/${engine}_int_stopped.checkpoint.h5"
     echo "  SIGINT: stopped $(grep -o 'at t = [0-9.e-]* s' "$out/err" | head -1)"
     "$millsim" run --resume "$f" --quiet
   else
@@ -103,11 +105,12 @@ for engine in soft event; do
   same_as_reference "$out/${engine}_ref.h5" "$f"
 done
 
-# Refusals. The checkpoint of the SIGINT'ed event run is still there after its resume.
-f=$out/event_int.h5
-ckpt=${f%.h5}.checkpoint.h5
-cp "$f" "$out/x.h5"
-cp "$ckpt" "$out/x.checkpoint.h5"
+# A finished run removed its checkpoint; resuming it says so.
+if "$millsim" run --resume "$out/event_int.h5" --quiet 2> "$out/err"; then echo "resumed a finished run"; exit 1; fi
+grep -q "a run that finished removes its checkpoint" "$out/err" || { cat "$out/err"; exit 1; }
+# Refusals, on the stopped event run's file and checkpoint.
+cp "$out/event_int_stopped.h5" "$out/x.h5"
+cp "$out/event_int_stopped.checkpoint.h5" "$out/x.checkpoint.h5"
 if "$millsim" run "$scene" --resume "$out/x.h5" --set material.friction=0.1 --quiet 2> "$out/err"; then
   echo "resume with another scene succeeded"; exit 1
 fi
