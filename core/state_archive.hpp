@@ -77,7 +77,7 @@ class StateReader {
     const auto n = get<std::uint64_t>();
     if (n > (bytes_.size() - pos_) / (sizeof(T) ? sizeof(T) : 1)) fail();
     v.resize(n);
-    std::memcpy(static_cast<void*>(v.data()), bytes_.data() + pos_, sizeof(T) * n);
+    if (n) std::memcpy(static_cast<void*>(v.data()), bytes_.data() + pos_, sizeof(T) * n);  // data() may be null when empty
     pos_ += sizeof(T) * n;
   }
   /// A vector whose length is fixed by the scene (balls, cells): a different length is refused.

@@ -67,7 +67,7 @@ TEST_CASE("an engine restored from its saved state continues bit for bit (both e
       // 56 balls, friction, the shaking tilted vial: cell grids, open contacts, tangential springs.
       {"SPEX 4.76 mm / 25 g", spex(), 0.05, 0.08},
       // 924 balls: the soft cell grid and the event engine's cells with many moves.
-      {"2.36 mm / 50 g", spex({"balls.diameter_mm=2.36", "balls.total_mass_g=50"}), 0.01, 0.015},
+      {"2.36 mm / 50 g", spex({"balls.diameter_mm=2.36", "balls.total_mass_g=50"}), 0.003, 0.005},
       // Two balls, no friction, a still vial: all-pairs search, no spin.
       {"two balls, still, frictionless",
        test::scene_from(two_balls_still),
