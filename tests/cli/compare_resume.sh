@@ -42,8 +42,7 @@ n_ckpt=$(ls "$out/b/cells/"*.checkpoint.h5 2>/dev/null | wc -l)
 echo "killed with $n_done cell(s) finished and $n_ckpt checkpoint(s)"
 test "$n_ckpt" -ge 1
 "$millsim" compare "$out/study.toml" -o "$out/b" --jobs 1 --no-plots 2> "$out/err"
-grep -q "reused" "$out/err"
-grep -q "resumed at t = " "$out/err" || { cat "$out/err"; exit 1; }
+grep -q "$n_done reused" "$out/err" && grep -q "resumed at t = " "$out/err" || { cat "$out/err"; exit 1; }
 grep "resumed at" "$out/err"
 "$py" - "$out/a/cells" "$out/b/cells" <<'PY'
 import glob, os, sys, tomllib, h5py

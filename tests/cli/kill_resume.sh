@@ -14,6 +14,7 @@ mkdir -p "$out"
 py=/usr/bin/python3
 scene=$src/configs/spex8000.toml
 trials=${MILLSIM_KILL_TRIALS:-4}
+light=${MILLSIM_KILL_LIGHT:-0}  # 1 (the sanitizer build, 10-50x slower): shorter runs
 seed=${MILLSIM_KILL_SEED:-$RANDOM}
 echo "kill points drawn with seed $seed ($trials per engine; MILLSIM_KILL_SEED to repeat)"
 
@@ -49,6 +50,9 @@ PY
 
 for engine in soft event; do
   if [ "$engine" = soft ]; then args=(--duration 0.3 --warmup 0.1); every=0.02; else args=(--duration 3 --warmup 0.2 --frames-every 0.05); every=0.1; fi
+  if [ "$light" = 1 ]; then
+    if [ "$engine" = soft ]; then args=(--duration 0.12 --warmup 0.05); every=0.01; else args=(--duration 0.8 --warmup 0.2 --frames-every 0.05); every=0.05; fi
+  fi
   start=$(date +%s.%N)
   "$millsim" run "$scene" --engine $engine "${args[@]}" --quiet -o "$out/${engine}_ref.h5"
   wall=$("$py" -c "import sys; print(float(sys.argv[2]) - float(sys.argv[1]))" "$start" "$(date +%s.%N)")
