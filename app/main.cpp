@@ -235,6 +235,7 @@ int cmd_run(const RunArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  millsim::disable_hdf5_exit_teardown();
   CLI::App app{"millsim: DEM simulation of high-energy ball mills (SPEX 8000)"};
   app.set_version_flag("--version", std::string(millsim::kVersion));
   app.require_subcommand(1);

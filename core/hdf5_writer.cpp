@@ -217,6 +217,8 @@ VialMesh vial_mesh(double radius_m, double length_m, int segments) {
   return m;
 }
 
+void disable_hdf5_exit_teardown() { H5dont_atexit(); }
+
 std::string utc_timestamp() {
   const std::time_t t = std::time(nullptr);
   std::tm tm{};
@@ -539,6 +541,7 @@ void H5RunWriter::append(const Impact* data, std::size_t n) {
     hsize_t back = written_;
     H5Dset_extent(impacts_, &back);
     H5Fflush(file_, H5F_SCOPE_GLOBAL);
+    failed_ = true;
     throw std::runtime_error(path_ + ": HDF5 error while writing /impacts (is the disk full?)");
   }
   written_ += n;
@@ -546,6 +549,7 @@ void H5RunWriter::append(const Impact* data, std::size_t n) {
 
 void H5RunWriter::flush() {
   if (file_ < 0) return;
+  if (failed_) throw std::runtime_error(path_ + ": an earlier write failed; nothing more is written to it");
   const std::uint64_t before = written_;
   append(buffer_.data(), buffer_.size());
   buffer_.clear();
@@ -555,6 +559,7 @@ void H5RunWriter::flush() {
     hsize_t back = written_ = before;
     H5Dset_extent(impacts_, &back);
     H5Fflush(file_, H5F_SCOPE_GLOBAL);
+    failed_ = true;
     throw std::runtime_error(path_ + ": HDF5 error while flushing (is the disk full?)");
   }
 }
@@ -656,7 +661,7 @@ void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const
 
 void H5RunWriter::close() {
   if (file_ < 0) return;
-  flush();
+  if (!failed_) flush();
   for (std::int64_t d : frame_sets_) H5Dclose(d);
   frame_sets_.clear();
   H5Dclose(impacts_);

@@ -45,6 +45,11 @@ struct VialMesh {
 };
 VialMesh vial_mesh(double radius_m, double length_m, int segments = 32);
 
+/// HDF5 1.10 closes every file still open when the process exits; a file whose close failed
+/// (a full disk) makes that teardown crash. Every millsim file is closed by its owner, so the
+/// command line turns the teardown off at start (H5dont_atexit).
+void disable_hdf5_exit_teardown();
+
 /// The current time as ISO 8601 UTC ("2026-12-14T18:55:45Z"), for RunAttributes.
 std::string utc_timestamp();
 
@@ -118,7 +123,12 @@ class H5RunWriter final : public ImpactSink {
   std::size_t vial_mesh_triangles() const { return mesh_triangles_; }
   void close();
   std::uint64_t impacts_written() const { return written_; }
+  /// Impacts received but not yet written (less than a chunk).
+  const std::vector<Impact>& buffered() const { return buffer_; }
   const std::string& path() const { return path_; }
+  /// A write or flush failed (a full disk): the file keeps what was flushed before, stays in
+  /// SWMR mode (readable with swmr=True) and takes no more writes.
+  bool failed() const { return failed_; }
 
  private:
   void append(const Impact* data, std::size_t n);
@@ -135,7 +145,7 @@ class H5RunWriter final : public ImpactSink {
   std::vector<std::int64_t> frame_sets_;
   std::vector<Vec3> mesh_body_, mesh_placed_;
   std::size_t mesh_triangles_ = 0;
-  bool streaming_ = false;
+  bool streaming_ = false, failed_ = false;
   std::vector<double> frame_buf_;
 };
 

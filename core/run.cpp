@@ -138,6 +138,10 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     w.put(wall_before + std::chrono::duration<double>(clock::now() - start).count());
     out.tallies->save_state(w);
     engine.save_state(w);
+    // The impacts not yet in a whole chunk stay in the checkpoint, not the file: flushing a
+    // partial chunk at every checkpoint would rewrite it, and SWMR mode never reuses the space.
+    w.tag("writer");
+    w.put(writer ? writer->buffered() : std::vector<Impact>{});
     w.tag("end");
     RunCheckpoint c;
     c.version = kVersion;
@@ -148,7 +152,6 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     c.scene_overrides = opts.scene_overrides;
     c.time_s = engine.time();
     if (writer) {
-      writer->flush();  // the file holds every impact the tallies have seen
       c.impacts_in_file = writer->impacts_written();
       c.frames_in_file = writer->frames_written();
     }
@@ -171,6 +174,10 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     r.get(wall_before);
     out.tallies->load_state(r);
     engine.load_state(r);
+    r.tag("writer");
+    std::vector<Impact> buffered;
+    r.get(buffered);
+    if (writer) writer->consume(buffered);  // back into the writer's buffer: the same chunks follow
     r.tag("end");
     if (!r.at_end()) throw std::runtime_error("checkpoint state: bytes left over after the end (damaged file)");
   } else {
@@ -235,7 +242,9 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     // (DESIGN §7: a run that dies leaves a valid file), then report the error and where that state is.
     if (printed) std::fputc('\n', stderr);
     std::string msg = ex.what();
-    if (writer) {
+    if (writer && writer->failed()) {
+      msg += "; " + writer->path() + " holds the impacts up to the last flush (read it with h5py's swmr=True, or after h5clear -s)";
+    } else if (writer) {
       try {
         writer->flush();
         Summary f;

@@ -28,6 +28,7 @@ set -e
 test "$rc" -eq 1 || { echo "exit $rc, expected 1"; cat "$work/err"; exit 1; }
 grep -q "(is the disk full?)" "$work/err" || { cat "$work/err"; exit 1; }
 grep -q "the last checkpoint (t = .* s) is in $work/full/run.checkpoint.h5" "$work/err" || { cat "$work/err"; exit 1; }
+grep -q "holds the impacts up to the last flush (read it with h5py's swmr=True" "$work/err" || { cat "$work/err"; exit 1; }
 "$py" - "$work/full/run.h5" "$work/full/run.checkpoint.h5" <<'PY'
 import sys, h5py
 with h5py.File(sys.argv[1], "r", swmr=True) as f:
