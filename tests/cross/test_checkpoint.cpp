@@ -118,7 +118,8 @@ TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's 
     }
     {  // the same run with checkpoints every 0.03 s: the last one, at 0.09 s, stays behind
       auto e = make_engine(kind, s);
-      H5RunWriter w(h5_part, RunAttributes{kVersion, e->name(), scene_to_toml(s), "", s.run.seed});
+      // 64-impact chunks: the checkpoint finds whole chunks in the file and the rest buffered
+      H5RunWriter w(h5_part, RunAttributes{kVersion, e->name(), scene_to_toml(s), "", s.run.seed}, 64);
       RunOptions o;
       o.checkpoint_every_s = 0.03;
       o.checkpoint_path = ckpt;
@@ -129,10 +130,11 @@ TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's 
     const RunCheckpoint c = read_checkpoint_file(ckpt);
     CHECK(c.engine == engine_name(kind));
     CHECK(c.impacts_in_file > 0);
+    CHECK(c.impacts_in_file % 64 == 0);  // only whole chunks are in the file
     auto e = make_engine(kind, s);
     RunOutcome resumed;
     {
-      H5RunWriter w(h5_part, ResumePoint{c.version, c.engine, c.scene_toml, c.impacts_in_file, c.frames_in_file});
+      H5RunWriter w(h5_part, ResumePoint{c.version, c.engine, c.scene_toml, c.impacts_in_file, c.frames_in_file}, 64);
       CHECK(w.impacts_written() == c.impacts_in_file);
       RunOptions o;
       o.resume = &c;
