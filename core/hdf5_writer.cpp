@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <ctime>
 #include <stdexcept>
+#include <type_traits>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -44,10 +45,14 @@ void string_attribute(hid_t obj, const char* name, const std::string& value, con
   H5Tclose(t);
 }
 
-void u64_attribute(hid_t obj, const char* name, std::uint64_t value, const std::string& path) {
+/// A scalar number attribute: std::uint64_t as UINT64, double as DOUBLE.
+template <class T>
+void number_attribute(hid_t obj, const char* name, T value, const std::string& path) {
+  static_assert(std::is_same_v<T, std::uint64_t> || std::is_same_v<T, double>);
+  const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_UINT64;
   hid_t sp = H5Screate(H5S_SCALAR);
-  hid_t a = checked(H5Acreate2(obj, name, H5T_NATIVE_UINT64, sp, H5P_DEFAULT, H5P_DEFAULT), "writing attribute", path);
-  check(H5Awrite(a, H5T_NATIVE_UINT64, &value), "writing attribute", path);
+  hid_t a = checked(H5Acreate2(obj, name, type, sp, H5P_DEFAULT, H5P_DEFAULT), "writing attribute", path);
+  check(H5Awrite(a, type, &value), "writing attribute", path);
   H5Aclose(a);
   H5Sclose(sp);
 }
@@ -281,7 +286,7 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
   string_attribute(file_, "engine", attrs.engine, path_);
   string_attribute(file_, "scene_toml", attrs.scene_toml, path_);
   string_attribute(file_, "start_time_utc", attrs.start_time_utc, path_);
-  u64_attribute(file_, "seed", attrs.seed, path_);
+  number_attribute<std::uint64_t>(file_, "seed", attrs.seed, path_);
 
   type_ = impact_type();
   hsize_t dims = 0, maxdims = H5S_UNLIMITED, chunk = chunk_;
@@ -304,15 +309,9 @@ namespace {
 constexpr const char* kCheckpointFormat = "millsim checkpoint 1";
 constexpr char kOverrideSeparator = '\x1f';  // ASCII unit separator: not in any --set value
 
-void double_attribute(hid_t obj, const char* name, double value, const std::string& path) {
-  hid_t sp = H5Screate(H5S_SCALAR);
-  hid_t a = checked(H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT), "writing attribute", path);
-  check(H5Awrite(a, H5T_NATIVE_DOUBLE, &value), "writing attribute", path);
-  H5Aclose(a);
-  H5Sclose(sp);
-}
 template <class T>
-T read_number_attribute(hid_t obj, const char* name, hid_t type, const std::string& path) {
+T read_number_attribute(hid_t obj, const char* name, const std::string& path) {
+  const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_UINT64;
   T v{};
   hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
   if (a < 0 || H5Aread(a, type, &v) < 0) {
@@ -353,11 +352,11 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c, cons
     std::string joined;
     for (const auto& o : c.scene_overrides) joined += o + kOverrideSeparator;
     string_attribute(f, "scene_overrides", joined, tmp);
-    double_attribute(f, "time_s", c.time_s, tmp);
-    u64_attribute(f, "impacts_in_file", c.impacts_in_file, tmp);
-    u64_attribute(f, "frames_in_file", c.frames_in_file, tmp);
-    double_attribute(f, "frames_every_s", c.frames_every_s, tmp);
-    double_attribute(f, "checkpoint_every_s", c.checkpoint_every_s, tmp);
+    number_attribute<double>(f, "time_s", c.time_s, tmp);
+    number_attribute<std::uint64_t>(f, "impacts_in_file", c.impacts_in_file, tmp);
+    number_attribute<std::uint64_t>(f, "frames_in_file", c.frames_in_file, tmp);
+    number_attribute<double>(f, "frames_every_s", c.frames_every_s, tmp);
+    number_attribute<double>(f, "checkpoint_every_s", c.checkpoint_every_s, tmp);
     hsize_t n = c.state.size();
     hid_t sp = H5Screate_simple(1, &n, nullptr);
     hid_t d = checked(H5Dcreate2(f, "state", H5T_NATIVE_UINT8, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "creating /state", tmp);
@@ -397,11 +396,11 @@ RunCheckpoint read_checkpoint_file(const std::string& path) {
     const std::string joined = read_string_attribute(f, "scene_overrides");
     for (std::size_t a = 0, b; (b = joined.find(kOverrideSeparator, a)) != std::string::npos; a = b + 1)
       c.scene_overrides.push_back(joined.substr(a, b - a));
-    c.time_s = read_number_attribute<double>(f, "time_s", H5T_NATIVE_DOUBLE, path);
-    c.impacts_in_file = read_number_attribute<std::uint64_t>(f, "impacts_in_file", H5T_NATIVE_UINT64, path);
-    c.frames_in_file = read_number_attribute<std::uint64_t>(f, "frames_in_file", H5T_NATIVE_UINT64, path);
-    c.frames_every_s = read_number_attribute<double>(f, "frames_every_s", H5T_NATIVE_DOUBLE, path);
-    c.checkpoint_every_s = read_number_attribute<double>(f, "checkpoint_every_s", H5T_NATIVE_DOUBLE, path);
+    c.time_s = read_number_attribute<double>(f, "time_s", path);
+    c.impacts_in_file = read_number_attribute<std::uint64_t>(f, "impacts_in_file", path);
+    c.frames_in_file = read_number_attribute<std::uint64_t>(f, "frames_in_file", path);
+    c.frames_every_s = read_number_attribute<double>(f, "frames_every_s", path);
+    c.checkpoint_every_s = read_number_attribute<double>(f, "checkpoint_every_s", path);
     hid_t d = H5Dopen2(f, "state", H5P_DEFAULT);
     if (d < 0) throw std::runtime_error(path + ": the checkpoint has no /state");
     c.state.resize(rows_of(d));

@@ -180,6 +180,9 @@ RunOutcome run_engine(Engine& engine, const Scene& scene, const RunOptions& opts
     if (writer) writer->consume(buffered);  // back into the writer's buffer: the same chunks follow
     r.tag("end");
     if (!r.at_end()) throw std::runtime_error("checkpoint state: bytes left over after the end (damaged file)");
+    // The resumed run may checkpoint at another interval: the next one is the first multiple
+    // of it after now (checkpoints change nothing in the trajectory).
+    if (dt_ckpt > 0) kc = static_cast<long>(std::floor(engine.time() / dt_ckpt)) + 1;
   } else {
     out.ledger_start = engine.ledger();
     sample();
