@@ -21,7 +21,6 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -57,12 +56,12 @@ struct RunArgs {
   bool json = false, quiet = false;
 };
 
-std::string read_text_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw millsim::ConfigError(path + ": cannot open the scene file");
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
+/// The --set lines of the command line: --set, then --duration/--warmup, then --seed.
+std::vector<std::string> command_line_overrides(const RunArgs& a) {
+  std::vector<std::string> overrides = a.sets;
+  for (auto& w : millsim::window_overrides(a.duration, a.warmup)) overrides.push_back(w);
+  if (a.seed) overrides.push_back("run.seed=" + std::to_string(*a.seed));
+  return overrides;
 }
 
 /// The first line where two scene texts differ, for the refusal of a resume with another scene.
@@ -101,10 +100,7 @@ ResumeSetup prepare_resume(const RunArgs& a) {
   if (scene_to_toml(r.scene) != c.scene_toml)
     throw std::runtime_error(ckpt + ": its scene source no longer gives its scene (damaged file)");
   if (!a.scene.empty()) {  // a scene on the command line too: it must be the checkpoint's
-    std::vector<std::string> overrides = a.sets;
-    for (auto& w : window_overrides(a.duration, a.warmup)) overrides.push_back(w);
-    if (a.seed) overrides.push_back("run.seed=" + std::to_string(*a.seed));
-    const Scene given = load_scene_file(a.scene, overrides).scene;
+    const Scene given = load_scene_file(a.scene, command_line_overrides(a)).scene;
     if (scene_to_toml(given) != c.scene_toml)
       throw std::runtime_error("--resume " + a.resume + ": the scene " + a.scene + " (with its --set, --duration, --warmup, "
                                "--seed) is not the scene of the checkpoint: " + first_difference(c.scene_toml, scene_to_toml(given)) +
@@ -141,16 +137,15 @@ int cmd_run(const RunArgs& a) {
   using namespace millsim;
   std::optional<ResumeSetup> resume;
   Scene scene;
-  std::vector<std::string> overrides = a.sets;
+  std::vector<std::string> overrides;
   std::string source_text;
   if (!a.resume.empty()) {
     resume = prepare_resume(a);
     scene = resume->scene;
   } else {
     if (a.scene.empty()) throw ConfigError("millsim run: give a scene file, or --resume FILE.h5");
-    for (auto& w : window_overrides(a.duration, a.warmup)) overrides.push_back(w);
-    if (a.seed) overrides.push_back("run.seed=" + std::to_string(*a.seed));
-    source_text = read_text_file(a.scene);
+    overrides = command_line_overrides(a);
+    source_text = read_scene_text(a.scene);
     LoadedScene loaded = load_scene_string(source_text, a.scene, overrides);
     for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
     scene = loaded.scene;

@@ -501,14 +501,12 @@ void H5RunWriter::end_streaming() {
   flush();
   for (std::int64_t d : frame_sets_) H5Dclose(d);
   frame_sets_.clear();
-  const std::vector<double> times = frame_times_;
   H5Dclose(impacts_);
   H5Tclose(type_);
   H5Fclose(file_);
   file_ = impacts_ = type_ = -1;
   streaming_ = false;
-  open_existing("the run file");
-  frame_times_ = times;
+  open_existing("the run file");  // reads the frame times back from the flushed file
 }
 
 H5RunWriter::~H5RunWriter() {

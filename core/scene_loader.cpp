@@ -344,12 +344,16 @@ std::vector<std::string> window_overrides(std::optional<double> duration_s, std:
   return o;
 }
 
-LoadedScene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
+std::string read_scene_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open the scene file");
   std::ostringstream buf;
   buf << in.rdbuf();
-  return load_scene_string(buf.str(), path, overrides);
+  return buf.str();
+}
+
+LoadedScene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
+  return load_scene_string(read_scene_text(path), path, overrides);
 }
 
 }  // namespace millsim

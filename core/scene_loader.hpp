@@ -24,6 +24,8 @@ struct LoadedScene {
 /// Load a scene from a TOML file. `overrides` are "section.key=value" strings (the CLI's --set),
 /// applied before validation so they obey exactly the same rules as the file.
 LoadedScene load_scene_file(const std::string& path, const std::vector<std::string>& overrides = {});
+/// The text of a scene file (what load_scene_file parses); throws ConfigError if unreadable.
+std::string read_scene_text(const std::string& path);
 /// Same, from TOML text; `source_name` is used in messages.
 LoadedScene load_scene_string(std::string_view toml_text, const std::string& source_name,
                               const std::vector<std::string>& overrides = {});
