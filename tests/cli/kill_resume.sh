@@ -92,7 +92,7 @@ for engine in soft event; do
   "$millsim" run "$scene" --engine $engine "${args[@]}" --quiet -o "$f" 2> "$out/err" &
   pid=$!
   sleep "$("$py" -c "import sys; print(0.5 * float(sys.argv[1]))" "$wall")"
-  kill -INT $pid
+  kill -INT $pid 2>/dev/null || true  # the run may have ended already: handled below
   set +e
   wait $pid
   rc=$?
