@@ -1,13 +1,11 @@
 #!/usr/bin/env bash
 # `millsim compare` killed mid-study (issue 6): finished cells are kept, the cell that was running
 # resumes from its checkpoint, and every record and impact table equals an uninterrupted study's.
-set -euo pipefail
+. "$(dirname "$0")/common.sh"
 millsim=$1
 out=$2/compare_resume
-src=$(cd "$(dirname "$0")/../.." && pwd)
 rm -rf "$out"
 mkdir -p "$out"
-py=/usr/bin/python3
 cat > "$out/study.toml" <<TOML
 [study]
 name = "resume"

@@ -3,11 +3,10 @@
 # fills during the run stops it with a clear message, and the impacts up to the last flush and
 # the last checkpoint survive. Needs a small tmpfs (root and mount rights); without them the
 # test reports itself skipped (exit 77) rather than passing.
-set -euo pipefail
+. "$(dirname "$0")/common.sh"
 millsim=$1
 work=$2/disk_full
-py=/usr/bin/python3
-spex=$(cd "$(dirname "$0")/../.." && pwd)/configs/spex8000.toml
+spex=$src/configs/spex8000.toml
 mkdir -p "$work/small" "$work/full"
 cleanup() { umount "$work/small" 2>/dev/null || true; umount "$work/full" 2>/dev/null || true; }
 trap cleanup EXIT

@@ -2,13 +2,11 @@
 # Frames end to end: `millsim run --frames-every` writes /frames and an XDMF file whose every
 # HDF5 reference exists with the shape it declares (checked with Python's XML parser and
 # h5py), and `millsim render` writes the GIF, the PNG frames and the heat map it promises.
-set -euo pipefail
+. "$(dirname "$0")/common.sh"
 millsim=$1
 out=$2/frames
-src=$(cd "$(dirname "$0")/../.." && pwd)
 rm -rf "$out"
 mkdir -p "$out"
-py=/usr/bin/python3
 for engine in soft event; do
   "$millsim" run "$src/configs/spex8000.toml" --engine $engine --duration 0.02 --warmup 0.005 \
     --set balls.diameter_mm=9.52 --frames-every 0.002 --quiet -o "$out/$engine.h5"

@@ -1,13 +1,11 @@
 #!/usr/bin/env bash
 # SIGINT and SIGTERM during `millsim run`: the run stops at its next sample point, writes the
 # summary over the window simulated so far, keeps every impact, and exits 128 + the signal.
-set -euo pipefail
+. "$(dirname "$0")/common.sh"
 millsim=$1
 out=$2/interrupt
-src=$(cd "$(dirname "$0")/../.." && pwd)
 rm -rf "$out"
 mkdir -p "$out"
-py=/usr/bin/python3
 check() {  # engine signal expected-exit-code
   "$millsim" run "$src/configs/spex8000.toml" --engine "$1" --duration 1000 --warmup 0.1 --quiet \
     -o "$out/$1.h5" 2> "$out/$1.err" &

@@ -5,13 +5,11 @@
 # impacts, summary (wall time aside), series, spectra and frames. After each SIGKILL the file
 # must open in h5py (SWMR) with every impact up to the last flush, identical to the reference's
 # first impacts. Also: resuming with another scene or from another version is refused.
-set -euo pipefail
+. "$(dirname "$0")/common.sh"
 millsim=$1
 out=$2/kill_resume
-src=$(cd "$(dirname "$0")/../.." && pwd)
 rm -rf "$out"
 mkdir -p "$out"
-py=/usr/bin/python3
 scene=$src/configs/spex8000.toml
 trials=${MILLSIM_KILL_TRIALS:-4}
 light=${MILLSIM_KILL_LIGHT:-0}  # 1 (the sanitizer build, 10-50x slower): shorter runs

@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
 # The MPI compare (2 ranks) gives the same cells.csv as the single-machine compare.
-set -euo pipefail
+. "$(dirname "$0")/common.sh"
 millsim=$1
 millsim_mpi=$2
 out=$3/mpi
-src=$(cd "$(dirname "$0")/../.." && pwd)
 rm -rf "$out" && mkdir -p "$out"
 cat > "$out/tiny.toml" <<TOML
 [study]

@@ -1,12 +1,10 @@
 #!/usr/bin/env bash
 # End to end as a user: `millsim run --json` on the validation scene and a short SPEX window,
 # then the HDF5 file opened with h5py (DESIGN §7) and checked against the JSON summary.
-set -euo pipefail
+. "$(dirname "$0")/common.sh"
 millsim=$1
 out=$2
-src=$(cd "$(dirname "$0")/../.." && pwd)
 mkdir -p "$out"
-py=/usr/bin/python3
 "$millsim" run "$src/configs/binary_head_on.toml" --json -o "$out/head_on.h5" > "$out/head_on.json"
 "$millsim" run "$src/configs/spex8000.toml" --duration 0.03 --warmup 0.01 --set balls.diameter_mm=9.52 --json --quiet \
   -o "$out/spex.h5" > "$out/spex.json"
