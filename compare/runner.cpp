@@ -177,8 +177,14 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
   for (const Cell& c : cells) {
     if (static_cast<int>(c.index % static_cast<std::size_t>(opts.shard_n)) != opts.shard_k - 1) continue;
     ++mine;
-    if (auto r = load_cell_result(opts.out_dir, c)) results[c.index] = std::move(r);
-    else todo.push_back(c.index);
+    if (auto r = load_cell_result(opts.out_dir, c)) {
+      // A study killed between writing a record and removing its checkpoint leaves one behind.
+      std::error_code ignored;
+      fs::remove(checkpoint_path_for(r->h5_path), ignored);
+      results[c.index] = std::move(r);
+    } else {
+      todo.push_back(c.index);
+    }
   }
   if (opts.progress)
     std::fprintf(stderr, "study: %zu cells in this shard, %zu reused, %zu to run\n", mine, mine - todo.size(), todo.size());

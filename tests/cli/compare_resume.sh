@@ -34,11 +34,12 @@ def finished():
             return f.read().rsplit(")", 1)[1].split()[0] in "ZX"
     except FileNotFoundError:
         return True
-def ready():
+def ready():  # a record, and a checkpoint past t = 0.1 s of a cell without one (still running)
     ck = []
     for p in glob.glob(cells + "/*.checkpoint.h5"):
-        with h5py.File(p, "r") as f:
-            ck.append(float(f.attrs["time_s"]))
+        if not os.path.exists(p[:-len(".checkpoint.h5")] + ".toml"):
+            with h5py.File(p, "r") as f:
+                ck.append(float(f.attrs["time_s"]))
     return bool(glob.glob(cells + "/*.toml")) and bool(ck) and max(ck) > 0.1
 deadline = time.monotonic() + 300
 while time.monotonic() < deadline:
@@ -58,6 +59,10 @@ n_done=$(ls "$out/b/cells/"*.toml 2>/dev/null | wc -l)
 n_ckpt=$(ls "$out/b/cells/"*.checkpoint.h5 2>/dev/null | wc -l)
 echo "killed with $n_done cell(s) finished and $n_ckpt checkpoint(s)"
 test "$n_ckpt" -ge 1
+# A kill between writing a cell's record and removing its checkpoint leaves a stale checkpoint
+# beside the record; the study started again removes it (checked at the end).
+first=$(ls "$out/b/cells/"*.toml | head -1)
+cp "$(ls "$out/b/cells/"*.checkpoint.h5 | head -1)" "${first%.toml}.checkpoint.h5"
 "$millsim" compare "$out/study.toml" -o "$out/b" --jobs 1 --no-plots 2> "$out/err"
 grep -q "$n_done reused" "$out/err" && grep -q "resumed at t = " "$out/err" || { cat "$out/err"; exit 1; }
 grep "resumed at" "$out/err"
