@@ -85,25 +85,50 @@ for engine in soft event; do
     done_trials=$((done_trials + 1))
   done
 
-  # SIGINT: the run stops, writes a checkpoint and a summary, says how to resume.
+  # SIGINT: the run stops, writes a checkpoint and a summary, says how to resume. It is sent once
+  # a checkpoint past the warm-up exists, with the run stopped (SIGSTOP) while that is looked at,
+  # so it always lands in the measured window: a fixed delay could come after the end on a
+  # loaded machine.
   f=$out/${engine}_int.h5
-  "$millsim" run "$scene" --engine $engine "${args[@]}" --quiet -o "$f" 2> "$out/err" &
+  "$millsim" run "$scene" --engine $engine "${args[@]}" --quiet --checkpoint-every $every -o "$f" 2> "$out/err" &
   pid=$!
-  sleep "$("$py" -c "import sys; print(0.5 * float(sys.argv[1]))" "$wall")"
-  kill -INT $pid 2>/dev/null || true  # the run may have ended already: handled below
+  "$py" - "$pid" "${f%.h5}.checkpoint.h5" "${args[3]}" <<'PY'
+import os, signal, sys, time, h5py
+pid, ckpt, warmup = int(sys.argv[1]), sys.argv[2], float(sys.argv[3])
+def finished():
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] in "ZX"
+    except FileNotFoundError:
+        return True
+deadline = time.monotonic() + 300
+while time.monotonic() < deadline:
+    time.sleep(0.01)
+    if finished():
+        sys.exit("the run ended before a checkpoint past the warm-up was seen")
+    os.kill(pid, signal.SIGSTOP)
+    seen = False
+    if os.path.exists(ckpt):
+        with h5py.File(ckpt, "r") as c:
+            seen = float(c.attrs["time_s"]) > warmup
+    if seen:
+        os.kill(pid, signal.SIGINT)  # delivered when the run continues
+    os.kill(pid, signal.SIGCONT)
+    if seen:
+        sys.exit(0)
+os.kill(pid, signal.SIGKILL)
+sys.exit("no checkpoint within 300 s")
+PY
   set +e
   wait $pid
   rc=$?
   set -e
-  if [ "$rc" -eq 130 ]; then
-    grep -q "To finish the run: millsim run --resume $f" "$out/err"
-    cp "$f" "$out/${engine}_int_stopped.h5"  # kept for the refusals below: a finished run removes its checkpoint
-    cp "${f%.h5}.checkpoint.h5" "$out/${engine}_int_stopped.checkpoint.h5"
-    echo "  SIGINT: stopped $(grep -o 'at t = [0-9.e-]* s' "$out/err" | head -1)"
-    "$millsim" run --resume "$f" --quiet
-  else
-    echo "  (SIGINT came after the end; exit $rc)"
-  fi
+  test "$rc" -eq 130 || { echo "SIGINT: exit $rc, expected 130"; cat "$out/err"; exit 1; }
+  grep -q "To finish the run: millsim run --resume $f" "$out/err"
+  cp "$f" "$out/${engine}_int_stopped.h5"  # kept for the refusals below: a finished run removes its checkpoint
+  cp "${f%.h5}.checkpoint.h5" "$out/${engine}_int_stopped.checkpoint.h5"
+  echo "  SIGINT: stopped $(grep -o 'at t = [0-9.e-]* s' "$out/err" | head -1)"
+  "$millsim" run --resume "$f" --quiet
   same_as_reference "$out/${engine}_ref.h5" "$f"
 done
 
