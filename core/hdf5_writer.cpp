@@ -499,12 +499,7 @@ void H5RunWriter::begin_streaming() {
 void H5RunWriter::end_streaming() {
   if (!streaming_ || file_ < 0) return;
   flush();
-  for (std::int64_t d : frame_sets_) H5Dclose(d);
-  frame_sets_.clear();
-  H5Dclose(impacts_);
-  H5Tclose(type_);
-  H5Fclose(file_);
-  file_ = impacts_ = type_ = -1;
+  close_handles();
   streaming_ = false;
   open_existing("the run file");  // reads the frame times back from the flushed file
 }
@@ -659,6 +654,10 @@ void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const
 void H5RunWriter::close() {
   if (file_ < 0) return;
   if (!failed_) flush();
+  close_handles();
+}
+
+void H5RunWriter::close_handles() {
   for (std::int64_t d : frame_sets_) H5Dclose(d);
   frame_sets_.clear();
   H5Dclose(impacts_);

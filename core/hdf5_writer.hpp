@@ -134,6 +134,7 @@ class H5RunWriter final : public ImpactSink {
   void append(const Impact* data, std::size_t n);
   void open_existing(const std::string& what);
   void open_frames();
+  void close_handles();  ///< close the datasets, type and file without flushing
   std::string path_;
   std::int64_t file_ = -1, impacts_ = -1, type_ = -1;
   std::size_t chunk_;

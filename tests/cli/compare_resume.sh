@@ -22,37 +22,20 @@ TOML
 "$millsim" compare "$out/study.toml" -o "$out/a" --jobs 1 --no-plots --quiet
 "$millsim" compare "$out/study.toml" -o "$out/b" --jobs 1 --no-plots --quiet &
 pid=$!
-# Kill once the first cell is done and a later cell has a checkpoint past t = 0.1 s. The study is
-# stopped (SIGSTOP) while its files are looked at, so what is checked is what the kill leaves:
-# polling a running study raced with its last cell finishing on a fast machine (CI, issue 6).
-"$py" - "$out/b/cells" "$pid" <<'PY'
-import glob, os, signal, sys, time, h5py
+# Kill once the first cell is done and a cell still running has a checkpoint past t = 0.1 s (the
+# study stopped while that is looked at: tests/cli/signal_when.py).
+PYTHONPATH="$src/tests/cli" "$py" - "$out/b/cells" "$pid" <<'PY'
+import glob, os, signal, sys, h5py
+from signal_when import signal_when
 cells, pid = sys.argv[1], int(sys.argv[2])
-def finished():
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] in "ZX"
-    except FileNotFoundError:
-        return True
-def ready():  # a record, and a checkpoint past t = 0.1 s of a cell without one (still running)
+def ready():
     ck = []
     for p in glob.glob(cells + "/*.checkpoint.h5"):
         if not os.path.exists(p[:-len(".checkpoint.h5")] + ".toml"):
             with h5py.File(p, "r") as f:
                 ck.append(float(f.attrs["time_s"]))
     return bool(glob.glob(cells + "/*.toml")) and bool(ck) and max(ck) > 0.1
-deadline = time.monotonic() + 300
-while time.monotonic() < deadline:
-    time.sleep(0.02)
-    if finished():
-        sys.exit("the study finished before it was caught mid-cell with a checkpoint past t = 0.1 s")
-    os.kill(pid, signal.SIGSTOP)
-    if ready():
-        os.kill(pid, signal.SIGKILL)
-        sys.exit(0)
-    os.kill(pid, signal.SIGCONT)
-os.kill(pid, signal.SIGKILL)
-sys.exit("no checkpoint past t = 0.1 s within 300 s")
+signal_when(pid, ready, signal.SIGKILL, "a finished cell and a running one's checkpoint past t = 0.1 s")
 PY
 wait $pid 2>/dev/null || true
 n_done=$(ls "$out/b/cells/"*.toml 2>/dev/null | wc -l)

@@ -92,32 +92,16 @@ for engine in soft event; do
   f=$out/${engine}_int.h5
   "$millsim" run "$scene" --engine $engine "${args[@]}" --quiet --checkpoint-every $every -o "$f" 2> "$out/err" &
   pid=$!
-  "$py" - "$pid" "${f%.h5}.checkpoint.h5" "${args[3]}" <<'PY'
-import os, signal, sys, time, h5py
+  PYTHONPATH="$src/tests/cli" "$py" - "$pid" "${f%.h5}.checkpoint.h5" "${args[3]}" <<'PY'
+import os, signal, sys, h5py
+from signal_when import signal_when
 pid, ckpt, warmup = int(sys.argv[1]), sys.argv[2], float(sys.argv[3])
-def finished():
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] in "ZX"
-    except FileNotFoundError:
-        return True
-deadline = time.monotonic() + 300
-while time.monotonic() < deadline:
-    time.sleep(0.01)
-    if finished():
-        sys.exit("the run ended before a checkpoint past the warm-up was seen")
-    os.kill(pid, signal.SIGSTOP)
-    seen = False
-    if os.path.exists(ckpt):
-        with h5py.File(ckpt, "r") as c:
-            seen = float(c.attrs["time_s"]) > warmup
-    if seen:
-        os.kill(pid, signal.SIGINT)  # delivered when the run continues
-    os.kill(pid, signal.SIGCONT)
-    if seen:
-        sys.exit(0)
-os.kill(pid, signal.SIGKILL)
-sys.exit("no checkpoint within 300 s")
+def ready():
+    if not os.path.exists(ckpt):
+        return False
+    with h5py.File(ckpt, "r") as c:
+        return float(c.attrs["time_s"]) > warmup
+signal_when(pid, ready, signal.SIGINT, "a checkpoint past the warm-up")
 PY
   set +e
   wait $pid
