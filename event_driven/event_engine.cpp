@@ -58,6 +58,17 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   tol_m_ = scene.event.root_tolerance * r_;
   const double e = scene.material.restitution;
   const double k1 = stiffness_k1(scene.material.youngs_modulus_pa, r_);
+  // Hard spheres stand for impacts far shorter than the vial's motion. Balls so soft that a wall
+  // contact lasts a twentieth of the period are refused, as the soft engine refuses such a step;
+  // their TC window would also make most impacts elastic (DESIGN §5.5), and E_d a TC artefact.
+  const double period_s = scene.frequency_hz > 0 ? 1 / scene.frequency_hz : INFINITY;
+  if (const double wall_contact_s = contact_duration(m_, k1, e); !(wall_contact_s < period_s / 20) || !std::isfinite(wall_contact_s)) {
+    std::ostringstream o;
+    o << "event engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): a wall contact lasts "
+      << wall_contact_s << " s, and hard spheres need it well under the vial period (the limit is a twentieth, "
+      << period_s / 20 << " s); raise material.youngs_modulus_gpa";
+    throw std::invalid_argument(o.str());
+  }
   // TC model (DESIGN §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
   contact_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;

@@ -49,6 +49,10 @@ expect 2 "beyond the 1e7 m/s^2 (1e6 g)" -- "$millsim" run "$spex" --set "gravity
 expect 2 "beyond the 1e7 m/s^2 (1e6 g) the engines support (amplitude" -- "$millsim" run "$spex" --set motion.frequency_hz=1e6 -o "$out/x.h5"
 expect 1 "needs 4.72" -- "$millsim" run "$spex" --set run.duration_s=1e300 -o "$out/x.h5"
 expect 1 "the balls are too soft for this scene" -- "$millsim" run "$spex" --set material.youngs_modulus_gpa=1e-300 -o "$out/x.h5"
+# hard spheres need contacts far shorter than the vial period: E = 5 MPa (a 2.9 ms wall contact) is
+# just past a twentieth of the SPEX period (2.84 ms)
+expect 1 "event engine: the balls are too soft for this scene" -- "$millsim" run "$spex" --engine event --set material.youngs_modulus_gpa=1e-300 -o "$out/x.h5"
+expect 1 "a wall contact lasts 0.0029" -- "$millsim" run "$spex" --engine event --set material.youngs_modulus_gpa=0.005 -o "$out/x.h5"
 printf '[balls]\n"diamètre_mm" = 3\n' > "$out/unicode.toml"
 expect 2 "unicode.toml:2: unknown key balls.diamètre_mm" -- "$millsim" run "$out/unicode.toml" -o "$out/x.h5"
 expect 2 "unknown key" -- "$millsim" run "$spex" --set "balls.ø=3" -o "$out/x.h5"
