@@ -2,6 +2,7 @@
 // The scene: everything a run needs, in SI units (DESIGN §1). The loader converts from the
 // config's units (mm, g, GPa, rpm, deg) at the edge; nothing inside sees those units.
 #include <Eigen/Geometry>  // Vec3::cross
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -91,6 +92,8 @@ struct Scene {
   std::string source_name;  ///< file the scene came from (for messages and HDF5 attributes)
   VialGeometry vial;
   double frequency_hz = 0.0;                 ///< base frequency f of the motion [Hz]
+  /// Period 1/f of the base motion [s]; infinite for a still vial (f = 0).
+  double period_s() const { return frequency_hz > 0 ? 1 / frequency_hz : INFINITY; }
   std::vector<TranslationTerm> translation;  ///< sum of harmonic terms
   Precession precession;
   Balls balls;

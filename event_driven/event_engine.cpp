@@ -61,7 +61,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   // Hard spheres stand for impacts far shorter than the vial's motion. Balls so soft that a wall
   // contact lasts a twentieth of the period are refused, as the soft engine refuses such a step;
   // their TC window would also make most impacts elastic (DESIGN §5.5), and E_d a TC artefact.
-  const double period_s = scene.frequency_hz > 0 ? 1 / scene.frequency_hz : INFINITY;
+  const double period_s = scene.period_s();
   if (const double wall_contact_s = contact_duration(m_, k1, e); !(wall_contact_s < period_s / 20) || !std::isfinite(wall_contact_s)) {
     std::ostringstream o;
     o << "event engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): a wall contact lasts "

@@ -42,7 +42,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   }
   // Balls so soft that gravity alone presses a resting contact a tenth of a radius deep, or a
   // step longer than a twentieth of the vial's period, are outside what the contact law models.
-  const double sag_m = m_ * scene.gravity_m_s2.norm() / k1, period_s = scene.frequency_hz > 0 ? 1 / scene.frequency_hz : INFINITY;
+  const double sag_m = m_ * scene.gravity_m_s2.norm() / k1, period_s = scene.period_s();
   if (!(sag_m < 0.1 * r_) || !(dt_ < period_s / 20)) {
     std::ostringstream o;
     o << "soft engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): gravity presses a resting contact "
