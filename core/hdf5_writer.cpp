@@ -45,11 +45,17 @@ void string_attribute(hid_t obj, const char* name, const std::string& value, con
   H5Tclose(t);
 }
 
-/// A scalar number attribute: std::uint64_t as UINT64, double as DOUBLE.
+/// The HDF5 type of a number attribute: std::uint64_t as UINT64, double as DOUBLE.
+template <class T>
+hid_t number_type() {
+  static_assert(std::is_same_v<T, std::uint64_t> || std::is_same_v<T, double>);
+  return std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_UINT64;
+}
+
+/// A scalar number attribute (number_type).
 template <class T>
 void number_attribute(hid_t obj, const char* name, T value, const std::string& path) {
-  static_assert(std::is_same_v<T, std::uint64_t> || std::is_same_v<T, double>);
-  const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_UINT64;
+  const hid_t type = number_type<T>();
   hid_t sp = H5Screate(H5S_SCALAR);
   hid_t a = checked(H5Acreate2(obj, name, type, sp, H5P_DEFAULT, H5P_DEFAULT), "writing attribute", path);
   check(H5Awrite(a, type, &value), "writing attribute", path);
@@ -311,7 +317,7 @@ constexpr char kOverrideSeparator = '\x1f';  // ASCII unit separator: not in any
 
 template <class T>
 T read_number_attribute(hid_t obj, const char* name, const std::string& path) {
-  const hid_t type = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_UINT64;
+  const hid_t type = number_type<T>();
   T v{};
   hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
   if (a < 0 || H5Aread(a, type, &v) < 0) {
@@ -528,14 +534,7 @@ void H5RunWriter::append(const Impact* data, std::size_t n) {
   const herr_t st = H5Dwrite(impacts_, type_, ms, fs, H5P_DEFAULT, data);
   H5Sclose(ms);
   H5Sclose(fs);
-  if (st < 0) {
-    // Take the extent back, as flush() does, so the file shows no fill values as impacts.
-    hsize_t back = written_;
-    H5Dset_extent(impacts_, &back);
-    H5Fflush(file_, H5F_SCOPE_GLOBAL);
-    failed_ = true;
-    throw std::runtime_error(path_ + ": HDF5 error while writing /impacts (is the disk full?)");
-  }
+  if (st < 0) fail_back_to(written_, "writing /impacts");
   written_ += n;
 }
 
@@ -545,15 +544,17 @@ void H5RunWriter::flush() {
   const std::uint64_t before = written_;
   append(buffer_.data(), buffer_.size());
   buffer_.clear();
-  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) {
-    // The rows of this flush may not be on disk: take the extent back to the rows that are, so
-    // the file never shows fill values as impacts (on a full disk the metadata may shrink still).
-    hsize_t back = written_ = before;
-    H5Dset_extent(impacts_, &back);
-    H5Fflush(file_, H5F_SCOPE_GLOBAL);
-    failed_ = true;
-    throw std::runtime_error(path_ + ": HDF5 error while flushing (is the disk full?)");
-  }
+  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) fail_back_to(before, "flushing");  // this flush's rows may not be on disk
+}
+
+void H5RunWriter::fail_back_to(std::uint64_t rows, const char* what) {
+  // Take the table's extent back to the rows known to be on disk, so the file never shows fill
+  // values as impacts (on a full disk the metadata may shrink still), and take no more writes.
+  hsize_t back = written_ = rows;
+  H5Dset_extent(impacts_, &back);
+  H5Fflush(file_, H5F_SCOPE_GLOBAL);
+  failed_ = true;
+  throw std::runtime_error(path_ + ": HDF5 error while " + what + " (is the disk full?)");
 }
 
 void H5RunWriter::write_summary(const Summary& s, const std::string& group) {

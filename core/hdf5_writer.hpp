@@ -135,6 +135,8 @@ class H5RunWriter final : public ImpactSink {
   void open_existing(const std::string& what);
   void open_frames();
   void close_handles();  ///< close the datasets, type and file without flushing
+  /// A write or flush failed: cut /impacts back to `rows`, mark the writer failed, throw.
+  [[noreturn]] void fail_back_to(std::uint64_t rows, const char* what);
   std::string path_;
   std::int64_t file_ = -1, impacts_ = -1, type_ = -1;
   std::size_t chunk_;

@@ -159,9 +159,11 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     s.balls.radius_m = 0.5e-3 * d;
     s.balls.density_kg_m3 = r.number("density_kg_m3", 7860.0);
     if (s.balls.density_kg_m3 <= 0) r.fail("density_kg_m3", "must be > 0 (got " + fmt(s.balls.density_kg_m3) + ")");
-    if (const double m1 = s.balls.ball_mass_kg(); !(m1 > 0 && std::isfinite(m1)))
+    // Finite inputs can still give a mass (or moment of inertia) of 0 or inf once combined.
+    if (const double m1 = s.balls.ball_mass_kg(), i1 = s.balls.inertia_kg_m2();
+        !(m1 > 0 && std::isfinite(m1) && i1 > 0 && std::isfinite(i1)))
       r.fail("density_kg_m3", "= " + fmt(s.balls.density_kg_m3) + " with diameter_mm = " + fmt(d) + " gives a ball mass of " +
-                                  fmt(m1) + " kg, not a positive finite number");
+                                  fmt(m1) + " kg and a moment of inertia of " + fmt(i1) + " kg m^2, not positive finite numbers");
     if (d >= 2e3 * s.vial.radius_m || d >= 1e3 * s.vial.length_m)
       r.fail("diameter_mm", "= " + fmt(d) + " mm: the ball does not fit in the vial (" + fmt(2e3 * s.vial.radius_m) +
                                 " mm x " + fmt(1e3 * s.vial.length_m) + " mm); it must be smaller than both");
@@ -288,13 +290,9 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
                                    fmt(s.event.root_tolerance) + ")");
   }
   {  // Ranges the engines are built for. Numbers finite in the file can overflow once converted
-     // (GPa -> Pa) or combined (ball mass, accelerations): refuse them here, with the key,
-     // rather than let an engine meet inf or 0.
+     // (GPa -> Pa) or combined (accelerations; the ball mass is checked with [balls]): refuse
+     // them here, with the key, rather than let an engine meet inf or 0.
     auto refuse = [&](const std::string& key, const std::string& why) { throw ConfigError(file + ": " + key + " " + why); };
-    const double m = s.balls.ball_mass_kg(), inertia = s.balls.inertia_kg_m2();
-    if (!(m > 0 && std::isfinite(m) && inertia > 0 && std::isfinite(inertia)))
-      refuse("balls.density_kg_m3", "= " + fmt(s.balls.density_kg_m3) + " with balls.diameter_mm = " + fmt(2e3 * s.balls.radius_m) +
-                                        " gives a ball mass of " + fmt(m) + " kg, not a positive finite number");
     if (!std::isfinite(s.material.youngs_modulus_pa))
       refuse("material.youngs_modulus_gpa", "is too large: it overflows a double once converted to Pa");
     constexpr double kMaxVial_m = 1e3;  // positions keep ~1e-13 relative resolution to the ball scale well inside this

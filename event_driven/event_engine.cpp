@@ -61,8 +61,8 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   // Hard spheres stand for impacts far shorter than the vial's motion. Balls so soft that a wall
   // contact lasts a twentieth of the period are refused, as the soft engine refuses such a step;
   // their TC window would also make most impacts elastic (DESIGN §5.5), and E_d a TC artefact.
-  const double period_s = scene.period_s();
-  if (const double wall_contact_s = contact_duration(m_, k1, e); !(wall_contact_s < period_s / 20) || !std::isfinite(wall_contact_s)) {
+  const double period_s = scene.period_s(), wall_contact_s = contact_duration(m_, k1, e);
+  if (!(wall_contact_s < period_s / 20) || !std::isfinite(wall_contact_s)) {
     std::ostringstream o;
     o << "event engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): a wall contact lasts "
       << wall_contact_s << " s, and hard spheres need it well under the vial period (the limit is a twentieth, "
@@ -73,8 +73,8 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   contact_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
   tc_ball_ball_ = tc * contact_ball_ball_;
-  tc_ball_wall_ = tc * contact_duration(m_, k1, e);
-  collapse_gap_s_ = kCollapseGapOverContact * contact_duration(reduced_mass(m_, m_), k1, e);
+  tc_ball_wall_ = tc * wall_contact_s;
+  collapse_gap_s_ = kCollapseGapOverContact * contact_ball_ball_;
   if (tc_ball_ball_ > 0) collapse_gap_s_ = std::min(collapse_gap_s_, 0.1 * tc_ball_ball_);
   friction_ = scene.material.friction > 0;
   moving_ = !motion_.is_still();
