@@ -71,6 +71,16 @@ struct SoftSphereSettings {
   double skin_over_diameter = 0.1;   ///< Verlet skin of the neighbour list / ball diameter [-]
 };
 
+/// Which collisions the TC model makes elastic (DESIGN §5.5, §5.6; docs/enduring_contacts.md).
+enum class TcRule {
+  /// An impact is elastic in its normal part if the *same* pair (or ball and the same wall) met
+  /// less than t_c ago: the hard-sphere image of Walton-Braun reloading along K2. Friction acts
+  /// in every collision, so sliding balls roll.
+  pair,
+  /// The first rule shipped: elastic and smooth if *either* ball collided with anyone within t_c.
+  ball
+};
+
 /// Numerical and model settings of the event-driven engine (DESIGN §5).
 struct EventDrivenSettings {
   /// Walton's tangential restitution beta0 in [-1, 1] for sticking impacts: g_t' = -beta0 g_t
@@ -79,6 +89,10 @@ struct EventDrivenSettings {
   double tangential_restitution = 0.54;
   bool tc_model = true;           ///< TC model against inelastic collapse (DESIGN §5.5)
   double tc_scale = 1.0;          ///< t_c = tc_scale x Walton-Braun contact duration of the pair [-]
+  TcRule tc_rule = TcRule::pair;  ///< which collisions TC makes elastic
+  /// Pair rule: a repeat of the same pair within this fraction of t_c is smooth as well as
+  /// elastic (a resting contact; friction there drains a bed into collapse) [-], in [0, 1].
+  double tc_smooth_fraction = 0.1;
   double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]
 };
 

@@ -277,13 +277,21 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
   }
   {  // [event_driven]
     TableReader r(subtable(root, "event_driven", file), "event_driven", ctx,
-                  {"tangential_restitution", "tc_model", "tc_scale", "root_tolerance"});
+                  {"tangential_restitution", "tc_model", "tc_scale", "tc_rule", "tc_smooth_fraction", "root_tolerance"});
     s.event.tangential_restitution = r.number("tangential_restitution", s.event.tangential_restitution);
     if (s.event.tangential_restitution < -1 || s.event.tangential_restitution > 1)
       r.fail("tangential_restitution", "must be in [-1, 1] (got " + fmt(s.event.tangential_restitution) + ")");
     s.event.tc_model = r.boolean("tc_model").value_or(true);
     s.event.tc_scale = r.number("tc_scale", 1.0);
     if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
+    if (auto rule = r.string("tc_rule")) {
+      if (*rule == "pair") s.event.tc_rule = TcRule::pair;
+      else if (*rule == "ball") s.event.tc_rule = TcRule::ball;
+      else r.fail("tc_rule", "must be \"pair\" or \"ball\" (got \"" + *rule + "\")");
+    }
+    s.event.tc_smooth_fraction = r.number("tc_smooth_fraction", s.event.tc_smooth_fraction);
+    if (!(s.event.tc_smooth_fraction >= 0 && s.event.tc_smooth_fraction <= 1))
+      r.fail("tc_smooth_fraction", "must be in [0, 1] (a fraction of t_c; got " + fmt(s.event.tc_smooth_fraction) + ")");
     s.event.root_tolerance = r.number("root_tolerance", 1e-9);
     if (!(s.event.root_tolerance >= 1e-14 && s.event.root_tolerance <= 1e-3))
       r.fail("root_tolerance", "must be in [1e-14, 1e-3] (relative to the ball radius; got " +

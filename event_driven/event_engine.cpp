@@ -91,6 +91,9 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   w_ = std::move(setup.spin);
   if (!friction_) std::fill(w_.begin(), w_.end(), Vec3::Zero());  // spin plays no part without friction
   t_last_collision_.assign(n_, -kNever);
+  tc_rule_ = scene.event.tc_rule;
+  tc_smooth_fraction_ = scene.event.tc_smooth_fraction;
+  if (tc_rule_ == TcRule::pair) pair_memory_.assign(n_, PairMemory{});
   rapid_.assign(n_, 0);
   radius_.assign(n_, r_);
   mass_.assign(n_, m_);
@@ -238,6 +241,34 @@ Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
   return (moving_ ? motion_.at(t) : still_).to_body(p);
 }
 
+TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t, double tc, double other_last) {
+  if (tc_rule_ == TcRule::ball)
+    return t - t_last_collision_[i] < tc || t - other_last < tc ? TcChange::elastic_smooth : TcChange::none;
+  // Pair rule (DESIGN §5.6): the same pair met within t_c, so this is the contact going on, not
+  // a new impact. Within tc_smooth_fraction x t_c it chatters far faster than an impact lasts:
+  // the ball rests there, and friction in such chatter drains the normal motion of a bed into
+  // inelastic collapse (measured: docs/enduring_contacts.md), so it is smooth as well.
+  const double since = t - pair_memory_[i].last_met(partner);
+  pair_memory_[i].met(partner, t);
+  if (!(since < tc)) return TcChange::none;
+  return since < tc_smooth_fraction_ * tc ? TcChange::elastic_smooth : TcChange::elastic;
+}
+
+CollisionResult EventDrivenEngine::tc_collide(CollisionInput in, TcChange tc) {
+  if (tc == TcChange::none) return collide(in);
+  // TC (DESIGN §5.5): the ball rule makes the collision elastic and smooth; the pair rule only
+  // elastic in its normal part (Walton-Braun reloading along K2 restores what it stored), and
+  // friction acts, so a sliding ball comes to roll (DESIGN §5.6).
+  const CollisionResult would = collide(in);
+  in.restitution = 1.0;
+  if (tc == TcChange::elastic_smooth) in.friction = 0.0;
+  const CollisionResult c = collide(in);
+  tc_undissipated_ += (would.dissipated_normal_J + would.dissipated_tangential_J) -
+                      (c.dissipated_normal_J + c.dissipated_tangential_J);
+  ++tc_elastic_;
+  return c;
+}
+
 void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t) {
   stream(i, t);
   stream(j, t);
@@ -246,16 +277,11 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   if (friction_) g -= r_ * (w_[i] + w_[j]).cross(n);
   CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
-  const bool tc = t - t_last_collision_[i] < tc_ball_ball_ || t - t_last_collision_[j] < tc_ball_ball_;
+  const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t, tc_ball_ball_, t_last_collision_[j]);
+  if (tc_rule_ == TcRule::pair) pair_memory_[j].met(static_cast<std::int32_t>(i), t);
   count_rapid(i, t, static_cast<std::int32_t>(j));
   count_rapid(j, t, static_cast<std::int32_t>(i));
-  if (tc) {
-    const CollisionResult would = collide(in);
-    tc_undissipated_ += would.dissipated_normal_J + would.dissipated_tangential_J;
-    in.restitution = 1.0, in.friction = 0.0;  // elastic and smooth: no dissipation
-    ++tc_elastic_;
-  }
-  const CollisionResult c = collide(in);
+  const CollisionResult c = tc_collide(in, tc);
   hot_[i].v0 += c.dv_i;
   hot_[j].v0 += c.dv_j;
   if (friction_) w_[i] += c.dw_i, w_[j] += c.dw_j;
@@ -263,7 +289,7 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   ++hot_[j].count;
   t_last_collision_[i] = t_last_collision_[j] = t;
   ++collisions_;
-  record(impact_record(c, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc, 0.0,
+  record(impact_record(c, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc != TcChange::none, 0.0,
                        vial_body_point(hot_[j].x0 + r_ * n, t)),
          *sink_);
 }
@@ -287,15 +313,9 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   if (friction_) g -= r_ * w_[i].cross(n);
   CollisionInput in{n, g, inv_m_, 0.0, r_, 0.0, inv_inertia_, 0.0, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
-  const bool tc = t - t_last_collision_[i] < tc_ball_wall_;
+  const TcChange tc = tc_change(i, -1 - wall, t, tc_ball_wall_, -kNever);
   count_rapid(i, t, -1 - wall);
-  if (tc) {
-    const CollisionResult would = collide(in);
-    tc_undissipated_ += would.dissipated_normal_J + would.dissipated_tangential_J;
-    in.restitution = 1.0, in.friction = 0.0;
-    ++tc_elastic_;
-  }
-  const CollisionResult c = collide(in);
+  const CollisionResult c = tc_collide(in, tc);
   hot_[i].v0 += c.dv_i;
   if (friction_) w_[i] += c.dw_i;
   ++hot_[i].count;
@@ -303,7 +323,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   ++collisions_;
   const double work = c.impulse.dot(u);  // the wall's work J.u (DESIGN §5.1)
   wall_work_ += work;
-  record(impact_record(c, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc, work,
+  record(impact_record(c, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc != TcChange::none, work,
                        vial_body_point(p, t)),
          *sink_);
 }
@@ -400,6 +420,7 @@ void EventDrivenEngine::save_state(StateWriter& out) const {
   out.put(hot_);
   out.put(w_);
   out.put(t_last_collision_);
+  out.put(pair_memory_);
   out.put(rapid_);
   out.put(wall_cache_);
   std::vector<Event> events(n_);
@@ -425,6 +446,7 @@ void EventDrivenEngine::load_state(StateReader& in) {
   in.get_sized(hot_, n_, "the balls");
   in.get_sized(w_, n_, "the spins");
   in.get_sized(t_last_collision_, n_, "the last collision times");
+  in.get_sized(pair_memory_, tc_rule_ == TcRule::pair ? n_ : 0, "the TC pair memory");
   in.get_sized(rapid_, n_, "the collapse counters");
   in.get_sized(wall_cache_, n_, "the wall predictions");
   std::vector<Event> events;
@@ -502,6 +524,8 @@ std::vector<std::pair<std::string, double>> EventDrivenEngine::numerical_setting
   return {{"tangential_restitution", scene_.event.tangential_restitution},
           {"tc_model", scene_.event.tc_model ? 1.0 : 0.0},
           {"tc_scale", scene_.event.tc_scale},
+          {"tc_rule_pair", tc_rule_ == TcRule::pair ? 1.0 : 0.0},
+          {"tc_smooth_fraction", tc_rule_ == TcRule::pair ? tc_smooth_fraction_ : 1.0},
           {"tc_ball_ball_s", tc_ball_ball_},
           {"tc_ball_wall_s", tc_ball_wall_},
           {"root_tolerance", scene_.event.root_tolerance},

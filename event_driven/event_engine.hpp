@@ -6,10 +6,12 @@
 // event per ball, stale events dropped by per-ball counters).
 #include "core/engine.hpp"
 #include "core/vial_motion.hpp"
+#include "event_driven/collision.hpp"
 #include "event_driven/predict.hpp"
 
 #include <boost/heap/d_ary_heap.hpp>
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -23,6 +25,37 @@ struct Event {
   EventType type = EventType::none;
   std::int32_t partner = -1;          ///< ball j, wall id, or cell move (axis * 2 + (dir > 0))
   std::uint64_t partner_count = 0;    ///< partner's event counter when predicted (lazy invalidation)
+};
+
+/// What the TC model does to a collision: nothing, elastic in the normal part (friction acts),
+/// or elastic and smooth.
+enum class TcChange : std::uint8_t { none, elastic, elastic_smooth };
+
+/// The pair-wise TC rule's memory (DESIGN §5.6): the last kPairMemory partners a ball met (ball
+/// j >= 0, wall w as -1 - w) and when, in a ring. A bed ball touches up to 12 neighbours and a
+/// wall or two, so 16 keep every partner of an enduring cluster.
+inline constexpr int kPairMemory = 16;
+struct PairMemory {
+  std::array<std::int32_t, kPairMemory> partner;
+  std::array<double, kPairMemory> t;
+  std::uint32_t next = 0;  ///< ring slot written next
+  PairMemory() { partner.fill(INT32_MIN), t.fill(-kNever); }
+  /// When this ball last met `who`, or -inf.
+  double last_met(std::int32_t who) const {
+    for (int k = 0; k < kPairMemory; ++k)
+      if (partner[k] == who) return t[k];
+    return -kNever;
+  }
+  /// Remember meeting `who` at time `when`: its own slot if it has one, else the oldest slot.
+  void met(std::int32_t who, double when) {
+    for (int k = 0; k < kPairMemory; ++k)
+      if (partner[k] == who) {
+        t[k] = when;
+        return;
+      }
+    partner[next] = who, t[next] = when;
+    next = (next + 1) % kPairMemory;
+  }
 };
 
 /// Earliest first; exact ties broken by ball id, then type (deterministic, DESIGN §5.4).
@@ -68,6 +101,11 @@ class EventDrivenEngine final : public Engine {
   /// Collapse guard: counts ball i's collisions in a row within collapse_gap_s_ of the last
   /// one (before t_last_collision_ is updated) and throws with the ball and partner at the limit.
   void count_rapid(std::uint32_t i, double t, std::int32_t partner);
+  /// What the TC model does to ball i meeting `partner` (j, or -1 - wall) at t with window tc
+  /// (DESIGN §5.5, §5.6); updates the pair memory. `other_last` is j's last collision time.
+  TcChange tc_change(std::uint32_t i, std::int32_t partner, double t, double tc, double other_last);
+  /// The collision operator with the TC model's change applied, and its tallies.
+  CollisionResult tc_collide(CollisionInput in, TcChange tc);
 
   Scene scene_;
   VialMotion motion_;
@@ -94,6 +132,9 @@ class EventDrivenEngine final : public Engine {
   // Colder per-ball state.
   std::vector<Vec3> w_;
   std::vector<double> t_last_collision_;
+  std::vector<PairMemory> pair_memory_;  ///< pair-wise TC rule only
+  TcRule tc_rule_;
+  double tc_smooth_fraction_;
 
   // Wall prediction per ball, kept while the ball's trajectory is unchanged (cell crossings,
   // stale partners and re-checks do not change it): a found contact stays valid, and a search

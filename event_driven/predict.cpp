@@ -144,8 +144,17 @@ WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, c
     // [t, t + s*]: the contact, polished by Brent on that bracket. A gap within tolerance that
     // does not surely close is a graze: the step below moves past it (it cannot sink deeper
     // than a few tolerances).
+    // Every wall's safe step: its own conservative step, or, for a wall within tolerance that
+    // does not surely close (a graze, or the wall just left), the time a gap of tol needs to
+    // close at the curvature bound (it cannot sink deeper than a few tolerances meanwhile).
+    double safe[3];
+    for (int k = 0; k < 3; ++k) {
+      safe[k] = safe_step(std::max(gap[k], 0.0), rate[k], M[k]);
+      if (safe[k] < 1e-15) safe[k] = std::sqrt(2 * tol[k] / M[k]);
+    }
     double best = kNever;
     int best_wall = -1;
+    bool candidate[3] = {false, false, false};  // within tolerance and surely closing: root found
     for (int k = 0; k < 3; ++k) {
       if (!(gap[k] <= tol[k] && rate[k] < 0)) continue;
       const double f0 = std::max(gap[k], 0.0);
@@ -162,22 +171,25 @@ WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, c
         };
         root = fk(t + s_star) > 0 ? brent(fk, t, t + s_star) : t + s_star;
       }
+      candidate[k] = true;
       if (root < best) best = root, best_wall = k;
     }
-    if (best_wall >= 0) {
+    // The other walls cannot be reached before t + their safe step: a root beyond that may lie
+    // behind another wall (near the rim where a cap meets the side), so it is returned only
+    // within every other wall's safe step; else the finder steps that far and looks again (the
+    // closing wall stays within tolerance and closing, its root unique and still ahead). Another
+    // candidate's root is later than best, so it never bounds.
+    double others = kNever;
+    for (int k = 0; k < 3; ++k)
+      if (k != best_wall && !candidate[k]) others = std::min(others, safe[k]);
+    if (best_wall >= 0 && best - t <= others) {
       hit.t = best;
       hit.wall = best_wall;
       return hit;
     }
-    // No contact yet: step to the earliest time any gap could close.
-    double step = kNever;
-    for (int k = 0; k < 3; ++k) step = std::min(step, safe_step(std::max(gap[k], 0.0), rate[k], M[k]));
-    if (step < 1e-15) {
-      // Touching within tolerance but not closing (grazing, or the wall just left): move on by
-      // the time a gap of tol needs to close at the curvature bound.
-      step = kNever;
-      for (int k = 0; k < 3; ++k) step = std::min(step, std::sqrt(2 * tol[k] / M[k]));
-    }
+    // No contact yet, or one that another wall may come before: step to the earliest time any
+    // wall could close.
+    const double step = best_wall >= 0 ? others : std::min({safe[0], safe[1], safe[2]});
     t += step;
   }
   if (t <= t_to) hit.t = t;  // iteration budget spent: the caller re-checks from t (counted)

@@ -57,3 +57,41 @@ TEST_CASE("the default tangential restitution matches the soft engine's sticking
   CHECK(std::fabs(beta(soft) - beta(event)) < 0.06);
   }
 }
+
+namespace {
+/// A 4.76 mm ball sliding at 1 m/s, without spin, set down 0.1 mm above the floor (-a cap) of a
+/// still upright vial wide enough that it never reaches the side in 0.2 s.
+Scene sliding_ball(const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> o = {"material.friction=0.4", "material.restitution=0.7", "run.duration_s=0.2", "run.warmup_s=0"};
+  o.insert(o.end(), extra.begin(), extra.end());
+  return test::scene_from("[vial]\ndiameter_mm = 600\nlength_mm = 57\n[motion.precession]\naxis = \"z\"\n"
+                          "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, -26.02]\n"
+                          "velocity_m_s = [1, 0, 0]\n",
+                          o);
+}
+}  // namespace
+
+TEST_CASE("a ball sliding at 1 m/s on a still floor comes to roll at 5/7 of that speed in both engines (within 1 %)") {
+  // Coulomb friction mu m g slows the centre and spins the ball up until the contact point stops
+  // slipping; angular momentum about the contact point is kept, so v = 5/7 v0 (I = 2/5 m r^2).
+  // It takes (2/7) v0 / (mu g) = 0.073 s.
+  for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
+    CAPTURE(engine_name(kind));
+    const Scene s = sliding_ball();
+    const Result r = run(kind, s);
+    const double r_m = s.balls.radius_m;
+    CHECK(r.v.x() == doctest::Approx(5.0 / 7.0).epsilon(0.01));
+    // rolling: the contact point is at rest, v_x = omega_y r
+    CHECK(std::fabs(r.v.x() - r.w.y() * r_m) < 1e-3);
+    CHECK(std::fabs(r.v.z()) < 0.01);
+  }
+}
+
+TEST_CASE("the first TC rule (per ball, elastic and smooth) never lets a sliding ball roll: the pair rule is what does") {
+  // Kept measurable (event_driven.tc_rule = "ball"): its chatter on the floor is frictionless.
+  const Scene s = sliding_ball({"event_driven.tc_rule=ball"});
+  const Result r = run(EngineKind::event, s);
+  MESSAGE("per-ball TC rule: v = " << r.v.x() << " m/s after 0.2 s");
+  CHECK(r.v.x() > 0.85);                                   // 5/7 = 0.714 would be rolling
+  CHECK(r.v.x() - r.w.y() * s.balls.radius_m > 0.1);       // and the contact point still slips
+}

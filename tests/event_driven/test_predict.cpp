@@ -108,6 +108,50 @@ TEST_CASE("moving-vial root finder returns the earliest contact (random, grazing
   }
 }
 
+TEST_CASE("near the cap-side edge the root finder returns the wall hit first, never one behind another") {
+  // Arcs that start at the rim where a cap meets the side, heading out into it. The finder may
+  // return the root of a wall within tolerance only if it lies within every other wall's safe
+  // step; before that rule it returned a later wall and let the ball through the earlier one.
+  for (const std::string cfg : {"configs/spex8000.toml", "configs/spex8000_literal.toml"}) {
+    CAPTURE(cfg);
+    Setup s(cfg, {});
+    const Vec3 g = s.scene.gravity_m_s2;
+    const double tol = 1e-9 * s.r;
+    std::mt19937_64 rng(2026);
+    std::uniform_real_distribution<double> U(0, 1);
+    int hits = 0, behind = 0;
+    double worst = 0;
+    for (int k = 0; k < 2000; ++k) {
+      const double t0 = 0.1 * U(rng);
+      const auto f = s.vm.axis_frame(t0);
+      const Vec3 e1 = f.axis.unitOrthogonal(), e2 = f.axis.cross(e1);
+      const double phi = 2 * M_PI * U(rng), side = U(rng) < 0.5 ? -1.0 : 1.0;
+      const Vec3 radial = std::cos(phi) * e1 + std::sin(phi) * e2;
+      // One wall within the tolerance and closing slowly, the other up to 10 nm away and
+      // closing fast: the far wall is often hit first.
+      const bool cap_touching = k % 2 == 0;
+      const double near = tol * U(rng), far = 1e-12 * std::pow(1e4, U(rng));  // [m]
+      const double rho = s.lim.side - (cap_touching ? far : near), xi = side * (s.lim.cap - (cap_touching ? near : far));
+      const Vec3 x = f.centre + xi * f.axis + rho * radial;
+      const double slow = 1e-6 * std::pow(1e3, U(rng)), fast = 0.01 + 0.5 * U(rng);  // [m/s]
+      const Vec3 v = f.velocity + (cap_touching ? slow : fast) * side * f.axis + (cap_touching ? fast : slow) * radial;
+      const BallArc arc{x, v, t0};
+      if (min_gap(s.vm, s.lim, arc, g, t0) < 0) continue;
+      const WallHit hit = predict_wall_moving(s.vm, s.lim, arc, g, t0, t0 + 0.01, tol);
+      REQUIRE(hit.t < kNever);
+      if (hit.wall < 0) continue;
+      ++hits;
+      // nothing before the returned contact, and no wall beyond tolerance at it
+      double deepest = 0;
+      for (int q = 1; q <= 400; ++q) deepest = std::min(deepest, min_gap(s.vm, s.lim, arc, g, t0 + (hit.t - t0) * q / 400.0));
+      if (deepest < -tol) ++behind, worst = std::min(worst, deepest);
+    }
+    MESSAGE(cfg << ": " << hits << " edge contacts, " << behind << " behind another wall (deepest " << worst << " m)");
+    CHECK(hits > 1500);
+    CHECK(behind == 0);
+  }
+}
+
 TEST_CASE("the root finder does not re-find the contact just processed") {
   Setup s("configs/spex8000.toml", {});
   const Vec3 g = s.scene.gravity_m_s2;
