@@ -1,6 +1,8 @@
 #pragma once
 // Walton-Braun contact scales shared by both engines (DESIGN §4.2, §4.3): the soft engine
 // integrates with them, the event-driven engine's TC model (DESIGN §5.5) uses t_c.
+#include "core/scene.hpp"
+
 #include <cmath>
 
 namespace millsim {
@@ -8,6 +10,12 @@ namespace millsim {
 /// Loading stiffness K1 = 0.01 pi E r (eq. 3) [N/m].
 inline double stiffness_k1(double youngs_modulus_pa, double radius_m) {
   return 0.01 * M_PI * youngs_modulus_pa * radius_m;
+}
+/// The scene's K1: stiffness_scale x 0.01 pi E r, one ball size, for ball-ball and ball-wall
+/// contacts alike (DESIGN §4.2). Both engines take this one, so the event engine's TC window
+/// and short/long contact split are the soft engine's contact durations in the same scene.
+inline double scene_k1(const Scene& s) {
+  return s.soft.stiffness_scale * stiffness_k1(s.material.youngs_modulus_pa, s.balls.radius_m);
 }
 /// Unloading stiffness K2 = K1 / e^2, which gives restitution exactly e (DESIGN §4.1).
 inline double stiffness_k2(double k1, double restitution) { return k1 / (restitution * restitution); }

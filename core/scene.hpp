@@ -88,11 +88,15 @@ struct EventDrivenSettings {
   /// Walton friction with K_T0 = 2/7 K1 (measured, see configs/README.md).
   double tangential_restitution = 0.54;
   bool tc_model = true;           ///< TC model against inelastic collapse (DESIGN §5.5)
-  double tc_scale = 1.0;          ///< t_c = tc_scale x Walton-Braun contact duration of the pair [-]
+  /// t_c = tc_scale x Walton-Braun contact duration of the pair [-]. Default 10 with the pair
+  /// rule (within 3 % of the soft engine's E_d in dense beds at a fifth of the events of 1;
+  /// docs/enduring_contacts.md), 1 with the ball rule (as first shipped).
+  double tc_scale = 10.0;
   TcRule tc_rule = TcRule::pair;  ///< which collisions TC makes elastic
-  /// Pair rule: a repeat of the same pair within this fraction of t_c is smooth as well as
-  /// elastic (a resting contact; friction there drains a bed into collapse) [-], in [0, 1].
-  double tc_smooth_fraction = 0.1;
+  /// Pair rule: a collision within this fraction of t_c of either ball's last collision (with
+  /// anyone) is elastic and smooth, the per-ball rule at a short window: the guard against
+  /// collapse in packed clusters [-], in [0, 1].
+  double tc_smooth_fraction = 0.03;
   double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]
 };
 

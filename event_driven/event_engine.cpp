@@ -57,7 +57,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   lim_ = {scene.vial.radius_m - r_, 0.5 * scene.vial.length_m - r_};
   tol_m_ = scene.event.root_tolerance * r_;
   const double e = scene.material.restitution;
-  const double k1 = stiffness_k1(scene.material.youngs_modulus_pa, r_);
+  const double k1 = scene_k1(scene);  // the soft engine's K1, stiffness scale included
   // Hard spheres stand for impacts far shorter than the vial's motion. Balls so soft that a wall
   // contact lasts a twentieth of the period are refused, as the soft engine refuses such a step;
   // their TC window would also make most impacts elastic (DESIGN §5.5), and E_d a TC artefact.
@@ -66,7 +66,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
     std::ostringstream o;
     o << "event engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): a wall contact lasts "
       << wall_contact_s << " s, and hard spheres need it well under the vial period (the limit is a twentieth, "
-      << period_s / 20 << " s); raise material.youngs_modulus_gpa";
+      << period_s / 20 << " s); raise material.youngs_modulus_gpa or soft_sphere.stiffness_scale (the event engine takes the soft engine's K1)";
     throw std::invalid_argument(o.str());
   }
   // TC model (DESIGN §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
@@ -242,16 +242,16 @@ Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
 }
 
 TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t, double tc, double other_last) {
-  if (tc_rule_ == TcRule::ball)
-    return t - t_last_collision_[i] < tc || t - other_last < tc ? TcChange::elastic_smooth : TcChange::none;
+  const double since_any = std::min(t - t_last_collision_[i], t - other_last);
+  if (tc_rule_ == TcRule::ball) return since_any < tc ? TcChange::elastic_smooth : TcChange::none;
   // Pair rule (DESIGN §5.6): the same pair met within t_c, so this is the contact going on, not
-  // a new impact. Within tc_smooth_fraction x t_c it chatters far faster than an impact lasts:
-  // the ball rests there, and friction in such chatter drains the normal motion of a bed into
-  // inelastic collapse (measured: docs/enduring_contacts.md), so it is smooth as well.
+  // a new impact: elastic, friction acting. Within tc_smooth_fraction x t_c of either ball's
+  // last collision with anyone, the per-ball rule at that short window: elastic and smooth, the
+  // guard against collapse (friction and new partners would drain a packed cluster otherwise).
   const double since = t - pair_memory_[i].last_met(partner);
   pair_memory_[i].met(partner, t);
-  if (!(since < tc)) return TcChange::none;
-  return since < tc_smooth_fraction_ * tc ? TcChange::elastic_smooth : TcChange::elastic;
+  if (since_any < tc_smooth_fraction_ * tc) return TcChange::elastic_smooth;
+  return since < tc ? TcChange::elastic : TcChange::none;
 }
 
 CollisionResult EventDrivenEngine::tc_collide(CollisionInput in, TcChange tc) {

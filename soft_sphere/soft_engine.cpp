@@ -28,7 +28,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   const double e = scene.material.restitution;
   // One ball size: K1 from the ball radius for ball-ball and ball-wall contacts (DESIGN §4.2),
   // times the user's stiffness scale (1 = the paper's eq. 3).
-  const double k1 = scene.soft.stiffness_scale * stiffness_k1(scene.material.youngs_modulus_pa, r_);
+  const double k1 = scene_k1(scene);
   normal_ = {k1, stiffness_k2(k1, e)};
   dt_ = soft_time_step(m_, k1, e, scene.soft.steps_per_contact);  // eq. 2, DESIGN §4.3
   // The clock is step x dt, exact in steps up to 2^53: refuse runs beyond 1e15 steps, which
