@@ -33,7 +33,8 @@ std::string pct(double x, const char* format = "%+.2f") {
 std::string NumericalSetting::label() const {
   if (engine == EngineKind::soft)
     return "soft n=" + g(steps_per_contact) + (stiffness_scale != 1 ? " K1x" + g(stiffness_scale) : "");
-  return "event tc x" + g(tc_scale) + " tol " + g(root_tolerance);
+  return std::string("event ") + (tc_rule == TcRule::pair ? "pair" : "ball") + " tc x" + g(tc_scale) + " tol " +
+         g(root_tolerance);
 }
 
 std::vector<std::string> NumericalSetting::overrides() const {
@@ -45,6 +46,7 @@ std::vector<std::string> NumericalSetting::overrides() const {
   } else {
     // t_c = tc_scale x the contact duration; 0 is the TC model off (DESIGN §5.5).
     o.push_back(tc_scale > 0 ? "event_driven.tc_model=true" : "event_driven.tc_model=false");
+    o.push_back(tc_rule == TcRule::pair ? "event_driven.tc_rule=pair" : "event_driven.tc_rule=ball");
     std::snprintf(b, sizeof b, "event_driven.tc_scale=%.17g", tc_scale), o.push_back(b);
     std::snprintf(b, sizeof b, "event_driven.root_tolerance=%.17g", root_tolerance), o.push_back(b);
   }
@@ -62,9 +64,17 @@ NumericalSetting parse_setting(const std::string& spec) {
   if (colon == std::string::npos) return s;
   std::stringstream rest(spec.substr(colon + 1));
   std::string item;
+  bool tc_given = false;
   while (std::getline(rest, item, ',')) {
     const auto eq = item.find('=');
     const std::string key = item.substr(0, eq);
+    if (s.engine == EngineKind::event && key == "rule") {
+      const std::string text = eq == std::string::npos ? "" : item.substr(eq + 1);
+      if (text == "pair") s.tc_rule = TcRule::pair;
+      else if (text == "ball") s.tc_rule = TcRule::ball;
+      else throw ConfigError("setting \"" + spec + "\": \"" + item + "\" must be rule=pair or rule=ball");
+      continue;
+    }
     double value = NAN;
     if (eq != std::string::npos) {
       const std::string text = item.substr(eq + 1);
@@ -81,11 +91,13 @@ NumericalSetting parse_setting(const std::string& spec) {
     const bool soft = s.engine == EngineKind::soft;
     if (soft && key == "n") s.steps_per_contact = value;
     else if (soft && key == "k_scale") s.stiffness_scale = value;
-    else if (!soft && key == "tc") s.tc_scale = value;
+    else if (!soft && key == "tc") s.tc_scale = value, tc_given = true;
     else if (!soft && key == "tol") s.root_tolerance = value;
     else
-      throw ConfigError("setting \"" + spec + "\": unknown key \"" + key + "\" (soft takes n and k_scale, event takes tc and tol)");
+      throw ConfigError("setting \"" + spec + "\": unknown key \"" + key +
+                        "\" (soft takes n and k_scale, event takes rule, tc and tol)");
   }
+  if (!tc_given) s.tc_scale = s.tc_rule == TcRule::pair ? 10.0 : 1.0;  // the loader's default for the rule
   return s;
 }
 
@@ -93,8 +105,11 @@ std::vector<NumericalSetting> default_ladder() {
   std::vector<NumericalSetting> l;
   for (double n : {10, 15, 20, 30, 40, 60, 100, 200}) l.push_back({EngineKind::soft, n, 1, 1, 1e-9});
   for (double k : {0.01, 0.1}) l.push_back({EngineKind::soft, 40, k, 1, 1e-9});
-  for (double tc : {0.0, 0.1, 1.0, 10.0}) l.push_back({EngineKind::event, 40, 1, tc, 1e-9});
-  for (double tol : {1e-6, 1e-12}) l.push_back({EngineKind::event, 40, 1, 1, tol});
+  // The event engine: the TC model as first shipped (per ball, t_c x1), then the pair rule
+  // (DESIGN §5.6) over its window, TC off (collapses in a bed) and two root tolerances.
+  l.push_back({EngineKind::event, 40, 1, 1.0, 1e-9, TcRule::ball});
+  for (double tc : {0.0, 1.0, 3.0, 10.0, 30.0}) l.push_back({EngineKind::event, 40, 1, tc, 1e-9, TcRule::pair});
+  for (double tol : {1e-6, 1e-12}) l.push_back({EngineKind::event, 40, 1, 10.0, tol, TcRule::pair});
   return l;
 }
 
@@ -175,7 +190,7 @@ std::string sentence(const std::vector<TradeoffRow>& rows, const TradeoffRow& re
 
 void write_csv(const std::string& path, const std::vector<TradeoffRow>& rows) {
   std::ofstream f(path);
-  f << "engine,setting,steps_per_contact,stiffness_scale,tc_scale,root_tolerance,ok,wall_s,steps_or_events,E_d_W,"
+  f << "engine,setting,steps_per_contact,stiffness_scale,tc_rule,tc_scale,root_tolerance,ok,wall_s,steps_or_events,E_d_W,"
        "E_d_stderr_W,E_d_head_on_W,collision_rate_per_s,mean_impact_energy_J,ledger_residual_rel,err_E_d,sigma_E_d,"
        "err_head_on,err_collision_rate,err_mean_impact_energy,significant,failure\n";
   f.precision(10);
@@ -185,7 +200,7 @@ void write_csv(const std::string& path, const std::vector<TradeoffRow>& rows) {
     for (char& c : fail)
       if (c == '"') c = '\'';
     f << engine_name(s.engine) << ",\"" << s.label() << "\"," << s.steps_per_contact << ',' << s.stiffness_scale << ','
-      << s.tc_scale << ',' << s.root_tolerance << ',' << (r.ok ? 1 : 0) << ',' << r.wall_s << ',' << r.work_units << ','
+      << (s.engine == EngineKind::soft ? "" : s.tc_rule == TcRule::pair ? "pair" : "ball") << ',' << s.tc_scale << ',' << s.root_tolerance << ',' << (r.ok ? 1 : 0) << ',' << r.wall_s << ',' << r.work_units << ','
       << r.E_d_W << ',' << r.E_d_stderr_W << ',' << r.E_d_head_on_W << ',' << r.collision_rate_per_s << ','
       << r.mean_impact_energy_J << ',' << r.ledger_residual_rel << ',' << r.err_E_d << ',' << r.sigma_E_d << ','
       << r.err_head_on << ',' << r.err_collision_rate << ',' << r.err_mean_impact_energy << ','

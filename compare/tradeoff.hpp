@@ -14,18 +14,19 @@
 namespace millsim::compare {
 
 /// One numerical setting of one engine. Soft: steps per contact n and the K1 scale; event:
-/// the TC contact time scale (0 = TC off) and the root tolerance relative to the radius.
+/// the TC rule, its contact time scale (0 = TC off) and the root tolerance relative to the radius.
 struct NumericalSetting {
   EngineKind engine = EngineKind::soft;
   double steps_per_contact = 40, stiffness_scale = 1;   // soft
-  double tc_scale = 1, root_tolerance = 1e-9;           // event
-  std::string label() const;                            ///< "soft n=40", "event tc x1 tol 1e-9"
+  double tc_scale = 10, root_tolerance = 1e-9;          // event (tc 10: the pair rule's default)
+  TcRule tc_rule = TcRule::pair;                        // event
+  std::string label() const;                            ///< "soft n=40", "event pair tc x10 tol 1e-9"
   std::vector<std::string> overrides() const;           ///< the scene keys it sets (--set form)
   bool operator==(const NumericalSetting&) const = default;
 };
 
-/// "soft:n=200", "soft:n=40,k_scale=0.1", "event:tc=1,tol=1e-12" (omitted keys take the
-/// defaults above). Throws ConfigError naming the bad part.
+/// "soft:n=200", "soft:n=40,k_scale=0.1", "event:tc=1,tol=1e-12", "event:rule=ball" (omitted
+/// keys take the defaults above; tc defaults to the rule's, 10 for pair and 1 for ball). Throws ConfigError naming the bad part.
 NumericalSetting parse_setting(const std::string& spec);
 
 /// The ladder: soft n in {10, 15, 20, 30, 40, 60, 100, 200}, soft K1 x {0.01, 0.1} at

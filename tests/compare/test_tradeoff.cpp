@@ -50,12 +50,21 @@ TEST_CASE("tradeoff settings parse from engine:key=value lists and bad ones are 
   CHECK(parse_setting("soft:n=40,k_scale=0.01").overrides() ==
         std::vector<std::string>{"soft_sphere.steps_per_contact=40", "soft_sphere.stiffness_scale=0.01"});
   CHECK(parse_setting("event:tc=0").overrides().front() == "event_driven.tc_model=false");
+  // the rule, and the window it defaults to
+  CHECK(parse_setting("event:rule=ball").tc_rule == TcRule::ball);
+  CHECK(parse_setting("event:rule=ball").tc_scale == 1);
+  CHECK(parse_setting("event:tol=1e-6").tc_scale == 10);
+  CHECK(parse_setting("event:rule=ball,tc=3").overrides() ==
+        std::vector<std::string>{"event_driven.tc_model=true", "event_driven.tc_rule=ball", "event_driven.tc_scale=3",
+                                 "event_driven.root_tolerance=1.0000000000000001e-09"});
+  CHECK(message_of("event:rule=soft").find("must be rule=pair or rule=ball") != std::string::npos);
   CHECK(message_of("hard:n=1").find("must be soft or event") != std::string::npos);
   CHECK(message_of("soft:tc=1").find("unknown key \"tc\"") != std::string::npos);
   CHECK(message_of("event:tol=abc").find("\"tol=abc\" must be key=number") != std::string::npos);
   CHECK(message_of("soft:n=nan").find("must be key=number") != std::string::npos);
-  // The ladder of the issue: 8 steps-per-contact values, 2 stiffness scales, 4 TC times, 2 tolerances.
-  CHECK(default_ladder().size() == 16);
+  // The ladder: 8 steps-per-contact values, 2 stiffness scales, the first TC rule, the pair rule
+  // at 5 windows (TC off among them), 2 tolerances.
+  CHECK(default_ladder().size() == 18);
 }
 
 TEST_CASE("tradeoff errors are relative to the reference, with the combined uncertainty") {
