@@ -402,7 +402,10 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
                      : std::string(-1 - partner == kWallSide ? "the side wall" : -1 - partner == kWallCapMinus ? "the -a cap" : "the +a cap"))
     << "); the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
     << (scene_.event.tc_model ? "true" : "false") << ", tc_scale = " << scene_.event.tc_scale
-    << "): with constant restitution a ball resting on or riding a wall collides infinitely often (DESIGN §5.5)";
+    << "): with constant restitution a ball resting on or riding a wall collides infinitely often (DESIGN §5.5)"
+    << (t == 0 ? "; at t = 0 it may also be a ball set down exactly touching a wall or a ball with no approach "
+                 "speed, which hard spheres cannot hold: start it a little apart"
+               : "");
   throw std::runtime_error(o.str());
 }
 
