@@ -528,7 +528,7 @@ std::vector<std::pair<std::string, double>> EventDrivenEngine::numerical_setting
           {"tc_model", scene_.event.tc_model ? 1.0 : 0.0},
           {"tc_scale", scene_.event.tc_scale},
           {"tc_rule_pair", tc_rule_ == TcRule::pair ? 1.0 : 0.0},
-          {"tc_smooth_fraction", tc_rule_ == TcRule::pair ? tc_smooth_fraction_ : 1.0},
+          {"tc_smooth_fraction", tc_rule_ == TcRule::pair ? tc_smooth_fraction_ : 1.0},  // ball rule: all of t_c
           {"tc_ball_ball_s", tc_ball_ball_},
           {"tc_ball_wall_s", tc_ball_wall_},
           {"root_tolerance", scene_.event.root_tolerance},
