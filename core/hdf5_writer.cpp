@@ -312,7 +312,8 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
 }
 
 namespace {
-constexpr const char* kCheckpointFormat = "millsim checkpoint 1";
+// 2: the event engine saves its TC pair memory (issue 17); a format-1 checkpoint is refused by name.
+constexpr const char* kCheckpointFormat = "millsim checkpoint 2";
 constexpr char kOverrideSeparator = '\x1f';  // ASCII unit separator: not in any --set value
 
 template <class T>

@@ -11,7 +11,7 @@ enum class ImpactKind : std::int8_t { ball_ball = 0, ball_side = 1, ball_cap = 2
 enum ImpactFlag : std::uint32_t {
   kImpactOpenAtEnd = 1u,     ///< still in contact when the run ended: dissipation is partial
   kImpactReload = 2u,        ///< soft: re-loading of a contact that had not separated (delta0 > 0 kept)
-  kImpactTcElastic = 4u,     ///< event-driven: made elastic by the TC model (DESIGN §5.5)
+  kImpactTcElastic = 4u,     ///< event-driven: made elastic by the TC model (DESIGN §5.5); pair rule: friction still acts
 };
 
 struct Impact {
