@@ -152,7 +152,7 @@ TEST_CASE("event engine: same config and seed give a bit-identical impact log") 
   CHECK_FALSE(test::identical(a, run(s2)));
 }
 
-TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs without a collapse stop and dissipates what the soft engine does") {
+TEST_CASE("long runs: a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs without a collapse stop and dissipates what the soft engine does") {
   // The balls pile into a sliding bed on the low side of the tilted vial, where the first TC rule
   // dissipated 0.74 of the soft engine's E_d and the pure pair rule collapsed (DESIGN §5.6).
   // Soft reference, same scene and window: 2.471 +- 0.16 W (millsim run
