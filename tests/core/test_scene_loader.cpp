@@ -167,3 +167,19 @@ TEST_CASE("other motion and placement rules") {
   CHECK(has(error_of("[balls]\ndiameter_mm = 4\n[[balls.at]]\nposition_mm = [0, 0, 0]\n[[balls.at]]\nposition_mm = [0, 0, 3.9]\n"),
             "overlaps balls.at[0]"));
 }
+
+TEST_CASE("the TC rule: pair by default with t_c x 10, ball with t_c x 1, bad values named") {
+  const Scene pair = load_scene_string(kBase, "scene.toml").scene;
+  CHECK(pair.event.tc_rule == TcRule::pair);
+  CHECK(pair.event.tc_scale == 10);
+  CHECK(pair.event.tc_smooth_fraction == doctest::Approx(0.03));
+  const Scene ball = load_scene_string(kBase, "scene.toml", {"event_driven.tc_rule=ball"}).scene;
+  CHECK(ball.event.tc_rule == TcRule::ball);
+  CHECK(ball.event.tc_scale == 1);  // the first rule as it was shipped
+  CHECK(load_scene_string(kBase, "scene.toml", {"event_driven.tc_rule=ball", "event_driven.tc_scale=3"}).scene.event.tc_scale == 3);
+  CHECK(has(error_of(kBase, {"event_driven.tc_rule=per_ball"}), "tc_rule must be \"pair\" or \"ball\" (got \"per_ball\")"));
+  CHECK(has(error_of(kBase, {"event_driven.tc_smooth_fraction=2"}), "tc_smooth_fraction must be in [0, 1]"));
+  // the resolved scene text carries the rule, so a checkpoint or cache of the other rule never matches
+  CHECK(scene_to_toml(pair).find("tc_rule = \"pair\"") != std::string::npos);
+  CHECK(scene_to_toml(ball).find("tc_rule = \"ball\"") != std::string::npos);
+}
