@@ -33,8 +33,7 @@ std::string pct(double x, const char* format = "%+.2f") {
 std::string NumericalSetting::label() const {
   if (engine == EngineKind::soft)
     return "soft n=" + g(steps_per_contact) + (stiffness_scale != 1 ? " K1x" + g(stiffness_scale) : "");
-  return std::string("event ") + (tc_rule == TcRule::pair ? "pair" : "ball") + " tc x" + g(tc_scale) + " tol " +
-         g(root_tolerance);
+  return std::string("event ") + tc_rule_name(tc_rule) + " tc x" + g(tc_scale) + " tol " + g(root_tolerance);
 }
 
 std::vector<std::string> NumericalSetting::overrides() const {
@@ -46,7 +45,7 @@ std::vector<std::string> NumericalSetting::overrides() const {
   } else {
     // t_c = tc_scale x the contact duration; 0 is the TC model off (DESIGN §5.5).
     o.push_back(tc_scale > 0 ? "event_driven.tc_model=true" : "event_driven.tc_model=false");
-    o.push_back(tc_rule == TcRule::pair ? "event_driven.tc_rule=pair" : "event_driven.tc_rule=ball");
+    o.push_back(std::string("event_driven.tc_rule=") + tc_rule_name(tc_rule));
     std::snprintf(b, sizeof b, "event_driven.tc_scale=%.17g", tc_scale), o.push_back(b);
     std::snprintf(b, sizeof b, "event_driven.root_tolerance=%.17g", root_tolerance), o.push_back(b);
   }
@@ -69,10 +68,8 @@ NumericalSetting parse_setting(const std::string& spec) {
     const auto eq = item.find('=');
     const std::string key = item.substr(0, eq);
     if (s.engine == EngineKind::event && key == "rule") {
-      const std::string text = eq == std::string::npos ? "" : item.substr(eq + 1);
-      if (text == "pair") s.tc_rule = TcRule::pair;
-      else if (text == "ball") s.tc_rule = TcRule::ball;
-      else throw ConfigError("setting \"" + spec + "\": \"" + item + "\" must be rule=pair or rule=ball");
+      if (eq == std::string::npos || !parse_tc_rule(item.substr(eq + 1), s.tc_rule))
+        throw ConfigError("setting \"" + spec + "\": \"" + item + "\" must be rule=pair or rule=ball");
       continue;
     }
     double value = NAN;
@@ -97,7 +94,7 @@ NumericalSetting parse_setting(const std::string& spec) {
       throw ConfigError("setting \"" + spec + "\": unknown key \"" + key +
                         "\" (soft takes n and k_scale, event takes rule, tc and tol)");
   }
-  if (!tc_given) s.tc_scale = s.tc_rule == TcRule::pair ? 10.0 : 1.0;  // the loader's default for the rule
+  if (!tc_given) s.tc_scale = default_tc_scale(s.tc_rule);  // the loader's default for the rule
   return s;
 }
 
@@ -200,7 +197,7 @@ void write_csv(const std::string& path, const std::vector<TradeoffRow>& rows) {
     for (char& c : fail)
       if (c == '"') c = '\'';
     f << engine_name(s.engine) << ",\"" << s.label() << "\"," << s.steps_per_contact << ',' << s.stiffness_scale << ','
-      << (s.engine == EngineKind::soft ? "" : s.tc_rule == TcRule::pair ? "pair" : "ball") << ',' << s.tc_scale << ',' << s.root_tolerance << ',' << (r.ok ? 1 : 0) << ',' << r.wall_s << ',' << r.work_units << ','
+      << (s.engine == EngineKind::soft ? "" : tc_rule_name(s.tc_rule)) << ',' << s.tc_scale << ',' << s.root_tolerance << ',' << (r.ok ? 1 : 0) << ',' << r.wall_s << ',' << r.work_units << ','
       << r.E_d_W << ',' << r.E_d_stderr_W << ',' << r.E_d_head_on_W << ',' << r.collision_rate_per_s << ','
       << r.mean_impact_energy_J << ',' << r.ledger_residual_rel << ',' << r.err_E_d << ',' << r.sigma_E_d << ','
       << r.err_head_on << ',' << r.err_collision_rate << ',' << r.err_mean_impact_energy << ','

@@ -18,8 +18,8 @@ namespace millsim::compare {
 struct NumericalSetting {
   EngineKind engine = EngineKind::soft;
   double steps_per_contact = 40, stiffness_scale = 1;   // soft
-  double tc_scale = 10, root_tolerance = 1e-9;          // event (tc 10: the pair rule's default)
-  TcRule tc_rule = TcRule::pair;                        // event
+  double tc_scale = default_tc_scale(TcRule::pair), root_tolerance = 1e-9;  // event
+  TcRule tc_rule = TcRule::pair;                                             // event
   std::string label() const;                            ///< "soft n=40", "event pair tc x10 tol 1e-9"
   std::vector<std::string> overrides() const;           ///< the scene keys it sets (--set form)
   bool operator==(const NumericalSetting&) const = default;

@@ -55,7 +55,7 @@ std::string scene_to_toml(const Scene& s) {
     << "\n";
   o << "\n[event_driven]\ntangential_restitution = " << num(s.event.tangential_restitution)
     << "\ntc_model = " << (s.event.tc_model ? "true" : "false") << "\ntc_scale = " << num(s.event.tc_scale)
-    << "\ntc_rule = \"" << (s.event.tc_rule == TcRule::pair ? "pair" : "ball") << "\""
+    << "\ntc_rule = \"" << tc_rule_name(s.event.tc_rule) << "\""
     << "\ntc_smooth_fraction = " << num(s.event.tc_smooth_fraction)
     << "\nroot_tolerance = " << num(s.event.root_tolerance) << "\n";
   return o.str();

@@ -80,6 +80,19 @@ enum class TcRule {
   /// The first rule shipped: elastic and smooth if *either* ball collided with anyone within t_c.
   ball
 };
+/// The rule's name in scene files and labels: "pair" or "ball".
+inline const char* tc_rule_name(TcRule r) { return r == TcRule::pair ? "pair" : "ball"; }
+/// The rule named `name`; false if it names none.
+inline bool parse_tc_rule(const std::string& name, TcRule& out) {
+  if (name == "pair") out = TcRule::pair;
+  else if (name == "ball") out = TcRule::ball;
+  else return false;
+  return true;
+}
+/// Each rule's default tc_scale, its measured choice (docs/enduring_contacts.md): 10 for the
+/// pair rule (within 3 % of the soft engine's E_d in dense beds at a fifth of the events of 1),
+/// 1 for the ball rule (as first shipped).
+inline double default_tc_scale(TcRule r) { return r == TcRule::pair ? 10.0 : 1.0; }
 
 /// Numerical and model settings of the event-driven engine (DESIGN §5).
 struct EventDrivenSettings {
@@ -88,10 +101,8 @@ struct EventDrivenSettings {
   /// Walton friction with K_T0 = 2/7 K1 (measured, see configs/README.md).
   double tangential_restitution = 0.54;
   bool tc_model = true;           ///< TC model against inelastic collapse (DESIGN §5.5)
-  /// t_c = tc_scale x Walton-Braun contact duration of the pair [-]. Default 10 with the pair
-  /// rule (within 3 % of the soft engine's E_d in dense beds at a fifth of the events of 1;
-  /// docs/enduring_contacts.md), 1 with the ball rule (as first shipped).
-  double tc_scale = 10.0;
+  /// t_c = tc_scale x Walton-Braun contact duration of the pair [-]; default_tc_scale(tc_rule).
+  double tc_scale = default_tc_scale(TcRule::pair);
   TcRule tc_rule = TcRule::pair;  ///< which collisions TC makes elastic
   /// Pair rule: a collision within this fraction of t_c of either ball's last collision (with
   /// anyone) is elastic and smooth, the per-ball rule at a short window: the guard against

@@ -282,13 +282,9 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     if (s.event.tangential_restitution < -1 || s.event.tangential_restitution > 1)
       r.fail("tangential_restitution", "must be in [-1, 1] (got " + fmt(s.event.tangential_restitution) + ")");
     s.event.tc_model = r.boolean("tc_model").value_or(true);
-    if (auto rule = r.string("tc_rule")) {
-      if (*rule == "pair") s.event.tc_rule = TcRule::pair;
-      else if (*rule == "ball") s.event.tc_rule = TcRule::ball;
-      else r.fail("tc_rule", "must be \"pair\" or \"ball\" (got \"" + *rule + "\")");
-    }
-    // the default window follows the rule: each rule's measured choice (configs/README.md)
-    s.event.tc_scale = r.number("tc_scale", s.event.tc_rule == TcRule::pair ? 10.0 : 1.0);
+    if (auto rule = r.string("tc_rule"); rule && !parse_tc_rule(*rule, s.event.tc_rule))
+      r.fail("tc_rule", "must be \"pair\" or \"ball\" (got \"" + *rule + "\")");
+    s.event.tc_scale = r.number("tc_scale", default_tc_scale(s.event.tc_rule));  // the window follows the rule
     if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
     s.event.tc_smooth_fraction = r.number("tc_smooth_fraction", s.event.tc_smooth_fraction);
     if (!(s.event.tc_smooth_fraction >= 0 && s.event.tc_smooth_fraction <= 1))

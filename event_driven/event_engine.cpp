@@ -248,8 +248,7 @@ TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, dou
   // a new impact: elastic, friction acting. Within tc_smooth_fraction x t_c of either ball's
   // last collision with anyone, the per-ball rule at that short window: elastic and smooth, the
   // guard against collapse (friction and new partners would drain a packed cluster otherwise).
-  const double since = t - pair_memory_[i].last_met(partner);
-  pair_memory_[i].met(partner, t);
+  const double since = t - pair_memory_[i].meet(partner, t);
   if (since_any < tc_smooth_fraction_ * tc) return TcChange::elastic_smooth;
   return since < tc ? TcChange::elastic : TcChange::none;
 }
@@ -278,7 +277,7 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
   const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t, tc_ball_ball_, t_last_collision_[j]);
-  if (tc_rule_ == TcRule::pair) pair_memory_[j].met(static_cast<std::int32_t>(i), t);
+  if (tc_rule_ == TcRule::pair) pair_memory_[j].meet(static_cast<std::int32_t>(i), t);
   count_rapid(i, t, static_cast<std::int32_t>(j));
   count_rapid(j, t, static_cast<std::int32_t>(i));
   const CollisionResult c = tc_collide(in, tc);

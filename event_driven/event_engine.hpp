@@ -40,21 +40,18 @@ struct PairMemory {
   std::array<double, kPairMemory> t;
   std::uint32_t next = 0;  ///< ring slot written next
   PairMemory() { partner.fill(INT32_MIN), t.fill(-kNever); }
-  /// When this ball last met `who`, or -inf.
-  double last_met(std::int32_t who) const {
-    for (int k = 0; k < kPairMemory; ++k)
-      if (partner[k] == who) return t[k];
-    return -kNever;
-  }
-  /// Remember meeting `who` at time `when`: its own slot if it has one, else the oldest slot.
-  void met(std::int32_t who, double when) {
+  /// Remember meeting `who` at time `when` (its own slot if it has one, else the oldest slot)
+  /// and return when this ball last met it before, or -inf.
+  double meet(std::int32_t who, double when) {
     for (int k = 0; k < kPairMemory; ++k)
       if (partner[k] == who) {
+        const double before = t[k];
         t[k] = when;
-        return;
+        return before;
       }
     partner[next] = who, t[next] = when;
     next = (next + 1) % kPairMemory;
+    return -kNever;
   }
 };
 

@@ -181,7 +181,7 @@ WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, c
     // candidate's root is later than best, so it never bounds.
     double others = kNever;
     for (int k = 0; k < 3; ++k)
-      if (k != best_wall && !candidate[k]) others = std::min(others, safe[k]);
+      if (!candidate[k]) others = std::min(others, safe[k]);  // best_wall is a candidate
     if (best_wall >= 0 && best - t <= others) {
       hit.t = best;
       hit.wall = best_wall;
