@@ -82,7 +82,7 @@ if(MILLSIM_TESTS)
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
-    tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp)
+    tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp)
   target_link_libraries(millsim_tests PRIVATE millsim_compare millsim_engines doctest::doctest ${HDF5_C_LIBRARIES})
   target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(millsim_tests PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

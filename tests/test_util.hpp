@@ -4,6 +4,7 @@
 #include "core/impact.hpp"
 #include "core/scene_loader.hpp"
 
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -39,6 +40,27 @@ inline bool identical(const std::vector<Impact>& a, const std::vector<Impact>& b
       return false;
   }
   return true;
+}
+
+/// FNV-1a (64 bit) over every field of every impact, in declaration order (padding excluded):
+/// a fingerprint of an impact log for the golden tests.
+inline std::uint64_t log_digest(const std::vector<Impact>& log) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (std::size_t k = 0; k < n; ++k) h = (h ^ b[k]) * 1099511628211ull;
+  };
+  for (const Impact& im : log) {
+    for (const double* d : {&im.t, &im.dissipated_J, &im.dissipated_normal_J, &im.dissipated_tangential_J, &im.impact_angle_deg,
+                            &im.v_n, &im.v_t, &im.duration_s, &im.max_overlap_m, &im.wall_work_J, &im.contact_x_m,
+                            &im.contact_y_m, &im.contact_z_m})
+      mix(d, sizeof *d);
+    mix(&im.i, sizeof im.i);
+    mix(&im.j, sizeof im.j);
+    mix(&im.flags, sizeof im.flags);
+    mix(&im.kind, sizeof im.kind);
+  }
+  return h;
 }
 
 struct Collect final : ImpactSink {
