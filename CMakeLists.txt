@@ -27,33 +27,58 @@ find_package(CLI11 REQUIRED)
 
 configure_file(core/version.hpp.in ${CMAKE_BINARY_DIR}/generated/millsim/version.hpp)
 
-# core knows nothing of either engine (DESIGN §6).
-add_library(millsim_core
-  core/scene.cpp core/scene_loader.cpp core/vial_motion.cpp
-  core/placement.cpp core/tallies.cpp core/hdf5_writer.cpp core/run.cpp core/json.cpp
-  core/xdmf.cpp)
-target_include_directories(millsim_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(millsim_core PUBLIC Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus
-  PRIVATE ${HDF5_C_LIBRARIES})
-target_include_directories(millsim_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_compile_definitions(millsim_core PRIVATE ${HDF5_C_DEFINITIONS})
+# The folders are the architecture (docs/architecture.md): core <- engines; core <- io <- run
+# <- {compare, app}. Each target sees only the folders it depends on: its include root holds a
+# link to its own folder, and a target's dependents inherit the roots of what it links.
+function(millsim_folder target folder)
+  set(root ${CMAKE_BINARY_DIR}/include_roots/${folder})
+  file(MAKE_DIRECTORY ${root})
+  file(CREATE_LINK ${CMAKE_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC)
+  target_include_directories(${target} PUBLIC ${root})
+endfunction()
+
+add_library(millsim_version INTERFACE)
+target_include_directories(millsim_version INTERFACE ${CMAKE_BINARY_DIR}/generated)
+
+# core: the scene, the vial, placement, the impact record and the Engine interface. It knows
+# nothing of either engine (DESIGN §6).
+add_library(millsim_core core/scene.cpp core/scene_loader.cpp core/vial_motion.cpp core/placement.cpp core/tallies.cpp)
+millsim_folder(millsim_core core)
+target_link_libraries(millsim_core PUBLIC Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus)
 
 # Each engine depends only on core.
 add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/neighbor_list.cpp)
+millsim_folder(millsim_soft soft_sphere)
 target_link_libraries(millsim_soft PUBLIC millsim_core)
 
-add_library(millsim_event event_driven/predict.cpp event_driven/event_engine.cpp)
+add_library(millsim_event event_driven/predict.cpp event_driven/event_engine.cpp event_driven/cell_grid.cpp)
+millsim_folder(millsim_event event_driven)
 target_link_libraries(millsim_event PUBLIC millsim_core Boost::boost GSL::gsl)
 
-# The factory is the only place that knows every engine.
-add_library(millsim_engines app/make_engine.cpp)
-target_link_libraries(millsim_engines PUBLIC millsim_soft millsim_event)
+# The factory beside the engines: the only place that knows every engine.
+add_library(millsim_engines engines/make_engine.cpp)
+millsim_folder(millsim_engines engines)
+target_link_libraries(millsim_engines PUBLIC millsim_core PRIVATE millsim_soft millsim_event)
+
+# io: the files (run, checkpoint, study table, XDMF, JSON). HDF5 stays inside it.
+add_library(millsim_io io/h5_util.cpp io/run_file.cpp io/checkpoint_file.cpp io/table_file.cpp io/vial_mesh.cpp
+  io/xdmf.cpp io/json.cpp)
+millsim_folder(millsim_io io)
+target_link_libraries(millsim_io PUBLIC millsim_core PRIVATE ${HDF5_C_LIBRARIES})
+target_include_directories(millsim_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(millsim_io PRIVATE ${HDF5_C_DEFINITIONS})
+
+# run: the driver, its observers, the typed summary and the session.
+add_library(millsim_run run/run_summary.cpp run/driver.cpp run/session.cpp run/tally_observer.cpp
+  run/series_observer.cpp run/frames_observer.cpp run/guards.cpp run/progress_observer.cpp run/run_file_observer.cpp)
+millsim_folder(millsim_run run)
+target_link_libraries(millsim_run PUBLIC millsim_io PRIVATE millsim_version)
 
 # compare depends on the Engine interface and its factory, never on an engine's insides.
 add_library(millsim_compare compare/fits.cpp compare/study.cpp compare/runner.cpp compare/report.cpp compare/command.cpp
   compare/plots.cpp compare/tradeoff.cpp)
-target_link_libraries(millsim_compare PUBLIC millsim_core millsim_engines GSL::gsl)
-target_compile_definitions(millsim_compare PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+millsim_folder(millsim_compare compare)
+target_link_libraries(millsim_compare PUBLIC millsim_run millsim_engines GSL::gsl PRIVATE millsim_version)
 
 # Optional MPI build of `millsim compare`: one shard of the study per rank.
 option(MILLSIM_MPI "Build millsim-mpi (needs OpenMPI)" ON)
@@ -62,14 +87,24 @@ if(MILLSIM_MPI)
 endif()
 if(MILLSIM_MPI AND MPI_C_FOUND)
   add_executable(millsim-mpi app/mpi_main.cpp)
-  target_link_libraries(millsim-mpi PRIVATE millsim_compare CLI11::CLI11 MPI::MPI_C)
+  millsim_folder(millsim-mpi app)
+  target_link_libraries(millsim-mpi PRIVATE millsim_compare millsim_version CLI11::CLI11 MPI::MPI_C)
   message(STATUS "millsim-mpi: MPI found, building the MPI compare")
 else()
   message(STATUS "millsim-mpi: MPI not found or disabled, not built")
 endif()
 
 add_executable(millsim app/main.cpp app/bench.cpp)
-target_link_libraries(millsim PRIVATE millsim_compare millsim_engines CLI11::CLI11)
+millsim_folder(millsim app)
+target_link_libraries(millsim PRIVATE millsim_compare millsim_engines millsim_version CLI11::CLI11)
+
+# The helper scripts (figures, render) are found relative to the executable: installed, in
+# <prefix>/share/millsim/scripts; in the build tree, through this link.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/millsim)
+file(CREATE_LINK ${CMAKE_SOURCE_DIR}/scripts ${CMAKE_BINARY_DIR}/share/millsim/scripts SYMBOLIC)
+install(TARGETS millsim RUNTIME DESTINATION bin)
+install(DIRECTORY scripts/ DESTINATION share/millsim/scripts USE_SOURCE_PERMISSIONS)
+install(DIRECTORY configs/ DESTINATION share/millsim/configs)
 
 if(MILLSIM_TESTS)
   enable_testing()
@@ -83,7 +118,9 @@ if(MILLSIM_TESTS)
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
     tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp)
-  target_link_libraries(millsim_tests PRIVATE millsim_compare millsim_engines doctest::doctest ${HDF5_C_LIBRARIES})
+  # The suites test the engines' insides too: they see every folder.
+  target_link_libraries(millsim_tests PRIVATE millsim_compare millsim_engines millsim_soft millsim_event millsim_version
+    doctest::doctest ${HDF5_C_LIBRARIES})
   target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(millsim_tests PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   doctest_discover_tests(millsim_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

@@ -1,7 +1,8 @@
 #include "app/bench.hpp"
 
 #include "core/engine.hpp"
-#include "core/run.hpp"
+#include "engines/make_engine.hpp"
+#include "run/driver.hpp"
 #include "core/scene_loader.hpp"
 
 #include <algorithm>
@@ -214,9 +215,9 @@ int run_bench(const BenchArgs& a) {
         for (EngineKind k : kinds) {
           auto engine = make_engine(k, s);
           RunOutcome r = run_engine(*engine, s, RunOptions{}, nullptr);
-          ed.push_back(r.summary.number("E_d_W"));
-          std::printf(" %10.4g %8.2g %11.2e %8.1f", r.summary.number("E_d_W"), r.summary.number("E_d_stderr_W"),
-                      r.summary.number("ledger_residual_rel"), r.summary.number("wall_time_s"));
+          ed.push_back(r.summary.E_d_W);
+          std::printf(" %10.4g %8.2g %11.2e %8.1f", r.summary.E_d_W, r.summary.E_d_stderr_W, r.summary.ledger_residual_rel,
+                      r.summary.wall_time_s);
           std::fflush(stdout);
         }
         if (ed.size() == 2) std::printf(" %11.3f", ed[1] / ed[0]);

@@ -5,10 +5,10 @@
 #include "compare/plots.hpp"
 #include "compare/tradeoff.hpp"
 #include "core/engine.hpp"
-#include "core/hdf5_writer.hpp"
-#include "core/run.hpp"
+#include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
-#include "core/xdmf.hpp"
+#include "io/run_file.hpp"
+#include "run/session.hpp"
 #include "millsim/version.hpp"
 
 #include <CLI/CLI.hpp>
@@ -77,40 +77,34 @@ std::string first_difference(const std::string& a, const std::string& b) {
   return "(no line differs)";
 }
 
-/// `millsim run --resume FILE.h5`: the checkpoint next to FILE.h5, checked against this build
-/// and against any scene the command line also gives. Exits through exceptions with reasons.
+/// `millsim run --resume FILE.h5`: the checkpoint next to FILE.h5, its scene rebuilt, checked
+/// against any scene and flags the command line also gives. Exits through exceptions with reasons.
 struct ResumeSetup {
   millsim::RunCheckpoint checkpoint;
   millsim::Scene scene;
 };
 ResumeSetup prepare_resume(const RunArgs& a) {
   using namespace millsim;
-  const std::string ckpt = checkpoint_path_for(a.resume);
-  if (!std::filesystem::exists(ckpt))
-    throw std::runtime_error(a.resume + ": no checkpoint " + ckpt +
-                             " next to it; only a run started with --checkpoint-every, or stopped by Ctrl-C/SIGTERM, can be resumed "
-                             "(a run that finished removes its checkpoint)");
-  ResumeSetup r{read_checkpoint_file(ckpt), {}};
+  ResumeSetup r{checkpoint_to_resume(a.resume), {}};
   const RunCheckpoint& c = r.checkpoint;
-  if (c.version != kVersion)
-    throw std::runtime_error(ckpt + ": written by millsim " + c.version + ", this is millsim " + kVersion +
-                             "; a run resumes only with the version that started it (the state and the physics may differ)");
+  const std::string ckpt = checkpoint_path_for(a.resume);
   if (c.scene_source_toml.empty()) throw std::runtime_error(ckpt + ": holds no scene source to rebuild the scene from");
   r.scene = load_scene_string(c.scene_source_toml, c.scene_source_name, c.scene_overrides).scene;
-  if (scene_to_toml(r.scene) != c.scene_toml)
+  if (scene_to_toml(r.scene) != c.identity.scene_toml)
     throw std::runtime_error(ckpt + ": its scene source no longer gives its scene (damaged file)");
   if (!a.scene.empty()) {  // a scene on the command line too: it must be the checkpoint's
     const Scene given = load_scene_file(a.scene, command_line_overrides(a)).scene;
-    if (scene_to_toml(given) != c.scene_toml)
+    if (scene_to_toml(given) != c.identity.scene_toml)
       throw std::runtime_error("--resume " + a.resume + ": the scene " + a.scene + " (with its --set, --duration, --warmup, "
-                               "--seed) is not the scene of the checkpoint: " + first_difference(c.scene_toml, scene_to_toml(given)) +
+                               "--seed) is not the scene of the checkpoint: " +
+                               first_difference(c.identity.scene_toml, scene_to_toml(given)) +
                                "; resume without a scene file to continue the run as it was");
   } else if (!a.sets.empty() || a.duration || a.warmup || a.seed) {
     throw std::runtime_error("--resume continues the run with its own scene; --set, --duration, --warmup and --seed "
                              "need the scene file as well, and must give the same scene");
   }
-  if (a.engine_given && engine_name(parse_engine_kind(a.engine)) != c.engine)
-    throw std::runtime_error("--resume " + a.resume + ": the run used engine " + c.engine + ", not " + a.engine);
+  if (a.engine_given && engine_name(parse_engine_kind(a.engine)) != c.identity.engine)
+    throw std::runtime_error("--resume " + a.resume + ": the run used engine " + c.identity.engine + ", not " + a.engine);
   if (a.frames_every && *a.frames_every != c.frames_every_s)
     throw std::runtime_error("--resume " + a.resume + ": the run stores frames every " + std::to_string(c.frames_every_s) +
                              " s; a resumed run keeps that interval");
@@ -119,19 +113,20 @@ ResumeSetup prepare_resume(const RunArgs& a) {
   return r;
 }
 
-/// Fails before the run, not after it: the output folder needs room for the impact table.
-/// The size a run reaches is not known before it runs, so this checks a floor (64 MiB, a few
-/// hundred thousand impacts); a disk that fills later fails at the next flush, with the
-/// impacts up to the last flush and the last checkpoint kept.
-void check_free_space(const std::string& out) {
-  const std::filesystem::path dir = std::filesystem::absolute(out).parent_path();
-  std::error_code ec;
-  const auto sp = std::filesystem::space(dir, ec);
-  constexpr std::uintmax_t kFloor = 64ull << 20;  // 64 MiB: a few million impacts
-  if (!ec && sp.available < kFloor)
-    throw std::runtime_error(out + ": only " + std::to_string(sp.available >> 20) + " MiB free in " + dir.string() +
-                             "; a run needs room for its impact table (at least 64 MiB free)");
+/// The progress line on stderr: rewritten in place, ended by the run's last report.
+void print_progress(const millsim::Progress& p) {
+  const double rate = p.wall_s > 0 ? p.t_s / p.wall_s : 0;
+  const double eta = rate > 0 ? (p.t_end_s - p.t_s) / rate : 0;
+  std::fprintf(stderr, "\r  t = %.4f s of %.4f s (%5.1f %%)  %.3g sim-s per wall-s  ETA %.0f s   %s", p.t_s, p.t_end_s,
+               100.0 * p.t_s / p.t_end_s, rate, eta, p.final ? "\n" : "");
+  std::fflush(stderr);
 }
+
+/// A run needs room for its impact table: the session refuses to start below this. The size a
+/// run reaches is not known before it runs, so this is a floor (a few million impacts); a disk
+/// that fills later fails at the next flush, with the impacts up to the last flush and the last
+/// checkpoint kept.
+constexpr std::uintmax_t kMinFreeBytes = 64ull << 20;
 
 int cmd_run(const RunArgs& a) {
   using namespace millsim;
@@ -150,7 +145,9 @@ int cmd_run(const RunArgs& a) {
     for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
     scene = loaded.scene;
   }
-  const EngineKind kind = parse_engine_kind(resume ? resume->checkpoint.engine : a.engine);
+  const EngineKind kind = parse_engine_kind(resume ? resume->checkpoint.identity.engine : a.engine);
+  if (!resume)
+    for (const auto& w : validate_scene(kind, scene)) std::cerr << "warning: " << w << "\n";
   const std::string out = resume ? a.resume : a.output.empty() ? default_output(a.scene, engine_name(kind)) : a.output;
   if (auto dir = std::filesystem::path(out).parent_path(); !dir.empty()) {
     std::error_code ec;
@@ -158,27 +155,12 @@ int cmd_run(const RunArgs& a) {
     if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
   }
   auto engine = make_engine(kind, scene);  // validates placement before the file is created
-  std::unique_ptr<H5RunWriter> writer;
-  if (resume) {
-    const RunCheckpoint& c = resume->checkpoint;
-    writer = std::make_unique<H5RunWriter>(out, ResumePoint{c.version, c.engine, c.scene_toml, c.impacts_in_file, c.frames_in_file});
-  } else {
-    writer = std::make_unique<H5RunWriter>(out, RunAttributes{kVersion, engine->name(), scene_to_toml(scene), utc_timestamp(), scene.run.seed});
-  }
-  try {  // the file could be created; is there room for it to grow?
-    check_free_space(out);
-  } catch (...) {
-    writer->close();
-    if (!resume) std::filesystem::remove(out);
-    throw;
-  }
+  Session session(*engine, scene, out, resume ? &resume->checkpoint : nullptr, SessionOptions{kMinFreeBytes});
   RunOptions opts;
-  opts.progress = !a.quiet && isatty(STDERR_FILENO);
-  opts.frames_every_s = resume ? resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0);
+  if (!a.quiet && isatty(STDERR_FILENO)) opts.progress = print_progress;
+  opts.frames_every_s = a.frames_every.value_or(0.0);  // a resumed run keeps its own (the session sets it)
   opts.checkpoint_every_s = a.checkpoint_every ? *a.checkpoint_every : resume ? resume->checkpoint.checkpoint_every_s : 0.0;
-  opts.checkpoint_path = checkpoint_path_for(out);
   if (resume) {
-    opts.resume = &resume->checkpoint;
     opts.scene_source_name = resume->checkpoint.scene_source_name;
     opts.scene_source_toml = resume->checkpoint.scene_source_toml;
     opts.scene_overrides = resume->checkpoint.scene_overrides;
@@ -186,7 +168,6 @@ int cmd_run(const RunArgs& a) {
     opts.scene_source_name = a.scene;
     opts.scene_source_toml = source_text;
     opts.scene_overrides = overrides;
-    std::filesystem::remove(opts.checkpoint_path);  // a checkpoint of an earlier run into this file is stale
   }
   if (!a.quiet && !a.json) {
     std::cerr << "millsim " << kVersion << ": " << scene.balls.count << " balls, engine " << engine->name() << ", "
@@ -197,26 +178,18 @@ int cmd_run(const RunArgs& a) {
   }
   opts.stop = &g_stop;
   install_stop_handlers();
-  RunOutcome r = run_engine(*engine, scene, opts, writer.get());
-  if (writer->frames_written() > 0) {
-    // ParaView reads the frames through an XDMF file next to the HDF5 file.
-    const std::filesystem::path h5(out);
-    const std::string xmf = (h5.parent_path() / h5.stem()).string() + ".xmf";
-    write_xdmf(xmf, h5.filename().string(), writer->frame_times(), writer->frame_balls(), writer->vial_mesh_points(),
-               writer->vial_mesh_triangles());
-    if (!a.quiet && !a.json) std::cerr << writer->frames_written() << " frames; open " << xmf << " in ParaView\n";
-  }
-  writer->close();
+  RunOutcome r = session.run(opts);
+  if (!session.xdmf_path().empty() && !a.quiet && !a.json)
+    std::cerr << session.frames_written() << " frames; open " << session.xdmf_path() << " in ParaView\n";
   if (r.interrupted) {
     const int sig = g_signal;
-    std::cerr << "millsim: stopped by " << (sig == SIGTERM ? "SIGTERM" : "SIGINT") << " at t = " << r.summary.number("simulated_s")
+    std::cerr << "millsim: stopped by " << (sig == SIGTERM ? "SIGTERM" : "SIGINT") << " at t = " << r.summary.simulated_s
               << " s of " << scene.run.duration_s << " s. " << out
               << " holds every impact so far and the summary over the window simulated (summary/interrupted_at_s); "
-              << "the state is saved in " << opts.checkpoint_path << ". To finish the run: millsim run --resume " << out << "\n";
+              << "the state is saved in " << session.checkpoint_path() << ". To finish the run: millsim run --resume " << out << "\n";
     if (a.json) std::cout << summary_json(r.summary) << "\n";
     return 128 + (sig ? sig : SIGINT);
   }
-  std::filesystem::remove(opts.checkpoint_path);  // the run is complete: nothing is left to resume
   if (a.json) {
     std::cout << summary_json(r.summary) << "\n";
   } else if (!a.quiet) {

@@ -1,4 +1,5 @@
 #include "compare/command.hpp"
+#include "engines/make_engine.hpp"
 
 #include "compare/plots.hpp"
 #include "compare/report.hpp"

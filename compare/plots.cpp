@@ -14,10 +14,22 @@ extern char** environ;
 
 namespace millsim::compare {
 
+std::string scripts_dir() {
+  if (const char* env = std::getenv("MILLSIM_SCRIPTS")) return env;
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot find the running executable (/proc/self/exe): set MILLSIM_SCRIPTS");
+  // Installed: <prefix>/bin/millsim and <prefix>/share/millsim/scripts; in the build tree, the
+  // build's share/millsim/scripts links to the source's scripts/.
+  for (const auto& dir : {exe.parent_path() / "share/millsim/scripts", exe.parent_path().parent_path() / "share/millsim/scripts"})
+    if (std::filesystem::is_directory(dir)) return dir.string();
+  throw std::runtime_error("no share/millsim/scripts next to " + exe.string() + " or one folder up: set MILLSIM_SCRIPTS");
+}
+
 int run_python_script(const std::string& script, const std::vector<std::string>& args) {
   const char* py_env = std::getenv("MILLSIM_PYTHON");
   const std::string py = py_env ? py_env : "/usr/bin/python3";
-  const std::string path = std::string(MILLSIM_SOURCE_DIR) + "/scripts/" + script;
+  const std::string path = scripts_dir() + "/" + script;
   if (!std::filesystem::exists(path)) throw std::runtime_error(path + " is missing");
   std::vector<std::string> all{py, path};
   all.insert(all.end(), args.begin(), args.end());

@@ -6,8 +6,11 @@
 
 namespace millsim::compare {
 
-/// Runs scripts/`script` with `args` (no shell: arguments pass as they are) and waits for it.
-/// Returns the script's exit status; throws std::runtime_error if the script or the
+/// The folder of the helper scripts: $MILLSIM_SCRIPTS, else share/millsim/scripts beside the
+/// executable or one folder up (installed: <prefix>/bin and <prefix>/share).
+std::string scripts_dir();
+/// Runs `script` of scripts_dir() with `args` (no shell: arguments pass as they are) and waits
+/// for it. Returns the script's exit status; throws std::runtime_error if the script or the
 /// interpreter cannot be started.
 int run_python_script(const std::string& script, const std::vector<std::string>& args);
 

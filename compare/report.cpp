@@ -1,6 +1,7 @@
 #include "compare/report.hpp"
+#include "engines/make_engine.hpp"
 
-#include "core/hdf5_writer.hpp"
+#include "io/table_file.hpp"
 #include "millsim/version.hpp"
 
 #include <algorithm>
@@ -65,23 +66,23 @@ std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std:
     double block_var = 0;
     std::vector<double> eds;
     for (std::size_t k : group) {
-      const Summary& s = results[k].summary;
+      const RunSummary& s = results[k].summary;
       const double n = static_cast<double>(group.size());
-      p.n_balls += s.number("n_balls") / n;
-      p.E_d += s.number("E_d_W") / n;
-      eds.push_back(s.number("E_d_W"));
-      block_var += std::pow(s.number("E_d_stderr_W"), 2) / (n * n);
-      p.head_on += s.number("E_d_head_on_W") / n;
-      p.glancing += s.number("E_d_glancing_W") / n;
-      p.ball_ball += s.number("E_d_ball_ball_W") / n;
-      p.ball_wall += s.number("E_d_ball_wall_W") / n;
-      p.long_contacts += s.number("E_d_long_contacts_W") / n;
-      p.collision_rate += s.number("collision_rate_per_s") / n;
-      p.frac_above_1e5 += s.number("impacts_fraction_above_1e-5_J") / n;
-      p.frac_above_1e2 += s.number("impacts_fraction_above_1e-2_J") / n;
-      p.mean_impact_energy += s.number("mean_impact_energy_J") / n;
-      const double imp = s.number("impacts");
-      p.glancing_impact_share += (imp > 0 ? 1.0 - s.number("impacts_head_on") / imp : NAN) / n;
+      p.n_balls += static_cast<double>(s.n_balls) / n;
+      p.E_d += s.E_d_W / n;
+      eds.push_back(s.E_d_W);
+      block_var += std::pow(s.E_d_stderr_W, 2) / (n * n);
+      p.head_on += s.E_d_head_on_W / n;
+      p.glancing += s.E_d_glancing_W / n;
+      p.ball_ball += s.E_d_ball_ball_W / n;
+      p.ball_wall += s.E_d_ball_wall_W / n;
+      p.long_contacts += s.E_d_long_contacts_W / n;
+      p.collision_rate += s.collision_rate_per_s / n;
+      p.frac_above_1e5 += s.impacts_fraction_above_1e5_J / n;
+      p.frac_above_1e2 += s.impacts_fraction_above_1e2_J / n;
+      p.mean_impact_energy += s.mean_impact_energy_J / n;
+      const double imp = static_cast<double>(s.impacts);
+      p.glancing_impact_share += (imp > 0 ? 1.0 - static_cast<double>(s.impacts_head_on) / imp : NAN) / n;
     }
     if (eds.size() >= 2) {
       double var = 0;

@@ -3,6 +3,7 @@
 // agreement, the paper's findings DESIGN §9.1-9.4 per reading) and study.h5 (the table and the
 // spectra, which scripts/plot_study.py turns into the paper's figures).
 #include "compare/fits.hpp"
+#include "engines/make_engine.hpp"
 #include "compare/runner.hpp"
 #include "compare/study.hpp"
 

@@ -1,8 +1,8 @@
 #include "compare/runner.hpp"
 
 #include "core/engine.hpp"
-#include "core/hdf5_writer.hpp"
-#include "core/run.hpp"
+#include "engines/make_engine.hpp"
+#include "run/session.hpp"
 #include "millsim/version.hpp"
 
 #include <toml++/toml.h>
@@ -59,7 +59,7 @@ void write_record(const std::string& path, const Cell& c, const CellResult& r) {
   o << "# millsim study cell record: written when the cell finished; reused while the key matches\n";
   o << "key = " << quoted(c.key) << "\nlabel = " << quoted(c.label) << "\nmillsim_version = " << quoted(kVersion) << "\n";
   o << "\n[summary]\n";
-  for (const auto& [k, v] : r.summary.items) {
+  for (const auto& [k, v] : r.summary.to_values().items) {
     o << quoted(k) << " = ";
     if (auto d = std::get_if<double>(&v)) o << num(*d);
     else if (auto n = std::get_if<long long>(&v)) o << *n;
@@ -85,43 +85,24 @@ std::vector<double> read_array(const toml::table& t, const char* key) {
   return v;
 }
 
-/// A cell's checkpoint if it belongs to this build, engine and scene, else nothing (the cell
-/// then starts afresh; a checkpoint of an older study or version is never resumed).
-std::optional<RunCheckpoint> fitting_checkpoint(const Cell& c, const std::string& h5, const std::string& ckpt) {
-  if (!fs::exists(ckpt) || !fs::exists(h5)) return std::nullopt;
-  try {
-    RunCheckpoint k = read_checkpoint_file(ckpt);
-    if (k.version == kVersion && k.engine == engine_name(c.engine) && k.scene_toml == scene_to_toml(c.scene)) return k;
-  } catch (const std::exception&) {
-  }
-  return std::nullopt;
-}
-
 CellResult run_one(const Cell& c, const std::string& dir, double checkpoint_every_s) {
   CellResult r;
   r.h5_path = cell_h5_path(dir, c);
-  const std::string ckpt = checkpoint_path_for(r.h5_path);
   auto engine = make_engine(c.engine, c.scene);
-  std::optional<RunCheckpoint> resume = fitting_checkpoint(c, r.h5_path, ckpt);
-  std::unique_ptr<H5RunWriter> writer;
+  std::optional<RunCheckpoint> resume = fitting_checkpoint(r.h5_path, identity_of(*engine, c.scene));
+  std::unique_ptr<Session> session;
   if (resume) {
     try {
-      writer = std::make_unique<H5RunWriter>(r.h5_path, ResumePoint{resume->version, resume->engine, resume->scene_toml,
-                                                                    resume->impacts_in_file, resume->frames_in_file});
+      session = std::make_unique<Session>(*engine, c.scene, r.h5_path, &*resume);
     } catch (const std::exception&) {  // the cell's file does not fit its checkpoint: start afresh
       resume.reset();
     }
   }
-  if (!writer)
-    writer = std::make_unique<H5RunWriter>(
-        r.h5_path, RunAttributes{kVersion, engine->name(), scene_to_toml(c.scene), utc_timestamp(), c.scene.run.seed});
+  if (!session) session = std::make_unique<Session>(*engine, c.scene, r.h5_path, nullptr);
   RunOptions opts;
   opts.checkpoint_every_s = checkpoint_every_s;
-  opts.checkpoint_path = ckpt;
-  opts.resume = resume ? &*resume : nullptr;
   r.resumed_from_s = resume ? resume->time_s : NAN;
-  RunOutcome out = run_engine(*engine, c.scene, opts, writer.get());
-  writer->close();
+  RunOutcome out = session->run(opts);
   r.summary = std::move(out.summary);
   r.energy_edges_J = out.tallies->energy_edges_J();
   r.energy_fraction = out.tallies->energy_fraction();
@@ -153,13 +134,17 @@ std::optional<CellResult> load_cell_result(const std::string& dir, const Cell& c
   CellResult r;
   r.reused = true;
   r.h5_path = cell_h5_path(dir, c);
+  ValueList values;
   if (const toml::table* s = t["summary"].as_table())
     for (const auto& [k, v] : *s) {
       const std::string key(k.str());
-      if (v.is_integer()) r.summary.set(key, static_cast<long long>(*v.value<std::int64_t>()));
-      else if (v.is_floating_point()) r.summary.set(key, *v.value<double>());
-      else if (v.is_string()) r.summary.set(key, *v.value<std::string>());
+      if (v.is_integer()) values.set(key, static_cast<long long>(*v.value<std::int64_t>()));
+      else if (v.is_floating_point()) values.set(key, *v.value<double>());
+      else if (v.is_string()) values.set(key, *v.value<std::string>());
     }
+  std::optional<RunSummary> summary = RunSummary::from_values(values);
+  if (!summary) return std::nullopt;  // a record of an older layout: run the cell again
+  r.summary = std::move(*summary);
   if (const toml::table* sp = t["spectra"].as_table()) {
     r.energy_edges_J = read_array(*sp, "energy_edges_J");
     r.energy_fraction = read_array(*sp, "energy_fraction");
@@ -178,7 +163,7 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
     if (static_cast<int>(c.index % static_cast<std::size_t>(opts.shard_n)) != opts.shard_k - 1) continue;
     ++mine;
     if (auto r = load_cell_result(opts.out_dir, c)) {
-      // A study killed between writing a record and removing its checkpoint leaves one behind.
+      // A study killed between a cell's end and its record leaves a checkpoint behind.
       std::error_code ignored;
       fs::remove(checkpoint_path_for(r->h5_path), ignored);
       results[c.index] = std::move(r);
@@ -203,7 +188,6 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
       try {
         CellResult r = run_one(c, opts.out_dir, opts.checkpoint_every_s);
         write_record(cell_record_path(opts.out_dir, c), c, r);
-        fs::remove(checkpoint_path_for(r.h5_path));  // the record is written: the checkpoint is done with
         std::lock_guard<std::mutex> lock(mu);
         ++done;
         const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -214,7 +198,7 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
           if (std::isfinite(r.resumed_from_s)) std::snprintf(resumed, sizeof resumed, ", resumed at t = %.3g s", r.resumed_from_s);
           std::fprintf(stderr, "  [%.*s%.*s] %zu/%zu  %-40s E_d = %.4g W  (%.1f s%s)  ETA %s\n", fill,
                        "########################", width - fill, "........................", done, todo.size(),
-                       c.label.c_str(), r.summary.number("E_d_W"),
+                       c.label.c_str(), r.summary.E_d_W,
                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), resumed, duration(eta).c_str());
         }
         results[c.index] = std::move(r);

@@ -4,7 +4,7 @@
 // (written aside, then renamed). A restarted study reuses every cell whose record carries the
 // same key; shards of one study, run on different machines, merge through these records.
 #include "compare/study.hpp"
-#include "core/summary.hpp"
+#include "run/run_summary.hpp"
 
 #include <optional>
 #include <cmath>
@@ -14,7 +14,7 @@
 namespace millsim::compare {
 
 struct CellResult {
-  Summary summary;
+  RunSummary summary;
   std::vector<double> energy_edges_J, energy_fraction, angle_edges_deg, angle_dissipation_fraction;
   bool reused = false;
   std::string h5_path;

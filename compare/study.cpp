@@ -1,4 +1,5 @@
 #include "compare/study.hpp"
+#include "engines/make_engine.hpp"
 
 #include "core/scene_loader.hpp"
 #include "core/toml_reader.hpp"

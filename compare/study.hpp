@@ -3,6 +3,7 @@
 // seeds x engines, each cell a fully resolved scene. Study files are TOML (keys documented in
 // configs/README.md, section "Studies").
 #include "core/engine.hpp"
+#include "engines/make_engine.hpp"
 #include "core/scene.hpp"
 
 #include <cstdint>

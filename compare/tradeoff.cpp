@@ -1,7 +1,8 @@
 #include "compare/tradeoff.hpp"
+#include "engines/make_engine.hpp"
 
 #include "compare/plots.hpp"
-#include "core/run.hpp"
+#include "run/driver.hpp"
 #include "core/scene_loader.hpp"
 #include "millsim/version.hpp"
 
@@ -110,18 +111,18 @@ std::vector<NumericalSetting> default_ladder() {
   return l;
 }
 
-TradeoffRow row_from_summary(const NumericalSetting& s, const Summary& m) {
+TradeoffRow row_from_summary(const NumericalSetting& s, const RunSummary& m) {
   TradeoffRow r;
   r.setting = s;
   r.ok = true;
-  r.wall_s = m.number("wall_time_s");
-  r.work_units = s.engine == EngineKind::soft ? m.number("steps") : m.number("events");
-  r.E_d_W = m.number("E_d_W");
-  r.E_d_stderr_W = m.number("E_d_stderr_W");
-  r.E_d_head_on_W = m.number("E_d_head_on_W");
-  r.collision_rate_per_s = m.number("collision_rate_per_s");
-  r.mean_impact_energy_J = m.number("mean_impact_energy_J");
-  r.ledger_residual_rel = m.number("ledger_residual_rel");
+  r.wall_s = m.wall_time_s;
+  r.work_units = static_cast<double>(s.engine == EngineKind::soft ? m.steps : m.events);
+  r.E_d_W = m.E_d_W;
+  r.E_d_stderr_W = m.E_d_stderr_W;
+  r.E_d_head_on_W = m.E_d_head_on_W;
+  r.collision_rate_per_s = m.collision_rate_per_s;
+  r.mean_impact_energy_J = m.mean_impact_energy_J;
+  r.ledger_residual_rel = m.ledger_residual_rel;
   return r;
 }
 

@@ -4,7 +4,8 @@
 // same scene, seed and window; its E_d, head-on part, collision frequency and mean impact
 // energy are compared with the reference's, next to both runs' statistical uncertainty.
 #include "core/engine.hpp"
-#include "core/summary.hpp"
+#include "engines/make_engine.hpp"
+#include "run/run_summary.hpp"
 
 #include <cmath>
 #include <optional>
@@ -47,7 +48,7 @@ struct TradeoffRow {
 };
 
 /// The row's figures from a run's summary.
-TradeoffRow row_from_summary(const NumericalSetting& s, const Summary& summary);
+TradeoffRow row_from_summary(const NumericalSetting& s, const RunSummary& summary);
 /// Fill the err_* and sigma fields of `row` against `ref`.
 void compare_with_reference(TradeoffRow& row, const TradeoffRow& ref);
 /// The cheapest (by wall time) successful row other than the reference `ref`, of `engine` if

@@ -1,10 +1,11 @@
 #pragma once
 // The Engine interface, DESIGN §6: virtual at engine granularity only; hot loops use concrete
-// types inside each engine. core knows nothing of the engines; make_engine (app/) does.
+// types inside each engine. core knows nothing of the engines; make_engine (engines/) does.
 #include "core/impact.hpp"
 #include "core/scene.hpp"
 #include "core/state_archive.hpp"
 
+#include <cmath>
 #include <memory>
 #include <span>
 #include <string>
@@ -12,11 +13,6 @@
 #include <vector>
 
 namespace millsim {
-
-enum class EngineKind { soft, event };
-/// "soft" | "soft_sphere" | "event" | "event_driven"; throws std::invalid_argument otherwise.
-EngineKind parse_engine_kind(const std::string& name);
-const char* engine_name(EngineKind k);
 
 /// Energy terms of the ledger (DESIGN §3). Cumulative quantities count from t = 0.
 struct EnergyLedger {
@@ -28,6 +24,21 @@ struct EnergyLedger {
   double stored_J = 0;       ///< elastic energy in open contacts, now
   double mechanical_J() const { return kinetic_J + rotational_J + potential_J; }
 };
+
+/// Ledger residual over [a, b]: |W - dE_mech - dissipated - stored|, DESIGN §3 [J].
+inline double ledger_residual_J(const EnergyLedger& a, const EnergyLedger& b) {
+  const double w = b.wall_work_J - a.wall_work_J;
+  const double dmech = b.mechanical_J() - a.mechanical_J();
+  const double diss = b.dissipated_J - a.dissipated_J;
+  const double dstored = b.stored_J - a.stored_J;
+  return std::fabs(w - dmech - diss - dstored);
+}
+/// The residual relative to the larger of the wall work and the dissipated + stored energy.
+inline double ledger_residual_rel(const EnergyLedger& a, const EnergyLedger& b) {
+  const double scale = std::fmax(std::fabs(b.wall_work_J - a.wall_work_J),
+                                 std::fabs(b.dissipated_J - a.dissipated_J + b.stored_J - a.stored_J));
+  return scale > 0 ? ledger_residual_J(a, b) / scale : 0.0;
+}
 
 /// Adds the balls' kinetic, rotational and potential energy (-m g.x) to the ledger: the one
 /// sum both engines' ledgers use (DESIGN §3). Equal balls of mass m and inertia I.
@@ -70,13 +81,14 @@ class Engine {
   virtual std::vector<std::pair<std::string, double>> numerical_settings() const = 0;
   /// Short contact threshold [s] for the duration split of DESIGN §3 (2 t_c of a ball-ball impact).
   virtual double short_contact_s() const = 0;
-  /// Checkpoint (issue 6): the whole dynamic state, bit for bit, between two advance_to calls
+  /// What most likely went wrong when a guard stops this engine's run (the ledger does not
+  /// close), naming the setting to change.
+  virtual const char* failure_hint() const = 0;
+  /// Checkpoint: the whole dynamic state, bit for bit, between two advance_to calls
   /// (no impact is pending then). load_state restores it into an engine freshly built from the
   /// same scene, which then continues exactly as the saved one would have.
   virtual void save_state(StateWriter& out) const = 0;
   virtual void load_state(StateReader& in) = 0;
 };
-
-std::unique_ptr<Engine> make_engine(EngineKind kind, const Scene& scene);
 
 }  // namespace millsim

@@ -14,24 +14,25 @@ enum ImpactFlag : std::uint32_t {
   kImpactTcElastic = 4u,     ///< event-driven: made elastic by the TC model (DESIGN §5.5); pair rule: friction still acts
 };
 
+/// One impact: the fields of core/impact_fields.inl, in its order.
 struct Impact {
-  double t = 0;                        ///< start time (first touch) [s]
-  double dissipated_J = 0;             ///< normal + tangential [J]
-  double dissipated_normal_J = 0;      ///< [J]
-  double dissipated_tangential_J = 0;  ///< [J]
-  double impact_angle_deg = 0;         ///< angle of relative velocity to the normal at first touch, [0, 90]
-  double v_n = 0;                      ///< normal approach speed at first touch [m/s], >= 0
-  double v_t = 0;                      ///< tangential relative speed at first touch [m/s]
-  double duration_s = 0;               ///< force-contact duration (0 for hard spheres) [s]
-  double max_overlap_m = 0;            ///< largest overlap during the impact (soft) [m]
-  double wall_work_J = 0;              ///< work of the wall on the ball during the impact [J]
-  /// Contact point at first touch in the vial's body frame (origin at the vial centre, z along
-  /// its axis; DESIGN §2's Q(t)^T (p - c(t))) [m]: where on the vial, or in it, the impact was.
-  double contact_x_m = 0, contact_y_m = 0, contact_z_m = 0;
-  std::int32_t i = 0;                  ///< ball id
-  std::int32_t j = 0;                  ///< partner ball id, or wall id (0 side, 1 cap -a, 2 cap +a)
-  std::uint32_t flags = 0;             ///< ImpactFlag bits
-  ImpactKind kind = ImpactKind::ball_ball;
+#define MILLSIM_IMPACT_FIELD(type, name, storage, unit, meaning) type name{};
+#include "core/impact_fields.inl"
+#undef MILLSIM_IMPACT_FIELD
+};
+
+/// A field of the impact record, for tables generated from impact_fields.inl (the README's,
+/// the HDF5 type's).
+struct ImpactFieldInfo {
+  const char* name;
+  const char* storage;  ///< real, int32, uint32 or kind
+  const char* unit;     ///< "" for ids, bits and the enum
+  const char* meaning;
+};
+inline constexpr ImpactFieldInfo kImpactFields[] = {
+#define MILLSIM_IMPACT_FIELD(type, name, storage, unit, meaning) {#name, #storage, unit, meaning},
+#include "core/impact_fields.inl"
+#undef MILLSIM_IMPACT_FIELD
 };
 
 /// Head-on: impact angle below 30 degrees (the paper, DESIGN §3).

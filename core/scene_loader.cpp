@@ -256,24 +256,8 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     s.soft.skin_over_diameter = r.number("skin_over_diameter", 0.1);
     if (!(s.soft.skin_over_diameter > 0 && s.soft.skin_over_diameter <= 1))
       r.fail("skin_over_diameter", "must be in (0, 1] (got " + fmt(s.soft.skin_over_diameter) + ")");
-    // Velocity Verlet on the stiffest spring is unstable for omega dt >= 2 (DESIGN §4.3); we
-    // refuse above pi/2 (n < 2 with the default springs: a contact is then barely sampled) and
-    // warn above pi/10 (n < 10: the restitution error exceeds a few per cent, see docs/tradeoff).
-    const double wdt = soft_stability_omega_dt(s.material.restitution, s.soft.steps_per_contact, s.soft.kt0_over_k1);
-    if (wdt > M_PI / 2) {
-      const bool tangential = s.material.restitution * std::sqrt(3.5 * s.soft.kt0_over_k1) > 1.0;
-      r.fail(tangential ? "kt0_over_k1" : "steps_per_contact",
-             "gives omega dt = " + fmt(wdt) + " for the stiffest contact spring (steps_per_contact = " +
-                 fmt(s.soft.steps_per_contact) + ", kt0_over_k1 = " + fmt(s.soft.kt0_over_k1) +
-                 "), beyond what the engine supports (pi/2; velocity Verlet is unstable at 2): " +
-                 (tangential ? "use a softer tangential spring or more steps per contact"
-                             : "use n >= 10 (40 is the paper's)"));
-    }
-    if (wdt > M_PI / 10)
-      out.warnings.push_back(r.at("steps_per_contact") + ": soft_sphere.steps_per_contact = " +
-                             fmt(s.soft.steps_per_contact) + " gives omega dt = " + fmt(wdt) +
-                             " (fewer than 10 steps per contact): restitution and dissipation will be off by "
-                             "several per cent");
+    // The engine's own limits (time-step stability, softness) are checked by the engine:
+    // SoftSphereEngine::validate.
   }
   {  // [event_driven]
     TableReader r(subtable(root, "event_driven", file), "event_driven", ctx,

@@ -47,6 +47,23 @@ Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::u
 
 }  // namespace
 
+std::vector<std::string> EventDrivenEngine::validate(const Scene& scene) {
+  const double m = scene.balls.ball_mass_kg(), e = scene.material.restitution;
+  const double k1 = scene_k1(scene);  // the soft engine's K1, stiffness scale included
+  // Hard spheres stand for impacts far shorter than the vial's motion. Balls so soft that a wall
+  // contact lasts a twentieth of the period are refused, as the soft engine refuses such a step;
+  // their TC window would also make most impacts elastic (DESIGN §5.5), and E_d a TC artefact.
+  const double period_s = scene.period_s(), wall_contact_s = contact_duration(m, k1, e);
+  if (!(wall_contact_s < period_s / 20) || !std::isfinite(wall_contact_s)) {
+    std::ostringstream o;
+    o << "event engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): a wall contact lasts "
+      << wall_contact_s << " s, and hard spheres need it well under the vial period (the limit is a twentieth, "
+      << period_s / 20 << " s); raise material.youngs_modulus_gpa or soft_sphere.stiffness_scale (the event engine takes the soft engine's K1)";
+    throw std::invalid_argument(o.str());
+  }
+  return {};
+}
+
 EventDrivenEngine::EventDrivenEngine(const Scene& scene)
     : scene_(scene), motion_(scene), n_(static_cast<std::uint32_t>(scene.balls.count)) {
   r_ = scene.balls.radius_m;
@@ -58,17 +75,8 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   tol_m_ = scene.event.root_tolerance * r_;
   const double e = scene.material.restitution;
   const double k1 = scene_k1(scene);  // the soft engine's K1, stiffness scale included
-  // Hard spheres stand for impacts far shorter than the vial's motion. Balls so soft that a wall
-  // contact lasts a twentieth of the period are refused, as the soft engine refuses such a step;
-  // their TC window would also make most impacts elastic (DESIGN §5.5), and E_d a TC artefact.
-  const double period_s = scene.period_s(), wall_contact_s = contact_duration(m_, k1, e);
-  if (!(wall_contact_s < period_s / 20) || !std::isfinite(wall_contact_s)) {
-    std::ostringstream o;
-    o << "event engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): a wall contact lasts "
-      << wall_contact_s << " s, and hard spheres need it well under the vial period (the limit is a twentieth, "
-      << period_s / 20 << " s); raise material.youngs_modulus_gpa or soft_sphere.stiffness_scale (the event engine takes the soft engine's K1)";
-    throw std::invalid_argument(o.str());
-  }
+  validate(scene);
+  const double wall_contact_s = contact_duration(m_, k1, e);
   // TC model (DESIGN §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
   contact_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
@@ -101,68 +109,12 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
 
   use_cells_ = n_ >= kGridMinBalls;
   if (use_cells_) {
-    // Swept box: centre excursion per lab axis plus the cavity's bounding radius, one cell of margin.
-    Vec3 reach = Vec3::Zero();
-    for (const auto& t : scene.translation) reach += t.amplitude_m * t.axis.cwiseAbs();
-    const double rb = std::hypot(scene.vial.radius_m, 0.5 * scene.vial.length_m);
-    cell_size_ = 2 * r_ * 1.0001;
-    const Vec3 lo = -reach - Vec3::Constant(rb + cell_size_), hi = reach + Vec3::Constant(rb + cell_size_);
-    long total = 1;
-    for (int k = 0; k < 3; ++k) {
-      dims_[k] = std::max(3, static_cast<int>(std::ceil((hi[k] - lo[k]) / cell_size_)));
-      total *= dims_[k];
-    }
-    while (total > 4'000'000) {  // keep the grid's memory bounded for tiny balls
-      cell_size_ *= 1.25;
-      total = 1;
-      for (int k = 0; k < 3; ++k) {
-        dims_[k] = std::max(3, static_cast<int>(std::ceil((hi[k] - lo[k]) / cell_size_)));
-        total *= dims_[k];
-      }
-    }
-    grid_lo_ = lo;
-    head_.assign(static_cast<std::size_t>(total), -1);
-    cell_of_.assign(n_, -1);
-    next_.assign(n_, -1);
-    prev_.assign(n_, -1);
-    for (std::uint32_t i = 0; i < n_; ++i) link(i, cell_index(hot_[i].x0));
+    grid_ = CellGrid(scene, r_, n_);
+    for (std::uint32_t i = 0; i < n_; ++i) grid_.link(i, grid_.cell_of_point(hot_[i].x0));
   }
   wall_cache_.resize(n_);
-  handle_.resize(n_);
-  for (std::uint32_t i = 0; i < n_; ++i) handle_[i] = heap_.push(Event{kNever, i, EventType::none, -1, 0});
+  scheduler_.reset(n_);
   for (std::uint32_t i = 0; i < n_; ++i) predict(i, 0.0);
-}
-
-int EventDrivenEngine::cell_index(const Vec3& x) const {
-  int c[3];
-  for (int k = 0; k < 3; ++k)
-    c[k] = std::clamp(static_cast<int>(std::floor((x[k] - grid_lo_[k]) / cell_size_)), 0, dims_[k] - 1);
-  return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0];
-}
-
-void EventDrivenEngine::link(std::uint32_t i, int cell) {
-  cell_of_[i] = cell;
-  prev_[i] = -1;
-  next_[i] = head_[cell];
-  if (head_[cell] >= 0) prev_[head_[cell]] = static_cast<std::int32_t>(i);
-  head_[cell] = static_cast<std::int32_t>(i);
-}
-
-void EventDrivenEngine::unlink(std::uint32_t i) {
-  const int cell = cell_of_[i];
-  if (prev_[i] >= 0) next_[prev_[i]] = next_[i];
-  else head_[cell] = next_[i];
-  if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
-}
-
-void EventDrivenEngine::move_cell(std::uint32_t i, int code) {
-  const int axis = code / 2, dir = (code % 2) ? 1 : -1;
-  int c = cell_of_[i];
-  int idx[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
-  idx[axis] += dir;
-  if (idx[axis] < 0 || idx[axis] >= dims_[axis]) return;  // the grid has a margin; cannot happen inside the vial
-  unlink(i);
-  link(i, (idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]);
 }
 
 void EventDrivenEngine::stream(std::uint32_t i, double t) {
@@ -183,18 +135,9 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
     if (t_now + s < best.t) best = {t_now + s, i, EventType::ball_ball, static_cast<std::int32_t>(j), hot_[j].count};
   };
   if (use_cells_) {
-    const int c = cell_of_[i];
-    const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int X = cx + dx, Y = cy + dy, Z = cz + dz;
-          if (X < 0 || Y < 0 || Z < 0 || X >= dims_[0] || Y >= dims_[1] || Z >= dims_[2]) continue;
-          for (std::int32_t j = head_[(Z * dims_[1] + Y) * dims_[0] + X]; j >= 0; j = next_[j])
-            consider_ball(static_cast<std::uint32_t>(j));
-        }
+    grid_.for_each_near(i, consider_ball);
     // leaving the cell
-    const Vec3 lo = grid_lo_ + cell_size_ * Vec3(cx, cy, cz), hi = lo + Vec3::Constant(cell_size_);
+    const Vec3 lo = grid_.cell_lo(grid_.cell_of(i)), hi = lo + Vec3::Constant(grid_.cell_size());
     int axis = 0, dir = 1;
     const double s = cell_exit_time(x, v, g_, lo, hi, axis, dir);
     if (t_now + s < best.t) best = {t_now + s, i, EventType::cell, axis * 2 + (dir > 0 ? 1 : 0), 0};
@@ -225,7 +168,7 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
     }
     if (wc.hit.t < best.t) best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
   }
-  heap_.update(handle_[i], best);
+  scheduler_.push(best);
 }
 
 void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
@@ -330,13 +273,13 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
 void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
   const auto start = std::chrono::steady_clock::now();
   sink_ = &sink;
-  while (!heap_.empty() && heap_.top().t < t_end) {
-    const Event e = heap_.top();
+  while (!scheduler_.empty() && scheduler_.top().t < t_end) {
+    const Event e = scheduler_.top();
     ++events_;
     switch (e.type) {
       case EventType::ball_ball: {
         const auto j = static_cast<std::uint32_t>(e.partner);
-        if (hot_[j].count != e.partner_count) {  // the partner moved on: stale (lazy invalidation)
+        if (Scheduler::stale(e, hot_[j].count)) {  // the partner moved on (lazy invalidation)
           ++stale_;
           predict(e.ball, e.t);
           break;
@@ -352,7 +295,7 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
         break;
       case EventType::cell:
         ++cell_moves_;
-        move_cell(e.ball, e.partner);
+        grid_.move(e.ball, e.partner);
         predict(e.ball, e.t);
         break;
       case EventType::recheck:
@@ -408,10 +351,8 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
   throw std::runtime_error(o.str());
 }
 
-// Checkpoint (issue 6). The queue holds one event per ball and its order (time, then ball) is
-// total, so pushing the saved events into a new heap gives the same pops as the old heap. The
-// cell lists are saved link for link: their order decides which of two equal-time predictions
-// a ball keeps.
+// Checkpoint: the balls, the TC memories, the wall predictions, the scheduler's events and
+// the cell lists (scheduler.hpp and cell_grid.hpp say why each restores exactly).
 void EventDrivenEngine::save_state(StateWriter& out) const {
   out.tag("event_driven");
   out.put(time_);
@@ -425,16 +366,8 @@ void EventDrivenEngine::save_state(StateWriter& out) const {
   out.put(pair_memory_);
   out.put(rapid_);
   out.put(wall_cache_);
-  std::vector<Event> events(n_);
-  for (std::uint32_t i = 0; i < n_; ++i) events[i] = *handle_[i];
-  out.put(events);
-  out.put(cell_of_);
-  out.put(next_);
-  out.put(prev_);
-  std::vector<std::int32_t> heads;  // (cell, first ball) of the occupied cells
-  for (std::size_t c = 0; c < head_.size(); ++c)
-    if (head_[c] >= 0) heads.insert(heads.end(), {static_cast<std::int32_t>(c), head_[c]});
-  out.put(heads);
+  out.put(scheduler_.events());
+  if (use_cells_) grid_.save_state(out);
 }
 
 void EventDrivenEngine::load_state(StateReader& in) {
@@ -453,30 +386,8 @@ void EventDrivenEngine::load_state(StateReader& in) {
   in.get_sized(wall_cache_, n_, "the wall predictions");
   std::vector<Event> events;
   in.get_sized(events, n_, "the event queue");
-  const std::size_t per_ball = use_cells_ ? n_ : 0;
-  in.get_sized(cell_of_, per_ball, "the cell of each ball");
-  in.get_sized(next_, per_ball, "the cell links");
-  in.get_sized(prev_, per_ball, "the cell links");
-  std::vector<std::int32_t> heads;
-  in.get(heads);
-  const auto cells = static_cast<std::int32_t>(head_.size()), balls = static_cast<std::int32_t>(n_);
-  std::fill(head_.begin(), head_.end(), -1);
-  for (std::size_t k = 0; k + 1 < heads.size(); k += 2) {
-    if (heads[k] < 0 || heads[k] >= cells || heads[k + 1] < 0 || heads[k + 1] >= balls)
-      throw std::runtime_error("checkpoint state: a cell list is out of range (damaged file)");
-    head_[static_cast<std::size_t>(heads[k])] = heads[k + 1];
-  }
-  for (std::size_t i = 0; i < per_ball; ++i)
-    if (cell_of_[i] < -1 || cell_of_[i] >= cells || next_[i] < -1 || next_[i] >= balls || prev_[i] < -1 || prev_[i] >= balls)
-      throw std::runtime_error("checkpoint state: a cell link is out of range (damaged file)");
-  heap_.clear();
-  for (std::uint32_t i = 0; i < n_; ++i) {
-    const Event& e = events[i];
-    if (e.ball != i || e.type > EventType::none ||
-        (e.type == EventType::ball_ball && (e.partner < 0 || e.partner >= balls)))
-      throw std::runtime_error("checkpoint state: an event in the queue is out of range (damaged file)");
-    handle_[i] = heap_.push(e);
-  }
+  if (use_cells_) grid_.load_state(in, n_);
+  scheduler_.restore(events, n_);
 }
 
 void EventDrivenEngine::flush_open_impacts(ImpactSink& sink) {

@@ -2,30 +2,22 @@
 // Event-driven hard-sphere engine (DESIGN §5): balls fly on exact ballistic arcs, each with
 // its own local time, and only the balls in an event are advanced. Parts kept apart as in
 // DynamO: the collision operator (collision.hpp), the predictors and root finder
-// (predict.hpp), the lab-frame cell grid, and the scheduler (a Boost.Heap with one earliest
-// event per ball, stale events dropped by per-ball counters).
+// (predict.hpp), the lab-frame cell grid (cell_grid.hpp), and the scheduler (scheduler.hpp:
+// one earliest event per ball, stale events dropped by per-ball counters). This class wires
+// them together and applies the TC model.
 #include "core/engine.hpp"
 #include "core/vial_motion.hpp"
 #include "event_driven/collision.hpp"
+#include "event_driven/cell_grid.hpp"
 #include "event_driven/predict.hpp"
-
-#include <boost/heap/d_ary_heap.hpp>
+#include "event_driven/scheduler.hpp"
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace millsim::event {
-
-enum class EventType : std::uint8_t { ball_ball = 0, wall = 1, cell = 2, recheck = 3, none = 4 };
-
-struct Event {
-  double t = kNever;
-  std::uint32_t ball = 0;
-  EventType type = EventType::none;
-  std::int32_t partner = -1;          ///< ball j, wall id, or cell move (axis * 2 + (dir > 0))
-  std::uint64_t partner_count = 0;    ///< partner's event counter when predicted (lazy invalidation)
-};
 
 /// What the TC model does to a collision: nothing, elastic in the normal part (friction acts),
 /// or elastic and smooth.
@@ -55,18 +47,12 @@ struct PairMemory {
   }
 };
 
-/// Earliest first; exact ties broken by ball id, then type (deterministic, DESIGN §5.4).
-struct EventLater {
-  bool operator()(const Event& a, const Event& b) const {
-    if (a.t != b.t) return a.t > b.t;
-    if (a.ball != b.ball) return a.ball > b.ball;
-    return a.type > b.type;
-  }
-};
-
 class EventDrivenEngine final : public Engine {
  public:
   explicit EventDrivenEngine(const Scene& scene);
+  /// The engine's checks of a scene (make_engine.hpp's validate_scene): balls too soft for
+  /// hard spheres (std::invalid_argument); warnings (none yet).
+  static std::vector<std::string> validate(const Scene& scene);
 
   const char* name() const override { return "event"; }
   double time() const override { return time_; }
@@ -79,20 +65,15 @@ class EventDrivenEngine final : public Engine {
   void save_state(StateWriter& out) const override;
   void load_state(StateReader& in) override;
   double short_contact_s() const override { return 2.0 * contact_ball_ball_; }
+  const char* failure_hint() const override { return "missed or corrected wall contacts (event_driven.root_tolerance)"; }
 
   std::uint64_t events() const { return events_; }
 
  private:
-  using Heap = boost::heap::d_ary_heap<Event, boost::heap::arity<4>, boost::heap::mutable_<true>,
-                                       boost::heap::compare<EventLater>>;
   void predict(std::uint32_t i, double t_now);
   void collide_balls(std::uint32_t i, std::uint32_t j, double t);
   void collide_wall(std::uint32_t i, int wall, double t);
   void stream(std::uint32_t i, double t);
-  void move_cell(std::uint32_t i, int code);
-  int cell_index(const Vec3& x) const;
-  void link(std::uint32_t i, int cell);
-  void unlink(std::uint32_t i);
   void record(const Impact& im, ImpactSink& sink);
   Vec3 vial_body_point(const Vec3& p, double t) const;  ///< lab point -> vial body frame at t
   /// Collapse guard: counts ball i's collisions in a row within collapse_gap_s_ of the last
@@ -143,15 +124,8 @@ class EventDrivenEngine final : public Engine {
   };
   std::vector<WallCache> wall_cache_;
 
-  // Scheduler.
-  Heap heap_;
-  std::vector<Heap::handle_type> handle_;
-
-  // Lab-frame cell grid over the vial's swept box (intrusive lists, no allocation).
-  Vec3 grid_lo_ = Vec3::Zero();
-  double cell_size_ = 1;
-  int dims_[3] = {1, 1, 1};
-  std::vector<std::int32_t> cell_of_, head_, next_, prev_;
+  Scheduler scheduler_;
+  CellGrid grid_;  ///< with use_cells_ only
 
   // Time, impacts, counters, ledger terms.
   double time_ = 0;

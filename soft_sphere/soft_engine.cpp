@@ -3,10 +3,12 @@
 #include "core/cavity.hpp"
 #include "core/contact_scales.hpp"
 #include "core/placement.hpp"
+#include "core/scene_loader.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
@@ -15,6 +17,54 @@ namespace millsim::soft {
 namespace {
 constexpr std::size_t kImpactFlushAt = 8192;
 }  // namespace
+
+std::vector<std::string> SoftSphereEngine::validate(const Scene& scene) {
+  std::vector<std::string> warnings;
+  const SoftSphereSettings& soft = scene.soft;
+  const auto fmt = [](double x) {
+    std::ostringstream o;
+    o << std::setprecision(17) << x;
+    return o.str();
+  };
+  // Velocity Verlet on the stiffest spring is unstable for omega dt >= 2 (DESIGN §4.3); we
+  // refuse above pi/2 (n < 2 with the default springs: a contact is then barely sampled) and
+  // warn above pi/10 (n < 10: the restitution error exceeds a few per cent, see docs/tradeoff).
+  const double wdt = soft_stability_omega_dt(scene.material.restitution, soft.steps_per_contact, soft.kt0_over_k1);
+  if (wdt > M_PI / 2) {
+    const bool tangential = scene.material.restitution * std::sqrt(3.5 * soft.kt0_over_k1) > 1.0;
+    throw ConfigError(std::string("soft_sphere.") + (tangential ? "kt0_over_k1" : "steps_per_contact") + " gives omega dt = " +
+                      fmt(wdt) + " for the stiffest contact spring (steps_per_contact = " + fmt(soft.steps_per_contact) +
+                      ", kt0_over_k1 = " + fmt(soft.kt0_over_k1) +
+                      "), beyond what the engine supports (pi/2; velocity Verlet is unstable at 2): " +
+                      (tangential ? "use a softer tangential spring or more steps per contact" : "use n >= 10 (40 is the paper's)"));
+  }
+  if (wdt > M_PI / 10)
+    warnings.push_back("soft_sphere.steps_per_contact = " + fmt(soft.steps_per_contact) + " gives omega dt = " + fmt(wdt) +
+                       " (fewer than 10 steps per contact): restitution and dissipation will be off by several per cent");
+  const double m = scene.balls.ball_mass_kg(), e = scene.material.restitution, r = scene.balls.radius_m;
+  const double k1 = scene_k1(scene);
+  const double dt = soft_time_step(m, k1, e, soft.steps_per_contact);
+  // The clock is step x dt, exact in steps up to 2^53: refuse runs beyond 1e15 steps, which
+  // only absurdly stiff balls or long runs reach (a thousand years of compute at 1e-8 s a step).
+  if (const double steps = scene.run.duration_s / dt; !(dt > 0) || !(steps < 1e15)) {
+    std::ostringstream o;
+    o << "soft engine: run.duration_s = " << scene.run.duration_s << " s at a time step of " << dt << " s needs " << steps
+      << " steps, beyond the 1e15 the engine's clock resolves; shorten the run, or soften the balls "
+         "(material.youngs_modulus_gpa, soft_sphere.stiffness_scale) or use fewer soft_sphere.steps_per_contact";
+    throw std::invalid_argument(o.str());
+  }
+  // Balls so soft that gravity alone presses a resting contact a tenth of a radius deep, or a
+  // step longer than a twentieth of the vial's period, are outside what the contact law models.
+  const double sag_m = m * scene.gravity_m_s2.norm() / k1, period_s = scene.period_s();
+  if (!(sag_m < 0.1 * r) || !(dt < period_s / 20)) {
+    std::ostringstream o;
+    o << "soft engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): gravity presses a resting contact "
+      << sag_m << " m deep (the limit is a tenth of the radius, " << 0.1 * r << " m) and the time step is " << dt
+      << " s (the limit is a twentieth of the vial period); raise material.youngs_modulus_gpa or soft_sphere.stiffness_scale";
+    throw std::invalid_argument(o.str());
+  }
+  return warnings;
+}
 
 SoftSphereEngine::SoftSphereEngine(const Scene& scene)
     : scene_(scene), motion_(scene), n_(static_cast<std::size_t>(scene.balls.count)) {
@@ -31,25 +81,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   const double k1 = scene_k1(scene);
   normal_ = {k1, stiffness_k2(k1, e)};
   dt_ = soft_time_step(m_, k1, e, scene.soft.steps_per_contact);  // eq. 2, DESIGN §4.3
-  // The clock is step x dt, exact in steps up to 2^53: refuse runs beyond 1e15 steps, which
-  // only absurdly stiff balls or long runs reach (a thousand years of compute at 1e-8 s a step).
-  if (const double steps = scene.run.duration_s / dt_; !(dt_ > 0) || !(steps < 1e15)) {
-    std::ostringstream o;
-    o << "soft engine: run.duration_s = " << scene.run.duration_s << " s at a time step of " << dt_ << " s needs " << steps
-      << " steps, beyond the 1e15 the engine's clock resolves; shorten the run, or soften the balls "
-         "(material.youngs_modulus_gpa, soft_sphere.stiffness_scale) or use fewer soft_sphere.steps_per_contact";
-    throw std::invalid_argument(o.str());
-  }
-  // Balls so soft that gravity alone presses a resting contact a tenth of a radius deep, or a
-  // step longer than a twentieth of the vial's period, are outside what the contact law models.
-  const double sag_m = m_ * scene.gravity_m_s2.norm() / k1, period_s = scene.period_s();
-  if (!(sag_m < 0.1 * r_) || !(dt_ < period_s / 20)) {
-    std::ostringstream o;
-    o << "soft engine: the balls are too soft for this scene (K1 = " << k1 << " N/m): gravity presses a resting contact "
-      << sag_m << " m deep (the limit is a tenth of the radius, " << 0.1 * r_ << " m) and the time step is " << dt_
-      << " s (the limit is a twentieth of the vial period); raise material.youngs_modulus_gpa or soft_sphere.stiffness_scale";
-    throw std::invalid_argument(o.str());
-  }
+  validate(scene);
   tc_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
   tc_ball_wall_ = contact_duration(m_, k1, e);
   tangential_ = {scene.soft.kt0_over_k1 * k1, scene.material.friction,

@@ -6,6 +6,7 @@
 #include "soft_sphere/neighbor_list.hpp"
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace millsim::soft {
@@ -29,6 +30,9 @@ struct ContactState {
 class SoftSphereEngine final : public Engine {
  public:
   explicit SoftSphereEngine(const Scene& scene);
+  /// The engine's checks of a scene (make_engine.hpp's validate_scene): time-step stability
+  /// (ConfigError naming the key), softness and run length (std::invalid_argument); warnings.
+  static std::vector<std::string> validate(const Scene& scene);
 
   const char* name() const override { return "soft"; }
   double time() const override { return static_cast<double>(step_) * dt_; }
@@ -41,6 +45,9 @@ class SoftSphereEngine final : public Engine {
   void save_state(StateWriter& out) const override;
   void load_state(StateReader& in) override;
   double short_contact_s() const override { return 2.0 * tc_ball_ball_; }
+  const char* failure_hint() const override {
+    return "a time step too large for this stiffness (soft_sphere.steps_per_contact)";
+  }
 
   double dt() const { return dt_; }
   const NormalLaw& normal_law() const { return normal_; }

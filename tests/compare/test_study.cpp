@@ -58,7 +58,7 @@ TEST_CASE("a tiny study runs end to end through both engines, writes every outpu
   for (const auto& r : first) {
     CHECK_FALSE(r.reused);
     CHECK(fs::exists(r.h5_path));
-    CHECK(r.summary.number("E_d_W") > 0);
+    CHECK(r.summary.E_d_W > 0);
   }
   const std::string report = write_report(st, cells, first, out.string());
   for (const char* f : {"cells.csv", "report.md", "study.h5"}) CHECK(fs::exists(out / f));
@@ -69,7 +69,7 @@ TEST_CASE("a tiny study runs end to end through both engines, writes every outpu
   auto second = all(run_cells(cells, quiet(out)));
   for (std::size_t k = 0; k < cells.size(); ++k) {
     CHECK(second[k].reused);
-    CHECK(second[k].summary.number("E_d_W") == first[k].summary.number("E_d_W"));
+    CHECK(second[k].summary.E_d_W == first[k].summary.E_d_W);
   }
   // a changed setting changes the key: the cell runs again
   Study st2 = st;

@@ -1,6 +1,7 @@
 // The speed/accuracy tool: setting parsing, the comparison arithmetic, the choice of the
 // cheapest setting, and a tiny end-to-end run that writes its tables.
 #include "compare/tradeoff.hpp"
+#include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
 #include "test_util.hpp"
 

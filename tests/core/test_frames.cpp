@@ -2,8 +2,12 @@
 // every frame lies inside the cavity, and storing frames does not change the impact log.
 #include "core/cavity.hpp"
 #include "core/engine.hpp"
-#include "core/hdf5_writer.hpp"
-#include "core/run.hpp"
+#include "engines/make_engine.hpp"
+#include "io/checkpoint_file.hpp"
+#include "io/run_file.hpp"
+#include "io/vial_mesh.hpp"
+#include "run/driver.hpp"
+#include "run/session.hpp"
 #include "core/scene_loader.hpp"
 #include "core/vial_motion.hpp"
 #include "test_util.hpp"
@@ -53,7 +57,7 @@ std::vector<unsigned char> impact_bytes(const std::string& path) {
 
 void run_to(const std::string& path, EngineKind kind, const Scene& s, double frames_every) {
   auto eng = make_engine(kind, s);
-  H5RunWriter w(path, RunAttributes{"test", eng->name(), scene_to_toml(s), "", s.run.seed});
+  H5RunWriter w(path, RunAttributes{{"test", eng->name(), scene_to_toml(s)}, "", s.run.seed});
   RunOptions o;
   o.frames_every_s = frames_every;
   run_engine(*eng, s, o, &w);

@@ -1,6 +1,8 @@
 // HDF5 output (DESIGN §7): the impact table streams in chunks and reads back field by field;
 // a file whose writer never closed (a killed run) still holds every flushed impact.
-#include "core/hdf5_writer.hpp"
+#include "io/checkpoint_file.hpp"
+#include "io/run_file.hpp"
+#include "io/vial_mesh.hpp"
 
 #include <doctest/doctest.h>
 #include <hdf5.h>
@@ -72,13 +74,13 @@ TEST_CASE("impacts written in chunks read back field by field, with the summary"
   const std::string path = (std::filesystem::temp_directory_path() / "millsim_test_impacts.h5").string();
   const auto v = sample(1000);
   {
-    H5RunWriter w(path, RunAttributes{"test", "soft", "[run]\n", "now", 7}, 64);
+    H5RunWriter w(path, RunAttributes{{"test", "soft", "[run]\n"}, "now", 7}, 64);
     w.consume(std::span(v).subspan(0, 300));
     w.consume(std::span(v).subspan(300));
-    Summary s;
+    ValueList s;
     s.set("E_d_W", 1.25);
     s.set("engine", std::string("soft"));
-    w.write_summary(s);
+    w.write_values(s, "summary");
     w.close();
     CHECK(w.impacts_written() == 1000);
   }
@@ -98,7 +100,7 @@ TEST_CASE("a writer that never closes (a killed run) leaves every flushed impact
   const std::string path = (std::filesystem::temp_directory_path() / "millsim_test_unclosed.h5").string();
   const auto v = sample(200);
   // Leak the writer on purpose: its destructor (close) never runs, as after SIGKILL.
-  auto* w = new H5RunWriter(path, RunAttributes{"test", "soft", "", "now", 1}, 64);
+  auto* w = new H5RunWriter(path, RunAttributes{{"test", "soft", ""}, "now", 1}, 64);
   w->consume(v);  // 3 full chunks flushed, 8 impacts still buffered
   const auto rows = read_impacts(path);
   CHECK(rows.size() == 192);

@@ -144,15 +144,13 @@ TEST_CASE("a duration not longer than the warm-up is refused") {
   CHECK(has(e, "run.duration_s = 0.1 s must be longer than run.warmup_s = 0.2 s"));
 }
 
-TEST_CASE("steps per contact below the integrator's stability limit are refused, few steps warn") {
-  CHECK(has(error_of(kBase, {"soft_sphere.steps_per_contact=1.5"}), "beyond what the engine supports"));
-  // A very stiff tangential spring is the stiffest one: refused even at the default n = 40.
-  CHECK(has(error_of(kBase, {"soft_sphere.kt0_over_k1=1000"}), "kt0_over_k1 gives omega dt = 3.25"));
+TEST_CASE("soft-sphere settings out of range are refused by the loader (the stability limit is the engine's)") {
   CHECK(has(error_of(kBase, {"soft_sphere.stiffness_scale=0"}), "stiffness_scale must be > 0"));
-  const LoadedScene l = load_scene_string(kBase, "scene.toml", {"soft_sphere.steps_per_contact=6"});
-  REQUIRE(l.warnings.size() == 1);
-  CHECK(has(l.warnings[0], "fewer than 10 steps"));
+  CHECK(has(error_of(kBase, {"soft_sphere.steps_per_contact=0"}), "steps_per_contact must be > 0"));
   CHECK(has(error_of(kBase, {"soft_sphere.tangential_model=\"hertz\""}), "must be \"walton\" or \"coulomb_spring\""));
+  // A step past the integrator's limit is a scene the loader accepts and the soft engine refuses
+  // (tests/soft_sphere/test_soft_engine.cpp): the event engine can still run it.
+  CHECK(load_scene_string(kBase, "scene.toml", {"soft_sphere.steps_per_contact=1.5"}).warnings.empty());
 }
 
 TEST_CASE("other motion and placement rules") {

@@ -1,8 +1,12 @@
 // Checkpoints and exact resume (issue 6): a restored engine, and a resumed run, continue bit
 // for bit as the uninterrupted one; damaged or foreign checkpoints are refused with reasons.
 #include "core/engine.hpp"
-#include "core/hdf5_writer.hpp"
-#include "core/run.hpp"
+#include "engines/make_engine.hpp"
+#include "io/checkpoint_file.hpp"
+#include "io/run_file.hpp"
+#include "io/vial_mesh.hpp"
+#include "run/driver.hpp"
+#include "run/session.hpp"
 #include "core/scene_loader.hpp"
 #include "millsim/version.hpp"
 #include "test_util.hpp"
@@ -113,13 +117,13 @@ TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's 
     RunOutcome full;
     {
       auto e = make_engine(kind, s);
-      H5RunWriter w(h5_full, RunAttributes{kVersion, e->name(), scene_to_toml(s), "", s.run.seed});
+      H5RunWriter w(h5_full, RunAttributes{{kVersion, e->name(), scene_to_toml(s)}, "", s.run.seed});
       full = run_engine(*e, s, RunOptions{}, &w);
     }
     {  // the same run with checkpoints every 0.03 s: the last one, at 0.09 s, stays behind
       auto e = make_engine(kind, s);
       // 64-impact chunks: the checkpoint finds whole chunks in the file and the rest buffered
-      H5RunWriter w(h5_part, RunAttributes{kVersion, e->name(), scene_to_toml(s), "", s.run.seed}, 64);
+      H5RunWriter w(h5_part, RunAttributes{{kVersion, e->name(), scene_to_toml(s)}, "", s.run.seed}, 64);
       RunOptions o;
       o.checkpoint_every_s = 0.03;
       o.checkpoint_path = ckpt;
@@ -128,23 +132,25 @@ TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's 
       CHECK(r.last_checkpoint_s == doctest::Approx(0.09).epsilon(1e-3));
     }
     const RunCheckpoint c = read_checkpoint_file(ckpt);
-    CHECK(c.engine == engine_name(kind));
+    CHECK(c.identity.engine == engine_name(kind));
     CHECK(c.impacts_in_file > 0);
     CHECK(c.impacts_in_file % 64 == 0);  // only whole chunks are in the file
     auto e = make_engine(kind, s);
     RunOutcome resumed;
     {
-      H5RunWriter w(h5_part, ResumePoint{c.version, c.engine, c.scene_toml, c.impacts_in_file, c.frames_in_file}, 64);
-      CHECK(w.impacts_written() == c.impacts_in_file);
+      auto w = H5RunWriter::reopen(h5_part, 64);
+      w->resume_at(c.resume_point());
+      CHECK(w->impacts_written() == c.impacts_in_file);
       RunOptions o;
       o.resume = &c;
-      resumed = run_engine(*e, s, o, &w);
-      CHECK(w.impacts_written() == full.tallies->total.count + full.tallies->before_window);
+      resumed = run_engine(*e, s, o, w.get());
+      CHECK(w->impacts_written() == full.tallies->total.count + full.tallies->before_window);
     }
-    for (const auto& [key, value] : full.summary.items) {
+    const ValueList resumed_values = resumed.summary.to_values();
+    for (const auto& [key, value] : full.summary.to_values().items) {
       if (key == "wall_time_s") continue;
       CAPTURE(key);
-      const SummaryValue* v = resumed.summary.find(key);
+      const Value* v = resumed_values.find(key);
       REQUIRE(v != nullptr);
       const auto* x = std::get_if<double>(v);
       const auto* y = std::get_if<double>(&value);
@@ -187,7 +193,7 @@ TEST_CASE("reading a checkpoint that is missing, not HDF5, or a run file names t
   std::ofstream(junk) << "not hdf5";
   CHECK(error_of([&] { read_checkpoint_file(junk); }).find(junk + ": cannot open the checkpoint") != std::string::npos);
   const std::string run_file = temp("millsim_plain_run.h5");
-  { H5RunWriter w(run_file, RunAttributes{kVersion, "soft", "", "", 1}); }
+  { H5RunWriter w(run_file, RunAttributes{{kVersion, "soft", ""}, "", 1}); }
   CHECK(error_of([&] { read_checkpoint_file(run_file); }).find("not a millsim checkpoint of this format") != std::string::npos);
   CHECK(checkpoint_path_for("out/run.h5") == "out/run.checkpoint.h5");
   CHECK(checkpoint_path_for("out/run") == "out/run.checkpoint.h5");
@@ -195,16 +201,28 @@ TEST_CASE("reading a checkpoint that is missing, not HDF5, or a run file names t
   std::filesystem::remove(run_file);
 }
 
-TEST_CASE("resuming into a run file of another scene or version is refused, and the file is left as it was") {
+TEST_CASE("resuming into a run file of another scene, engine or version is refused, and the file is left as it was") {
+  const Scene s = spex({"run.duration_s=0.2"});
+  auto e = make_engine(EngineKind::soft, s);
+  const RunIdentity run = identity_of(*e, s);
   const std::string path = temp("millsim_other_scene.h5");
-  { H5RunWriter w(path, RunAttributes{kVersion, "soft", "[vial]\n", "", 1}); }
-  CHECK(error_of([&] { H5RunWriter w(path, ResumePoint{kVersion, "soft", "[balls]\n", 0, 0}); })
-            .find("cannot resume into this file: its scene differs") != std::string::npos);
-  CHECK(error_of([&] { H5RunWriter w(path, ResumePoint{"0.0.1", "soft", "[vial]\n", 0, 0}); })
-            .find(std::string("written by millsim ") + kVersion + ", the checkpoint by 0.0.1") != std::string::npos);
-  CHECK(error_of([&] { H5RunWriter w(path, ResumePoint{kVersion, "event", "[vial]\n", 0, 0}); })
-            .find("a run of engine soft") != std::string::npos);
-  CHECK(error_of([&] { H5RunWriter w(path, ResumePoint{kVersion, "soft", "[vial]\n", 10, 0}); })
-            .find("fewer than the 10 the checkpoint had written") != std::string::npos);
+  auto file_of = [&](const RunIdentity& id) { H5RunWriter w(path, RunAttributes{id, "", 1}); };
+  auto resume_error = [&](const RunIdentity& checkpoint_id, std::uint64_t impacts) {
+    RunCheckpoint c;
+    c.identity = checkpoint_id;
+    c.impacts_in_file = impacts;
+    return error_of([&] { Session session(*e, s, path, &c); });
+  };
+  file_of({run.version, run.engine, "[vial]\n"});
+  CHECK(resume_error(run, 0).find("cannot resume into this file: it holds another scene") != std::string::npos);
+  file_of({run.version, "event", run.scene_toml});
+  CHECK(resume_error(run, 0).find("it holds a run of engine event, not soft") != std::string::npos);
+  CHECK(resume_error({"0.0.1", run.engine, run.scene_toml}, 0).find(std::string("was written by millsim 0.0.1, this is millsim ") + kVersion) !=
+        std::string::npos);
+  file_of(run);
+  CHECK(resume_error(run, 10).find("fewer than the 10 the checkpoint had written") != std::string::npos);
+  const RunIdentity left = H5RunWriter::reopen(path)->identity();  // the refusals changed nothing
+  CHECK(left.scene_toml == run.scene_toml);
+  CHECK(left.engine == run.engine);
   std::filesystem::remove(path);
 }

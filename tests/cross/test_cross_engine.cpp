@@ -1,5 +1,6 @@
 // The two engines side by side on the same impacts.
 #include "core/engine.hpp"
+#include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
 #include "test_util.hpp"
 

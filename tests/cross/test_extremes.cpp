@@ -3,8 +3,12 @@
 #include "core/cavity.hpp"
 #include "core/contact_scales.hpp"
 #include "core/engine.hpp"
-#include "core/hdf5_writer.hpp"
-#include "core/run.hpp"
+#include "engines/make_engine.hpp"
+#include "io/checkpoint_file.hpp"
+#include "io/run_file.hpp"
+#include "io/vial_mesh.hpp"
+#include "run/driver.hpp"
+#include "run/session.hpp"
 #include "core/scene_loader.hpp"
 #include "core/vial_motion.hpp"
 #include "test_util.hpp"
@@ -84,7 +88,7 @@ bool all_inside(const Engine& eng, const Scene& s, double slack) {
 double ledger_limit(EngineKind k) { return k == EngineKind::soft ? 0.01 : 1e-8; }
 
 struct Driven {
-  Summary summary;
+  RunSummary summary;
   bool inside = false;
 };
 Driven drive(EngineKind kind, const Scene& s) {
@@ -141,8 +145,9 @@ TEST_CASE("steps per contact at the stability limit: n = 2 stays finite and diss
     CHECK(r.end.kinetic_J < r.start.kinetic_J);  // never an energy gain, however coarse the step
     if (n >= 10) CHECK(got == doctest::Approx(0.7).epsilon(0.03));
   }
-  // Below the limit the loader refuses (tests/core/test_scene_loader.cpp) rather than run.
-  CHECK_THROWS_AS(test::scene_from(head_on(0.7, 1.0), {"soft_sphere.steps_per_contact=1.5"}), ConfigError);
+  // Below the limit the engine refuses (tests/soft_sphere/test_soft_engine.cpp) rather than run.
+  CHECK_THROWS_AS(make_engine(EngineKind::soft, test::scene_from(head_on(0.7, 1.0), {"soft_sphere.steps_per_contact=1.5"})),
+                  ConfigError);
 }
 
 TEST_CASE("friction 0, 1 and 1e6 at a 45 deg wall impact: no energy gain; huge friction sticks with g_t' = -beta0 g_t") {
@@ -202,9 +207,9 @@ TEST_CASE("one ball and two balls in the shaking SPEX vial: both engines stay in
       REQUIRE(s.balls.count == count);
       const Driven d = drive(k, s);
       CHECK(d.inside);
-      CHECK(d.summary.number("impacts") > 10);
-      CHECK(d.summary.number("ledger_residual_rel") < ledger_limit(k));
-      CHECK(d.summary.number("cell_grid") == 0);
+      CHECK(d.summary.impacts > 10);
+      CHECK(d.summary.ledger_residual_rel < ledger_limit(k));
+      CHECK(d.summary.engine_value("cell_grid") == 0);
     }
 }
 
@@ -225,11 +230,11 @@ TEST_CASE("a dense load (40 % of the vial by volume), 9.52 mm balls, and 2.36 mm
         CHECK(s.balls.count * ball_volume / (M_PI * s.vial.radius_m * s.vial.radius_m * s.vial.length_m) >= 0.4);
       }
       const Driven d = drive(k, s);
-      MESSAGE(load << ", " << std::string(engine_name(k)) << ": " << s.balls.count << " balls, " << d.summary.number("impacts")
-                     << " impacts, ledger " << d.summary.number("ledger_residual_rel"));
+      MESSAGE(load << ", " << std::string(engine_name(k)) << ": " << s.balls.count << " balls, " << d.summary.impacts
+                     << " impacts, ledger " << d.summary.ledger_residual_rel);
       CHECK(d.inside);
-      CHECK(d.summary.number("ledger_residual_rel") < ledger_limit(k));
-      CHECK(d.summary.number("E_d_W") > 0);
+      CHECK(d.summary.ledger_residual_rel < ledger_limit(k));
+      CHECK(d.summary.E_d_W > 0);
     }
 }
 
@@ -242,11 +247,11 @@ TEST_CASE("a vial at 100 Hz and 10x the amplitude (1e4 g): both engines stay ins
     const double accel_g = VialMotion(s).max_acceleration() / 9.81;  // the overrides took effect
     CHECK(accel_g > 1e4);
     const Driven d = drive(k, s);
-    MESSAGE(std::string(engine_name(k)) << " at " << accel_g << " g: E_d " << d.summary.number("E_d_W") << " W, ledger "
-                           << d.summary.number("ledger_residual_rel"));
+    MESSAGE(std::string(engine_name(k)) << " at " << accel_g << " g: E_d " << d.summary.E_d_W << " W, ledger "
+                           << d.summary.ledger_residual_rel);
     CHECK(d.inside);
-    CHECK(d.summary.number("ledger_residual_rel") < ledger_limit(k));
-    if (k == EngineKind::event) CHECK(d.summary.number("wall_position_corrections") == 0);
+    CHECK(d.summary.ledger_residual_rel < ledger_limit(k));
+    if (k == EngineKind::event) CHECK(d.summary.engine_value("wall_position_corrections") == 0);
   }
 }
 
@@ -310,9 +315,9 @@ TEST_CASE("long runs: 1e7 soft steps and 1e7 events keep the ledger, every ball 
     const Scene s = spex({"balls.diameter_mm=9.52", "balls.total_mass_g=" + mass_of(3, 9.52), "run.duration_s=4.3", "run.warmup_s=0.1"});
     auto eng = make_engine(EngineKind::soft, s);
     RunOutcome out = run_engine(*eng, s, RunOptions{}, nullptr);
-    MESSAGE("soft: " << out.summary.number("steps") << " steps, ledger " << out.summary.number("ledger_residual_rel"));
-    CHECK(out.summary.number("steps") >= 1e7);
-    CHECK(out.summary.number("ledger_residual_rel") < 0.01);
+    MESSAGE("soft: " << out.summary.steps << " steps, ledger " << out.summary.ledger_residual_rel);
+    CHECK(out.summary.steps >= 1e7);
+    CHECK(out.summary.ledger_residual_rel < 0.01);
     CHECK(all_inside(*eng, s, 0.2 * s.balls.radius_m));
   }
   {
@@ -350,6 +355,7 @@ struct LeakyEngine final : Engine {
   EngineCounters counters() const override { return {}; }
   std::vector<std::pair<std::string, double>> numerical_settings() const override { return {}; }
   double short_contact_s() const override { return 1e-5; }
+  const char* failure_hint() const override { return "a time step too large for this stiffness (test engine)"; }
   void save_state(StateWriter& out) const override { out.put(t); }
   void load_state(StateReader& in) override { in.get(t); }
 };
@@ -361,7 +367,7 @@ bool h5_has(const std::string& file, const char* path) {
   return yes;
 }
 std::string guard_message(Engine& eng, const Scene& s, const std::string& h5) {
-  H5RunWriter writer(h5, RunAttributes{"test", eng.name(), "", "", 1});
+  H5RunWriter writer(h5, RunAttributes{{"test", eng.name(), ""}, "", 1});
   try {
     run_engine(eng, s, RunOptions{}, &writer);
   } catch (const std::runtime_error& e) {

@@ -3,6 +3,7 @@
 // determinism test does). A change that is meant to move results updates the constants in the
 // same commit and says why.
 #include "core/engine.hpp"
+#include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
 #include "test_util.hpp"
 

@@ -1,6 +1,7 @@
 // The event-driven engine against analytic answers (DESIGN §5, §8).
 #include "core/placement.hpp"
-#include "core/run.hpp"
+#include "run/driver.hpp"
+#include "run/session.hpp"
 #include "event_driven/event_engine.hpp"
 #include "test_util.hpp"
 
@@ -102,10 +103,10 @@ TEST_CASE("the energy ledger closes to 1e-8 on the SPEX scene") {
   const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
   EventDrivenEngine eng(s);
   RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
-  MESSAGE("event engine SPEX ledger residual: " << r.summary.number("ledger_residual_rel"));
-  CHECK(r.summary.number("ledger_residual_rel") < 1e-8);
-  CHECK(r.summary.number("impacts") > 1000);
-  CHECK(r.summary.number("wall_position_corrections") == 0);
+  MESSAGE("event engine SPEX ledger residual: " << r.summary.ledger_residual_rel);
+  CHECK(r.summary.ledger_residual_rel < 1e-8);
+  CHECK(r.summary.impacts > 1000);
+  CHECK(r.summary.engine_value("wall_position_corrections") == 0);
 }
 
 TEST_CASE("balls settling on a still floor do not stall the run, and gain no energy") {
@@ -165,11 +166,11 @@ TEST_CASE("long runs: a dense bed (literal reading, tilt fixed, 231 balls of 2.3
   REQUIRE(s.balls.count == 231);
   EventDrivenEngine eng(s);
   RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);  // throws on a collapse or a ball outside
-  const double E_d = r.summary.number("E_d_W");
-  MESSAGE("dense bed: E_d = " << E_d << " W (soft 2.471 W), " << r.summary.number("events") << " events, "
-                              << r.summary.number("tc_elastic_impacts") << " TC-elastic");
+  const double E_d = r.summary.E_d_W;
+  MESSAGE("dense bed: E_d = " << E_d << " W (soft 2.471 W), " << r.summary.events << " events, "
+                              << r.summary.engine_value("tc_elastic_impacts") << " TC-elastic");
   CHECK(E_d == doctest::Approx(2.471).epsilon(0.10));
-  CHECK(r.summary.number("ledger_residual_rel") < 1e-9);
+  CHECK(r.summary.ledger_residual_rel < 1e-9);
   // friction acts in the bed: most of E_d is tangential, as in the soft engine (0.94 there)
-  CHECK(r.summary.number("E_d_tangential_W") > 0.8 * E_d);
+  CHECK(r.summary.E_d_tangential_W > 0.8 * E_d);
 }

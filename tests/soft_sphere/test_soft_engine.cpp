@@ -1,7 +1,9 @@
 // The soft-sphere engine against the analytic answers of DESIGN §4.3 and §8.
 #include "core/contact_scales.hpp"
 #include "core/placement.hpp"
-#include "core/run.hpp"
+#include "core/scene_loader.hpp"
+#include "run/driver.hpp"
+#include "run/session.hpp"
 #include "core/vial_motion.hpp"
 #include "soft_sphere/soft_engine.hpp"
 #include "test_util.hpp"
@@ -260,18 +262,18 @@ TEST_CASE("the energy ledger closes within 1 % on the SPEX scene over 0.1 s") {
   const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
   SoftSphereEngine eng(s);
   RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
-  const double rel = r.summary.number("ledger_residual_rel");
+  const double rel = r.summary.ledger_residual_rel;
   MESSAGE("SPEX ledger residual over 0.1 s: " << rel);
   CHECK(rel < 0.01);
-  CHECK(r.summary.number("ledger_wall_work_J") > 0);
-  CHECK(r.summary.number("impacts") > 1000);
+  CHECK(r.summary.ledger_wall_work_J > 0);
+  CHECK(r.summary.impacts > 1000);
   // the head-on and glancing parts add up to the total, and so do ball-ball and ball-wall
-  CHECK(r.summary.number("E_d_head_on_W") + r.summary.number("E_d_glancing_W") ==
-        doctest::Approx(r.summary.number("E_d_W")));
-  CHECK(r.summary.number("E_d_ball_ball_W") + r.summary.number("E_d_ball_wall_W") ==
-        doctest::Approx(r.summary.number("E_d_W")));
-  CHECK(r.summary.number("E_d_normal_W") + r.summary.number("E_d_tangential_W") ==
-        doctest::Approx(r.summary.number("E_d_W")));
+  CHECK(r.summary.E_d_head_on_W + r.summary.E_d_glancing_W ==
+        doctest::Approx(r.summary.E_d_W));
+  CHECK(r.summary.E_d_ball_ball_W + r.summary.E_d_ball_wall_W ==
+        doctest::Approx(r.summary.E_d_W));
+  CHECK(r.summary.E_d_normal_W + r.summary.E_d_tangential_W ==
+        doctest::Approx(r.summary.E_d_W));
 }
 
 TEST_CASE("same config and seed give a bit-identical impact log") {
@@ -283,4 +285,25 @@ TEST_CASE("same config and seed give a bit-identical impact log") {
   s2.run.seed = 99;
   const Outcome c = run_to_end(s2);
   CHECK_FALSE(test::identical(a.impacts, c.impacts));
+}
+
+TEST_CASE("steps per contact past the integrator's stability limit are refused by the engine, few steps warn") {
+  const Scene base = load_scene_file(test::source_path("configs/binary_head_on.toml")).scene;
+  auto error_with = [&](const std::string& set) {
+    try {
+      SoftSphereEngine::validate(test::scene_from(read_scene_text(test::source_path("configs/binary_head_on.toml")), {set}));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK(error_with("soft_sphere.steps_per_contact=1.5").find("soft_sphere.steps_per_contact gives omega dt") != std::string::npos);
+  CHECK(error_with("soft_sphere.steps_per_contact=1.5").find("beyond what the engine supports") != std::string::npos);
+  // A very stiff tangential spring is the stiffest one: refused even at the default n = 40.
+  CHECK(error_with("soft_sphere.kt0_over_k1=1000").find("soft_sphere.kt0_over_k1 gives omega dt = 3.25") != std::string::npos);
+  CHECK(SoftSphereEngine::validate(base).empty());
+  const Scene coarse = test::scene_from(read_scene_text(test::source_path("configs/binary_head_on.toml")), {"soft_sphere.steps_per_contact=6"});
+  const auto warnings = SoftSphereEngine::validate(coarse);
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0].find("fewer than 10 steps") != std::string::npos);
 }

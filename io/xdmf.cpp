@@ -1,4 +1,4 @@
-#include "core/xdmf.hpp"
+#include "io/xdmf.hpp"
 
 #include <fstream>
 #include <sstream>

@@ -1,4 +1,4 @@
-#include "core/json.hpp"
+#include "io/json.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -59,6 +59,22 @@ std::string JsonObject::str() const {
     o += json_escape(items_[k].first) + ": " + items_[k].second;
   }
   return o + "}";
+}
+
+}  // namespace millsim
+
+#include "io/value_list.hpp"
+
+namespace millsim {
+
+std::string to_json(const ValueList& values) {
+  JsonObject j;
+  for (const auto& [k, v] : values.items) {
+    if (auto d = std::get_if<double>(&v)) j.add(k, *d);
+    else if (auto n = std::get_if<long long>(&v)) j.add(k, *n);
+    else j.add(k, std::get<std::string>(v));
+  }
+  return j.str();
 }
 
 }  // namespace millsim

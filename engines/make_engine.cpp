@@ -1,5 +1,5 @@
-// The engine factory: the one place that knows every engine (DESIGN §6).
-#include "core/engine.hpp"
+#include "engines/make_engine.hpp"
+
 #include "event_driven/event_engine.hpp"
 #include "soft_sphere/soft_engine.hpp"
 
@@ -14,6 +14,14 @@ EngineKind parse_engine_kind(const std::string& name) {
 }
 
 const char* engine_name(EngineKind k) { return k == EngineKind::soft ? "soft" : "event"; }
+
+std::vector<std::string> validate_scene(EngineKind kind, const Scene& scene) {
+  switch (kind) {
+    case EngineKind::soft: return soft::SoftSphereEngine::validate(scene);
+    case EngineKind::event: return event::EventDrivenEngine::validate(scene);
+  }
+  throw std::invalid_argument("unknown engine kind");
+}
 
 std::unique_ptr<Engine> make_engine(EngineKind kind, const Scene& scene) {
   switch (kind) {

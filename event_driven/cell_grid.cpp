@@ -1,0 +1,99 @@
+#include "event_driven/cell_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace millsim::event {
+
+CellGrid::CellGrid(const Scene& scene, double r, std::uint32_t n) {
+  Vec3 reach = Vec3::Zero();
+  for (const auto& t : scene.translation) reach += t.amplitude_m * t.axis.cwiseAbs();
+  const double rb = std::hypot(scene.vial.radius_m, 0.5 * scene.vial.length_m);
+  cell_size_ = 2 * r * 1.0001;
+  const Vec3 lo = -reach - Vec3::Constant(rb + cell_size_), hi = reach + Vec3::Constant(rb + cell_size_);
+  long total = 1;
+  auto size_up = [&] {
+    total = 1;
+    for (int k = 0; k < 3; ++k) {
+      dims_[k] = std::max(3, static_cast<int>(std::ceil((hi[k] - lo[k]) / cell_size_)));
+      total *= dims_[k];
+    }
+  };
+  size_up();
+  while (total > 4'000'000) {  // keep the grid's memory bounded for tiny balls
+    cell_size_ *= 1.25;
+    size_up();
+  }
+  lo_ = lo;
+  head_.assign(static_cast<std::size_t>(total), -1);
+  cell_of_.assign(n, -1);
+  next_.assign(n, -1);
+  prev_.assign(n, -1);
+}
+
+int CellGrid::cell_of_point(const Vec3& x) const {
+  int c[3];
+  for (int k = 0; k < 3; ++k) c[k] = std::clamp(static_cast<int>(std::floor((x[k] - lo_[k]) / cell_size_)), 0, dims_[k] - 1);
+  return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0];
+}
+
+Vec3 CellGrid::cell_lo(int c) const {
+  const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+  return lo_ + cell_size_ * Vec3(cx, cy, cz);
+}
+
+void CellGrid::link(std::uint32_t i, int cell) {
+  cell_of_[i] = cell;
+  prev_[i] = -1;
+  next_[i] = head_[cell];
+  if (head_[cell] >= 0) prev_[head_[cell]] = static_cast<std::int32_t>(i);
+  head_[cell] = static_cast<std::int32_t>(i);
+}
+
+void CellGrid::unlink(std::uint32_t i) {
+  const int cell = cell_of_[i];
+  if (prev_[i] >= 0) next_[prev_[i]] = next_[i];
+  else head_[cell] = next_[i];
+  if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+}
+
+void CellGrid::move(std::uint32_t i, int code) {
+  const int axis = code / 2, dir = (code % 2) ? 1 : -1;
+  const int c = cell_of_[i];
+  int idx[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
+  idx[axis] += dir;
+  if (idx[axis] < 0 || idx[axis] >= dims_[axis]) return;  // the grid has a margin; cannot happen inside the vial
+  unlink(i);
+  link(i, (idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]);
+}
+
+void CellGrid::save_state(StateWriter& out) const {
+  out.put(cell_of_);
+  out.put(next_);
+  out.put(prev_);
+  std::vector<std::int32_t> heads;  // (cell, first ball) of the occupied cells
+  for (std::size_t c = 0; c < head_.size(); ++c)
+    if (head_[c] >= 0) heads.insert(heads.end(), {static_cast<std::int32_t>(c), head_[c]});
+  out.put(heads);
+}
+
+void CellGrid::load_state(StateReader& in, std::uint32_t n) {
+  in.get_sized(cell_of_, n, "the cell of each ball");
+  in.get_sized(next_, n, "the cell links");
+  in.get_sized(prev_, n, "the cell links");
+  std::vector<std::int32_t> heads;
+  in.get(heads);
+  const auto cells = static_cast<std::int32_t>(head_.size()), balls = static_cast<std::int32_t>(n);
+  std::fill(head_.begin(), head_.end(), -1);
+  for (std::size_t k = 0; k + 1 < heads.size(); k += 2) {
+    if (heads[k] < 0 || heads[k] >= cells || heads[k + 1] < 0 || heads[k + 1] >= balls)
+      throw std::runtime_error("checkpoint state: a cell list is out of range (damaged file)");
+    head_[static_cast<std::size_t>(heads[k])] = heads[k + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (cell_of_[i] < -1 || cell_of_[i] >= cells || next_[i] < -1 || next_[i] >= balls || prev_[i] < -1 || prev_[i] >= balls)
+      throw std::runtime_error("checkpoint state: a cell link is out of range (damaged file)");
+}
+
+}  // namespace millsim::event

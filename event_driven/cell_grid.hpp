@@ -1,0 +1,54 @@
+#pragma once
+// The event engine's lab-frame cell grid over the vial's swept box: cells one ball diameter
+// wide, each with an intrusive doubly linked list of its balls (no allocation while running).
+// A ball moves cell by a cell-crossing event (cell_exit_time, predict.hpp).
+#include "core/scene.hpp"
+#include "core/state_archive.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace millsim::event {
+
+class CellGrid {
+ public:
+  CellGrid() = default;
+  /// The grid over the box swept by the vial of `scene` (centre excursion plus the cavity's
+  /// bounding radius, one cell of margin), for n balls of radius r; at most 4 M cells (cells
+  /// grow for tiny balls).
+  CellGrid(const Scene& scene, double r, std::uint32_t n);
+  int cell_of_point(const Vec3& x) const;
+  int cell_of(std::uint32_t i) const { return cell_of_[i]; }
+  void link(std::uint32_t i, int cell);
+  void unlink(std::uint32_t i);
+  /// Moves ball i one cell along a crossing code (axis * 2 + (dir > 0)).
+  void move(std::uint32_t i, int code);
+  /// The cell's box [lo, lo + size) in the lab frame.
+  Vec3 cell_lo(int cell) const;
+  double cell_size() const { return cell_size_; }
+  /// Calls f(j) for every ball in the 27 cells around ball i's (i itself included).
+  template <class F>
+  void for_each_near(std::uint32_t i, F&& f) const {
+    const int c = cell_of_[i];
+    const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int X = cx + dx, Y = cy + dy, Z = cz + dz;
+          if (X < 0 || Y < 0 || Z < 0 || X >= dims_[0] || Y >= dims_[1] || Z >= dims_[2]) continue;
+          for (std::int32_t j = head_[(Z * dims_[1] + Y) * dims_[0] + X]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
+        }
+  }
+  /// Checkpoint: the lists link for link (their order decides which of two equal-time
+  /// predictions a ball keeps). load_state checks every index against this grid's size.
+  void save_state(StateWriter& out) const;
+  void load_state(StateReader& in, std::uint32_t balls);
+
+ private:
+  Vec3 lo_ = Vec3::Zero();
+  double cell_size_ = 1;
+  int dims_[3] = {1, 1, 1};
+  std::vector<std::int32_t> cell_of_, head_, next_, prev_;
+};
+
+}  // namespace millsim::event

@@ -1,0 +1,117 @@
+#include "io/h5_util.hpp"
+
+#include <stdexcept>
+
+namespace millsim::io {
+
+void check(herr_t status, const std::string& what, const std::string& path) {
+  if (status < 0) throw std::runtime_error(path + ": HDF5 error while " + what);
+}
+hid_t checked(hid_t id, const std::string& what, const std::string& path) {
+  if (id < 0) throw std::runtime_error(path + ": HDF5 error while " + what);
+  return id;
+}
+
+void string_attribute(hid_t obj, const char* name, const std::string& value, const std::string& path) {
+  H5Type t(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t, value.empty() ? 1 : value.size());
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  H5Space sp(H5Screate(H5S_SCALAR));
+  H5Attr a(checked(H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), std::string("writing attribute ") + name, path));
+  check(H5Awrite(a, t, value.empty() ? "" : value.data()), std::string("writing attribute ") + name, path);
+}
+
+std::string read_string_attribute(hid_t obj, const char* name) {
+  if (H5Aexists(obj, name) <= 0) return {};
+  H5Attr a(H5Aopen(obj, name, H5P_DEFAULT));
+  H5Type t(H5Aget_type(a));
+  std::string v;
+  if (H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) > 0) {  // as h5py writes them
+    char* p = nullptr;
+    H5Type mt(H5Tcopy(H5T_C_S1));
+    H5Tset_size(mt, H5T_VARIABLE);
+    H5Tset_cset(mt, H5Tget_cset(t));  // HDF5 converts no string between ASCII and UTF-8
+    if (H5Aread(a, mt, &p) >= 0 && p) {
+      v = p;
+      H5free_memory(p);
+    }
+  } else if (H5Tget_class(t) == H5T_STRING) {
+    v.resize(H5Tget_size(t));
+    H5Type mt(H5Tcopy(t));
+    if (H5Aread(a, mt, v.data()) < 0) v.clear();
+    while (!v.empty() && v.back() == '\0') v.pop_back();
+  }
+  return v;
+}
+
+H5Plist run_file_access(bool clear_flags) {
+  H5Plist fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  if (clear_flags) {
+    hbool_t clear = 1;
+    H5Pset(fapl, "clear_status_flags", &clear);
+  }
+  return fapl;
+}
+
+hsize_t rows_of(hid_t d) {
+  H5Space fs(H5Dget_space(d));
+  hsize_t dims[4] = {0, 0, 0, 0};
+  if (H5Sget_simple_extent_ndims(fs) > 4) return 0;
+  H5Sget_simple_extent_dims(fs, dims, nullptr);
+  return dims[0];
+}
+
+void set_rows(hid_t d, hsize_t rows, const std::string& what, const std::string& path) {
+  H5Space fs(H5Dget_space(d));
+  const int rank = H5Sget_simple_extent_ndims(fs);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
+  dims[0] = rows;
+  check(H5Dset_extent(d, dims.data()), "cutting " + what + " back to the checkpoint", path);
+}
+
+void write_1d(hid_t loc, const std::string& name, const std::vector<double>& v, const std::string& path) {
+  hsize_t n = v.size();
+  H5Space sp(H5Screate_simple(1, &n, nullptr));
+  H5Dataset d(checked(H5Dcreate2(loc, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                      "creating dataset " + name, path));
+  if (n) check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "writing " + name, path);
+}
+
+H5Group create_group(hid_t file, const std::string& group, const std::string& path) {
+  H5Plist lcpl(H5Pcreate(H5P_LINK_CREATE));
+  H5Pset_create_intermediate_group(lcpl, 1);
+  return H5Group(checked(H5Gcreate2(file, group.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT), "creating group " + group, path));
+}
+
+H5Dataset extendible(hid_t g, const char* name, std::vector<hsize_t> tail, const std::string& path) {
+  std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{16};
+  for (hsize_t d : tail) dims.push_back(d), maxdims.push_back(d), chunk.push_back(d);
+  H5Space sp(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data()));
+  H5Plist dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+  H5Pset_deflate(dcpl, 4);
+  return H5Dataset(checked(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+                           std::string("creating /frames/") + name, path));
+}
+
+void append_row(hid_t d, hsize_t row, const double* data, const std::string& path) {
+  std::vector<hsize_t> dims;
+  {
+    H5Space fs(H5Dget_space(d));
+    dims.resize(static_cast<std::size_t>(H5Sget_simple_extent_ndims(fs)));
+    H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
+  }
+  dims[0] = row + 1;
+  check(H5Dset_extent(d, dims.data()), "extending /frames", path);
+  H5Space fs(H5Dget_space(d));
+  std::vector<hsize_t> offset(dims.size(), 0), count = dims;
+  offset[0] = row;
+  count[0] = 1;
+  H5Sselect_hyperslab(fs, H5S_SELECT_SET, offset.data(), nullptr, count.data(), nullptr);
+  H5Space ms(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
+  check(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, data), "writing /frames (is the disk full?)", path);
+}
+
+}  // namespace millsim::io

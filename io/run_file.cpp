@@ -1,0 +1,323 @@
+#include "io/run_file.hpp"
+
+#include "io/h5_util.hpp"
+#include "io/vial_mesh.hpp"
+
+#include <cstddef>
+#include <ctime>
+#include <stdexcept>
+
+namespace millsim {
+
+using namespace io;
+
+struct H5RunWriter::Handles {
+  H5File file;
+  H5Dataset impacts;
+  H5Type type;
+  std::vector<H5Dataset> frame_sets;  ///< kFrameSets, in that order
+};
+
+namespace {
+
+constexpr const char* kFrameSets[] = {"time_s",        "position_m",    "velocity_m_s",      "spin_rad_s",
+                                      "vial_centre_m", "vial_rotation", "vial_mesh_points_m"};
+enum { kTime, kPos, kVel, kSpin, kCentre, kRot, kMesh };
+
+/// The compound type of /impacts, generated from core/impact_fields.inl.
+H5Type impact_type() {
+  H5Type kind(H5Tenum_create(H5T_NATIVE_INT8));
+  const char* kinds[] = {"ball_ball", "ball_side", "ball_cap"};
+  for (std::int8_t v = 0; v < 3; ++v) H5Tenum_insert(kind, kinds[v], &v);
+  auto storage = [&](const char* s) -> hid_t {
+    const std::string k = s;
+    if (k == "real") return H5T_NATIVE_DOUBLE;
+    if (k == "int32") return H5T_NATIVE_INT32;
+    if (k == "uint32") return H5T_NATIVE_UINT32;
+    return kind;
+  };
+  H5Type t(H5Tcreate(H5T_COMPOUND, sizeof(Impact)));
+#define MILLSIM_IMPACT_FIELD(type, name, storage_kind, unit, meaning) \
+  H5Tinsert(t, #name, offsetof(Impact, name), storage(#storage_kind));
+#include "core/impact_fields.inl"
+#undef MILLSIM_IMPACT_FIELD
+  return t;
+}
+
+}  // namespace
+
+void disable_hdf5_exit_teardown() { H5dont_atexit(); }
+
+std::string utc_timestamp() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+H5RunWriter::H5RunWriter(const std::string& path, std::size_t chunk_impacts)
+    : path_(path), h_(std::make_unique<Handles>()), chunk_(chunk_impacts) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by exceptions, not printed
+  buffer_.reserve(chunk_);
+}
+
+H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts)
+    : H5RunWriter(path, chunk_impacts) {
+  h_->file.reset(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, run_file_access(false)));
+  if (!h_->file.valid())
+    throw std::runtime_error(path + ": cannot create the output file (does the folder exist and is it writable?)");
+  const hid_t f = h_->file;
+  string_attribute(f, "millsim_version", attrs.identity.version, path_);
+  string_attribute(f, "engine", attrs.identity.engine, path_);
+  string_attribute(f, "scene_toml", attrs.identity.scene_toml, path_);
+  string_attribute(f, "start_time_utc", attrs.start_time_utc, path_);
+  number_attribute<std::uint64_t>(f, "seed", attrs.seed, path_);
+
+  h_->type = impact_type();
+  hsize_t dims = 0, maxdims = H5S_UNLIMITED, chunk = chunk_;
+  H5Space sp(H5Screate_simple(1, &dims, &maxdims));
+  H5Plist dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  H5Pset_chunk(dcpl, 1, &chunk);
+  H5Pset_shuffle(dcpl);
+  H5Pset_deflate(dcpl, 4);
+  h_->impacts.reset(checked(H5Dcreate2(f, "impacts", h_->type, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT), "creating /impacts", path_));
+  string_attribute(h_->impacts, "kind_codes", "0 ball_ball, 1 ball_side, 2 ball_cap", path_);
+  string_attribute(h_->impacts, "j_meaning", "partner ball id (ball_ball) or wall id: 0 side, 1 cap -a, 2 cap +a", path_);
+  string_attribute(h_->impacts, "flag_bits", "1 open at end of run, 2 reload of an unseparated contact, 4 TC-elastic", path_);
+  check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flushing", path_);
+}
+
+std::unique_ptr<H5RunWriter> H5RunWriter::reopen(const std::string& path, std::size_t chunk_impacts) {
+  std::unique_ptr<H5RunWriter> w(new H5RunWriter(path, chunk_impacts));
+  w->open_existing("the run file to resume");
+  return w;
+}
+
+RunIdentity H5RunWriter::identity() const {
+  return {read_string_attribute(h_->file, "millsim_version"), read_string_attribute(h_->file, "engine"),
+          read_string_attribute(h_->file, "scene_toml")};
+}
+
+void H5RunWriter::resume_at(const ResumePoint& at) {
+  auto refuse = [&](const std::string& why) {
+    close();
+    throw std::runtime_error(path_ + ": cannot resume into this file: " + why);
+  };
+  if (rows_of(h_->impacts) < at.impacts)
+    refuse("it holds " + std::to_string(rows_of(h_->impacts)) + " impacts, fewer than the " + std::to_string(at.impacts) +
+           " the checkpoint had written");
+  if (h_->frame_sets.empty() && at.frames > 0) refuse("its /frames group is missing");
+  if (frame_times_.size() < at.frames) refuse("it holds fewer frames than the checkpoint had written");
+  set_rows(h_->impacts, at.impacts, "/impacts", path_);
+  written_ = at.impacts;
+  if (!h_->frame_sets.empty()) {
+    frame_times_.resize(at.frames);
+    for (const H5Dataset& d : h_->frame_sets) set_rows(d, at.frames, "/frames", path_);
+  }
+  for (const char* g : {"summary", "series", "spectra", "failure"})
+    if (H5Lexists(h_->file, g, H5P_DEFAULT) > 0) check(H5Ldelete(h_->file, g, H5P_DEFAULT), std::string("removing /") + g, path_);
+  check(H5Fflush(h_->file, H5F_SCOPE_GLOBAL), "flushing", path_);
+}
+
+void H5RunWriter::open_existing(const std::string& what) {
+  h_->file.reset(H5Fopen(path_.c_str(), H5F_ACC_RDWR, run_file_access(true)));
+  if (!h_->file.valid()) throw std::runtime_error(path_ + ": cannot open " + what + " (missing, not HDF5, or not writable)");
+  h_->impacts.reset(H5Dopen2(h_->file, "impacts", H5P_DEFAULT));
+  if (!h_->impacts.valid()) {
+    h_->file.close();
+    throw std::runtime_error(path_ + ": " + what + " has no /impacts table (not a millsim run file)");
+  }
+  h_->type = impact_type();
+  open_frames();
+}
+
+void H5RunWriter::open_frames() {
+  if (H5Lexists(h_->file, "frames", H5P_DEFAULT) <= 0) return;
+  for (const char* n : kFrameSets)
+    h_->frame_sets.emplace_back(checked(H5Dopen2(h_->file, (std::string("frames/") + n).c_str(), H5P_DEFAULT),
+                                        std::string("opening /frames/") + n, path_));
+  frame_times_.assign(rows_of(h_->frame_sets[kTime]), 0.0);
+  if (!frame_times_.empty())
+    check(H5Dread(h_->frame_sets[kTime], H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, frame_times_.data()),
+          "reading /frames/time_s", path_);
+  {
+    H5Space fs(H5Dget_space(h_->frame_sets[kPos]));
+    hsize_t dims[3] = {0, 0, 0};
+    H5Sget_simple_extent_dims(fs, dims, nullptr);
+    frame_balls_ = dims[1];
+  }
+  H5Dataset pts(checked(H5Dopen2(h_->file, "frames/vial_mesh_body_points_m", H5P_DEFAULT), "opening the vial mesh", path_));
+  std::vector<double> p(rows_of(pts));
+  if (!p.empty()) check(H5Dread(pts, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()), "reading the vial mesh", path_);
+  mesh_body_.clear();
+  for (std::size_t k = 0; k + 2 < p.size(); k += 3) mesh_body_.emplace_back(p[k], p[k + 1], p[k + 2]);
+  mesh_placed_.resize(mesh_body_.size());
+  H5Dataset tri(checked(H5Dopen2(h_->file, "frames/vial_mesh_triangles", H5P_DEFAULT), "opening the vial mesh", path_));
+  mesh_triangles_ = rows_of(tri);
+}
+
+void H5RunWriter::begin_streaming() {
+  if (streaming_ || !h_->file.valid()) return;
+  flush();
+  check(H5Fstart_swmr_write(h_->file), "entering SWMR mode", path_);
+  streaming_ = true;
+}
+
+void H5RunWriter::end_streaming() {
+  if (!streaming_ || !h_->file.valid()) return;
+  flush();
+  close_handles();
+  streaming_ = false;
+  open_existing("the run file");  // reads the frame times back from the flushed file
+}
+
+H5RunWriter::~H5RunWriter() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+void H5RunWriter::consume(std::span<const Impact> impacts) {
+  for (const Impact& im : impacts) {
+    buffer_.push_back(im);
+    if (buffer_.size() >= chunk_) flush();
+  }
+}
+
+void H5RunWriter::append(const Impact* data, std::size_t n) {
+  if (n == 0) return;
+  hsize_t newsize = written_ + n, offset = written_, count = n;
+  check(H5Dset_extent(h_->impacts, &newsize), "extending /impacts", path_);
+  herr_t st;
+  {
+    H5Space fs(H5Dget_space(h_->impacts));
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, &offset, nullptr, &count, nullptr);
+    H5Space ms(H5Screate_simple(1, &count, nullptr));
+    st = H5Dwrite(h_->impacts, h_->type, ms, fs, H5P_DEFAULT, data);
+  }
+  if (st < 0) fail_back_to(written_, "writing /impacts");
+  written_ += n;
+}
+
+void H5RunWriter::flush() {
+  if (!h_->file.valid()) return;
+  if (failed_) throw std::runtime_error(path_ + ": an earlier write failed; nothing more is written to it");
+  const std::uint64_t before = written_;
+  append(buffer_.data(), buffer_.size());
+  buffer_.clear();
+  if (H5Fflush(h_->file, H5F_SCOPE_GLOBAL) < 0) fail_back_to(before, "flushing");  // this flush's rows may not be on disk
+}
+
+void H5RunWriter::fail_back_to(std::uint64_t rows, const char* what) {
+  // Take the table's extent back to the rows known to be on disk, so the file never shows fill
+  // values as impacts (on a full disk the metadata may shrink still), and take no more writes.
+  hsize_t back = written_ = rows;
+  H5Dset_extent(h_->impacts, &back);
+  H5Fflush(h_->file, H5F_SCOPE_GLOBAL);
+  failed_ = true;
+  throw std::runtime_error(path_ + ": HDF5 error while " + what + " (is the disk full?)");
+}
+
+void H5RunWriter::write_values(const ValueList& values, const std::string& group) {
+  end_streaming();  // SWMR mode cannot create groups
+  H5Group g = create_group(h_->file, group, path_);
+  for (const auto& [key, value] : values.items) {
+    H5Space sp(H5Screate(H5S_SCALAR));
+    const std::string what = "writing summary " + key;
+    if (auto x = std::get_if<double>(&value)) {
+      H5Dataset d(checked(H5Dcreate2(g, key.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), what, path_));
+      check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x), what, path_);
+    } else if (auto n = std::get_if<long long>(&value)) {
+      H5Dataset d(checked(H5Dcreate2(g, key.c_str(), H5T_NATIVE_LLONG, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), what, path_));
+      check(H5Dwrite(d, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, n), what, path_);
+    } else {
+      const std::string& str = std::get<std::string>(value);
+      H5Type t(H5Tcopy(H5T_C_S1));
+      H5Tset_size(t, str.empty() ? 1 : str.size());
+      H5Tset_cset(t, H5T_CSET_UTF8);
+      H5Dataset d(checked(H5Dcreate2(g, key.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), what, path_));
+      check(H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, str.empty() ? "" : str.data()), what, path_);
+    }
+  }
+  g.close();
+  check(H5Fflush(h_->file, H5F_SCOPE_GLOBAL), "flushing", path_);
+}
+
+void H5RunWriter::write_columns(const std::string& group, const Columns& c) {
+  end_streaming();
+  H5Group g = create_group(h_->file, group, path_);
+  for (const auto& [name, v] : c.columns) write_1d(g, name, v, path_);
+  g.close();
+  check(H5Fflush(h_->file, H5F_SCOPE_GLOBAL), "flushing", path_);
+}
+
+void H5RunWriter::create_frames(double ball_diameter_m, double vial_radius_m, double vial_length_m) {
+  const hsize_t n = frame_balls_;
+  const VialMesh mesh = vial_mesh(vial_radius_m, vial_length_m);
+  mesh_body_ = mesh.points;
+  mesh_placed_.resize(mesh_body_.size());
+  mesh_triangles_ = mesh.triangles.size();
+  H5Group g = create_group(h_->file, "frames", path_);
+  string_attribute(g, "frames", "ball state and vial pose at fixed simulated-time intervals (lab frame, SI); "
+                                "vial_rotation is Q (body -> lab, row-major), body z is the vial axis", path_);
+  const std::vector<hsize_t> tails[] = {{}, {n, 3}, {n, 3}, {n, 3}, {3}, {3, 3}, {mesh_body_.size(), 3}};
+  for (int k = kTime; k <= kMesh; ++k) h_->frame_sets.push_back(extendible(g, kFrameSets[k], tails[k], path_));
+  write_1d(g, "ball_diameter_m", std::vector<double>(frame_balls_, ball_diameter_m), path_);
+  std::vector<double> p;
+  for (const Vec3& q : mesh_body_) p.insert(p.end(), {q.x(), q.y(), q.z()});
+  write_1d(g, "vial_mesh_body_points_m", p, path_);
+  std::vector<std::int32_t> tri;  // triangle connectivity (int, tri x 3)
+  for (const auto& t3 : mesh.triangles) tri.insert(tri.end(), t3.begin(), t3.end());
+  hsize_t dims[2] = {mesh.triangles.size(), 3};
+  H5Space sp(H5Screate_simple(2, dims, nullptr));
+  H5Dataset d(checked(H5Dcreate2(g, "vial_mesh_triangles", H5T_NATIVE_INT32, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                      "creating /frames/vial_mesh_triangles", path_));
+  check(H5Dwrite(d, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, tri.data()), "writing triangles", path_);
+}
+
+void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const Vec3> v, std::span<const Vec3> w,
+                              double ball_diameter_m, const VialState& vial, double vial_radius_m,
+                              double vial_length_m) {
+  const std::size_t frame = frame_times_.size();
+  if (h_->frame_sets.empty()) {
+    if (streaming_) throw std::logic_error("write_frame: the first frame must come before begin_streaming");
+    frame_balls_ = x.size();
+    create_frames(ball_diameter_m, vial_radius_m, vial_length_m);
+  }
+  if (x.size() != frame_balls_) throw std::logic_error("write_frame: the number of balls changed");
+  auto rows = [&](std::span<const Vec3> a) {
+    frame_buf_.clear();
+    for (const Vec3& q : a) frame_buf_.insert(frame_buf_.end(), {q.x(), q.y(), q.z()});
+    return frame_buf_.data();
+  };
+  const auto& sets = h_->frame_sets;
+  append_row(sets[kTime], frame, &t, path_);
+  append_row(sets[kPos], frame, rows(x), path_);
+  append_row(sets[kVel], frame, rows(v), path_);
+  append_row(sets[kSpin], frame, rows(w), path_);
+  append_row(sets[kCentre], frame, vial.centre.data(), path_);
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q = vial.rotation;
+  append_row(sets[kRot], frame, q.data(), path_);
+  for (std::size_t k = 0; k < mesh_placed_.size(); ++k) mesh_placed_[k] = vial.centre + vial.rotation * mesh_body_[k];
+  append_row(sets[kMesh], frame, rows(mesh_placed_), path_);
+  frame_times_.push_back(t);
+  check(H5Fflush(h_->file, H5F_SCOPE_GLOBAL), "flushing (is the disk full?)", path_);
+}
+
+void H5RunWriter::close() {
+  if (!h_->file.valid()) return;
+  if (!failed_) flush();
+  close_handles();
+}
+
+void H5RunWriter::close_handles() {
+  h_->frame_sets.clear();
+  h_->impacts.close();
+  h_->type.close();
+  h_->file.close();
+}
+
+}  // namespace millsim
