@@ -6,7 +6,6 @@
 #include "event_driven/collision.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -14,7 +13,6 @@
 namespace millsim::event {
 
 namespace {
-constexpr std::size_t kImpactFlushAt = 8192;
 constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no cells
 /// Inelastic-collapse guard (DESIGN §5.5): a ball with this many collisions in a row, each
 /// within kCollapseGapOverContact contact durations of the previous one (and of a tenth of the
@@ -22,24 +20,12 @@ constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no ce
 /// or crawling: a collapse the run cannot leave. TC-on chatter keeps its gaps near t_c.
 constexpr std::uint32_t kCollapseCollisions = 100000;
 constexpr double kCollapseGapOverContact = 0.01;
-/// The impact record of an instantaneous collision (DESIGN §3): duration 0, angle and speeds
-/// from the contact-point relative velocity before the impact.
+/// The impact record of an instantaneous collision (DESIGN §3): duration 0, the approach from
+/// the relative velocity before the impact.
 Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::uint32_t i, std::int32_t j, bool tc,
                      double wall_work, const Vec3& contact_body) {
-  Impact im;
-  im.contact_x_m = contact_body.x();
-  im.contact_y_m = contact_body.y();
-  im.contact_z_m = contact_body.z();
-  im.t = t;
-  im.kind = kind;
-  im.i = static_cast<std::int32_t>(i);
-  im.j = j;
-  im.dissipated_normal_J = c.dissipated_normal_J;
-  im.dissipated_tangential_J = c.dissipated_tangential_J;
-  im.dissipated_J = c.dissipated_normal_J + c.dissipated_tangential_J;
-  im.v_n = -c.g_n;
-  im.v_t = c.g_t;
-  im.impact_angle_deg = impact_angle_deg(c.g_t, c.g_n);
+  Impact im = impact_at_touch(t, kind, static_cast<std::int32_t>(i), j, contact_body, c.g_n, c.g_t);
+  set_dissipation(im, c.dissipated_normal_J, c.dissipated_tangential_J);
   im.wall_work_J = wall_work;
   im.flags = tc ? kImpactTcElastic : 0u;
   return im;
@@ -105,7 +91,6 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   rapid_.assign(n_, 0);
   radius_.assign(n_, r_);
   mass_.assign(n_, m_);
-  pending_.reserve(2 * kImpactFlushAt);
 
   use_cells_ = n_ >= kGridMinBalls;
   if (use_cells_) {
@@ -172,12 +157,9 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
 }
 
 void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
-  pending_.push_back(im);
+  pending_.push(im);
   dissipated_ += im.dissipated_J;
-  if (pending_.size() >= kImpactFlushAt) {
-    sink.consume(pending_);
-    pending_.clear();
-  }
+  if (pending_.full()) pending_.flush(sink);
 }
 
 Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
@@ -271,7 +253,18 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
 }
 
 void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
-  const auto start = std::chrono::steady_clock::now();
+  advance_events(t_end, sink);
+  // Guard: every ball finite and inside the cavity (to the root finder's tolerance, far below
+  // what a missed wall contact gives).
+  const BallsView b = balls();
+  std::ostringstream cause;
+  cause << "a missed wall contact (event_driven.root_tolerance = " << scene_.event.root_tolerance << ")";
+  check_balls_inside("event-driven", motion_.at(time_), scene_.vial.radius_m, 0.5 * scene_.vial.length_m, b.position, b.velocity,
+                     b.spin, r_, 1e-6 * r_, time_, cause.str());
+}
+
+void EventDrivenEngine::advance_events(double t_end, ImpactSink& sink) {
+  const ScopedStopwatch watch(wall_time_);
   sink_ = &sink;
   while (!scheduler_.empty() && scheduler_.top().t < t_end) {
     const Event e = scheduler_.top();
@@ -307,28 +300,7 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
     }
   }
   time_ = std::max(time_, t_end);
-  if (!pending_.empty()) {
-    sink.consume(pending_);
-    pending_.clear();
-  }
-  wall_time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  // Guard: every ball finite and inside the cavity.
-  const VialState vs = motion_.at(time_);
-  for (std::uint32_t i = 0; i < n_; ++i) {
-    const Vec3 x = hot_[i].position(time_, g_);
-    const bool finite = x.allFinite() && hot_[i].v0.allFinite();
-    const double out = finite ? max_wall_overlap(cavity_coords(vs.centre, vs.axis, x), r_, scene_.vial.radius_m,
-                                                 0.5 * scene_.vial.length_m)
-                              : 0.0;
-    if (!finite || out > 1e-6 * r_) {
-      std::ostringstream o;
-      o << "event-driven engine: ball " << i << (finite ? " is outside the cavity by " : " has a non-finite state")
-        << (finite ? std::to_string(out) + " m" : "") << " at t = " << time_
-        << " s; the likely cause is a missed wall contact (event_driven.root_tolerance = " << scene_.event.root_tolerance
-        << ")";
-      throw std::runtime_error(o.str());
-    }
-  }
+  pending_.flush(sink);
 }
 
 void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t partner) {
@@ -390,12 +362,7 @@ void EventDrivenEngine::load_state(StateReader& in) {
   scheduler_.restore(events, n_);
 }
 
-void EventDrivenEngine::flush_open_impacts(ImpactSink& sink) {
-  if (!pending_.empty()) {
-    sink.consume(pending_);
-    pending_.clear();
-  }
-}
+void EventDrivenEngine::flush_open_impacts(ImpactSink& sink) { pending_.flush(sink); }
 
 BallsView EventDrivenEngine::balls() const {
   view_x_.resize(n_);

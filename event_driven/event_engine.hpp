@@ -6,6 +6,7 @@
 // one earliest event per ball, stale events dropped by per-ball counters). This class wires
 // them together and applies the TC model.
 #include "core/engine.hpp"
+#include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"
 #include "event_driven/collision.hpp"
 #include "event_driven/cell_grid.hpp"
@@ -70,11 +71,13 @@ class EventDrivenEngine final : public Engine {
   std::uint64_t events() const { return events_; }
 
  private:
+  /// advance_to without the guard: the events before t_end, then the clock to t_end.
+  void advance_events(double t_end, ImpactSink& sink);
   void predict(std::uint32_t i, double t_now);
   void collide_balls(std::uint32_t i, std::uint32_t j, double t);
   void collide_wall(std::uint32_t i, int wall, double t);
   void stream(std::uint32_t i, double t);
-  void record(const Impact& im, ImpactSink& sink);
+  void record(const Impact& im, ImpactSink& sink);  ///< into the buffer, and its dissipation into the ledger
   Vec3 vial_body_point(const Vec3& p, double t) const;  ///< lab point -> vial body frame at t
   /// Collapse guard: counts ball i's collisions in a row within collapse_gap_s_ of the last
   /// one (before t_last_collision_ is updated) and throws with the ball and partner at the limit.
@@ -129,7 +132,7 @@ class EventDrivenEngine final : public Engine {
 
   // Time, impacts, counters, ledger terms.
   double time_ = 0;
-  std::vector<Impact> pending_;
+  ImpactBuffer pending_;
   ImpactSink* sink_ = nullptr;
   std::uint64_t events_ = 0, collisions_ = 0, stale_ = 0, cell_moves_ = 0, rechecks_ = 0, tc_elastic_ = 0;
   std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0;

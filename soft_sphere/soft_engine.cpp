@@ -6,17 +6,12 @@
 #include "core/scene_loader.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
 namespace millsim::soft {
-
-namespace {
-constexpr std::size_t kImpactFlushAt = 8192;
-}  // namespace
 
 std::vector<std::string> SoftSphereEngine::validate(const Scene& scene) {
   std::vector<std::string> warnings;
@@ -104,7 +99,6 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   wall_state_.assign(3 * n_, -1);
   pool_.reserve(4 * n_ + 16);
   free_states_.reserve(4 * n_ + 16);
-  pending_.reserve(2 * kImpactFlushAt);
   rebuild_neighbors();
 }
 
@@ -147,25 +141,13 @@ void SoftSphereEngine::rebuild_neighbors() {
 
 void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
                             std::uint32_t extra_flags) {
-  Impact im;
-  im.t = c.t_open;
-  im.kind = kind;
-  im.i = i;
-  im.j = j;
-  im.dissipated_normal_J = normal_dissipated(c.delta_max, normal_) - c.normal_dissipated_at_open;
-  im.dissipated_tangential_J = c.tangential_work;
-  im.dissipated_J = im.dissipated_normal_J + im.dissipated_tangential_J;
-  im.impact_angle_deg = c.angle_deg;
-  im.v_n = c.v_n;
-  im.v_t = c.v_t;
+  Impact im = impact_at_touch(c.t_open, kind, i, j, c.contact_body, c.g_n, c.v_t);
+  set_dissipation(im, normal_dissipated(c.delta_max, normal_) - c.normal_dissipated_at_open, c.tangential_work);
   im.duration_s = t_close - c.t_open;
   im.max_overlap_m = c.max_overlap;
   im.wall_work_J = c.wall_work;
   im.flags = c.flags | extra_flags;
-  im.contact_x_m = c.contact_body.x();
-  im.contact_y_m = c.contact_body.y();
-  im.contact_z_m = c.contact_body.z();
-  pending_.push_back(im);
+  pending_.push(im);
   if (!(extra_flags & kImpactOpenAtEnd)) dissipated_closed_ += im.dissipated_J;
 }
 
@@ -185,11 +167,11 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
   if (N > 0 && !c.open) {  // the impact opens: record first-touch quantities (DESIGN §3)
     const Vec3 gt = g - gn * n;
     c.open = true;
-    c.v_n = gn < 0 ? -gn : 0.0;
+    c.g_n = gn;
     c.v_t = gt.norm();
-    c.angle_deg = impact_angle_deg(c.v_t, gn);
     // First touch interpolated inside the step from the approach speed.
-    c.t_open = t - (c.v_n > 0 ? std::fmin(dt_, (delta - delta0_before) / c.v_n) : 0.0);
+    const double v_n = gn < 0 ? -gn : 0.0;
+    c.t_open = t - (v_n > 0 ? std::fmin(dt_, (delta - delta0_before) / v_n) : 0.0);
     c.normal_dissipated_at_open = dissipated_before;
     c.tangential_work = 0;
     c.wall_work = 0;
@@ -223,12 +205,14 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
   return F;
 }
 
-template <bool kFriction, bool kMovingVial>
-void SoftSphereEngine::step() {
+// The step's stages (velocity Verlet, DESIGN §4.6), named as Box2D names its solver stages.
+
+// Stage 1: half kick and drift; returns the largest squared displacement since the neighbour
+// list was built.
+template <bool kFriction>
+double SoftSphereEngine::kick_drift() {
   const double dt = dt_, h = 0.5 * dt_;
   const Vec3 g_h = h * gravity_;
-  // Stage 1: half kick and drift (velocity Verlet, DESIGN §4.6); track the largest
-  // displacement since the neighbour list was built.
   double max_disp2 = 0;
   for (std::size_t i = 0; i < n_; ++i) {
     v_[i] += (h * inv_m_) * f_[i] + g_h;
@@ -237,26 +221,26 @@ void SoftSphereEngine::step() {
     const double disp2 = (x_[i] - x_at_build_[i]).squaredNorm();
     max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
   }
-  ++step_;
-  const double t = time();
+  return max_disp2;
+}
 
-  // Stage 2: the vial's centre and axis at the new time; wall velocities at mid-step, where
-  // the ball velocities are.
-  Vec3 centre = still_centre_, axis = still_axis_;
-  Vec3 c_mid = Vec3::Zero(), u_mid = Vec3::Zero(), om_mid = Vec3::Zero();
+// Stage 2: the vial's centre and axis at the new time; wall velocities at mid-step, where the
+// ball velocities are.
+template <bool kMovingVial>
+SoftSphereEngine::VialFrame SoftSphereEngine::vial_frame(double t) const {
+  VialFrame f{still_centre_, still_axis_, Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
   if constexpr (kMovingVial) {
     const VialMotion::AxisFrame af = motion_.axis_frame(t);
-    centre = af.centre;
-    axis = af.axis;
-    motion_.velocities(t - h, c_mid, u_mid, om_mid);
+    f.centre = af.centre;
+    f.axis = af.axis;
+    motion_.velocities(t - 0.5 * dt_, f.c_mid, f.u_mid, f.omega_mid);
   }
+  return f;
+}
 
-  // Stage 3: neighbour list.
-  if (max_disp2 > 0.25 * skin_ * skin_) rebuild_neighbors();
-
-  // Stage 4: contact forces.
-  std::fill(f_.begin(), f_.end(), Vec3::Zero());
-  if constexpr (kFriction) std::fill(tq_.begin(), tq_.end(), Vec3::Zero());
+// Stage 4a: ball-ball contact forces over the pair list.
+template <bool kFriction>
+void SoftSphereEngine::pair_forces(double t) {
   const double contact = 2 * r_, contact2 = contact * contact;
   const Vec3 no_wall = Vec3::Zero();
   for (Pair& p : pairs_) {
@@ -284,20 +268,25 @@ void SoftSphereEngine::step() {
       p.state = -1;
     }
   }
+}
+
+// Stage 4b: ball-wall contact forces (side, cap -a, cap +a), only for balls near a wall.
+template <bool kFriction, bool kMovingVial>
+void SoftSphereEngine::wall_forces(const VialFrame& vial, double t) {
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
   for (std::size_t i = 0; i < n_; ++i) {
     std::int32_t* slot = &wall_state_[3 * i];
-    if (slot[0] < 0 && slot[1] < 0 && slot[2] < 0 && clear_of_walls(centre, axis, x_[i], side_free, cap_free)) continue;
-    const CavityCoords cc = cavity_coords(centre, axis, x_[i]);
+    if (slot[0] < 0 && slot[1] < 0 && slot[2] < 0 && clear_of_walls(vial.centre, vial.axis, x_[i], side_free, cap_free)) continue;
+    const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x_[i]);
     for (int w = 0; w < 3; ++w) {
       Vec3 n;
-      const double delta = wall_overlap(cc, axis, r_, R_, half_L_, w, n);
+      const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, w, n);
       if (delta <= 0 && slot[w] < 0) continue;
       if (slot[w] < 0) slot[w] = acquire_state();
       ContactState& c = pool_[slot[w]];
       Vec3 u = Vec3::Zero();
       const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
-      if constexpr (kMovingVial) u = u_mid + om_mid.cross(x_[i] + along_n * n - c_mid);
+      if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x_[i] + along_n * n - vial.c_mid);
       Vec3 g = v_[i] - u;
       if constexpr (kFriction) g -= r_ * w_[i].cross(n);
       const Vec3 F = resolve_contact<kFriction, kMovingVial>(
@@ -311,50 +300,57 @@ void SoftSphereEngine::step() {
       }
     }
   }
+}
 
-  // Stage 5: second half kick.
+// Stage 5: the second half kick.
+template <bool kFriction>
+void SoftSphereEngine::second_kick() {
+  const double h = 0.5 * dt_;
+  const Vec3 g_h = h * gravity_;
   for (std::size_t i = 0; i < n_; ++i) {
     v_[i] += (h * inv_m_) * f_[i] + g_h;
     if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
   }
 }
 
-void SoftSphereEngine::flush_impacts(ImpactSink& sink) {
-  if (pending_.empty()) return;
-  sink.consume(pending_);
-  pending_.clear();
+template <bool kFriction, bool kMovingVial>
+void SoftSphereEngine::step() {
+  const double max_disp2 = kick_drift<kFriction>();
+  ++step_;
+  const double t = time();
+  const VialFrame vial = vial_frame<kMovingVial>(t);
+  if (max_disp2 > 0.25 * skin_ * skin_) rebuild_neighbors();  // Stage 3: the neighbour list
+  std::fill(f_.begin(), f_.end(), Vec3::Zero());
+  if constexpr (kFriction) std::fill(tq_.begin(), tq_.end(), Vec3::Zero());
+  pair_forces<kFriction>(t);
+  wall_forces<kFriction, kMovingVial>(vial, t);
+  second_kick<kFriction>();
 }
 
 void SoftSphereEngine::check_state(double t) const {
-  const VialState vs = motion_.at(t);
-  for (std::size_t i = 0; i < n_; ++i) {
-    const bool finite = x_[i].allFinite() && v_[i].allFinite() && w_[i].allFinite();
-    const double out = finite ? max_wall_overlap(cavity_coords(vs.centre, vs.axis, x_[i]), 0.0, R_, half_L_) : 0;
-    if (!finite || out > 0) {
-      std::ostringstream o;
-      o << "soft-sphere engine: ball " << i << (finite ? " left the cavity" : " has a non-finite state") << " at t = " << t
-        << " s; the likely cause is a time step too large for this stiffness (dt = " << dt_
+  std::ostringstream cause;
+  cause << "a time step too large for this stiffness (dt = " << dt_
         << " s, soft_sphere.steps_per_contact = " << scene_.soft.steps_per_contact << ")";
-      throw std::runtime_error(o.str());
-    }
-  }
+  // Centres must stay inside the cavity (radius 0): a ball's own overlap with a wall is its contact.
+  check_balls_inside("soft-sphere", motion_.at(t), R_, half_L_, x_, v_, w_, 0.0, 0.0, t, cause.str());
 }
 
 void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
-  const auto start = std::chrono::steady_clock::now();
-  const bool moving = !motion_.is_still();
-  while (time() < t_end) {
-    if (friction_) {
-      if (moving) step<true, true>();
-      else step<true, false>();
-    } else {
-      if (moving) step<false, true>();
-      else step<false, false>();
+  {
+    const ScopedStopwatch watch(wall_time_);  // the steps only, not the guard
+    const bool moving = !motion_.is_still();
+    while (time() < t_end) {
+      if (friction_) {
+        if (moving) step<true, true>();
+        else step<true, false>();
+      } else {
+        if (moving) step<false, true>();
+        else step<false, false>();
+      }
+      if (pending_.full()) pending_.flush(sink);
     }
-    if (pending_.size() >= kImpactFlushAt) flush_impacts(sink);
+    pending_.flush(sink);
   }
-  flush_impacts(sink);
-  wall_time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   check_state(time());
 }
 
@@ -369,7 +365,7 @@ void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
         emit(pool_[s], t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, static_cast<std::int32_t>(i), w,
              kImpactOpenAtEnd);
     }
-  flush_impacts(sink);
+  pending_.flush(sink);
 }
 
 // Checkpoint (issue 6). Besides the balls, the contact pool is saved slot for slot with its

@@ -1,6 +1,7 @@
 #pragma once
 // Time-stepped soft-sphere DEM engine with the Walton-Braun contact law (DESIGN §4).
 #include "core/engine.hpp"
+#include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"
 #include "soft_sphere/contact_law.hpp"
 #include "soft_sphere/neighbor_list.hpp"
@@ -22,7 +23,7 @@ struct ContactState {
   bool live = false;  ///< slot in use (the pool keeps freed slots)
   bool open = false;
   double t_open = 0, normal_dissipated_at_open = 0, tangential_work = 0, wall_work = 0;
-  double angle_deg = 0, v_n = 0, v_t = 0, max_overlap = 0;
+  double g_n = 0, v_t = 0, max_overlap = 0;  ///< approach at first touch (g_n < 0 approaching) [m/s]
   Vec3 contact_body = Vec3::Zero();  ///< contact point at first touch, vial body frame [m]
   std::uint32_t flags = 0;
 };
@@ -53,8 +54,25 @@ class SoftSphereEngine final : public Engine {
   const NormalLaw& normal_law() const { return normal_; }
 
  private:
+  /// The vial where a step needs it: centre and axis at the step's end, the wall's motion at
+  /// mid-step (centre, velocity, angular velocity).
+  struct VialFrame {
+    Vec3 centre, axis, c_mid, u_mid, omega_mid;
+  };
+  /// One time step: kick_drift, vial_frame, the neighbour list, pair_forces, wall_forces,
+  /// second_kick.
   template <bool kFriction, bool kMovingVial>
   void step();
+  template <bool kFriction>
+  double kick_drift();
+  template <bool kMovingVial>
+  VialFrame vial_frame(double t) const;
+  template <bool kFriction>
+  void pair_forces(double t);
+  template <bool kFriction, bool kMovingVial>
+  void wall_forces(const VialFrame& vial, double t);
+  template <bool kFriction>
+  void second_kick();
   template <bool kFriction, bool kWallWork>
   /// The contact point is anchor + along_n * n; it is formed only when an impact opens.
   Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& wall_u,
@@ -68,7 +86,6 @@ class SoftSphereEngine final : public Engine {
     free_states_.push_back(idx);
   }
   void check_state(double t) const;
-  void flush_impacts(ImpactSink& sink);
 
   // Scene constants (SI).
   Scene scene_;
@@ -103,7 +120,7 @@ class SoftSphereEngine final : public Engine {
 
   // Time and bookkeeping.
   std::uint64_t step_ = 0, rebuilds_ = 0;
-  std::vector<Impact> pending_;
+  ImpactBuffer pending_;
   double wall_work_ = 0;          ///< cumulative work of the walls on the balls [J]
   double dissipated_closed_ = 0;  ///< dissipation of impacts already closed [J]
   double wall_time_ = 0;
