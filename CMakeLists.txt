@@ -113,7 +113,8 @@ if(MILLSIM_TESTS)
   add_executable(millsim_tests
     tests/main.cpp
     tests/core/test_vial_motion.cpp tests/core/test_scene_loader.cpp tests/core/test_placement.cpp
-    tests/core/test_tallies.cpp tests/core/test_hdf5.cpp tests/core/test_frames.cpp
+    tests/core/test_tallies.cpp tests/io/test_run_file.cpp tests/io/test_frames.cpp tests/io/test_impact_fields.cpp
+    tests/run/test_observers.cpp
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
@@ -123,7 +124,10 @@ if(MILLSIM_TESTS)
     doctest::doctest ${HDF5_C_LIBRARIES})
   target_include_directories(millsim_tests PRIVATE ${HDF5_C_INCLUDE_DIRS} ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(millsim_tests PRIVATE MILLSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  doctest_discover_tests(millsim_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  # Each test file is a doctest suite named after its place in the tree ("unit/core/tallies");
+  # the long physics runs are in "slow/..." suites. ADD_LABELS makes the suite a ctest label:
+  # ctest -L unit, ctest -L slow, ctest -L cli, ctest -L fuzz (labels are matched as regexes).
+  doctest_discover_tests(millsim_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} ADD_LABELS 1)
 
   # End to end: the CLI as a user calls it, and the file read back by h5py.
   add_test(NAME cli.run_writes_h5_readable_by_h5py
@@ -148,6 +152,19 @@ if(MILLSIM_TESTS)
   set_tests_properties(cli.full_disk_refused_early_or_stops_cleanly PROPERTIES SKIP_RETURN_CODE 77)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  # Every CLI test carries the label "cli" and a time limit: a hung run fails, it does not stall
+  # CI (the sanitizer build runs 10-50x slower).
+  if(MILLSIM_SANITIZE)
+    set(millsim_cli_timeout 900)
+  else()
+    set(millsim_cli_timeout 300)
+  endif()
+  get_property(millsim_all_tests DIRECTORY PROPERTY TESTS)
+  foreach(t ${millsim_all_tests})
+    if(t MATCHES "^cli\\.")
+      set_tests_properties(${t} PROPERTIES LABELS cli TIMEOUT ${millsim_cli_timeout})
+    endif()
+  endforeach()
 
   # The scene-loader fuzzer (libFuzzer + ASan + UBSan), a clang project of its own built next
   # to this one, run for a bounded time in the suite. Not in the sanitizer build, which checks
@@ -166,6 +183,7 @@ if(MILLSIM_TESTS)
     add_test(NAME fuzz.scene_loader_and_set
       COMMAND ${CMAKE_SOURCE_DIR}/tests/fuzz/run.sh ${CMAKE_BINARY_DIR}/fuzz/fuzz_scene ${CMAKE_SOURCE_DIR}/configs
               ${CMAKE_BINARY_DIR}/fuzz_work ${MILLSIM_FUZZ_SECONDS})
+    set_tests_properties(fuzz.scene_loader_and_set PROPERTIES LABELS fuzz TIMEOUT 600)
     message(STATUS "fuzz: ${MILLSIM_CLANGXX} found, building the scene-loader fuzzer")
   elseif(MILLSIM_FUZZ AND NOT MILLSIM_SANITIZE)
     message(WARNING "fuzz: clang++ not found (apt-get install clang libclang-rt-14-dev); the fuzz test is not built")

@@ -46,6 +46,13 @@ H5Type impact_type() {
 
 }  // namespace
 
+std::string impact_fields_markdown() {
+  std::string md = "| field | storage | unit | meaning |\n|---|---|---|---|\n";
+  for (const ImpactFieldInfo& f : kImpactFields)
+    md += std::string("| `") + f.name + "` | " + f.storage + " | " + (*f.unit ? f.unit : "–") + " | " + f.meaning + " |\n";
+  return md;
+}
+
 void disable_hdf5_exit_teardown() { H5dont_atexit(); }
 
 std::string utc_timestamp() {

@@ -31,6 +31,10 @@ struct ResumePoint {
   std::uint64_t impacts = 0, frames = 0;
 };
 
+/// The /impacts fields as a Markdown table (field, storage, unit, meaning), generated from
+/// core/impact_fields.inl: the README's table is this text.
+std::string impact_fields_markdown();
+
 /// HDF5 1.10 closes every file still open when the process exits; a file whose close failed
 /// (a full disk) makes that teardown crash. Every millsim file is closed by its owner, so the
 /// command line turns the teardown off at start (H5dont_atexit).

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <vector>
 
+TEST_SUITE_BEGIN("unit/compare/fits");
+
 using namespace millsim::compare;
 
 namespace {
@@ -49,7 +51,7 @@ TEST_CASE("log-log slope and verdict: p = 1 passes, p = 0.7 fails") {
   CHECK_FALSE(proportionality_verdict(fit_log_log(kMasses, y9), 0.1).proportional);
 }
 
-TEST_CASE("exact power law: interval collapses onto p; noisy data widen it") {
+TEST_CASE("exact power law: interval collapses onto p, noisy data widen it") {
   const auto exact = power_law(kMasses, 2.0, 1.0, 0.0, 4);
   const LogLogFit f = fit_log_log(kMasses, exact);
   CHECK(f.p == doctest::Approx(1.0).epsilon(1e-12));
@@ -58,3 +60,5 @@ TEST_CASE("exact power law: interval collapses onto p; noisy data widen it") {
   CHECK(noisy.p_hi - noisy.p_lo > 0.05);
   CHECK_THROWS_AS(fit_log_log(std::vector<double>{1, 2}, std::vector<double>{1, -1}), std::invalid_argument);
 }
+
+TEST_SUITE_END();

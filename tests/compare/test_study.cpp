@@ -12,6 +12,8 @@
 #include <fstream>
 #include <sstream>
 
+TEST_SUITE_BEGIN("unit/compare/study");
+
 using namespace millsim;
 using namespace millsim::compare;
 namespace fs = std::filesystem;
@@ -124,3 +126,5 @@ TEST_CASE("study validation: a grid too large, an unknown reading, a missing mas
   CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\nengines = [\"hard\"]\n" + reading).find("unknown engine") !=
         std::string::npos);
 }
+
+TEST_SUITE_END();

@@ -11,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 
+TEST_SUITE_BEGIN("unit/compare/tradeoff");
+
 using namespace millsim;
 using namespace millsim::compare;
 
@@ -121,3 +123,5 @@ TEST_CASE("a tiny tradeoff runs end to end and writes its tables") {
   CHECK(text.str().find("soft n=40 (reference)") != std::string::npos);
   CHECK(text.str().find("For this scene, an E_d within 2 %") != std::string::npos);
 }
+
+TEST_SUITE_END();

@@ -5,6 +5,8 @@
 
 #include <doctest/doctest.h>
 
+TEST_SUITE_BEGIN("unit/core/placement");
+
 using namespace millsim;
 
 namespace {
@@ -41,3 +43,5 @@ TEST_CASE("placement is deterministic for a seed and changes with it") {
   for (std::size_t i = 0; i < a.position.size(); ++i) moved += (a.position[i] - c.position[i]).norm();
   CHECK(moved > 0);
 }
+
+TEST_SUITE_END();

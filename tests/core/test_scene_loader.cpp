@@ -7,6 +7,8 @@
 
 #include <string>
 
+TEST_SUITE_BEGIN("unit/core/scene_loader");
+
 using namespace millsim;
 
 namespace {
@@ -181,3 +183,5 @@ TEST_CASE("the TC rule: pair by default with t_c x 10, ball with t_c x 1, bad va
   CHECK(scene_to_toml(pair).find("tc_rule = \"pair\"") != std::string::npos);
   CHECK(scene_to_toml(ball).find("tc_rule = \"ball\"") != std::string::npos);
 }
+
+TEST_SUITE_END();

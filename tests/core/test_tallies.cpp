@@ -6,6 +6,8 @@
 #include <numeric>
 #include <vector>
 
+TEST_SUITE_BEGIN("unit/core/tallies");
+
 using namespace millsim;
 
 TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and normalise spectra") {
@@ -92,3 +94,5 @@ TEST_CASE("error blocks are whole motion periods, so a rate that swings with the
   CHECK(cut.rate_W(cut.total) == doctest::Approx(whole.rate_W(whole.total)));
   CHECK(cut.rate_stderr_W() < 1e-6 * cut.rate_W(cut.total));
 }
+
+TEST_SUITE_END();

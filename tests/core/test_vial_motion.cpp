@@ -5,6 +5,8 @@
 
 #include <doctest/doctest.h>
 
+TEST_SUITE_BEGIN("unit/core/vial_motion");
+
 using namespace millsim;
 
 namespace {
@@ -86,3 +88,5 @@ TEST_CASE("a vial with no amplitude and no rate is still") {
   CHECK(st.velocity.norm() == 0.0);
   CHECK(st.omega.norm() == 0.0);
 }
+
+TEST_SUITE_END();

@@ -16,6 +16,8 @@
 #include <filesystem>
 #include <fstream>
 
+TEST_SUITE_BEGIN("unit/cross/checkpoint");
+
 using namespace millsim;
 
 namespace {
@@ -226,3 +228,5 @@ TEST_CASE("resuming into a run file of another scene, engine or version is refus
   CHECK(left.engine == run.engine);
   std::filesystem::remove(path);
 }
+
+TEST_SUITE_END();

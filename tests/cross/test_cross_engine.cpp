@@ -6,6 +6,8 @@
 
 #include <doctest/doctest.h>
 
+TEST_SUITE_BEGIN("unit/cross/cross_engine");
+
 using namespace millsim;
 
 namespace {
@@ -96,3 +98,5 @@ TEST_CASE("the first TC rule (per ball, elastic and smooth) never lets a sliding
   CHECK(r.v.x() > 0.85);                                   // 5/7 = 0.714 would be rolling
   CHECK(r.v.x() - r.w.y() * s.balls.radius_m > 0.1);       // and the contact point still slips
 }
+
+TEST_SUITE_END();

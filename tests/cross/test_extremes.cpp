@@ -18,6 +18,8 @@
 
 #include <filesystem>
 
+TEST_SUITE_BEGIN("unit/cross/extremes");
+
 using namespace millsim;
 
 namespace {
@@ -150,7 +152,7 @@ TEST_CASE("steps per contact at the stability limit: n = 2 stays finite and diss
                   ConfigError);
 }
 
-TEST_CASE("friction 0, 1 and 1e6 at a 45 deg wall impact: no energy gain; huge friction sticks with g_t' = -beta0 g_t") {
+TEST_CASE("friction 0, 1 and 1e6 at a 45 deg wall impact: no energy gain, huge friction sticks with g_t' = -beta0 g_t") {
   for (double mu : {0.0, 1.0, 1e6})
     for (EngineKind k : kBoth) {
       CAPTURE(mu);
@@ -310,7 +312,8 @@ TEST_CASE("exactly simultaneous impacts: Newton's cradle and a symmetric pincer,
   }
 }
 
-TEST_CASE("long runs: 1e7 soft steps and 1e7 events keep the ledger, every ball inside, nothing NaN") {
+// Slow (label "slow"): the sanitizer pass leaves it out.
+TEST_CASE("1e7 soft steps and 1e7 events keep the ledger, every ball inside, nothing NaN" * doctest::test_suite("slow/cross/extremes")) {
   {
     const Scene s = spex({"balls.diameter_mm=9.52", "balls.total_mass_g=" + mass_of(3, 9.52), "run.duration_s=4.3", "run.warmup_s=0.1"});
     auto eng = make_engine(EngineKind::soft, s);
@@ -410,3 +413,5 @@ TEST_CASE("guards: a ledger blow-up, a ball driven out of the cavity and an inel
     CHECK(h5_has(dir + "/collapse.h5", "/failure/balls/vz_m_s"));
   }
 }
+
+TEST_SUITE_END();

@@ -12,6 +12,8 @@
 #include <cinttypes>
 #include <cstdio>
 
+TEST_SUITE_BEGIN("unit/cross/golden");
+
 using namespace millsim;
 
 namespace {
@@ -52,3 +54,5 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
     CHECK(d == c.digest);
   }
 }
+
+TEST_SUITE_END();

@@ -5,6 +5,8 @@
 
 #include <random>
 
+TEST_SUITE_BEGIN("unit/event_driven/collision");
+
 using namespace millsim;
 using namespace millsim::event;
 
@@ -85,3 +87,5 @@ TEST_CASE("oblique impact on a wall: sticking gives v_t' = 3/7 v_t and r w' = 10
   CHECK(slide.sliding);
   CHECK(-slide.dv_i.x() == doctest::Approx(mu * (1 + e) * vn));
 }
+
+TEST_SUITE_END();

@@ -9,6 +9,8 @@
 
 #include <random>
 
+TEST_SUITE_BEGIN("unit/event_driven/event_engine");
+
 using namespace millsim;
 using millsim::event::EventDrivenEngine;
 
@@ -153,7 +155,9 @@ TEST_CASE("event engine: same config and seed give a bit-identical impact log") 
   CHECK_FALSE(test::identical(a, run(s2)));
 }
 
-TEST_CASE("long runs: a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs without a collapse stop and dissipates what the soft engine does") {
+// Slow (label "slow"): the sanitizer pass leaves it out.
+TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs without a collapse stop and dissipates what the soft engine does" *
+          doctest::test_suite("slow/event_driven/event_engine")) {
   // The balls pile into a sliding bed on the low side of the tilted vial, where the first TC rule
   // dissipated 0.74 of the soft engine's E_d and the pure pair rule collapsed (DESIGN §5.6).
   // Soft reference, same scene and window: 2.471 +- 0.16 W (millsim run
@@ -174,3 +178,5 @@ TEST_CASE("long runs: a dense bed (literal reading, tilt fixed, 231 balls of 2.3
   // friction acts in the bed: most of E_d is tangential, as in the soft engine (0.94 there)
   CHECK(r.summary.E_d_tangential_W > 0.8 * E_d);
 }
+
+TEST_SUITE_END();

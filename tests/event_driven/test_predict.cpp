@@ -9,6 +9,8 @@
 
 #include <random>
 
+TEST_SUITE_BEGIN("unit/event_driven/predict");
+
 using namespace millsim;
 using namespace millsim::event;
 
@@ -196,7 +198,7 @@ TEST_CASE("still vial: closed-form wall prediction against brute force, and no r
   }
 }
 
-TEST_CASE("ball-ball contact time solves |dx + dv s| = sigma; receding pairs never meet") {
+TEST_CASE("ball-ball contact time solves |dx + dv s| = sigma, receding pairs never meet") {
   const double s = ball_ball_time(Vec3(-0.01, 0.001, 0), Vec3(2.0, 0, 0), 0.004);
   CHECK((Vec3(-0.01, 0.001, 0) + s * Vec3(2.0, 0, 0)).norm() == doctest::Approx(0.004).epsilon(1e-14));
   CHECK(ball_ball_time(Vec3(0.01, 0, 0), Vec3(1.0, 0, 0), 0.004) == kNever);
@@ -228,3 +230,5 @@ TEST_CASE("regression: a ball leaving the side wall almost tangentially still fi
   CHECK(hit.wall == 2);
   CHECK(std::fabs(hit.t - bf) < 1e-9);
 }
+
+TEST_SUITE_END();

@@ -5,6 +5,8 @@
 
 #include <random>
 
+TEST_SUITE_BEGIN("unit/soft_sphere/contact_law");
+
 using namespace millsim;
 using namespace millsim::soft;
 
@@ -91,3 +93,5 @@ TEST_CASE("tangential spring: a closed slip cycle at constant N dissipates (Walt
     for (int k = 0; k < 400; ++k) work += tangential_update(sp, n, Vec3((k < 200 ? 1 : -1) * 2e-9, 0, 0), 1.0, wal);
   CHECK(work > 0);
 }
+
+TEST_SUITE_END();

@@ -13,6 +13,8 @@
 #include <cstring>
 #include <random>
 
+TEST_SUITE_BEGIN("unit/soft_sphere/soft_engine");
+
 using namespace millsim;
 using millsim::soft::SoftSphereEngine;
 
@@ -307,3 +309,5 @@ TEST_CASE("steps per contact past the integrator's stability limit are refused b
   REQUIRE(warnings.size() == 1);
   CHECK(warnings[0].find("fewer than 10 steps") != std::string::npos);
 }
+
+TEST_SUITE_END();

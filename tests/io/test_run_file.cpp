@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <vector>
 
+TEST_SUITE_BEGIN("unit/io/run_file");
+
 using namespace millsim;
 
 namespace {
@@ -119,3 +121,5 @@ TEST_CASE("an unwritable output path fails with the path and a reason") {
   }
   CHECK(threw);
 }
+
+TEST_SUITE_END();

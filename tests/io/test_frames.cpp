@@ -18,6 +18,8 @@
 #include <cstring>
 #include <filesystem>
 
+TEST_SUITE_BEGIN("unit/io/frames");
+
 using namespace millsim;
 
 namespace {
@@ -113,3 +115,5 @@ TEST_CASE("frames: the vial pose is VialMotion's, every ball is inside, and fram
     CHECK(outside == 0);
   }
 }
+
+TEST_SUITE_END();
