@@ -69,7 +69,7 @@ target_include_directories(millsim_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(millsim_io PRIVATE ${HDF5_C_DEFINITIONS})
 
 # run: the driver, its observers, the typed summary and the session.
-add_library(millsim_run run/run_summary.cpp run/driver.cpp run/session.cpp run/tally_observer.cpp
+add_library(millsim_run run/run_summary.cpp run/driver.cpp run/run_description.cpp run/session.cpp run/tally_observer.cpp
   run/series_observer.cpp run/frames_observer.cpp run/guards.cpp run/progress_observer.cpp run/run_file_observer.cpp)
 millsim_folder(millsim_run run)
 target_link_libraries(millsim_run PUBLIC millsim_io PRIVATE millsim_version)

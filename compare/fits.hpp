@@ -1,5 +1,5 @@
 #pragma once
-// Proportionality fits for a study (issue: millsim compare): E_d = k m_b through the origin
+// Proportionality fits for a study (millsim compare): E_d = k m_b through the origin
 // (GSL gsl_fit_mul) with R^2, and the log-log slope p of E_d against m_b with its 95 %
 // interval (gsl_fit_linear on logs, Student t quantile). Pure functions on numbers.
 #include <span>

@@ -30,7 +30,7 @@ struct NumericalSetting {
 /// keys take the defaults above; tc defaults to the rule's, 10 for pair and 1 for ball). Throws ConfigError naming the bad part.
 NumericalSetting parse_setting(const std::string& spec);
 
-/// The ladder: soft n in {10, 15, 20, 30, 40, 60, 100, 200}, soft K1 x {0.01, 0.1} at
+/// The default ladder: soft n in {10, 15, 20, 30, 40, 60, 100, 200}, soft K1 x {0.01, 0.1} at
 /// n = 40; event TC x {0, 0.1, 1, 10} at tolerance 1e-9, tolerance {1e-6, 1e-12} at TC x 1.
 std::vector<NumericalSetting> default_ladder();
 

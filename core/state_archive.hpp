@@ -1,5 +1,5 @@
 #pragma once
-// Byte archive of a run's dynamic state, for checkpoints and exact resume (issue 6). Values
+// Byte archive of a run's dynamic state, for checkpoints and exact resume. Values
 // are copied bit for bit (doubles included), so a restored engine continues exactly as the
 // saved one would have. Each part starts with a tag; a reader that meets a different tag, or
 // runs out of bytes, throws: a checkpoint from another build or a damaged file is refused

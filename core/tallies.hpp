@@ -52,7 +52,7 @@ class Tallies final : public ImpactSink {
   /// A run stopped early at t: the window ends there (never before it starts), and the error
   /// blocks that do not fit in it are dropped.
   void end_window_at(double t);
-  /// Checkpoint (issue 6): every sum, bin and count, bit for bit. load_state expects a Tallies
+  /// Checkpoint: every sum, bin and count, bit for bit. load_state expects a Tallies
   /// built with the same window and settings and refuses bins of another size.
   void save_state(StateWriter& out) const;
   void load_state(StateReader& in);

@@ -3,6 +3,7 @@
 #include "run/ball_columns.hpp"
 #include "run/frames_observer.hpp"
 #include "run/guards.hpp"
+#include "run/run_description.hpp"
 #include "run/run_file_observer.hpp"
 #include "run/series_observer.hpp"
 #include "run/tally_observer.hpp"
@@ -34,45 +35,13 @@ struct ObserverSink final : ImpactSink {
   }
 };
 
-/// The summary's fields that describe the scene, the ledger and the engine's counters.
-void describe_run(const RunContext& ctx, const RunOutcome& out, RunSummary& s) {
-  const Scene& sc = ctx.scene;
-  const double mb = sc.balls.total_mass_kg(), mp = sc.powder_mass_kg;
-  s.engine = ctx.engine.name();
-  s.n_balls = sc.balls.count;
-  s.ball_diameter_mm = 2e3 * sc.balls.radius_m;
-  s.total_ball_mass_g = 1e3 * mb;
-  s.powder_mass_g = 1e3 * mp;
-  s.charge_ratio = mp > 0 ? mb / mp : NAN;
-  s.restitution = sc.material.restitution;
-  s.friction = sc.material.friction;
-  s.seed = static_cast<long long>(sc.run.seed);
-  s.simulated_s = ctx.engine.time();
-  if (ctx.interrupted) s.interrupted_at_s = ctx.engine.time();
-  s.short_contact_max_s = ctx.engine.short_contact_s();
-  const EnergyLedger &a = out.ledger_start, &b = out.ledger_end;
-  s.ledger_wall_work_J = b.wall_work_J - a.wall_work_J;
-  s.ledger_delta_kinetic_J = b.kinetic_J - a.kinetic_J;
-  s.ledger_delta_rotational_J = b.rotational_J - a.rotational_J;
-  s.ledger_delta_potential_J = b.potential_J - a.potential_J;
-  s.ledger_dissipated_J = b.dissipated_J - a.dissipated_J;
-  s.ledger_stored_J = b.stored_J - a.stored_J;
-  s.ledger_residual_J = ledger_residual_J(a, b);
-  s.ledger_residual_rel = ledger_residual_rel(a, b);
-  const EngineCounters c = ctx.engine.counters();
-  s.wall_time_s = ctx.wall_s;
-  s.steps = static_cast<long long>(c.steps);
-  s.events = static_cast<long long>(c.events);
-  s.engine_values = c.extra;
-  for (const auto& kv : ctx.engine.numerical_settings()) s.engine_values.push_back(kv);
-}
-
 class Driver {
  public:
   Driver(Engine& engine, const Scene& scene, const RunOptions& opts, H5RunWriter* writer)
       : opts_(opts), ctx_{engine, scene, {}, false, 0}, writer_(writer), sink_(all_) {
     series_.every_s = opts.series_interval_s > 0 ? opts.series_interval_s : scene.run.duration_s / 1000.0;
     checkpoint_.every_s = opts.checkpoint_path.empty() ? 0.0 : opts.checkpoint_every_s;
+    own_.push_back(std::make_unique<RunDescription>());
     own_.push_back(std::make_unique<TallyObserver>(scene, engine));
     own_.push_back(std::make_unique<SeriesObserver>());
     if (writer && opts.frames_every_s > 0) own_.push_back(std::make_unique<FramesObserver>(*writer, scene, opts.frames_every_s));
@@ -171,7 +140,6 @@ RunOutcome Driver::run() {
   out_.interrupted = ctx_.interrupted;
   out_.ledger_start = ctx_.ledger_start;
   out_.ledger_end = ctx_.engine.ledger();
-  describe_run(ctx_, out_, out_.summary);
   for (Observer* o : all_) o->finish(ctx_, out_);
   return std::move(out_);
 }

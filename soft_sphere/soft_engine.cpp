@@ -368,7 +368,7 @@ void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
   pending_.flush(sink);
 }
 
-// Checkpoint (issue 6). Besides the balls, the contact pool is saved slot for slot with its
+// Checkpoint. Besides the balls, the contact pool is saved slot for slot with its
 // free list and the pair list in its order: the order of contacts fixes the order of the force
 // sums, and a resumed run must add them in the same order to stay bit-identical.
 void SoftSphereEngine::save_state(StateWriter& out) const {

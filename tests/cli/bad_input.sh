@@ -27,7 +27,7 @@ expect 1 "cannot create the output file" -- "$millsim" run "$src/configs/binary_
 expect 1 "unknown engine 'hard'" -- "$millsim" run "$src/configs/binary_head_on.toml" --engine hard -o "$out/x.h5"
 printf '[balls]\ndiameter_mm = 3\ncount = "many"\n' > "$out/bad.toml"
 expect 2 "bad.toml:3: balls.count must be a whole number" -- "$millsim" run "$out/bad.toml" -o "$out/x.h5"
-# Hardened input (issue 6): files that are not TOML, empty files, huge numbers, NaN and inf,
+# Hardened input: files that are not TOML, empty files, huge numbers, NaN and inf,
 # negative zero, unicode keys, numbers that overflow once converted, a million-cell study,
 # resume files that do not fit.
 spex=$src/configs/spex8000.toml

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `millsim compare` killed mid-study (issue 6): finished cells are kept, the cell that was running
+# `millsim compare` killed mid-study: finished cells are kept, the cell that was running
 # resumes from its checkpoint, and every record and impact table equals an uninterrupted study's.
 . "$(dirname "$0")/common.sh"
 millsim=$1

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A full disk (issue 6): a folder with too little room is refused before the run; a disk that
+# A full disk: a folder with too little room is refused before the run; a disk that
 # fills during the run stops it with a clear message, and the impacts up to the last flush and
 # the last checkpoint survive. Needs a small tmpfs (root and mount rights); without them the
 # test reports itself skipped (exit 77) rather than passing.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Kill and resume (issue 6). For each engine: one uninterrupted reference run, then runs with
+# Kill and resume. For each engine: one uninterrupted reference run, then runs with
 # --checkpoint-every killed by SIGKILL at random moments (and one stopped by SIGINT), each
 # resumed with `millsim run --resume`. Every resumed file must equal the reference bit for bit:
 # impacts, summary (wall time aside), series, spectra and frames. After each SIGKILL the file

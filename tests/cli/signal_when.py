@@ -2,7 +2,7 @@
 
 The process is stopped (SIGSTOP) while its files are looked at, so the state that was checked
 is the state the signal finds: polling a running process raced with its end on a fast machine
-(CI, issue 6). Used by the CLI tests as `from signal_when import signal_when`.
+(CI). Used by the CLI tests as `from signal_when import signal_when`.
 """
 import os, signal, sys, time
 

@@ -1,4 +1,4 @@
-// Scene loading and validation: every rule has a test that checks its message (issue 2).
+// Scene loading and validation: every rule has a test that checks its message.
 #include "core/placement.hpp"
 #include "core/scene_loader.hpp"
 #include "test_util.hpp"

@@ -1,4 +1,4 @@
-// Checkpoints and exact resume (issue 6): a restored engine, and a resumed run, continue bit
+// Checkpoints and exact resume: a restored engine, and a resumed run, continue bit
 // for bit as the uninterrupted one; damaged or foreign checkpoints are refused with reasons.
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"

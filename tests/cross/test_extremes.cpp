@@ -1,4 +1,4 @@
-// Numerical stability at the parameter extremes users push to (issue 5): each test names the
+// Numerical stability at the parameter extremes users push to: each test names the
 // extreme and asserts a fact, for both engines where it applies.
 #include "core/cavity.hpp"
 #include "core/contact_scales.hpp"

@@ -1,4 +1,4 @@
-# The libFuzzer target (issue 6), built with clang as its own project: the main build may use
+# The libFuzzer target, built with clang as its own project: the main build may use
 # GCC, and libFuzzer needs clang's -fsanitize=fuzzer. Built from the main CMakeLists through
 # ExternalProject when clang++ is found; run by tests/fuzz/run.sh for a bounded time.
 cmake_minimum_required(VERSION 3.25)

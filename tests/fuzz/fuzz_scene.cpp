@@ -1,4 +1,4 @@
-// libFuzzer target over the scene loader and the --set parser (issue 6): whatever the bytes,
+// libFuzzer target over the scene loader and the --set parser: whatever the bytes,
 // loading either succeeds or throws ConfigError with a message; never a crash, a hang, another
 // exception or a sanitizer report. The first byte picks the mode:
 //   even: the rest is a scene file;

@@ -1,4 +1,4 @@
-// Frames (issue 7): the stored vial pose is VialMotion's at the frame times, every ball of
+// Frames: the stored vial pose is VialMotion's at the frame times, every ball of
 // every frame lies inside the cavity, and storing frames does not change the impact log.
 #include "core/cavity.hpp"
 #include "core/engine.hpp"
