@@ -26,18 +26,31 @@ OriginFit fit_through_origin(std::span<const double> x, std::span<const double> 
   return f;
 }
 
-LogLogFit fit_log_log(std::span<const double> x, std::span<const double> y) {
+LogLogFit fit_log_log(std::span<const double> x, std::span<const double> y, std::span<const double> y_err) {
   if (x.size() != y.size() || x.size() < 2) throw std::invalid_argument("fit_log_log: need at least 2 points");
-  std::vector<double> lx, ly;
+  std::vector<double> lx, ly, w;
+  bool weighted = y_err.size() == y.size();
   for (std::size_t k = 0; k < x.size(); ++k) {
     if (!(x[k] > 0) || !(y[k] > 0)) throw std::invalid_argument("fit_log_log: x and y must be positive");
     lx.push_back(std::log(x[k]));
     ly.push_back(std::log(y[k]));
+    if (weighted) {
+      const double rel = y_err[k] / y[k];  // the error of log y
+      weighted = rel > 0 && std::isfinite(rel);
+      w.push_back(weighted ? 1.0 / (rel * rel) : 0.0);
+    }
   }
   LogLogFit f;
   f.n = static_cast<int>(lx.size());
   double c0, c1, cov00, cov01, cov11, sumsq;
   gsl_fit_linear(lx.data(), 1, ly.data(), 1, lx.size(), &c0, &c1, &cov00, &cov01, &cov11, &sumsq);
+  f.p_unweighted = c1;
+  if (weighted) {
+    double chisq;
+    gsl_fit_wlinear(lx.data(), 1, w.data(), 1, ly.data(), 1, lx.size(), &c0, &c1, &cov00, &cov01, &cov11, &chisq);
+    if (f.n >= 3) cov11 *= std::fmax(1.0, chisq / (f.n - 2));  // the scatter, where it exceeds the errors
+    f.weighted = true;
+  }
   f.p = c1;
   f.intercept = c0;
   if (f.n >= 3) {
@@ -53,11 +66,17 @@ LogLogFit fit_log_log(std::span<const double> x, std::span<const double> y) {
 
 Verdict proportionality_verdict(const LogLogFit& fit, double tolerance) {
   Verdict v;
-  const bool interval_ok = std::isfinite(fit.p_lo) && fit.p_lo <= 1.0 && 1.0 <= fit.p_hi;
-  v.proportional = interval_ok && std::fabs(fit.p - 1.0) <= tolerance;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "E_d ∝ m_b: %s (p = %.3f, 95 %% interval [%.3f, %.3f], tolerance %.2f, %d points)",
-                v.proportional ? "PASS" : "FAIL", fit.p, fit.p_lo, fit.p_hi, tolerance, fit.n);
+  v.testable = fit.n >= 3 && std::isfinite(fit.p_lo);
+  if (!v.testable) {
+    std::snprintf(buf, sizeof buf, "E_d ∝ m_b: not testable (%d load(s) with a positive E_d; a slope's interval needs 3)", fit.n);
+    v.text = buf;
+    return v;
+  }
+  const bool interval_ok = fit.p_lo <= 1.0 && 1.0 <= fit.p_hi;
+  v.proportional = interval_ok && std::fabs(fit.p - 1.0) <= tolerance;
+  std::snprintf(buf, sizeof buf, "E_d ∝ m_b: %s (p = %.3f%s, 95 %% interval [%.3f, %.3f], unweighted p = %.3f, tolerance %.2f, %d points)",
+                v.word(), fit.p, fit.weighted ? " weighted by the errors" : "", fit.p_lo, fit.p_hi, fit.p_unweighted, tolerance, fit.n);
   v.text = buf;
   return v;
 }

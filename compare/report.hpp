@@ -19,16 +19,19 @@ struct Point {
   double diameter_mm, ball_mass_g, powder_mass_g, restitution;
   int n_seeds = 0;
   double n_balls = 0;
-  double E_d = 0, E_d_err = 0;  ///< mean over seeds; error from replicas (>= 2 seeds) or blocks
+  /// Means over seeds; each error from the replicas (>= 2 seeds) or else the cells' block errors.
+  double E_d = 0, E_d_err = 0;                          ///< [W]
+  double collision_rate = 0, collision_rate_err = 0;    ///< real impacts [1/s]
+  double mean_impact_energy = 0, mean_impact_energy_err = 0;  ///< per real impact [J]
+  double head_on_share = 0, head_on_share_err = 0;      ///< head-on share of E_d
   double head_on = 0, glancing = 0, ball_ball = 0, ball_wall = 0, long_contacts = 0;  ///< [W]
-  double collision_rate = 0;    ///< [1/s]
   double frac_above_1e5 = 0, frac_above_1e2 = 0, glancing_impact_share = 0;
-  double mean_impact_energy = 0;  ///< [J]
 };
 
 std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std::vector<CellResult>& results);
 
-/// E_d against m_b for one reading and engine (and one size if diameter_mm > 0).
+/// E_d against m_b for one reading and engine (and one size if diameter_mm > 0), weighted by
+/// the points' errors.
 LogLogFit slope_of(const std::vector<Point>& pts, const std::string& reading, EngineKind engine, double diameter_mm = 0);
 
 /// Write cells.csv, report.md and study.h5 into dir; returns the report's text.

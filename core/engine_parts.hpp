@@ -15,11 +15,22 @@
 
 namespace millsim {
 
-/// The impact record at first touch (DESIGN §3): when, which pair or wall, where in the vial
-/// (body frame), and the approach from the relative velocity's normal component g_n (< 0
-/// approaching) and tangential speed v_t: v_n = -g_n (0 if not approaching) and the angle.
+/// How two surfaces meet (DESIGN §3): from the centres' relative velocity (for a wall, the ball's
+/// centre against the wall's velocity at the contact point) its normal component g_n (< 0
+/// approaching) and tangential speed v_t, which give the impact angle; and the slip speed of
+/// the contact points (spin included), which friction acts on.
+struct Approach {
+  double g_n = 0, v_t = 0, v_slip = 0;
+};
+inline Approach approach_of(const Vec3& n, const Vec3& g_centres, const Vec3& g_contact) {
+  const double g_n = g_centres.dot(n);
+  return {g_n, (g_centres - g_n * n).norm(), (g_contact - g_contact.dot(n) * n).norm()};
+}
+
+/// The impact record at first touch: when, which pair or wall, where in the vial (body frame),
+/// and the approach: v_n = -g_n (0 if not approaching), v_t, the angle, the slip speed.
 inline Impact impact_at_touch(double t, ImpactKind kind, std::int32_t i, std::int32_t j, const Vec3& contact_body,
-                              double g_n, double v_t) {
+                              const Approach& a) {
   Impact im;
   im.t = t;
   im.kind = kind;
@@ -28,9 +39,10 @@ inline Impact impact_at_touch(double t, ImpactKind kind, std::int32_t i, std::in
   im.contact_x_m = contact_body.x();
   im.contact_y_m = contact_body.y();
   im.contact_z_m = contact_body.z();
-  im.v_n = g_n < 0 ? -g_n : 0.0;
-  im.v_t = v_t;
-  im.impact_angle_deg = impact_angle_deg(v_t, g_n);
+  im.v_n = a.g_n < 0 ? -a.g_n : 0.0;
+  im.v_t = a.v_t;
+  im.v_slip_m_s = a.v_slip;
+  im.impact_angle_deg = impact_angle_deg(a.v_t, a.g_n);
   return im;
 }
 

@@ -35,6 +35,14 @@ inline constexpr ImpactFieldInfo kImpactFields[] = {
 #undef MILLSIM_IMPACT_FIELD
 };
 
+/// A real impact (DESIGN §3): a new approach of two surfaces. A soft contact re-loading without
+/// having separated (kImpactReload) and a collision the TC model made elastic
+/// (kImpactTcElastic) are the same contact going on, not a new impact: their energy counts in
+/// E_d, but not in the collision frequency, the spectra or the per-impact averages. The one
+/// definition both engines' statistics use.
+inline constexpr std::uint32_t kImpactNotReal = kImpactReload | kImpactTcElastic;
+inline bool is_real_impact(const Impact& im) { return (im.flags & kImpactNotReal) == 0; }
+
 /// Head-on: impact angle below 30 degrees (the paper, DESIGN §3).
 inline constexpr double kHeadOnMaxAngleDeg = 30.0;
 inline bool is_head_on(const Impact& im) { return im.impact_angle_deg < kHeadOnMaxAngleDeg; }

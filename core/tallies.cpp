@@ -30,7 +30,10 @@ Tallies::Tallies(double t_start, double t_end, double short_contact_s, double mo
       spec_(spectra),
       bin_s_(bin_width(t_end - t_start, motion_period_s)),
       bin_J_(bin_s_ > 0 ? static_cast<std::size_t>(std::ceil((t_end - t_start) / bin_s_)) + 1 : 1, 0.0),
-      energy_counts_(static_cast<std::size_t>(spectra.energy_decades * spectra.bins_per_decade), 0),
+      bin_head_on_J_(bin_J_.size(), 0.0),
+      bin_real_J_(bin_J_.size(), 0.0),
+      bin_real_count_(bin_J_.size(), 0.0),
+      energy_counts_(static_cast<std::size_t>(spectra.energy_decades * spectra.bins_per_decade) + 1, 0),
       angle_J_(static_cast<std::size_t>(std::ceil(90.0 / spectra.angle_bin_deg)), 0.0),
       angle_counts_(angle_J_.size(), 0) {}
 
@@ -41,25 +44,34 @@ void Tallies::consume(std::span<const Impact> impacts) {
       continue;
     }
     const double e = im.dissipated_J;
-    total.add(e);
-    (is_head_on(im) ? head_on : glancing).add(e);
+    const bool counts = is_real_impact(im), head = is_head_on(im);
+    total.add(e, counts);
+    (head ? head_on : glancing).add(e, counts);
     if (im.kind == ImpactKind::ball_ball) {
-      ball_ball.add(e);
+      ball_ball.add(e, counts);
     } else {
-      ball_wall.add(e);
-      (im.kind == ImpactKind::ball_side ? ball_side : ball_cap).add(e);
+      ball_wall.add(e, counts);
+      (im.kind == ImpactKind::ball_side ? ball_side : ball_cap).add(e, counts);
     }
-    (im.duration_s <= short_s_ ? short_contacts : long_contacts).add(e);
+    (im.duration_s <= short_s_ ? short_contacts : long_contacts).add(e, counts);
     normal_J += im.dissipated_normal_J;
     tangential_J += im.dissipated_tangential_J;
     open_at_end += (im.flags & kImpactOpenAtEnd) != 0;
-
-    if (bin_s_ > 0) bin_J_[std::min(static_cast<std::size_t>((im.t - t_start_) / bin_s_), bin_J_.size() - 1)] += e;
-
+    const std::size_t bin = bin_s_ > 0 ? std::min(static_cast<std::size_t>((im.t - t_start_) / bin_s_), bin_J_.size() - 1) : 0;
+    bin_J_[bin] += e;
+    if (head) bin_head_on_J_[bin] += e;
+    if (!counts) {
+      ((im.flags & kImpactTcElastic) ? flagged_tc_elastic : flagged_reload).add(e);
+      continue;
+    }
+    real.add(e);
+    bin_real_J_[bin] += e;
+    bin_real_count_[bin] += 1;
+    // Energy spectrum: bin 0 is [0, energy_min), then log bins.
     if (e < spec_.energy_min_J) {
-      ++energy_under_;
+      ++energy_counts_[0];
     } else {
-      const auto k = static_cast<std::size_t>(std::floor(std::log10(e / spec_.energy_min_J) * spec_.bins_per_decade));
+      const auto k = 1 + static_cast<std::size_t>(std::floor(std::log10(e / spec_.energy_min_J) * spec_.bins_per_decade));
       if (k < energy_counts_.size()) ++energy_counts_[k];
       else ++energy_over_;
     }
@@ -73,11 +85,11 @@ void Tallies::consume(std::span<const Impact> impacts) {
 void Tallies::save_state(StateWriter& out) const {
   out.tag("tallies");
   for (const EnergyCount* c : {&total, &head_on, &glancing, &ball_ball, &ball_wall, &ball_side, &ball_cap, &short_contacts,
-                               &long_contacts})
+                               &long_contacts, &real, &flagged_tc_elastic, &flagged_reload})
     out.put(*c);
   for (double x : {normal_J, tangential_J, t_start_, t_end_}) out.put(x);
-  for (std::uint64_t x : {open_at_end, before_window, energy_under_, energy_over_}) out.put(x);
-  out.put(bin_J_);
+  for (std::uint64_t x : {open_at_end, before_window, energy_over_}) out.put(x);
+  for (const auto* b : {&bin_J_, &bin_head_on_J_, &bin_real_J_, &bin_real_count_}) out.put(*b);
   out.put(energy_counts_);
   out.put(angle_J_);
   out.put(angle_counts_);
@@ -86,11 +98,11 @@ void Tallies::save_state(StateWriter& out) const {
 void Tallies::load_state(StateReader& in) {
   in.tag("tallies");
   for (EnergyCount* c : {&total, &head_on, &glancing, &ball_ball, &ball_wall, &ball_side, &ball_cap, &short_contacts,
-                         &long_contacts})
+                         &long_contacts, &real, &flagged_tc_elastic, &flagged_reload})
     in.get(*c);
   for (double* x : {&normal_J, &tangential_J, &t_start_, &t_end_}) in.get(*x);
-  for (std::uint64_t* x : {&open_at_end, &before_window, &energy_under_, &energy_over_}) in.get(*x);
-  in.get_sized(bin_J_, bin_J_.size(), "the dissipation bins");
+  for (std::uint64_t* x : {&open_at_end, &before_window, &energy_over_}) in.get(*x);
+  for (auto* b : {&bin_J_, &bin_head_on_J_, &bin_real_J_, &bin_real_count_}) in.get_sized(*b, bin_J_.size(), "the time bins");
   in.get_sized(energy_counts_, energy_counts_.size(), "the energy spectrum");
   in.get_sized(angle_J_, angle_J_.size(), "the angle spectrum");
   in.get_sized(angle_counts_, angle_counts_.size(), "the angle counts");
@@ -98,41 +110,69 @@ void Tallies::load_state(StateReader& in) {
 
 void Tallies::end_window_at(double t) { t_end_ = std::fmax(t_start_, std::fmin(t_end_, t)); }
 
-double Tallies::rate_stderr_W() const {
+std::vector<double> Tallies::block_sums(const std::vector<double>& bins) const {
   const BlockPlan plan = blocks();
-  if (plan.count < 2 || !(bin_s_ > 0)) return NAN;
+  if (plan.count < 2 || !(bin_s_ > 0)) return {};
   const auto k = static_cast<std::size_t>(std::llround(plan.length_s / bin_s_));
-  if (k == 0) return NAN;  // a window cut below two bins: too short for an error estimate
-  std::vector<double> rate(static_cast<std::size_t>(plan.count));
-  for (std::size_t blk = 0; blk < rate.size(); ++blk)
-    rate[blk] = std::accumulate(bin_J_.begin() + static_cast<long>(blk * k), bin_J_.begin() + static_cast<long>((blk + 1) * k), 0.0) /
-                plan.length_s;
-  const double mean = std::accumulate(rate.begin(), rate.end(), 0.0) / static_cast<double>(rate.size());
-  double var = 0;
-  for (double r : rate) var += (r - mean) * (r - mean);
-  var /= static_cast<double>(rate.size() - 1);
-  return std::sqrt(var / static_cast<double>(rate.size()));
+  if (k == 0) return {};  // a window cut below two bins: too short for an error estimate
+  std::vector<double> sums(static_cast<std::size_t>(plan.count));
+  for (std::size_t blk = 0; blk < sums.size(); ++blk)
+    sums[blk] = std::accumulate(bins.begin() + static_cast<long>(blk * k), bins.begin() + static_cast<long>((blk + 1) * k), 0.0);
+  return sums;
 }
+
+namespace {
+/// Standard error of the mean of per-block values (NaN with fewer than 2).
+double stderr_of(const std::vector<double>& v) {
+  if (v.size() < 2) return NAN;
+  const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  double var = 0;
+  for (double x : v) var += (x - mean) * (x - mean);
+  var /= static_cast<double>(v.size() - 1);
+  return std::sqrt(var / static_cast<double>(v.size()));
+}
+/// Per-block ratios num / den, blocks with den = 0 left out.
+std::vector<double> ratios(const std::vector<double>& num, const std::vector<double>& den) {
+  std::vector<double> r;
+  for (std::size_t k = 0; k < num.size() && k < den.size(); ++k)
+    if (den[k] > 0) r.push_back(num[k] / den[k]);
+  return r;
+}
+}  // namespace
+
+double Tallies::rate_stderr_W() const {
+  std::vector<double> rate = block_sums(bin_J_);
+  for (double& r : rate) r /= blocks().length_s;
+  return stderr_of(rate);
+}
+double Tallies::frequency_stderr_per_s() const {
+  std::vector<double> f = block_sums(bin_real_count_);
+  for (double& x : f) x /= blocks().length_s;
+  return stderr_of(f);
+}
+double Tallies::mean_energy_stderr_J() const { return stderr_of(ratios(block_sums(bin_real_J_), block_sums(bin_real_count_))); }
+double Tallies::head_on_share_stderr() const { return stderr_of(ratios(block_sums(bin_head_on_J_), block_sums(bin_J_))); }
 
 std::vector<double> Tallies::energy_edges_J() const {
   std::vector<double> e(energy_counts_.size() + 1);
-  for (std::size_t k = 0; k < e.size(); ++k)
-    e[k] = spec_.energy_min_J * std::pow(10.0, static_cast<double>(k) / spec_.bins_per_decade);
+  e[0] = 0;
+  for (std::size_t k = 1; k < e.size(); ++k)
+    e[k] = spec_.energy_min_J * std::pow(10.0, static_cast<double>(k - 1) / spec_.bins_per_decade);
   return e;
 }
 std::vector<double> Tallies::energy_fraction() const {
   std::vector<double> f(energy_counts_.size(), 0.0);
-  if (total.count == 0) return f;
-  for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(energy_counts_[k]) / static_cast<double>(total.count);
+  if (real.count == 0) return f;
+  for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(energy_counts_[k]) / static_cast<double>(real.count);
   return f;
 }
 double Tallies::fraction_at_or_above(double energy_J) const {
-  if (total.count == 0) return NAN;
+  if (real.count == 0) return NAN;
   const auto edges = energy_edges_J();
   std::uint64_t n = energy_over_;
   for (std::size_t k = 0; k < energy_counts_.size(); ++k)
     if (edges[k] >= energy_J * (1 - 1e-12)) n += energy_counts_[k];
-  return static_cast<double>(n) / static_cast<double>(total.count);
+  return static_cast<double>(n) / static_cast<double>(real.count);
 }
 
 std::vector<double> Tallies::angle_edges_deg() const {
@@ -149,8 +189,8 @@ std::vector<double> Tallies::angle_energy_fraction() const {
 }
 std::vector<double> Tallies::angle_count_fraction() const {
   std::vector<double> f(angle_counts_.size(), 0.0);
-  if (total.count == 0) return f;
-  for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(angle_counts_[k]) / static_cast<double>(total.count);
+  if (real.count == 0) return f;
+  for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(angle_counts_[k]) / static_cast<double>(real.count);
   return f;
 }
 

@@ -1,7 +1,10 @@
 #pragma once
 // Tallies over the measuring window (DESIGN §3): energy dissipation rates and their parts,
-// collision frequencies, energy and angle spectra, block averages for the statistical error,
-// and the split by impact duration. Impacts are counted by their start time.
+// collision frequencies, energy and angle spectra, block averages for the statistical errors,
+// and the split by impact duration. Impacts are counted by their start time. Every impact's
+// energy counts in E_d and its parts; only real impacts (is_real_impact, core/impact.hpp) count
+// in the collision frequencies, the spectra and the per-impact averages, and the others are
+// tallied apart (flagged_tc_elastic, flagged_reload).
 #include "core/impact.hpp"
 #include "core/state_archive.hpp"
 
@@ -16,6 +19,8 @@ struct EnergyCount {
   double energy_J = 0;
   std::uint64_t count = 0;
   void add(double e) { energy_J += e, ++count; }
+  /// The energy always; the count only for a real impact.
+  void add(double e, bool real) { energy_J += e, count += real; }
 };
 
 struct SpectrumSettings {
@@ -58,7 +63,10 @@ class Tallies final : public ImpactSink {
   void load_state(StateReader& in);
 
   double window_s() const { return t_end_ - t_start_; }
+  /// Energy of every impact in the window; count of the real ones.
   EnergyCount total, head_on, glancing, ball_ball, ball_wall, ball_side, ball_cap, short_contacts, long_contacts;
+  EnergyCount real;  ///< real impacts only: energy and count (the per-impact averages)
+  EnergyCount flagged_tc_elastic, flagged_reload;  ///< the contacts that are not real impacts
   double normal_J = 0, tangential_J = 0;
   std::uint64_t open_at_end = 0;     ///< impacts still open at the end (partial dissipation)
   std::uint64_t before_window = 0;   ///< impacts that started during the warm-up (not counted)
@@ -67,18 +75,26 @@ class Tallies final : public ImpactSink {
   double rate_W(const EnergyCount& c) const { return c.energy_J / window_s(); }
   /// Collision frequency of a class [1/s].
   double frequency_per_s(const EnergyCount& c) const { return static_cast<double>(c.count) / window_s(); }
-  /// Standard error of E_d from the block averages [W] (NaN with fewer than 2 blocks).
+  /// Standard errors from the block averages (NaN with fewer than 2 blocks): of E_d [W], of the
+  /// collision frequency [1/s], of the mean energy per real impact [J], of the head-on share of
+  /// E_d (blocks without impacts left out of the ratios).
   double rate_stderr_W() const;
+  double frequency_stderr_per_s() const;
+  double mean_energy_stderr_J() const;
+  double head_on_share_stderr() const;
 
-  /// Energy spectrum (Fig. 2): bin edges [J] (size bins+1) and fraction of impacts per bin.
+  /// Energy spectrum of the real impacts (Fig. 2): bin edges [J] and the fraction of real
+  /// impacts per bin. The first bin, [0, energy_min), holds the impacts that dissipate (almost)
+  /// nothing; then log bins. The fractions sum to 1 but for impacts above the last edge
+  /// (energy_above_range).
   std::vector<double> energy_edges_J() const;
   std::vector<double> energy_fraction() const;
-  /// Fraction of impacts dissipating at least `energy_J` (exact when energy_J is a bin edge,
-  /// e.g. 1e-5 or 1e-2 J; otherwise from the first edge at or above it).
+  /// Fraction of real impacts dissipating at least `energy_J` (exact when energy_J is a bin
+  /// edge, e.g. 1e-5 or 1e-2 J; otherwise from the first edge at or above it).
   double fraction_at_or_above(double energy_J) const;
-  std::uint64_t energy_below_range() const { return energy_under_; }
   std::uint64_t energy_above_range() const { return energy_over_; }
-  /// Angle spectrum (Fig. 3): bin edges [deg] and fraction of dissipated energy per bin.
+  /// Angle spectrum of the real impacts (Fig. 3): bin edges [deg], fraction of their dissipated
+  /// energy and of their number per bin.
   std::vector<double> angle_edges_deg() const;
   std::vector<double> angle_energy_fraction() const;
   std::vector<double> angle_count_fraction() const;
@@ -87,9 +103,13 @@ class Tallies final : public ImpactSink {
   double t_start_, t_end_, short_s_;
   SpectrumSettings spec_;
   double bin_s_;
-  std::vector<double> bin_J_;
+  /// Per time bin (grouped into error blocks): energy of all impacts, of the head-on ones, of
+  /// the real ones, and the count of real ones.
+  std::vector<double> bin_J_, bin_head_on_J_, bin_real_J_, bin_real_count_;
+  /// Sums over the error blocks of a per-bin record; empty when there are fewer than 2 blocks.
+  std::vector<double> block_sums(const std::vector<double>& bins) const;
   std::vector<std::uint64_t> energy_counts_;
-  std::uint64_t energy_under_ = 0, energy_over_ = 0;
+  std::uint64_t energy_over_ = 0;
   std::vector<double> angle_J_;
   std::vector<std::uint64_t> angle_counts_;
 };

@@ -21,10 +21,10 @@ constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no ce
 constexpr std::uint32_t kCollapseCollisions = 100000;
 constexpr double kCollapseGapOverContact = 0.01;
 /// The impact record of an instantaneous collision (DESIGN §3): duration 0, the approach from
-/// the relative velocity before the impact.
-Impact impact_record(const CollisionResult& c, double t, ImpactKind kind, std::uint32_t i, std::int32_t j, bool tc,
-                     double wall_work, const Vec3& contact_body) {
-  Impact im = impact_at_touch(t, kind, static_cast<std::int32_t>(i), j, contact_body, c.g_n, c.g_t);
+/// the relative velocities before the impact.
+Impact impact_record(const CollisionResult& c, const Approach& a, double t, ImpactKind kind, std::uint32_t i, std::int32_t j,
+                     bool tc, double wall_work, const Vec3& contact_body) {
+  Impact im = impact_at_touch(t, kind, static_cast<std::int32_t>(i), j, contact_body, a);
   set_dissipation(im, c.dissipated_normal_J, c.dissipated_tangential_J);
   im.wall_work_J = wall_work;
   im.flags = tc ? kImpactTcElastic : 0u;
@@ -197,8 +197,10 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   stream(i, t);
   stream(j, t);
   const Vec3 n = (hot_[i].x0 - hot_[j].x0).normalized();
-  Vec3 g = hot_[i].v0 - hot_[j].v0;
+  const Vec3 g_centres = hot_[i].v0 - hot_[j].v0;
+  Vec3 g = g_centres;
   if (friction_) g -= r_ * (w_[i] + w_[j]).cross(n);
+  const Approach approach = approach_of(n, g_centres, g);
   CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
   const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t, tc_ball_ball_, t_last_collision_[j]);
@@ -213,7 +215,7 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   ++hot_[j].count;
   t_last_collision_[i] = t_last_collision_[j] = t;
   ++collisions_;
-  record(impact_record(c, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc != TcChange::none, 0.0,
+  record(impact_record(c, approach, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc != TcChange::none, 0.0,
                        vial_body_point(hot_[j].x0 + r_ * n, t)),
          *sink_);
 }
@@ -233,8 +235,10 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   }
   const Vec3 p = hot_[i].x0 - r_ * n;
   const Vec3 u = u_c + omega.cross(p - centre);
-  Vec3 g = hot_[i].v0 - u;
+  const Vec3 g_centres = hot_[i].v0 - u;
+  Vec3 g = g_centres;
   if (friction_) g -= r_ * w_[i].cross(n);
+  const Approach approach = approach_of(n, g_centres, g);
   CollisionInput in{n, g, inv_m_, 0.0, r_, 0.0, inv_inertia_, 0.0, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
   const TcChange tc = tc_change(i, -1 - wall, t, tc_ball_wall_, -kNever);
@@ -247,7 +251,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   ++collisions_;
   const double work = c.impulse.dot(u);  // the wall's work J.u (DESIGN §5.1)
   wall_work_ += work;
-  record(impact_record(c, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc != TcChange::none, work,
+  record(impact_record(c, approach, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc != TcChange::none, work,
                        vial_body_point(p, t)),
          *sink_);
 }

@@ -1,6 +1,8 @@
 // The run summary's fields, declared once: MILLSIM_SUMMARY_FIELD(kind, member, "key", "unit").
 // kind: text (std::string), count (long long), real (double), optional (std::optional<double>,
-// written only when set). RunSummary, its JSON, its HDF5 /summary group and the study's cell
+// written only when set). Counts of impacts and the collision rates, spectra and per-impact
+// averages are over real impacts (core/impact.hpp's is_real_impact); E_d and its parts over all.
+// RunSummary, its JSON, its HDF5 /summary group and the study's cell
 // records are generated from this list, in this order; the engine's own counters and settings
 // (RunSummary::engine_values) follow it.
 MILLSIM_SUMMARY_FIELD(text, engine, "engine", "")
@@ -33,13 +35,20 @@ MILLSIM_SUMMARY_FIELD(count, impacts_head_on, "impacts_head_on", "")
 MILLSIM_SUMMARY_FIELD(count, impacts_ball_ball, "impacts_ball_ball", "")
 MILLSIM_SUMMARY_FIELD(count, impacts_ball_wall, "impacts_ball_wall", "")
 MILLSIM_SUMMARY_FIELD(count, impacts_open_at_end, "impacts_open_at_end", "")
+MILLSIM_SUMMARY_FIELD(count, impacts_flagged_tc_elastic, "impacts_flagged_tc_elastic", "")
+MILLSIM_SUMMARY_FIELD(count, impacts_flagged_reload, "impacts_flagged_reload", "")
+MILLSIM_SUMMARY_FIELD(real, E_d_flagged_tc_elastic_W, "E_d_flagged_tc_elastic_W", "W")
+MILLSIM_SUMMARY_FIELD(real, E_d_flagged_reload_W, "E_d_flagged_reload_W", "W")
 MILLSIM_SUMMARY_FIELD(real, collision_rate_per_s, "collision_rate_per_s", "1/s")
+MILLSIM_SUMMARY_FIELD(real, collision_rate_stderr_per_s, "collision_rate_stderr_per_s", "1/s")
 MILLSIM_SUMMARY_FIELD(real, collision_rate_ball_ball_per_s, "collision_rate_ball_ball_per_s", "1/s")
 MILLSIM_SUMMARY_FIELD(real, collision_rate_ball_wall_per_s, "collision_rate_ball_wall_per_s", "1/s")
 MILLSIM_SUMMARY_FIELD(real, head_on_dissipation_share, "head_on_dissipation_share", "")
+MILLSIM_SUMMARY_FIELD(real, head_on_dissipation_share_stderr, "head_on_dissipation_share_stderr", "")
 MILLSIM_SUMMARY_FIELD(real, impacts_fraction_above_1e5_J, "impacts_fraction_above_1e-5_J", "")
 MILLSIM_SUMMARY_FIELD(real, impacts_fraction_above_1e2_J, "impacts_fraction_above_1e-2_J", "")
 MILLSIM_SUMMARY_FIELD(real, mean_impact_energy_J, "mean_impact_energy_J", "J")
+MILLSIM_SUMMARY_FIELD(real, mean_impact_energy_stderr_J, "mean_impact_energy_stderr_J", "J")
 MILLSIM_SUMMARY_FIELD(real, mb_over_E_d_kg_per_W, "mb_over_E_d_kg_per_W", "kg/W")
 MILLSIM_SUMMARY_FIELD(real, mb_over_E_d_head_on_kg_per_W, "mb_over_E_d_head_on_kg_per_W", "kg/W")
 MILLSIM_SUMMARY_FIELD(real, mb_over_E_d_glancing_kg_per_W, "mb_over_E_d_glancing_kg_per_W", "kg/W")

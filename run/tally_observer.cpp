@@ -35,13 +35,20 @@ void TallyObserver::finish(const RunContext& ctx, RunOutcome& out) {
   s.impacts_ball_ball = static_cast<long long>(T.ball_ball.count);
   s.impacts_ball_wall = static_cast<long long>(T.ball_wall.count);
   s.impacts_open_at_end = static_cast<long long>(T.open_at_end);
+  s.impacts_flagged_tc_elastic = static_cast<long long>(T.flagged_tc_elastic.count);
+  s.impacts_flagged_reload = static_cast<long long>(T.flagged_reload.count);
+  s.E_d_flagged_tc_elastic_W = T.rate_W(T.flagged_tc_elastic);
+  s.E_d_flagged_reload_W = T.rate_W(T.flagged_reload);
   s.collision_rate_per_s = T.frequency_per_s(T.total);
+  s.collision_rate_stderr_per_s = T.frequency_stderr_per_s();
   s.collision_rate_ball_ball_per_s = T.frequency_per_s(T.ball_ball);
   s.collision_rate_ball_wall_per_s = T.frequency_per_s(T.ball_wall);
   s.head_on_dissipation_share = Ed > 0 ? T.rate_W(T.head_on) / Ed : NAN;
+  s.head_on_dissipation_share_stderr = T.head_on_share_stderr();
   s.impacts_fraction_above_1e5_J = T.fraction_at_or_above(1e-5);
   s.impacts_fraction_above_1e2_J = T.fraction_at_or_above(1e-2);
-  s.mean_impact_energy_J = T.total.count ? T.total.energy_J / static_cast<double>(T.total.count) : NAN;
+  s.mean_impact_energy_J = T.real.count ? T.real.energy_J / static_cast<double>(T.real.count) : NAN;
+  s.mean_impact_energy_stderr_J = T.mean_energy_stderr_J();
   // Milling-dose quantities (DESIGN §3): C_R m_p / E_d = m_b / E_d, and D_m = E_d t / m_p.
   s.mb_over_E_d_kg_per_W = Ed > 0 ? mb / Ed : NAN;
   s.mb_over_E_d_head_on_kg_per_W = T.head_on.energy_J > 0 ? mb / T.rate_W(T.head_on) : NAN;

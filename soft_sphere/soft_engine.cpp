@@ -141,7 +141,7 @@ void SoftSphereEngine::rebuild_neighbors() {
 
 void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
                             std::uint32_t extra_flags) {
-  Impact im = impact_at_touch(c.t_open, kind, i, j, c.contact_body, c.g_n, c.v_t);
+  Impact im = impact_at_touch(c.t_open, kind, i, j, c.contact_body, c.approach);
   set_dissipation(im, normal_dissipated(c.delta_max, normal_) - c.normal_dissipated_at_open, c.tangential_work);
   im.duration_s = t_close - c.t_open;
   im.max_overlap_m = c.max_overlap;
@@ -157,7 +157,7 @@ void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind ki
 // hysteresis-loop area for the normal part, trapezoid sum for the tangential part.
 template <bool kFriction, bool kWallWork>
 Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g,
-                                       const Vec3& wall_u, const Vec3& anchor, double along_n, double t,
+                                       const Vec3& g_centres, const Vec3& wall_u, const Vec3& anchor, double along_n, double t,
                                        ImpactKind kind, std::int32_t i, std::int32_t j) {
   const double dissipated_before = normal_dissipated(c.delta_max, normal_);
   const double delta0_before = normal_.delta0(c.delta_max);
@@ -165,10 +165,8 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
   c.delta = delta;
   const double gn = g.dot(n);
   if (N > 0 && !c.open) {  // the impact opens: record first-touch quantities (DESIGN §3)
-    const Vec3 gt = g - gn * n;
     c.open = true;
-    c.g_n = gn;
-    c.v_t = gt.norm();
+    c.approach = approach_of(n, g_centres, g);
     // First touch interpolated inside the step from the approach speed.
     const double v_n = gn < 0 ? -gn : 0.0;
     c.t_open = t - (v_n > 0 ? std::fmin(dt_, (delta - delta0_before) / v_n) : 0.0);
@@ -251,10 +249,11 @@ void SoftSphereEngine::pair_forces(double t) {
     const Vec3 n = d / dist;
     if (p.state < 0) p.state = acquire_state();
     ContactState& c = pool_[p.state];
-    Vec3 g = v_[p.i] - v_[p.j];
+    const Vec3 g_centres = v_[p.i] - v_[p.j];
+    Vec3 g = g_centres;
     if constexpr (kFriction) g -= r_ * (w_[p.i] + w_[p.j]).cross(n);
     const double delta = contact - dist;
-    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, no_wall, x_[p.j], 0.5 * dist, t,
+    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, g_centres, no_wall, x_[p.j], 0.5 * dist, t,
                                                      ImpactKind::ball_ball, p.i, p.j);
     f_[p.i] += F;
     f_[p.j] -= F;
@@ -287,10 +286,11 @@ void SoftSphereEngine::wall_forces(const VialFrame& vial, double t) {
       Vec3 u = Vec3::Zero();
       const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
       if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x_[i] + along_n * n - vial.c_mid);
-      Vec3 g = v_[i] - u;
+      const Vec3 g_centres = v_[i] - u;
+      Vec3 g = g_centres;
       if constexpr (kFriction) g -= r_ * w_[i].cross(n);
       const Vec3 F = resolve_contact<kFriction, kMovingVial>(
-          c, delta, n, g, u, x_[i], along_n, t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+          c, delta, n, g, g_centres, u, x_[i], along_n, t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
           static_cast<std::int32_t>(i), w);
       f_[i] += F;
       if constexpr (kFriction) tq_[i] += r_ * n.cross(c.spring.force);

@@ -23,7 +23,8 @@ struct ContactState {
   bool live = false;  ///< slot in use (the pool keeps freed slots)
   bool open = false;
   double t_open = 0, normal_dissipated_at_open = 0, tangential_work = 0, wall_work = 0;
-  double g_n = 0, v_t = 0, max_overlap = 0;  ///< approach at first touch (g_n < 0 approaching) [m/s]
+  Approach approach;         ///< at first touch (core/engine_parts.hpp)
+  double max_overlap = 0;
   Vec3 contact_body = Vec3::Zero();  ///< contact point at first touch, vial body frame [m]
   std::uint32_t flags = 0;
 };
@@ -74,8 +75,9 @@ class SoftSphereEngine final : public Engine {
   template <bool kFriction>
   void second_kick();
   template <bool kFriction, bool kWallWork>
-  /// The contact point is anchor + along_n * n; it is formed only when an impact opens.
-  Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& wall_u,
+  /// g: the contact points' relative velocity (the force law's); g_centres: the centres' (the
+  /// impact record's). The contact point is anchor + along_n * n, formed only when an impact opens.
+  Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& g_centres, const Vec3& wall_u,
                        const Vec3& anchor, double along_n, double t, ImpactKind kind, std::int32_t i,
                        std::int32_t j);
   void emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j, std::uint32_t extra_flags);

@@ -146,7 +146,8 @@ TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's 
       RunOptions o;
       o.resume = &c;
       resumed = run_engine(*e, s, o, w.get());
-      CHECK(w->impacts_written() == full.tallies->total.count + full.tallies->before_window);
+      const Tallies& T = *full.tallies;  // every impact: real and flagged, in and before the window
+      CHECK(w->impacts_written() == T.real.count + T.flagged_tc_elastic.count + T.flagged_reload.count + T.before_window);
     }
     const ValueList resumed_values = resumed.summary.to_values();
     for (const auto& [key, value] : full.summary.to_values().items) {

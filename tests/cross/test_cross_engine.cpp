@@ -99,4 +99,45 @@ TEST_CASE("the first TC rule (per ball, elastic and smooth) never lets a sliding
   CHECK(r.v.x() - r.w.y() * s.balls.radius_m > 0.1);       // and the contact point still slips
 }
 
+TEST_CASE("a ball spinning at 300 rad/s moving straight onto a cap is recorded head-on (under 1 deg), its slip speed r w apart") {
+  // DESIGN §3: the impact angle is that of the centres' relative velocity; the contact point's
+  // slip (here r w = 0.714 m/s, which the old definition turned into 35.5 deg) is v_slip_m_s.
+  const Scene s = test::scene_from("[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, 25.0]\n"
+                                   "velocity_m_s = [0, 0, 1]\nspin_rad_s = [300, 0, 0]\n[material]\nfriction = 0.4\n"
+                                   "restitution = 0.7\n[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.004\nwarmup_s = 0\n");
+  for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
+    CAPTURE(engine_name(kind));
+    const Result r = run(kind, s);
+    REQUIRE(!r.impacts.empty());
+    const Impact& im = r.impacts[0];
+    CHECK(im.kind == ImpactKind::ball_cap);
+    CHECK(im.impact_angle_deg < 1.0);
+    CHECK(im.v_n == doctest::Approx(1.0).epsilon(1e-3));
+    CHECK(im.v_slip_m_s == doctest::Approx(300 * s.balls.radius_m).epsilon(1e-3));
+  }
+}
+
+TEST_CASE("a ball dropped on a still floor makes real impacts while it bounces, and none once it rests") {
+  // Dropped from 1 mm, e = 0.7: the bounces end after about 0.08 s. What follows is the contact
+  // going on (soft: reloads of a contact that never separates; event: TC-elastic chatter),
+  // flagged and not counted as impacts.
+  const Scene s = test::scene_from("[vial]\ndiameter_mm = 38\nlength_mm = 57\n[motion.precession]\naxis = \"z\"\n"
+                                   "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, -25.12]\n"
+                                   "velocity_m_s = [0, 0, 0]\n[material]\nfriction = 0.4\nrestitution = 0.7\n"
+                                   "[run]\nduration_s = 0.5\nwarmup_s = 0\n");
+  for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
+    CAPTURE(engine_name(kind));
+    const Result r = run(kind, s);
+    std::size_t bouncing = 0, resting = 0, flagged_resting = 0;
+    for (const Impact& im : r.impacts) {
+      if (im.t < 0.2) bouncing += is_real_impact(im);
+      else resting += is_real_impact(im), flagged_resting += !is_real_impact(im);
+    }
+    MESSAGE(std::string(engine_name(kind)) << ": " << bouncing << " real impacts while bouncing, " << resting << " real and "
+                              << flagged_resting << " flagged contacts after 0.2 s");
+    CHECK(bouncing >= 5);
+    CHECK(resting == 0);
+  }
+}
+
 TEST_SUITE_END();

@@ -39,10 +39,10 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
     const char* digest;
   };
   const Case cases[] = {
-      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1400, "3e656bc2b84df179"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "74cc67a59b32596a"},
-      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3483, "ab2d4dde2325650e"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "1960fce3ee2f1ce3"},
+      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1400, "15a2b58ae7960c37"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "c53522e9d2424ed3"},
+      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3483, "01ed1b4000986906"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "d8191ba98d6598b6"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));
