@@ -61,4 +61,19 @@ TEST_CASE("exact power law: interval collapses onto p, noisy data widen it") {
   CHECK_THROWS_AS(fit_log_log(std::vector<double>{1, 2}, std::vector<double>{1, -1}), std::invalid_argument);
 }
 
+TEST_CASE("the weighted slope follows the precise points: an outlier with a large error barely moves it") {
+  const std::vector<double> x{5, 10, 20, 40}, y{2.0, 4.0, 8.0, 24.0};  // the last point 1.5x off p = 1
+  const std::vector<double> err{0.02, 0.04, 0.08, 12.0};             // ... with a 50 % error
+  const LogLogFit w = fit_log_log(x, y, err), u = fit_log_log(x, y);
+  CHECK(w.weighted);
+  CHECK_FALSE(u.weighted);
+  CHECK(w.p == doctest::Approx(1.0).epsilon(0.02));  // the three precise points lie on p = 1
+  CHECK(u.p > 1.15);                                 // unweighted, the outlier pulls
+  CHECK(w.p_unweighted == doctest::Approx(u.p).epsilon(1e-12));
+  // Two points give a slope but no interval: not testable, never a FAIL.
+  const Verdict two = proportionality_verdict(fit_log_log(std::vector<double>{5, 10}, std::vector<double>{2, 4}), 0.1);
+  CHECK_FALSE(two.testable);
+  CHECK(std::string(two.word()) == "not testable");
+}
+
 TEST_SUITE_END();

@@ -127,4 +127,39 @@ TEST_CASE("study validation: a grid too large, an unknown reading, a missing mas
         std::string::npos);
 }
 
+TEST_CASE("a study with one size and two loads reports every verdict it cannot test as not testable, with the reason") {
+  const fs::path base = fs::temp_directory_path() / "millsim_test_untestable";
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path p = base / "small.toml";
+  std::ofstream(p) << "[study]\nname = \"small\"\nengines = [\"soft\", \"event\"]\ndiameters_mm = [4.76]\n"
+                      "charge_ratios = [2.5, 5.0]\npowder_masses_g = [5.0]\nduration_s = 0.03\nwarmup_s = 0.01\n"
+                   << "[[study.reading]]\nname = \"horizontal\"\nscene = \"" << test::source_path("configs/spex8000.toml") << "\"\n";
+  const Study st = load_study(p.string(), false);
+  const auto cells = expand_cells(st);
+  REQUIRE(cells.size() == 4);
+  // The report needs no run: results made up so that both engines agree, E_d ∝ m_b exactly.
+  std::vector<CellResult> results(cells.size());
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    RunSummary& s = results[k].summary;
+    s.n_balls = static_cast<long long>(cells[k].ball_mass_g / 0.44);
+    s.E_d_W = 0.4 * cells[k].ball_mass_g, s.E_d_stderr_W = 0.01 * s.E_d_W;
+    s.collision_rate_per_s = 1000.0 * static_cast<double>(s.n_balls), s.collision_rate_stderr_per_s = 0.02 * s.collision_rate_per_s;
+    s.mean_impact_energy_J = 1e-3, s.mean_impact_energy_stderr_J = 1e-5;
+    s.head_on_dissipation_share = 0.3, s.head_on_dissipation_share_stderr = 0.01;
+    s.E_d_head_on_W = 0.3 * s.E_d_W, s.E_d_glancing_W = 0.7 * s.E_d_W;
+    s.impacts = 1000, s.impacts_head_on = 200;
+  }
+  const std::string report = write_report(st, cells, results, (base / "out").string());
+  CHECK(report.find("not testable (2 load(s) with a positive E_d; a slope's interval needs 3)") != std::string::npos);
+  CHECK(report.find("9.1 E_d ∝ m_b, nearly independent of ball size: **not testable (fewer than 3 loads)**") != std::string::npos);
+  CHECK(report.find("9.2 collision frequency ∝ number of balls: **not testable (fewer than 3 ball counts)**") != std::string::npos);
+  CHECK(report.find("**not testable (one ball size)**") != std::string::npos);  // 9.3
+  CHECK(report.find("**not testable (the study has no 2.36 mm or 9.52 mm balls)**") != std::string::npos);  // 9.4
+  CHECK(report.find("FAIL") == std::string::npos);
+  CHECK(report.find("fails") == std::string::npos);
+  CHECK(report.find("2 of 2 cells agree on all four") != std::string::npos);
+  fs::remove_all(base);
+}
+
 TEST_SUITE_END();
