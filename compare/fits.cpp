@@ -48,7 +48,10 @@ LogLogFit fit_log_log(std::span<const double> x, std::span<const double> y, std:
   if (weighted) {
     double chisq;
     gsl_fit_wlinear(lx.data(), 1, w.data(), 1, ly.data(), 1, lx.size(), &c0, &c1, &cov00, &cov01, &cov11, &chisq);
-    if (f.n >= 3) cov11 *= std::fmax(1.0, chisq / (f.n - 2));  // the scatter, where it exceeds the errors
+    // The errors set the points' relative weights, the scatter about the line the scale: block
+    // errors over windows shorter than two motion periods overstate the noise many times
+    // (tallies.hpp), and a power law need not hold exactly.
+    if (f.n >= 3) cov11 *= chisq / (f.n - 2);
     f.weighted = true;
   }
   f.p = c1;

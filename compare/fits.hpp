@@ -35,8 +35,8 @@ struct Verdict {
 OriginFit fit_through_origin(std::span<const double> x, std::span<const double> y);
 /// Points with x <= 0 or y <= 0 are refused (std::invalid_argument): logs need positive data.
 /// With y_err (one per point, > 0 and finite for all) the fit weights each point by
-/// (y / y_err)^2, the inverse variance of log y; the interval then takes the larger of the
-/// errors' and the scatter's variance (chi^2 / (n - 2)), as a power law need not hold exactly.
+/// (y / y_err)^2, the inverse variance of log y; the interval's scale is then the weighted
+/// scatter about the line (chi^2 / (n - 2)), as for the unweighted fit.
 LogLogFit fit_log_log(std::span<const double> x, std::span<const double> y, std::span<const double> y_err = {});
 Verdict proportionality_verdict(const LogLogFit& fit, double tolerance);
 

@@ -49,18 +49,20 @@ def main(d):
 
         # Fig. 2: energy-per-impact spectra, one load per size (the median ball mass)
         fig, ax = plt.subplots(figsize=(7, 4.5))
-        centres = np.sqrt(eedges[:-1] * eedges[1:])
+        # The first bin, [0, 1e-12 J), holds the real impacts that dissipate (almost) nothing: it
+        # has no place on a log axis, so its share goes into the legend.
+        centres = np.sqrt(eedges[1:-1] * eedges[2:])
         for s in sizes:
             for e in engines:
                 idx = np.where(sel & (d_mm == s) & (engine == e))[0]
                 if len(idx) == 0:
                     continue
                 k = idx[np.argsort(mb[idx])[len(idx) // 2]]
-                ax.plot(centres, efrac[k, : len(centres)], color=colors[s], ls=STYLE[e]["ls"],
-                        label=f"{s:g} mm, {mb[k]:g} g, {e}")
+                ax.plot(centres, efrac[k, 1 : len(centres) + 1], color=colors[s], ls=STYLE[e]["ls"],
+                        label=f"{s:g} mm, {mb[k]:g} g, {e} (< 1e-12 J: {100 * efrac[k, 0]:.1f} %)")
         ax.set_xscale("log")
         ax.set_xlabel("dissipated energy per impact (J)")
-        ax.set_ylabel("fraction of impacts per bin")
+        ax.set_ylabel("fraction of real impacts per bin")
         ax.set_title(f"Fig. 2, energy spectra ({rd})")
         ax.legend(fontsize=7, ncol=2)
         save(fig, "fig2_energy_spectra")
