@@ -18,6 +18,8 @@
 #include <csignal>
 
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -122,6 +124,65 @@ void print_progress(const millsim::Progress& p) {
   std::fflush(stderr);
 }
 
+/// "3.2 min", "10 h": a wall time for a warning.
+std::string rough_duration(double s) {
+  char b[32];
+  if (s < 120) std::snprintf(b, sizeof b, "%.0f s", s);
+  else if (s < 7200) std::snprintf(b, sizeof b, "%.0f min", s / 60);
+  else if (s < 3 * 86400) std::snprintf(b, sizeof b, "%.1f h", s / 3600);
+  else std::snprintf(b, sizeof b, "%.3g days", s / 86400);
+  return b;
+}
+
+/// Warnings before a run that will be long or write a huge file, each one line. The soft
+/// engine's cost is its steps x balls at about 30 ns a ball-step (docs/performance.md); the
+/// event engine's is measured on a probe of the first 0.01 s (or less) of the same scene.
+std::vector<std::string> cost_warnings(millsim::EngineKind kind, const millsim::Engine& engine, const millsim::Scene& scene,
+                                       double t_from, double frames_every_s) {
+  using namespace millsim;
+  std::vector<std::string> w;
+  const double span_s = scene.run.duration_s - t_from;
+  const double n = static_cast<double>(scene.balls.count);
+  double wall_s = 0;
+  std::string how;
+  if (kind == EngineKind::soft) {
+    double dt = 0;
+    for (const auto& [k, v] : engine.numerical_settings())
+      if (k == "dt_s") dt = v;
+    const double steps = dt > 0 ? span_s / dt : 0;
+    wall_s = steps * std::max(n, 10.0) * 3e-8;
+    char b[96];
+    std::snprintf(b, sizeof b, "%.3g steps of %.0f balls at about 30 ns a ball-step", steps, n);
+    how = b;
+  } else {
+    const double probe_s = std::min(0.01, scene.run.duration_s);
+    auto probe = make_engine(kind, scene);
+    struct Discard final : ImpactSink {
+      void consume(std::span<const Impact>) override {}
+    } discard;
+    const auto start = std::chrono::steady_clock::now();
+    probe->advance_to(probe_s, discard);
+    const double probe_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    wall_s = probe_wall * span_s / probe_s;
+    char b[96];
+    std::snprintf(b, sizeof b, "%.3g events in its first %g s", static_cast<double>(probe->counters().events), probe_s);
+    how = b;
+  }
+  if (wall_s > 60)
+    w.push_back("this run is estimated to take about " + rough_duration(wall_s) + " of wall time (" + how +
+                "); Ctrl-C stops it with a summary and a checkpoint");
+  if (frames_every_s > 0) {
+    const double frames = span_s / frames_every_s, bytes = frames * (n * 72 + 66 * 24 + 96);  // 9 doubles a ball, the vial mesh
+    if (bytes > 1e9) {
+      char b[160];
+      std::snprintf(b, sizeof b, "--frames-every %g stores %.3g frames, about %.3g GB in the run file", frames_every_s, frames,
+                    bytes / 1e9);
+      w.push_back(b);
+    }
+  }
+  return w;
+}
+
 /// A run needs room for its impact table: the session refuses to start below this. The size a
 /// run reaches is not known before it runs, so this is a floor (a few million impacts); a disk
 /// that fills later fails at the next flush, with the impacts up to the last flush and the last
@@ -142,12 +203,18 @@ int cmd_run(const RunArgs& a) {
     overrides = command_line_overrides(a);
     source_text = read_scene_text(a.scene);
     LoadedScene loaded = load_scene_string(source_text, a.scene, overrides);
-    for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
+    if (!a.quiet)
+      for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
     scene = loaded.scene;
   }
   const EngineKind kind = parse_engine_kind(resume ? resume->checkpoint.identity.engine : a.engine);
-  if (!resume)
-    for (const auto& w : validate_scene(kind, scene)) std::cerr << "warning: " << w << "\n";
+  try {  // a scene the engine cannot model is an input error (exit 2), found before any file is made
+    const auto warnings = validate_scene(kind, scene);
+    if (!resume && !a.quiet)
+      for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(e.what());
+  }
   const std::string out = resume ? a.resume : a.output.empty() ? default_output(a.scene, engine_name(kind)) : a.output;
   if (auto dir = std::filesystem::path(out).parent_path(); !dir.empty()) {
     std::error_code ec;
@@ -155,6 +222,10 @@ int cmd_run(const RunArgs& a) {
     if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
   }
   auto engine = make_engine(kind, scene);  // validates placement before the file is created
+  if (!a.quiet)
+    for (const auto& w : cost_warnings(kind, *engine, scene, resume ? resume->checkpoint.time_s : 0.0,
+                                       resume ? resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0)))
+      std::cerr << "warning: " << w << "\n";
   Session session(*engine, scene, out, resume ? &resume->checkpoint : nullptr, SessionOptions{kMinFreeBytes});
   RunOptions opts;
   if (!a.quiet && isatty(STDERR_FILENO)) opts.progress = print_progress;
@@ -200,6 +271,44 @@ int cmd_run(const RunArgs& a) {
   return 0;
 }
 
+/// A positive number of seconds, with a one-line message (CLI::PositiveNumber prints its whole
+/// double range).
+const CLI::Validator kPositiveSeconds(
+    [](std::string& s) {
+      char* end = nullptr;
+      const double x = std::strtod(s.c_str(), &end);
+      return (end && *end == '\0' && x > 0 && std::isfinite(x)) ? std::string() : "must be a number of seconds > 0 (got " + s + ")";
+    },
+    "S > 0");
+
+/// A loader message about the overrides the run flags turned into, in the flags' terms.
+std::string in_flag_terms(std::string msg) {
+  for (const auto& [set, flag] : {std::pair<std::string, std::string>{"--set run.duration_s=", "--duration "},
+                                  {"--set run.warmup_s=", "--warmup "},
+                                  {"--set run.seed=", "--seed "}})
+    for (std::size_t at; (at = msg.find(set)) != std::string::npos;) msg.replace(at, set.size(), flag);
+  return msg;
+}
+
+/// `render -o`: a folder of PNGs, a .gif, or a .mp4 (with ffmpeg); anything else is refused.
+void check_render_output(const std::string& out) {
+  namespace fs = std::filesystem;
+  const std::string ext = fs::path(out).extension().string();
+  if (ext == ".gif" || ext.empty() || fs::is_directory(out) || out.back() == '/') return;
+  if (ext == ".mp4") {
+    const char* path = std::getenv("PATH");
+    std::string dirs = path ? path : "/usr/bin:/bin";
+    for (std::size_t a = 0, b; a <= dirs.size(); a = b + 1) {
+      b = dirs.find(':', a);
+      if (b == std::string::npos) b = dirs.size();
+      if (::access((dirs.substr(a, b - a) + "/ffmpeg").c_str(), X_OK) == 0) return;
+    }
+    throw millsim::ConfigError("-o " + out + ": an MP4 needs ffmpeg, which is not installed (apt-get install ffmpeg); "
+                               "-o movie.gif or -o a folder/ work without it");
+  }
+  throw millsim::ConfigError("-o " + out + ": render writes a folder of PNG frames, a .gif or a .mp4, not a " + ext + " file");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -211,17 +320,19 @@ int main(int argc, char** argv) {
   RunArgs ra;
   CLI::App* run = app.add_subcommand("run", "simulate one scene with one engine, write an HDF5 file");
   run->add_option("scene", ra.scene, "scene file (TOML, see configs/README.md); with --resume optional")->check(CLI::ExistingFile);
-  auto* engine_opt = run->add_option("--engine", ra.engine, "soft | event")->capture_default_str();
+  auto* engine_opt = run->add_option("--engine", ra.engine, "soft | event")
+                         ->capture_default_str()
+                         ->check(CLI::IsMember({"soft", "event", "soft_sphere", "event_driven"}));
   run->add_option("--duration", ra.duration, "end time of the run [s] (overrides run.duration_s)");
   run->add_option("--warmup", ra.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
   run->add_option("--seed", ra.seed, "placement seed (overrides run.seed)");
   run->add_option("--set", ra.sets, "override a config key: section.key=value (repeatable)");
   run->add_option("-o,--output", ra.output, "output HDF5 file (default out/<scene>_<engine>.h5)");
   run->add_option("--frames-every", ra.frames_every, "store ball and vial frames every S simulated seconds (/frames, plus an .xmf for ParaView)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveSeconds);
   run->add_option("--checkpoint-every", ra.checkpoint_every,
                   "save the whole state every S simulated seconds into <output>.checkpoint.h5 (for --resume)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveSeconds);
   run->add_option("--resume", ra.resume, "continue the run in FILE.h5 from its last checkpoint, bit for bit as if never stopped")
       ->check(CLI::ExistingFile);
   run->add_flag("--json", ra.json, "print the summary as one JSON object on stdout");
@@ -277,7 +388,28 @@ int main(int argc, char** argv) {
   bench->add_flag("--scaling", ba.scaling, "also measure cost and peak memory against N = 10, 100, 1000, 5000 balls");
   bench->add_option("--paper-duration", ba.paper_duration_s, "simulated seconds per paper cell")->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  // One convention for every usage or input error: one line naming the flag or the file, exit 2
+  // (a run that fails exits 1). CLI11's own errors are mapped to it; --help and --version exit 0.
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
+    if (!known) {
+      std::cerr << "error: unknown command '" << argv[1] << "': use run, compare, tradeoff, render or bench (see millsim --help)\n";
+      return 2;
+    }
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "error: " << e.what() << " (see millsim --help)\n";
+    return 2;
+  }
   try {
     ra.engine_given = engine_opt->count() > 0;
     if (*run) return cmd_run(ra);
@@ -285,6 +417,7 @@ int main(int argc, char** argv) {
     if (*compare) return millsim::compare::run_compare(ca);
     if (*tradeoff) return millsim::compare::run_tradeoff(ta);
     if (*render) {
+      check_render_output(rna.output);
       std::vector<std::string> args = rna.runs;
       auto num = [](double x) { return std::to_string(x); };
       args.insert(args.end(), {"-o", rna.output, "--color", rna.color});
@@ -297,7 +430,7 @@ int main(int argc, char** argv) {
       return rc == 0 ? 0 : 1;
     }
   } catch (const millsim::ConfigError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    std::cerr << "error: " << in_flag_terms(e.what()) << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -52,6 +53,15 @@ void apply_override(toml::table& root, const std::string& spec, LoadContext& ctx
   for (const auto& p : parts)
     if (p.empty()) throw ConfigError("--set " + spec + ": empty component in key path '" + path + "'");
   const std::string source = "--set " + spec;
+  std::string full;
+  for (const auto& p : parts) full += (full.empty() ? "" : ".") + p;
+  if (value.empty()) {  // "--set section.key=": unset the key, so its default (or another key) applies
+    toml::node* node = root.at_path(full).node();
+    toml::table* parent = parts.size() > 1 ? root.at_path(full.substr(0, full.rfind('.'))).as_table() : &root;
+    if (node && parent) parent->erase(parts.back());
+    ctx.overridden[full] = source;
+    return;
+  }
   toml::table parsed;
   try {
     parsed = toml::parse("v = " + value, source);
@@ -83,8 +93,12 @@ void apply_override(toml::table& root, const std::string& spec, LoadContext& ctx
   auto* t = cur->as_table();
   if (!t) throw ConfigError(source + ": the key path must end in a table's key");
   t->insert_or_assign(parts.back(), *parsed.get("v"));
-  std::string full;
-  for (const auto& p : parts) full += (full.empty() ? "" : ".") + p;
+  // The ball load is one of total_mass_g, count or [[balls.at]]: one given here replaces the
+  // file's (--set balls.count=10 on a scene with total_mass_g runs 10 balls).
+  if (full == "balls.count" || full == "balls.total_mass_g") {
+    for (const char* other : {"count", "total_mass_g", "at"})
+      if (parts.back() != other) t->erase(other);
+  }
   ctx.overridden[full] = source;
 }
 
@@ -159,6 +173,9 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     s.balls.radius_m = 0.5e-3 * d;
     s.balls.density_kg_m3 = r.number("density_kg_m3", 7860.0);
     if (s.balls.density_kg_m3 <= 0) r.fail("density_kg_m3", "must be > 0 (got " + fmt(s.balls.density_kg_m3) + ")");
+    if (s.balls.density_kg_m3 < 100 || s.balls.density_kg_m3 > 25000)
+      out.warnings.push_back(r.at("density_kg_m3") + ": balls.density_kg_m3 = " + fmt(s.balls.density_kg_m3) +
+                             " is outside every real ball material (100 to 25000 kg/m^3; steel is 7860): a value in g/cm^3?");
     // Finite inputs can still give a mass (or moment of inertia) of 0 or inf once combined.
     if (const double m1 = s.balls.ball_mass_kg(), i1 = s.balls.inertia_kg_m2();
         !(m1 > 0 && std::isfinite(m1) && i1 > 0 && std::isfinite(i1)))
@@ -209,6 +226,11 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     TableReader r(subtable(root, "material", file), "material", ctx, {"youngs_modulus_gpa", "friction", "restitution"});
     double E = r.number("youngs_modulus_gpa", 200.0);
     if (E <= 0) r.fail("youngs_modulus_gpa", "must be > 0 (got " + fmt(E) + ")");
+    // Plausibility: every real material lies between a soft gel and diamond. Outside, the value
+    // is most likely in other units (200e9 is steel in Pa typed into a GPa key).
+    if (E < 1e-3 || E > 1e4)
+      out.warnings.push_back(r.at("youngs_modulus_gpa") + ": material.youngs_modulus_gpa = " + fmt(E) +
+                             " GPa is outside every real material (1e-3 to 1e4 GPa; steel is 200): a value in Pa or MPa?");
     s.material.youngs_modulus_pa = E * 1e9;
     s.material.friction = r.number("friction", 0.4);
     if (s.material.friction < 0) r.fail("friction", "must be >= 0 (got " + fmt(s.material.friction) + ")");
@@ -324,10 +346,15 @@ LoadedScene load_scene_string(std::string_view toml_text, const std::string& sou
 }
 
 std::vector<std::string> window_overrides(std::optional<double> duration_s, std::optional<double> warmup_s) {
+  // Shortest text that reads back as the same double: the flag's value as the user wrote it.
+  auto shortest = [](double x) {
+    char b[64];
+    const auto r = std::to_chars(b, b + sizeof b, x);
+    return std::string(b, r.ptr);
+  };
   std::vector<std::string> o;
-  char b[64];
-  if (duration_s) std::snprintf(b, sizeof b, "run.duration_s=%.17g", *duration_s), o.push_back(b);
-  if (warmup_s) std::snprintf(b, sizeof b, "run.warmup_s=%.17g", *warmup_s), o.push_back(b);
+  if (duration_s) o.push_back("run.duration_s=" + shortest(*duration_s));
+  if (warmup_s) o.push_back("run.warmup_s=" + shortest(*warmup_s));
   return o;
 }
 

@@ -10,6 +10,7 @@ Usage (normally through `millsim render`):
 Several runs are drawn side by side (e.g. the two engines on the same scene). Needs the runs'
 /frames (millsim run --frames-every S).
 """
+import shutil, subprocess, tempfile
 import argparse
 import io
 import os
@@ -194,8 +195,10 @@ def main():
     axes = [fig.add_subplot(1, len(runs), i + 1, projection="3d") for i in range(len(runs))]
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=axes, shrink=0.6, label=label)
     gif = args.output.lower().endswith(".gif")
+    mp4 = args.output.lower().endswith(".mp4")
+    frames_dir = tempfile.mkdtemp(prefix="millsim_frames_") if mp4 else args.output
     if not gif:
-        os.makedirs(args.output, exist_ok=True)
+        os.makedirs(frames_dir, exist_ok=True)
     images = []
     interval = float(np.median(np.diff(base.t))) if len(base.t) > 1 else 0.0
     for n, t in enumerate(times):
@@ -206,11 +209,15 @@ def main():
             buf.seek(0)
             images.append(Image.open(buf).convert("P", palette=Image.ADAPTIVE))
         else:
-            fig.savefig(os.path.join(args.output, f"frame_{n:05d}.png"), dpi=90)
+            fig.savefig(os.path.join(frames_dir, f"frame_{n:05d}.png"), dpi=90)
     plt.close(fig)
     if gif:
         images[0].save(args.output, save_all=True, append_images=images[1:], duration=80, loop=0)
-    heat = args.heatmap or (os.path.splitext(args.output)[0] if gif else args.output.rstrip("/")) + "_heatmap.png"
+    if mp4:  # H.264 needs even frame sizes; 12.5 frames per second as the GIF's 80 ms
+        subprocess.run(["ffmpeg", "-loglevel", "error", "-y", "-framerate", "12.5", "-i", os.path.join(frames_dir, "frame_%05d.png"),
+                        "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", args.output], check=True)
+        shutil.rmtree(frames_dir)
+    heat = args.heatmap or (os.path.splitext(args.output)[0] if gif or mp4 else args.output.rstrip("/")) + "_heatmap.png"
     heatmap(runs, heat)
     print(f"{len(times)} frames -> {args.output}; heat map -> {heat}")
 

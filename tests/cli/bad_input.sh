@@ -24,7 +24,18 @@ expect 2 "must be longer than run.warmup_s" -- "$millsim" run "$src/configs/spex
 expect 2 "% of the vial volume" -- "$millsim" run "$src/configs/spex8000.toml" --set balls.total_mass_g=400 -o "$out/x.h5"
 expect 1 "cannot create the output folder /proc/millsim" -- "$millsim" run "$src/configs/binary_head_on.toml" -o /proc/millsim/x.h5
 expect 1 "cannot create the output file" -- "$millsim" run "$src/configs/binary_head_on.toml" -o /proc/x.h5
-expect 1 "unknown engine 'hard'" -- "$millsim" run "$src/configs/binary_head_on.toml" --engine hard -o "$out/x.h5"
+# The command line's own errors: one line naming the flag or the file, exit 2 (CLI11's mapped).
+spex=$src/configs/spex8000.toml
+expect 2 "--engine: hard not in {soft,event,soft_sphere,event_driven}" -- "$millsim" run "$src/configs/binary_head_on.toml" --engine hard -o "$out/x.h5"
+expect 2 "scene: File does not exist: nosuch.toml" -- "$millsim" run nosuch.toml
+expect 2 "unknown command 'frobnicate': use run, compare" -- "$millsim" frobnicate
+expect 2 "--frames-every: must be a number of seconds > 0 (got 0)" -- "$millsim" run "$spex" --frames-every 0 -o "$out/x.h5"
+expect 2 "error: --duration 0.05: run.duration_s = 0.05 s must be longer" -- "$millsim" run "$spex" --duration 0.05 --warmup 0.1 -o "$out/x.h5"
+expect 2 "render writes a folder of PNG frames, a .gif or a .mp4, not a .avi file" -- "$millsim" render "$spex" -o "$out/movie.avi"
+for cmd in "run nosuch.toml" "frobnicate" "run $spex --engine hard" "run $spex --frames-every 0"; do
+  lines=$("$millsim" $cmd 2>&1 >/dev/null | wc -l)
+  [ "$lines" -le 3 ] || { echo "FAIL: millsim $cmd printed $lines lines (at most 3)"; fail=1; }
+done
 printf '[balls]\ndiameter_mm = 3\ncount = "many"\n' > "$out/bad.toml"
 expect 2 "bad.toml:3: balls.count must be a whole number" -- "$millsim" run "$out/bad.toml" -o "$out/x.h5"
 # Hardened input: files that are not TOML, empty files, huge numbers, NaN and inf,
@@ -47,12 +58,12 @@ expect 2 "gives a ball mass of 0 kg" -- "$millsim" run "$spex" --set balls.densi
 expect 2 "vial is larger than 1 km" -- "$millsim" run "$spex" --set vial.diameter_mm=1e300 -o "$out/x.h5"
 expect 2 "beyond the 1e7 m/s^2 (1e6 g)" -- "$millsim" run "$spex" --set "gravity.vector_m_s2=[0, 0, -1e308]" -o "$out/x.h5"
 expect 2 "beyond the 1e7 m/s^2 (1e6 g) the engines support (amplitude" -- "$millsim" run "$spex" --set motion.frequency_hz=1e6 -o "$out/x.h5"
-expect 1 "needs 4.72" -- "$millsim" run "$spex" --set run.duration_s=1e300 -o "$out/x.h5"
-expect 1 "the balls are too soft for this scene" -- "$millsim" run "$spex" --set material.youngs_modulus_gpa=1e-300 -o "$out/x.h5"
+expect 2 "needs 4.72" -- "$millsim" run "$spex" --set run.duration_s=1e300 -o "$out/x.h5"
+expect 2 "the balls are too soft for this scene" -- "$millsim" run "$spex" --set material.youngs_modulus_gpa=1e-300 -o "$out/x.h5"
 # hard spheres need contacts far shorter than the vial period: E = 5 MPa (a 2.9 ms wall contact) is
 # just past a twentieth of the SPEX period (2.84 ms)
-expect 1 "event engine: the balls are too soft for this scene" -- "$millsim" run "$spex" --engine event --set material.youngs_modulus_gpa=1e-300 -o "$out/x.h5"
-expect 1 "a wall contact lasts 0.0029" -- "$millsim" run "$spex" --engine event --set material.youngs_modulus_gpa=0.005 -o "$out/x.h5"
+expect 2 "event engine: the balls are too soft for this scene" -- "$millsim" run "$spex" --engine event --set material.youngs_modulus_gpa=1e-300 -o "$out/x.h5"
+expect 2 "a wall contact lasts 0.0029" -- "$millsim" run "$spex" --engine event --set material.youngs_modulus_gpa=0.005 -o "$out/x.h5"
 printf '[balls]\n"diamètre_mm" = 3\n' > "$out/unicode.toml"
 expect 2 "unicode.toml:2: unknown key balls.diamètre_mm" -- "$millsim" run "$out/unicode.toml" -o "$out/x.h5"
 expect 2 "unknown key" -- "$millsim" run "$spex" --set "balls.ø=3" -o "$out/x.h5"
