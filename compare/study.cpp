@@ -1,4 +1,7 @@
 #include "compare/study.hpp"
+
+#include "core/placement.hpp"
+#include "core/vial_motion.hpp"
 #include "engines/make_engine.hpp"
 
 #include "core/scene_loader.hpp"
@@ -112,6 +115,7 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
       if (!scene) rr.fail("scene", "is missing: give the base scene file (relative to the study file)");
       rd.scene_path = (dir / *scene).string();
       rd.sets = rr.strings("set").value_or(std::vector<std::string>{});
+      rd.where = rr.at(rr.has("set") ? "set" : "scene");
       s.readings.push_back(rd);
     }
   } else {
@@ -177,7 +181,17 @@ std::vector<Cell> expand_cells(const Study& s) {
             num("run.warmup_s", s.warmup_s);
             sets.push_back("run.seed=" + std::to_string(seed));
             Cell c{cells.size(), rd.name, eng, d, l.ball_mass_g, l.powder_mass_g, e, seed, {}, "", ""};
-            c.scene = load_scene_file(rd.scene_path, sets).scene;
+            // Every cell's scene is built and checked here, before any cell runs: a typo in a
+            // reading's set or a load the vial cannot hold is reported against the study file.
+            try {
+              c.scene = load_scene_file(rd.scene_path, sets).scene;
+              validate_scene(eng, c.scene);
+              if (seed == s.seeds.front() && eng == s.engines.front()) place_balls(c.scene, VialMotion(c.scene));
+            } catch (const std::exception& err) {
+              std::snprintf(buf, sizeof buf, "%g mm balls, m_b = %g g, m_p = %g g, %s engine", d, l.ball_mass_g, l.powder_mass_g,
+                            engine_name(eng));
+              throw ConfigError(rd.where + " (reading \"" + rd.name + "\", " + buf + "): " + err.what());
+            }
             c.key = stable_hash(std::string("millsim ") + kVersion + "\nengine " + engine_name(eng) + "\n" +
                                 scene_to_toml(c.scene));
             std::snprintf(buf, sizeof buf, "%s_%s_d%g_mb%g_mp%g_s%llu", rd.name.c_str(), engine_name(eng), d,

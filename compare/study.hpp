@@ -16,7 +16,8 @@ namespace millsim::compare {
 struct Reading {
   std::string name;
   std::string scene_path;          ///< resolved against the study file's folder
-  std::vector<std::string> sets;   ///< "section.key=value" overrides
+  std::vector<std::string> sets;
+  std::string where;  ///< "study.toml:12: study.reading[0]": where the reading is written, for errors   ///< "section.key=value" overrides
 };
 
 enum class RestitutionModel { fixed, coverage };

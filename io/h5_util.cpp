@@ -86,7 +86,10 @@ H5Group create_group(hid_t file, const std::string& group, const std::string& pa
 }
 
 H5Dataset extendible(hid_t g, const char* name, std::vector<hsize_t> tail, const std::string& path) {
-  std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{16};
+  // One row (one frame) per chunk: a frame's chunks are written once and never again. With
+  // several rows to a compressed chunk, every frame rewrote the chunk holding the frames before
+  // it, and a kill during that rewrite could damage frames a checkpoint already counted.
+  std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{1};
   for (hsize_t d : tail) dims.push_back(d), maxdims.push_back(d), chunk.push_back(d);
   H5Space sp(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data()));
   H5Plist dcpl(H5Pcreate(H5P_DATASET_CREATE));

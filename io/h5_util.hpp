@@ -56,7 +56,8 @@ void set_rows(hid_t dataset, hsize_t rows, const std::string& what, const std::s
 void write_1d(hid_t loc, const std::string& name, const std::vector<double>& v, const std::string& path);
 /// Creates `group` with its intermediate groups ("spectra/energy").
 H5Group create_group(hid_t file, const std::string& group, const std::string& path);
-/// A chunked dataset of `tail`-shaped rows of doubles, extendible along rows (frames).
+/// A dataset of `tail`-shaped rows of doubles, extendible along rows, one row per compressed
+/// chunk (frames: a row once written is never rewritten).
 H5Dataset extendible(hid_t group, const char* name, std::vector<hsize_t> tail, const std::string& path);
 /// Writes `data` as row `row` of an extendible dataset, extending it to row + 1 rows.
 void append_row(hid_t dataset, hsize_t row, const double* data, const std::string& path);

@@ -71,6 +71,19 @@ printf '[balls]\ndiameter_mm = 3\ncount = 99999999999999999999\n' > "$out/huge_c
 expect 2 "huge_count.toml:3:" -- "$millsim" run "$out/huge_count.toml" -o "$out/x.h5"
 printf '[balls]\ndiameter_mm = 3\ncount = 9000000000000000000\n' > "$out/big_count.toml"
 expect 2 "balls.count must be a whole number from 1 to 10000000 (got 9000000000000000000)" -- "$millsim" run "$out/big_count.toml" -o "$out/x.h5"
+# A study's readings and loads are checked when it loads, against the study file's lines.
+printf '[study]\nname = "t"\ndiameters_mm = [4.76]\ntotal_masses_g = [10]\n[[study.reading]]\nname = "h"\nscene = "%s"\nset = ["balls.diametr_mm=3"]\n' "$spex" > "$out/typo_study.toml"
+expect 2 "typo_study.toml:8 (reading \"h\", 4.76 mm balls" -- "$millsim" compare "$out/typo_study.toml" -o "$out/typo_study" --no-plots
+printf '[study]\nname = "t"\ndiameters_mm = [4.76]\ntotal_masses_g = [10, 400]\n[[study.reading]]\nname = "h"\nscene = "%s"\n' "$spex" > "$out/full_study.toml"
+expect 2 "m_b = 400 g, m_p = 0 g, soft engine): $spex: balls: 901 balls of 4.76 mm cannot be placed" -- "$millsim" compare "$out/full_study.toml" -o "$out/full_study" --no-plots
+# Plausibility: a value far outside every real material warns (one line), --quiet silences it.
+expect 0 "youngs_modulus_gpa = 2e+11 GPa is outside every real material" -- "$millsim" run "$src/configs/binary_head_on.toml" --set material.youngs_modulus_gpa=200e9 --set run.duration_s=1e-5 -o "$out/x.h5"
+quiet_err=$("$millsim" run "$src/configs/binary_head_on.toml" --set material.youngs_modulus_gpa=200e9 --set run.duration_s=1e-5 -o "$out/x.h5" --quiet 2>&1 >/dev/null)
+[ -z "$quiet_err" ] || { echo "FAIL: --quiet still printed: $quiet_err"; fail=1; }
+# (the file cannot be made in /proc: the run stops right after its warnings, exit 1)
+expect 1 "--frames-every 1e-09 stores 1e+09 frames, about 1.8" -- "$millsim" run "$src/configs/binary_head_on.toml" --frames-every 1e-9 --set run.duration_s=1 -o /proc/x.h5
+# The load on the command line replaces the file's: count wins over total_mass_g.
+"$millsim" run "$spex" --set balls.count=3 --duration 0.002 --warmup 0 --json --quiet -o "$out/x.h5" | "$py" -c "import json, sys; n = json.load(sys.stdin)['n_balls']; sys.exit(0 if n == 3 else f'n_balls {n}, want 3')"
 # A study grid of a million cells is refused at once, before any cell runs.
 "$py" - "$out/million.toml" "$spex" <<'PY'
 import sys

@@ -184,4 +184,25 @@ TEST_CASE("the TC rule: pair by default with t_c x 10, ball with t_c x 1, bad va
   CHECK(scene_to_toml(ball).find("tc_rule = \"ball\"") != std::string::npos);
 }
 
+TEST_CASE("a ball load on the command line replaces the file's, and an empty --set value unsets a key") {
+  const LoadedScene by_count = load_scene_string(kBase, "scene.toml", {"balls.count=10"});
+  CHECK(by_count.scene.balls.count == 10);  // the file's total_mass_g = 25 is replaced, not "both are given"
+  const LoadedScene back = load_scene_string(kBase, "scene.toml", {"balls.count=10", "balls.total_mass_g=12.5"});
+  CHECK(back.scene.balls.count == load_scene_string(kBase, "scene.toml", {"balls.total_mass_g=12.5"}).scene.balls.count);
+  // Unset: the key's default applies (friction 0.4), and a required key unset is missing.
+  const Scene rough = load_scene_string(std::string(kBase) + "friction = 0.1\n", "scene.toml", {"material.friction="}).scene;
+  CHECK(rough.material.friction == 0.4);
+  CHECK(has(error_of(kBase, {"balls.total_mass_g="}), "[balls] needs exactly one of total_mass_g or count"));
+}
+
+TEST_CASE("values far outside every real material warn, naming the key and the likely unit mistake") {
+  const LoadedScene pa = load_scene_string(kBase, "scene.toml", {"material.youngs_modulus_gpa=200e9"});
+  REQUIRE(pa.warnings.size() == 1);
+  CHECK(has(pa.warnings[0], "--set material.youngs_modulus_gpa=200e9: material.youngs_modulus_gpa = 2e+11 GPa is outside every real material"));
+  const LoadedScene gcc = load_scene_string(kBase, "scene.toml", {"balls.density_kg_m3=7.86"});
+  REQUIRE(gcc.warnings.size() == 1);
+  CHECK(has(gcc.warnings[0], "a value in g/cm^3?"));
+  CHECK(load_scene_string(kBase, "scene.toml", {"material.youngs_modulus_gpa=1000", "balls.density_kg_m3=19300"}).warnings.empty());
+}
+
 TEST_SUITE_END();
