@@ -4,6 +4,7 @@
 #include "io/vial_mesh.hpp"
 
 #include <cstddef>
+#include <cstdio>
 #include <ctime>
 #include <stdexcept>
 
@@ -96,36 +97,104 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
   check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flushing", path_);
 }
 
-std::unique_ptr<H5RunWriter> H5RunWriter::reopen(const std::string& path, std::size_t chunk_impacts) {
-  std::unique_ptr<H5RunWriter> w(new H5RunWriter(path, chunk_impacts));
-  w->open_existing("the run file to resume");
-  return w;
+namespace {
+/// A run file opened read-only in SWMR read mode: a killed writer's file opens, and what was
+/// flushed reads back.
+H5File open_for_reading(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  H5File f(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+  if (!f.valid()) throw std::runtime_error(path + ": cannot open the run file (missing, or not HDF5)");
+  if (H5Lexists(f, "impacts", H5P_DEFAULT) <= 0) throw std::runtime_error(path + ": has no /impacts table (not a millsim run file)");
+  return f;
 }
 
-RunIdentity H5RunWriter::identity() const {
-  return {read_string_attribute(h_->file, "millsim_version"), read_string_attribute(h_->file, "engine"),
-          read_string_attribute(h_->file, "scene_toml")};
+/// The first `rows` rows of a dataset of doubles, flattened.
+std::vector<double> leading_rows(hid_t file, const char* name, hsize_t rows, const std::string& path) {
+  H5Dataset d(checked(H5Dopen2(file, name, H5P_DEFAULT), std::string("opening /") + name, path));
+  H5Space fs(H5Dget_space(d));
+  const int rank = H5Sget_simple_extent_ndims(fs);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank)), start(dims.size(), 0);
+  H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
+  if (dims[0] < rows) throw std::runtime_error(path + ": cannot resume into this file: /" + std::string(name) +
+                                               " holds fewer rows than the checkpoint had written");
+  dims[0] = rows;
+  hsize_t n = 1;
+  for (hsize_t x : dims) n *= x;
+  std::vector<double> v(n);
+  if (n == 0) return v;
+  H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, dims.data(), nullptr);
+  H5Space ms(H5Screate_simple(rank, dims.data(), nullptr));
+  check(H5Dread(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, v.data()), std::string("reading /") + name, path);
+  return v;
 }
 
-void H5RunWriter::resume_at(const ResumePoint& at) {
-  auto refuse = [&](const std::string& why) {
-    close();
-    throw std::runtime_error(path_ + ": cannot resume into this file: " + why);
-  };
-  if (rows_of(h_->impacts) < at.impacts)
-    refuse("it holds " + std::to_string(rows_of(h_->impacts)) + " impacts, fewer than the " + std::to_string(at.impacts) +
-           " the checkpoint had written");
-  if (h_->frame_sets.empty() && at.frames > 0) refuse("its /frames group is missing");
-  if (frame_times_.size() < at.frames) refuse("it holds fewer frames than the checkpoint had written");
-  set_rows(h_->impacts, at.impacts, "/impacts", path_);
-  written_ = at.impacts;
-  if (!h_->frame_sets.empty()) {
-    frame_times_.resize(at.frames);
-    for (const H5Dataset& d : h_->frame_sets) set_rows(d, at.frames, "/frames", path_);
+std::vector<Vec3> as_points(const std::vector<double>& v, std::size_t from, std::size_t count) {
+  std::vector<Vec3> p(count);
+  for (std::size_t k = 0; k < count; ++k) p[k] = Vec3(v[from + 3 * k], v[from + 3 * k + 1], v[from + 3 * k + 2]);
+  return p;
+}
+}  // namespace
+
+RunIdentity read_run_file_identity(const std::string& path) {
+  const H5File f = open_for_reading(path);
+  return {read_string_attribute(f, "millsim_version"), read_string_attribute(f, "engine"), read_string_attribute(f, "scene_toml")};
+}
+
+void H5RunWriter::copy_frames(hid_t old, std::uint64_t frames) {
+  const std::vector<double> t = leading_rows(old, "frames/time_s", frames, path_), x = leading_rows(old, "frames/position_m", frames, path_),
+                            v = leading_rows(old, "frames/velocity_m_s", frames, path_),
+                            w = leading_rows(old, "frames/spin_rad_s", frames, path_),
+                            c = leading_rows(old, "frames/vial_centre_m", frames, path_),
+                            q = leading_rows(old, "frames/vial_rotation", frames, path_);
+  H5Dataset dd(checked(H5Dopen2(old, "frames/ball_diameter_m", H5P_DEFAULT), "opening /frames/ball_diameter_m", path_));
+  const std::vector<double> diameters = leading_rows(old, "frames/ball_diameter_m", rows_of(dd), path_);
+  const std::vector<double> body = leading_rows(old, "frames/vial_mesh_body_points_m", 3, path_);  // stored flat: x, y, z, ...
+  const double radius = body.at(0), length = -2 * body.at(2);  // vial_mesh's first point is (R, 0, -L/2), exactly
+  const std::size_t n = diameters.size();
+  for (std::uint64_t k = 0; k < frames; ++k) {
+    VialState vial;
+    vial.centre = Vec3(c[3 * k], c[3 * k + 1], c[3 * k + 2]);
+    vial.rotation = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&q[9 * k]);
+    write_frame(t[k], as_points(x, 3 * n * k, n), as_points(v, 3 * n * k, n), as_points(w, 3 * n * k, n), n ? diameters[0] : 0.0,
+                vial, radius, length);
   }
-  for (const char* g : {"summary", "series", "spectra", "failure"})
-    if (H5Lexists(h_->file, g, H5P_DEFAULT) > 0) check(H5Ldelete(h_->file, g, H5P_DEFAULT), std::string("removing /") + g, path_);
-  check(H5Fflush(h_->file, H5F_SCOPE_GLOBAL), "flushing", path_);
+}
+
+std::unique_ptr<H5RunWriter> H5RunWriter::resume(const std::string& path, const ResumePoint& at, std::size_t chunk_impacts) {
+  const std::string tmp = path + ".resume.tmp";
+  try {
+    const H5File old = open_for_reading(path);
+    const RunAttributes attrs{read_run_file_identity(path), read_string_attribute(old, "start_time_utc"),
+                              read_number_attribute<std::uint64_t>(old, "seed", path, "not a millsim run file")};
+    H5Dataset imp(checked(H5Dopen2(old, "impacts", H5P_DEFAULT), "opening /impacts", path));
+    if (rows_of(imp) < at.impacts)
+      throw std::runtime_error(path + ": cannot resume into this file: it holds " + std::to_string(rows_of(imp)) +
+                               " impacts, fewer than the " + std::to_string(at.impacts) + " the checkpoint had written");
+    if (H5Lexists(old, "frames", H5P_DEFAULT) <= 0 && at.frames > 0)
+      throw std::runtime_error(path + ": cannot resume into this file: its /frames group is missing");
+    H5RunWriter fresh(tmp, attrs, chunk_impacts);
+    std::vector<Impact> block(std::min<std::uint64_t>(at.impacts, std::uint64_t{1} << 16));
+    const H5Type type = impact_type();
+    for (hsize_t from = 0; from < at.impacts; from += block.size()) {
+      hsize_t count = std::min<hsize_t>(block.size(), at.impacts - from);
+      H5Space fs(H5Dget_space(imp));
+      H5Sselect_hyperslab(fs, H5S_SELECT_SET, &from, nullptr, &count, nullptr);
+      H5Space ms(H5Screate_simple(1, &count, nullptr));
+      check(H5Dread(imp, type, ms, fs, H5P_DEFAULT, block.data()), "reading /impacts", path);
+      fresh.consume(std::span<const Impact>(block.data(), count));  // whole chunks: the checkpoint counts whole chunks
+    }
+    fresh.flush();
+    if (at.frames > 0) fresh.copy_frames(old, at.frames);
+    fresh.close();
+  } catch (...) {
+    std::remove(tmp.c_str());  // the old file is as it was
+    throw;
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot move the resumed file into place");
+  std::unique_ptr<H5RunWriter> w(new H5RunWriter(path, chunk_impacts));
+  w->open_existing("the resumed run file");
+  w->written_ = at.impacts;
+  return w;
 }
 
 void H5RunWriter::open_existing(const std::string& what) {
@@ -140,15 +209,22 @@ void H5RunWriter::open_existing(const std::string& what) {
   open_frames();
 }
 
+void H5RunWriter::read_frame_times(std::uint64_t rows) {
+  frame_times_.assign(rows, 0.0);
+  if (rows == 0) return;
+  H5Space fs(H5Dget_space(h_->frame_sets[kTime]));
+  const hsize_t start = 0, count = rows;
+  H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, nullptr, &count, nullptr);
+  H5Space ms(H5Screate_simple(1, &count, nullptr));
+  check(H5Dread(h_->frame_sets[kTime], H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, frame_times_.data()), "reading /frames/time_s", path_);
+}
+
 void H5RunWriter::open_frames() {
   if (H5Lexists(h_->file, "frames", H5P_DEFAULT) <= 0) return;
   for (const char* n : kFrameSets)
     h_->frame_sets.emplace_back(checked(H5Dopen2(h_->file, (std::string("frames/") + n).c_str(), H5P_DEFAULT),
                                         std::string("opening /frames/") + n, path_));
-  frame_times_.assign(rows_of(h_->frame_sets[kTime]), 0.0);
-  if (!frame_times_.empty())
-    check(H5Dread(h_->frame_sets[kTime], H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, frame_times_.data()),
-          "reading /frames/time_s", path_);
+  read_frame_times(rows_of(h_->frame_sets[kTime]));
   {
     H5Space fs(H5Dget_space(h_->frame_sets[kPos]));
     hsize_t dims[3] = {0, 0, 0};

@@ -35,6 +35,10 @@ struct ResumePoint {
 /// core/impact_fields.inl: the README's table is this text.
 std::string impact_fields_markdown();
 
+/// The run a run file belongs to (its root attributes), read without changing the file (in SWMR
+/// read mode, so the file of a killed run opens too). Throws for a file that is not a run file.
+RunIdentity read_run_file_identity(const std::string& path);
+
 /// HDF5 1.10 closes every file still open when the process exits; a file whose close failed
 /// (a full disk) makes that teardown crash. Every millsim file is closed by its owner, so the
 /// command line turns the teardown off at start (H5dont_atexit).
@@ -53,18 +57,16 @@ class H5RunWriter final : public ImpactSink {
   /// Creates (truncates) the file and writes the root attributes. Throws std::runtime_error
   /// with the path and the reason if the file cannot be created.
   H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts = 4096);
-  /// Opens the file of an interrupted run without changing it, so its identity() can be
-  /// checked before resume_at cuts it back.
-  static std::unique_ptr<H5RunWriter> reopen(const std::string& path, std::size_t chunk_impacts = 4096);
+  /// Continues the file of an interrupted run at its checkpoint's counts: the file is written
+  /// anew, with the first `at.impacts` impacts and `at.frames` frames of the old one (what came
+  /// after is written again, identically), and renamed over it. A file whose writer was killed
+  /// may index chunks past its recorded end, readable in SWMR mode only, so it is read that way
+  /// and never written in place. Refuses a file with fewer rows than the checkpoint wrote.
+  static std::unique_ptr<H5RunWriter> resume(const std::string& path, const ResumePoint& at, std::size_t chunk_impacts = 4096);
   ~H5RunWriter() override;
   H5RunWriter(const H5RunWriter&) = delete;
   H5RunWriter& operator=(const H5RunWriter&) = delete;
 
-  /// The run this file belongs to (its root attributes).
-  RunIdentity identity() const;
-  /// Cuts /impacts and /frames back to the checkpoint's counts and removes the groups a
-  /// stopped run wrote at its end. Refuses a file with fewer rows than the checkpoint wrote.
-  void resume_at(const ResumePoint& at);
 
   void consume(std::span<const Impact> impacts) override;
   /// Enter SWMR mode: from here on only appends (impacts, frames) until end_streaming.
@@ -99,6 +101,9 @@ class H5RunWriter final : public ImpactSink {
   void append(const Impact* data, std::size_t n);
   void open_existing(const std::string& what);
   void open_frames();
+  void read_frame_times(std::uint64_t rows);
+  /// Writes the first `frames` frames of the run file `old` (an open HDF5 id) into this one.
+  void copy_frames(std::int64_t old, std::uint64_t frames);
   void create_frames(double ball_diameter_m, double vial_radius_m, double vial_length_m);
   void close_handles();  ///< close the datasets, type and file without flushing
   /// A write or flush failed: cut /impacts back to `rows`, mark the writer failed, throw.

@@ -42,10 +42,9 @@ Session::Session(Engine& engine, const Scene& scene, const std::string& run_file
   const RunIdentity run = identity_of(engine, scene);
   if (resume) {
     if (auto why = identity_mismatch(run, resume->identity, checkpoint_path_)) throw std::invalid_argument(*why);
-    writer_ = H5RunWriter::reopen(run_file);
-    if (auto why = identity_mismatch(resume->identity, writer_->identity(), "it"))
+    if (auto why = identity_mismatch(resume->identity, read_run_file_identity(run_file), "it"))
       throw std::runtime_error(run_file + ": cannot resume into this file: " + *why);
-    writer_->resume_at(resume->resume_point());
+    writer_ = H5RunWriter::resume(run_file, resume->resume_point());
   } else {
     writer_ = std::make_unique<H5RunWriter>(run_file, RunAttributes{run, utc_timestamp(), scene.run.seed});
   }

@@ -140,8 +140,7 @@ TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's 
     auto e = make_engine(kind, s);
     RunOutcome resumed;
     {
-      auto w = H5RunWriter::reopen(h5_part, 64);
-      w->resume_at(c.resume_point());
+      auto w = H5RunWriter::resume(h5_part, c.resume_point(), 64);
       CHECK(w->impacts_written() == c.impacts_in_file);
       RunOptions o;
       o.resume = &c;
@@ -224,7 +223,7 @@ TEST_CASE("resuming into a run file of another scene, engine or version is refus
         std::string::npos);
   file_of(run);
   CHECK(resume_error(run, 10).find("fewer than the 10 the checkpoint had written") != std::string::npos);
-  const RunIdentity left = H5RunWriter::reopen(path)->identity();  // the refusals changed nothing
+  const RunIdentity left = read_run_file_identity(path);  // the refusals changed nothing
   CHECK(left.scene_toml == run.scene_toml);
   CHECK(left.engine == run.engine);
   std::filesystem::remove(path);
