@@ -98,11 +98,14 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
 }
 
 namespace {
-/// A run file opened read-only in SWMR read mode: a killed writer's file opens, and what was
-/// flushed reads back.
+/// A run file opened for reading what was flushed: in SWMR read mode when its writer was killed
+/// while streaming (the file's index may reach past its recorded end); a writer killed after
+/// streaming, while writing the summary, left a consistent file still marked open for writing,
+/// whose mark is cleared to open it.
 H5File open_for_reading(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   H5File f(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+  if (!f.valid()) f.reset(H5Fopen(path.c_str(), H5F_ACC_RDWR, run_file_access(true)));
   if (!f.valid()) throw std::runtime_error(path + ": cannot open the run file (missing, or not HDF5)");
   if (H5Lexists(f, "impacts", H5P_DEFAULT) <= 0) throw std::runtime_error(path + ": has no /impacts table (not a millsim run file)");
   return f;
