@@ -104,7 +104,11 @@ namespace {
 /// whose mark is cleared to open it.
 H5File open_for_reading(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  H5File f(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+  // A SWMR reader retries metadata whose checksum fails, waiting for a writer to finish it
+  // (100 times with growing sleeps); this writer is dead, so one attempt, then the other way.
+  H5Plist fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_metadata_read_attempts(fapl, 1);
+  H5File f(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl));
   if (!f.valid()) f.reset(H5Fopen(path.c_str(), H5F_ACC_RDWR, run_file_access(true)));
   if (!f.valid()) throw std::runtime_error(path + ": cannot open the run file (missing, or not HDF5)");
   if (H5Lexists(f, "impacts", H5P_DEFAULT) <= 0) throw std::runtime_error(path + ": has no /impacts table (not a millsim run file)");

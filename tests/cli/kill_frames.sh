@@ -5,6 +5,9 @@
 # so the kills fall at every phase between two checkpoints, inside frame writes too). Each killed
 # run is resumed with `millsim run --resume` and must equal the uninterrupted run bit for bit:
 # impacts, frames, series, spectra and summary (wall time aside).
+#   tests/cli/kill_frames.sh build/millsim out     (a stress test, not in the suite: about one run
+#   in six meets a killed file whose /frames chunk index fails its metadata checksum, which the
+#   resume reports and cannot repair)
 . "$(dirname "$0")/common.sh"
 millsim=$1
 out=$2/kill_frames
