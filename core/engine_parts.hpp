@@ -86,10 +86,11 @@ class ScopedStopwatch {
 
 /// Guard (DESIGN §7): throws std::runtime_error for the first ball whose state is not finite or
 /// whose centre lies further than tolerance_m outside the cavity shrunk by radius_m, naming the
-/// engine, the ball, the time and the likely cause.
-inline void check_balls_inside(const char* engine_label, const VialState& vial, double R, double half_L,
-                               std::span<const Vec3> x, std::span<const Vec3> v, std::span<const Vec3> w, double radius_m,
-                               double tolerance_m, double t, const std::string& likely_cause) {
+/// engine, the ball, the time and the likely cause (likely_cause() is called only then).
+template <class Cause>
+void check_balls_inside(const char* engine_label, const VialState& vial, double R, double half_L, std::span<const Vec3> x,
+                        std::span<const Vec3> v, std::span<const Vec3> w, double radius_m, double tolerance_m, double t,
+                        Cause&& likely_cause) {
   for (std::size_t i = 0; i < x.size(); ++i) {
     const bool finite = x[i].allFinite() && v[i].allFinite() && w[i].allFinite();
     const double out = finite ? max_wall_overlap(cavity_coords(vial.centre, vial.axis, x[i]), radius_m, R, half_L) : 0.0;
@@ -98,7 +99,7 @@ inline void check_balls_inside(const char* engine_label, const VialState& vial, 
     o << engine_label << " engine: ball " << i;
     if (finite) o << " left the cavity by " << out << " m";
     else o << " has a non-finite state";
-    o << " at t = " << t << " s; the likely cause is " << likely_cause;
+    o << " at t = " << t << " s; the likely cause is " << likely_cause();
     throw std::runtime_error(o.str());
   }
 }

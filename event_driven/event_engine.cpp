@@ -261,10 +261,13 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
   // Guard: every ball finite and inside the cavity (to the root finder's tolerance, far below
   // what a missed wall contact gives).
   const BallsView b = balls();
-  std::ostringstream cause;
-  cause << "a missed wall contact (event_driven.root_tolerance = " << scene_.event.root_tolerance << ")";
+  auto cause = [&] {
+    std::ostringstream o;
+    o << "a missed wall contact (event_driven.root_tolerance = " << scene_.event.root_tolerance << ")";
+    return o.str();
+  };
   check_balls_inside("event-driven", motion_.at(time_), scene_.vial.radius_m, 0.5 * scene_.vial.length_m, b.position, b.velocity,
-                     b.spin, r_, 1e-6 * r_, time_, cause.str());
+                     b.spin, r_, 1e-6 * r_, time_, cause);
 }
 
 void EventDrivenEngine::advance_events(double t_end, ImpactSink& sink) {

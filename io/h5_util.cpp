@@ -62,15 +62,6 @@ hsize_t rows_of(hid_t d) {
   return dims[0];
 }
 
-void set_rows(hid_t d, hsize_t rows, const std::string& what, const std::string& path) {
-  H5Space fs(H5Dget_space(d));
-  const int rank = H5Sget_simple_extent_ndims(fs);
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
-  H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
-  dims[0] = rows;
-  check(H5Dset_extent(d, dims.data()), "cutting " + what + " back to the checkpoint", path);
-}
-
 void write_1d(hid_t loc, const std::string& name, const std::vector<double>& v, const std::string& path) {
   hsize_t n = v.size();
   H5Space sp(H5Screate_simple(1, &n, nullptr));

@@ -50,8 +50,6 @@ H5Plist run_file_access(bool clear_flags);
 
 /// Rows of a dataset (its first dimension).
 hsize_t rows_of(hid_t dataset);
-/// Sets the first dimension of an extendible dataset to `rows`.
-void set_rows(hid_t dataset, hsize_t rows, const std::string& what, const std::string& path);
 
 void write_1d(hid_t loc, const std::string& name, const std::vector<double>& v, const std::string& path);
 /// Creates `group` with its intermediate groups ("spectra/energy").

@@ -328,11 +328,14 @@ void SoftSphereEngine::step() {
 }
 
 void SoftSphereEngine::check_state(double t) const {
-  std::ostringstream cause;
-  cause << "a time step too large for this stiffness (dt = " << dt_
-        << " s, soft_sphere.steps_per_contact = " << scene_.soft.steps_per_contact << ")";
+  auto cause = [&] {
+    std::ostringstream o;
+    o << "a time step too large for this stiffness (dt = " << dt_ << " s, soft_sphere.steps_per_contact = "
+      << scene_.soft.steps_per_contact << ")";
+    return o.str();
+  };
   // Centres must stay inside the cavity (radius 0): a ball's own overlap with a wall is its contact.
-  check_balls_inside("soft-sphere", motion_.at(t), R_, half_L_, x_, v_, w_, 0.0, 0.0, t, cause.str());
+  check_balls_inside("soft-sphere", motion_.at(t), R_, half_L_, x_, v_, w_, 0.0, 0.0, t, cause);
 }
 
 void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
