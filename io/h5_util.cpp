@@ -1,6 +1,8 @@
 #include "io/h5_util.hpp"
 
+#include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace millsim::io {
 
@@ -76,36 +78,49 @@ H5Group create_group(hid_t file, const std::string& group, const std::string& pa
   return H5Group(checked(H5Gcreate2(file, group.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT), "creating group " + group, path));
 }
 
-H5Dataset extendible(hid_t g, const char* name, std::vector<hsize_t> tail, const std::string& path) {
-  // One row (one frame) per chunk: a frame's chunks are written once and never again. With
-  // several rows to a compressed chunk, every frame rewrote the chunk holding the frames before
-  // it, and a kill during that rewrite could damage frames a checkpoint already counted.
-  std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{1};
-  for (hsize_t d : tail) dims.push_back(d), maxdims.push_back(d), chunk.push_back(d);
-  H5Space sp(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data()));
+H5Dataset preallocated(hid_t g, const char* name, hsize_t rows, std::vector<hsize_t> tail, const std::string& path) {
+  // Every chunk (one row, uncompressed) is allocated when the dataset is created, so its chunk
+  // index (a fixed array: the dimensions are not unlimited) is written once, then, and never
+  // again: writing a row writes raw data only. Extending a dataset per row rewrote its index
+  // at every frame, and a SIGKILL during that write could leave an index block whose checksum
+  // fails, which took every frame of the file with it. Rows not yet written read as NaN.
+  std::vector<hsize_t> dims{rows}, chunk{1};
+  for (hsize_t d : tail) dims.push_back(d), chunk.push_back(d);
+  H5Space sp(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
   H5Plist dcpl(H5Pcreate(H5P_DATASET_CREATE));
   H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
-  H5Pset_deflate(dcpl, 4);
+  H5Pset_alloc_time(dcpl, H5D_ALLOC_TIME_EARLY);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &nan);
+  H5Pset_fill_time(dcpl, H5D_FILL_TIME_ALLOC);
   return H5Dataset(checked(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT),
                            std::string("creating /frames/") + name, path));
 }
 
-void append_row(hid_t d, hsize_t row, const double* data, const std::string& path) {
+void write_row(hid_t d, hsize_t row, const double* data, const std::string& path) {
   std::vector<hsize_t> dims;
-  {
-    H5Space fs(H5Dget_space(d));
-    dims.resize(static_cast<std::size_t>(H5Sget_simple_extent_ndims(fs)));
-    H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
-  }
-  dims[0] = row + 1;
-  check(H5Dset_extent(d, dims.data()), "extending /frames", path);
   H5Space fs(H5Dget_space(d));
+  dims.resize(static_cast<std::size_t>(H5Sget_simple_extent_ndims(fs)));
+  H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
+  if (row >= dims[0]) throw std::logic_error("write_row: row " + std::to_string(row) + " past the " + std::to_string(dims[0]) + " allocated");
   std::vector<hsize_t> offset(dims.size(), 0), count = dims;
   offset[0] = row;
   count[0] = 1;
   H5Sselect_hyperslab(fs, H5S_SELECT_SET, offset.data(), nullptr, count.data(), nullptr);
   H5Space ms(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
   check(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, data), "writing /frames (is the disk full?)", path);
+}
+
+void keep_rows(hid_t d, hsize_t rows, const std::string& path) {
+  std::vector<hsize_t> dims;
+  {
+    H5Space fs(H5Dget_space(d));
+    dims.resize(static_cast<std::size_t>(H5Sget_simple_extent_ndims(fs)));
+    H5Sget_simple_extent_dims(fs, dims.data(), nullptr);
+  }
+  if (dims[0] == rows) return;
+  dims[0] = rows;
+  check(H5Dset_extent(d, dims.data()), "cutting /frames to the frames written", path);
 }
 
 }  // namespace millsim::io

@@ -1,6 +1,6 @@
 #pragma once
 // The HDF5 helpers io/'s files share: checked calls, attributes, 1-D datasets, groups and
-// datasets extendible along rows. Every id they create is owned by a handle (h5_handle.hpp).
+// datasets preallocated by rows. Every id they create is owned by a handle (h5_handle.hpp).
 #include "io/h5_handle.hpp"
 
 #include <cstdint>
@@ -54,10 +54,13 @@ hsize_t rows_of(hid_t dataset);
 void write_1d(hid_t loc, const std::string& name, const std::vector<double>& v, const std::string& path);
 /// Creates `group` with its intermediate groups ("spectra/energy").
 H5Group create_group(hid_t file, const std::string& group, const std::string& path);
-/// A dataset of `tail`-shaped rows of doubles, extendible along rows, one row per compressed
-/// chunk (frames: a row once written is never rewritten).
-H5Dataset extendible(hid_t group, const char* name, std::vector<hsize_t> tail, const std::string& path);
-/// Writes `data` as row `row` of an extendible dataset, extending it to row + 1 rows.
-void append_row(hid_t dataset, hsize_t row, const double* data, const std::string& path);
+/// A dataset of `rows` rows of `tail`-shaped doubles, all allocated at creation (NaN until
+/// written), one uncompressed row per chunk: writing a row never touches the file's metadata,
+/// so a kill at any instant leaves the rows written before it readable (frames).
+H5Dataset preallocated(hid_t group, const char* name, hsize_t rows, std::vector<hsize_t> tail, const std::string& path);
+/// Writes `data` as row `row` of a preallocated dataset (std::logic_error past its rows).
+void write_row(hid_t dataset, hsize_t row, const double* data, const std::string& path);
+/// Cuts a preallocated dataset to its first `rows` rows (outside SWMR mode: metadata changes).
+void keep_rows(hid_t dataset, hsize_t rows, const std::string& path);
 
 }  // namespace millsim::io

@@ -180,6 +180,7 @@ std::unique_ptr<H5RunWriter> H5RunWriter::resume(const std::string& path, const 
     if (H5Lexists(old, "frames", H5P_DEFAULT) <= 0 && at.frames > 0)
       throw std::runtime_error(path + ": cannot resume into this file: its /frames group is missing");
     H5RunWriter fresh(tmp, attrs, chunk_impacts);
+    fresh.plan_frames(at.frame_capacity);
     std::vector<Impact> block(std::min<std::uint64_t>(at.impacts, std::uint64_t{1} << 16));
     const H5Type type = impact_type();
     for (hsize_t from = 0; from < at.impacts; from += block.size()) {
@@ -199,12 +200,13 @@ std::unique_ptr<H5RunWriter> H5RunWriter::resume(const std::string& path, const 
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot move the resumed file into place");
   std::unique_ptr<H5RunWriter> w(new H5RunWriter(path, chunk_impacts));
-  w->open_existing("the resumed run file");
+  w->frame_capacity_ = at.frame_capacity;
+  w->open_existing("the resumed run file", at.frames);
   w->written_ = at.impacts;
   return w;
 }
 
-void H5RunWriter::open_existing(const std::string& what) {
+void H5RunWriter::open_existing(const std::string& what, std::uint64_t frames) {
   h_->file.reset(H5Fopen(path_.c_str(), H5F_ACC_RDWR, run_file_access(true)));
   if (!h_->file.valid()) throw std::runtime_error(path_ + ": cannot open " + what + " (missing, not HDF5, or not writable)");
   h_->impacts.reset(H5Dopen2(h_->file, "impacts", H5P_DEFAULT));
@@ -213,7 +215,7 @@ void H5RunWriter::open_existing(const std::string& what) {
     throw std::runtime_error(path_ + ": " + what + " has no /impacts table (not a millsim run file)");
   }
   h_->type = impact_type();
-  open_frames();
+  open_frames(frames);
 }
 
 void H5RunWriter::read_frame_times(std::uint64_t rows) {
@@ -226,12 +228,12 @@ void H5RunWriter::read_frame_times(std::uint64_t rows) {
   check(H5Dread(h_->frame_sets[kTime], H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, frame_times_.data()), "reading /frames/time_s", path_);
 }
 
-void H5RunWriter::open_frames() {
+void H5RunWriter::open_frames(std::uint64_t frames) {
   if (H5Lexists(h_->file, "frames", H5P_DEFAULT) <= 0) return;
   for (const char* n : kFrameSets)
     h_->frame_sets.emplace_back(checked(H5Dopen2(h_->file, (std::string("frames/") + n).c_str(), H5P_DEFAULT),
                                         std::string("opening /frames/") + n, path_));
-  read_frame_times(rows_of(h_->frame_sets[kTime]));
+  read_frame_times(frames);
   {
     H5Space fs(H5Dget_space(h_->frame_sets[kPos]));
     hsize_t dims[3] = {0, 0, 0};
@@ -258,9 +260,12 @@ void H5RunWriter::begin_streaming() {
 void H5RunWriter::end_streaming() {
   if (!streaming_ || !h_->file.valid()) return;
   flush();
+  const std::uint64_t frames = frame_times_.size();
   close_handles();
   streaming_ = false;
-  open_existing("the run file");  // reads the frame times back from the flushed file
+  open_existing("the run file", frames);  // reads the frame times back from the flushed file
+  // A run that stopped early (a wall budget, Ctrl-C, a failure) wrote fewer frames than planned.
+  for (const H5Dataset& d : h_->frame_sets) keep_rows(d, frames, path_);
 }
 
 H5RunWriter::~H5RunWriter() {
@@ -354,7 +359,7 @@ void H5RunWriter::create_frames(double ball_diameter_m, double vial_radius_m, do
   string_attribute(g, "frames", "ball state and vial pose at fixed simulated-time intervals (lab frame, SI); "
                                 "vial_rotation is Q (body -> lab, row-major), body z is the vial axis", path_);
   const std::vector<hsize_t> tails[] = {{}, {n, 3}, {n, 3}, {n, 3}, {3}, {3, 3}, {mesh_body_.size(), 3}};
-  for (int k = kTime; k <= kMesh; ++k) h_->frame_sets.push_back(extendible(g, kFrameSets[k], tails[k], path_));
+  for (int k = kTime; k <= kMesh; ++k) h_->frame_sets.push_back(preallocated(g, kFrameSets[k], frame_capacity_, tails[k], path_));
   write_1d(g, "ball_diameter_m", std::vector<double>(frame_balls_, ball_diameter_m), path_);
   std::vector<double> p;
   for (const Vec3& q : mesh_body_) p.insert(p.end(), {q.x(), q.y(), q.z()});
@@ -368,10 +373,20 @@ void H5RunWriter::create_frames(double ball_diameter_m, double vial_radius_m, do
   check(H5Dwrite(d, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, tri.data()), "writing triangles", path_);
 }
 
+void H5RunWriter::plan_frames(std::uint64_t capacity) {
+  if (!h_->frame_sets.empty() && capacity != frame_capacity_)
+    throw std::logic_error("plan_frames: the file's /frames is allocated for " + std::to_string(frame_capacity_) + " frames, not " +
+                           std::to_string(capacity));
+  frame_capacity_ = capacity;
+}
+
 void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const Vec3> v, std::span<const Vec3> w,
                               double ball_diameter_m, const VialState& vial, double vial_radius_m,
                               double vial_length_m) {
   const std::size_t frame = frame_times_.size();
+  if (frame >= frame_capacity_)
+    throw std::logic_error("write_frame: frame " + std::to_string(frame + 1) + " of a run planned for " +
+                           std::to_string(frame_capacity_) + " (plan_frames)");
   if (h_->frame_sets.empty()) {
     if (streaming_) throw std::logic_error("write_frame: the first frame must come before begin_streaming");
     frame_balls_ = x.size();
@@ -384,15 +399,15 @@ void H5RunWriter::write_frame(double t, std::span<const Vec3> x, std::span<const
     return frame_buf_.data();
   };
   const auto& sets = h_->frame_sets;
-  append_row(sets[kTime], frame, &t, path_);
-  append_row(sets[kPos], frame, rows(x), path_);
-  append_row(sets[kVel], frame, rows(v), path_);
-  append_row(sets[kSpin], frame, rows(w), path_);
-  append_row(sets[kCentre], frame, vial.centre.data(), path_);
+  write_row(sets[kTime], frame, &t, path_);
+  write_row(sets[kPos], frame, rows(x), path_);
+  write_row(sets[kVel], frame, rows(v), path_);
+  write_row(sets[kSpin], frame, rows(w), path_);
+  write_row(sets[kCentre], frame, vial.centre.data(), path_);
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> q = vial.rotation;
-  append_row(sets[kRot], frame, q.data(), path_);
+  write_row(sets[kRot], frame, q.data(), path_);
   for (std::size_t k = 0; k < mesh_placed_.size(); ++k) mesh_placed_[k] = vial.centre + vial.rotation * mesh_body_[k];
-  append_row(sets[kMesh], frame, rows(mesh_placed_), path_);
+  write_row(sets[kMesh], frame, rows(mesh_placed_), path_);
   frame_times_.push_back(t);
   check(H5Fflush(h_->file, H5F_SCOPE_GLOBAL), "flushing (is the disk full?)", path_);
 }

@@ -26,9 +26,10 @@ struct Columns {
 };
 
 /// Where a resumed run continues its file: how many impacts and frames its checkpoint had
-/// written (what came after is written again, identically).
+/// written (what came after is written again, identically), and how many frames the whole run
+/// stores (H5RunWriter::plan_frames).
 struct ResumePoint {
-  std::uint64_t impacts = 0, frames = 0;
+  std::uint64_t impacts = 0, frames = 0, frame_capacity = 0;
 };
 
 /// The /impacts fields as a Markdown table (field, storage, unit, meaning), generated from
@@ -77,9 +78,15 @@ class H5RunWriter final : public ImpactSink {
   /// Scalars of `values` as datasets of `group` ("summary"; "failure" for a guard's report).
   void write_values(const ValueList& values, const std::string& group);
   void write_columns(const std::string& group, const Columns& c);
-  /// Appends one frame to /frames (chunked, extended per frame): time, every ball's position,
-  /// velocity and spin (lab frame), the vial's centre and rotation Q (body -> lab), and the
-  /// vial's surface mesh (`vial_mesh`, body frame) placed in the lab at this pose, for XDMF.
+  /// How many frames the run will write: /frames is allocated for all of them at the first
+  /// frame (so that writing a frame never changes the file's metadata, and a kill at any
+  /// instant leaves the frames before it readable), and cut to the frames written at
+  /// end_streaming. Must come before the first write_frame; a file with frames keeps its plan.
+  void plan_frames(std::uint64_t capacity);
+  /// Writes the next frame into /frames (std::logic_error past the plan): time, every ball's
+  /// position, velocity and spin (lab frame), the vial's centre and rotation Q (body -> lab),
+  /// and the vial's surface mesh (`vial_mesh`, body frame) placed in the lab at this pose, for
+  /// XDMF. While the run streams, rows not yet written read as NaN.
   void write_frame(double t, std::span<const Vec3> x, std::span<const Vec3> v, std::span<const Vec3> w,
                    double ball_diameter_m, const VialState& vial, double vial_radius_m, double vial_length_m);
   std::size_t frames_written() const { return frame_times_.size(); }
@@ -99,8 +106,9 @@ class H5RunWriter final : public ImpactSink {
  private:
   H5RunWriter(const std::string& path, std::size_t chunk_impacts);
   void append(const Impact* data, std::size_t n);
-  void open_existing(const std::string& what);
-  void open_frames();
+  /// Opens the file again; its first `frames` frames are the ones written.
+  void open_existing(const std::string& what, std::uint64_t frames);
+  void open_frames(std::uint64_t frames);
   void read_frame_times(std::uint64_t rows);
   /// Writes the first `frames` frames of the run file `old` (an open HDF5 id) into this one.
   void copy_frames(std::int64_t old, std::uint64_t frames);
@@ -116,6 +124,7 @@ class H5RunWriter final : public ImpactSink {
   std::uint64_t written_ = 0;
   // /frames datasets, created at the first frame.
   std::size_t frame_balls_ = 0;
+  std::uint64_t frame_capacity_ = 0;
   std::vector<double> frame_times_;
   std::vector<Vec3> mesh_body_, mesh_placed_;
   std::size_t mesh_triangles_ = 0;

@@ -1,6 +1,7 @@
 #include "run/session.hpp"
 
 #include "io/xdmf.hpp"
+#include "run/frames_observer.hpp"
 #include "millsim/version.hpp"
 
 #include <filesystem>
@@ -44,7 +45,9 @@ Session::Session(Engine& engine, const Scene& scene, const std::string& run_file
     if (auto why = identity_mismatch(run, resume->identity, checkpoint_path_)) throw std::invalid_argument(*why);
     if (auto why = identity_mismatch(resume->identity, read_run_file_identity(run_file), "it"))
       throw std::runtime_error(run_file + ": cannot resume into this file: " + *why);
-    writer_ = H5RunWriter::resume(run_file, resume->resume_point());
+    ResumePoint at = resume->resume_point();
+    at.frame_capacity = frames_in_run(scene.run.duration_s, resume->frames_every_s);
+    writer_ = H5RunWriter::resume(run_file, at);
   } else {
     writer_ = std::make_unique<H5RunWriter>(run_file, RunAttributes{run, utc_timestamp(), scene.run.seed});
   }

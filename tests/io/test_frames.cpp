@@ -7,6 +7,7 @@
 #include "io/run_file.hpp"
 #include "io/vial_mesh.hpp"
 #include "run/driver.hpp"
+#include "run/frames_observer.hpp"
 #include "run/session.hpp"
 #include "core/scene_loader.hpp"
 #include "core/vial_motion.hpp"
@@ -15,6 +16,9 @@
 #include <doctest/doctest.h>
 #include <hdf5.h>
 
+#include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
@@ -57,13 +61,16 @@ std::vector<unsigned char> impact_bytes(const std::string& path) {
   return buf;
 }
 
-void run_to(const std::string& path, EngineKind kind, const Scene& s, double frames_every) {
+std::size_t run_to(const std::string& path, EngineKind kind, const Scene& s, double frames_every,
+                   const std::atomic<bool>* stop = nullptr) {
   auto eng = make_engine(kind, s);
   H5RunWriter w(path, RunAttributes{{"test", eng->name(), scene_to_toml(s)}, "", s.run.seed});
   RunOptions o;
   o.frames_every_s = frames_every;
+  o.stop = stop;
   run_engine(*eng, s, o, &w);
   w.close();
+  return w.frames_written();
 }
 
 }  // namespace
@@ -114,6 +121,43 @@ TEST_CASE("frames: the vial pose is VialMotion's, every ball is inside, and fram
     CHECK(pose_err == 0.0);  // the same function at the same time, bit for bit
     CHECK(outside == 0);
   }
+}
+
+TEST_CASE("frames_in_run: one at the start and one at each k * every <= duration, compared as the driver does") {
+  CHECK(frames_in_run(0.04, 0.002) == 21);
+  CHECK(frames_in_run(0.3, 0.1) == 3);    // 3 * 0.1 = 0.30000000000000004 > 0.3: no frame at the end
+  CHECK(frames_in_run(0.03, 0.01) == 4);  // 3 * 0.01 == 0.03 exactly
+  CHECK(frames_in_run(0.15, 0.05) == 3);  // 3 * 0.05 = 0.15000000000000002 > 0.15
+  CHECK(frames_in_run(0.01, 0.5) == 1);
+  CHECK(frames_in_run(1.0, 0.0) == 0);
+}
+
+TEST_CASE("frames: a run writes exactly the planned frames, and one stopped early keeps only the frames it wrote") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "millsim_test_frames").string();
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/planned.h5";
+  for (const auto& [duration, every] : {std::pair{0.3, 0.1}, std::pair{0.03, 0.01}, std::pair{0.15, 0.05}}) {
+    CAPTURE(duration);
+    const Scene s = load_scene_file(test::source_path("configs/binary_head_on.toml"),
+                                    {"run.duration_s=" + std::to_string(duration), "run.warmup_s=0"})
+                        .scene;
+    REQUIRE(s.run.duration_s == duration);
+    CHECK(run_to(path, EngineKind::event, s, every) == frames_in_run(duration, every));
+  }
+  // Stopped at the first poll: the rows planned but never written are cut from the file.
+  const Scene s = load_scene_file(test::source_path("configs/binary_head_on.toml"), {"run.duration_s=0.3"}).scene;
+  const std::atomic<bool> stop{true};
+  const std::size_t written = run_to(path, EngineKind::event, s, 0.001, &stop);
+  CHECK(written >= 1);
+  CHECK(written < frames_in_run(0.3, 0.001));
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  std::vector<hsize_t> dt, dx;
+  const auto t = read_doubles(f, "frames/time_s", dt);
+  const auto x = read_doubles(f, "frames/position_m", dx);
+  H5Fclose(f);
+  CHECK(dt[0] == written);
+  CHECK(dx[0] == written);
+  CHECK(std::none_of(x.begin(), x.end(), [](double v) { return std::isnan(v); }));
 }
 
 TEST_SUITE_END();
