@@ -55,6 +55,21 @@ im = Image.open(sys.argv[1])
 assert im.n_frames == 5, im.n_frames
 print("GIF ok:", im.size, im.n_frames, "frames")
 PY
+# An MP4 with ffmpeg (5 frames of H.264, as the GIF); without it, one line and exit 2.
+if command -v ffmpeg > /dev/null && command -v ffprobe > /dev/null; then
+  "$millsim" render "$out/soft.h5" "$out/event.h5" -o "$out/movie.mp4" --from 0.004 --to 0.012
+  test "$(ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=codec_name,nb_read_frames -of csv=p=0 "$out/movie.mp4")" = "h264,5"
+  echo "MP4 ok"
+else
+  set +e
+  "$millsim" render "$out/soft.h5" -o "$out/movie.mp4" 2> "$out/err_mp4.txt"
+  rc=$?
+  set -e
+  test $rc -eq 2
+  grep -q "an MP4 needs ffmpeg" "$out/err_mp4.txt"
+  test "$(wc -l < "$out/err_mp4.txt")" -eq 1
+  echo "no ffmpeg: MP4 refused with exit 2"
+fi
 # A run without frames cannot be rendered: a clear message, not a traceback.
 "$millsim" run "$src/configs/binary_head_on.toml" --quiet -o "$out/plain.h5"
 if "$millsim" render "$out/plain.h5" -o "$out/x.gif" 2> "$out/err.txt"; then exit 1; fi
