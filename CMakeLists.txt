@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
 # FindHDF5 needs the C language enabled (DESIGN §6).
-project(millsim VERSION 0.1.0 LANGUAGES C CXX)
+project(millsim VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -39,6 +39,12 @@ endfunction()
 
 add_library(millsim_version INTERFACE)
 target_include_directories(millsim_version INTERFACE ${CMAKE_BINARY_DIR}/generated)
+add_custom_target(millsim_commit ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/millsim/commit.hpp
+          -P ${CMAKE_SOURCE_DIR}/cmake/commit.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/millsim/commit.hpp
+  COMMENT "millsim: the source's git commit")
+add_dependencies(millsim_version millsim_commit)
 
 # core: the scene, the vial, placement, the impact record and the Engine interface. It knows
 # nothing of either engine (DESIGN §6).

@@ -1,7 +1,9 @@
 #include "compare/report.hpp"
 #include "engines/make_engine.hpp"
 
+#include "io/run_file.hpp"
 #include "io/table_file.hpp"
+#include "millsim/commit.hpp"
 #include "millsim/version.hpp"
 
 #include <algorithm>
@@ -168,7 +170,15 @@ void write_study_h5(const Study& study, const std::vector<Cell>& cells, const st
   t.numbers.emplace_back("angle_edges_deg", results.empty() ? std::vector<double>{} : results[0].angle_edges_deg);
   t.rows = {{"energy_fraction", ef}, {"angle_dissipation_fraction", af}};
   write_table_file((fs::path(dir) / "study.h5").string(), "cells", t,
-                   {{"millsim_version", kVersion}, {"study", study.name}, {"report_md", report}});
+                   {{"millsim_version", kVersion},
+                    {"millsim_commit", kCommit},
+                    {"compiler", kCompiler},
+                    {"created_utc", utc_timestamp()},
+                    {"study", study.name},
+                    {"study_file", study.source},
+                    {"cells", std::to_string(cells.size())},
+                    {"readings", std::to_string(study.readings.size())},
+                    {"report_md", report}});
 }
 
 /// "E_d ∝ m_b?" per reading and engine, pooled and per size.

@@ -39,8 +39,8 @@ inline Impact impact_at_touch(double t, ImpactKind kind, std::int32_t i, std::in
   im.contact_x_m = contact_body.x();
   im.contact_y_m = contact_body.y();
   im.contact_z_m = contact_body.z();
-  im.v_n = a.g_n < 0 ? -a.g_n : 0.0;
-  im.v_t = a.v_t;
+  im.v_n_m_s = a.g_n < 0 ? -a.g_n : 0.0;
+  im.v_t_m_s = a.v_t;
   im.v_slip_m_s = a.v_slip;
   im.impact_angle_deg = impact_angle_deg(a.v_t, a.g_n);
   return im;

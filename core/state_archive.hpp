@@ -4,6 +4,11 @@
 // saved one would have. Each part starts with a tag; a reader that meets a different tag, or
 // runs out of bytes, throws: a checkpoint from another build or a damaged file is refused
 // instead of being read as numbers.
+//
+// The bytes are the machine's own (raw memcpy of doubles and integers): a checkpoint resumes on
+// a machine of the same byte order and floating-point format, which is what "bit for bit" needs
+// anyway. The archive starts with a header (kStateFormat and a byte-order marker) so that an
+// archive of another format or byte order is refused by name, not misread.
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
@@ -13,6 +18,11 @@
 
 namespace millsim {
 
+/// The archive's format: bump when the layout of the header or of the parts changes.
+inline constexpr std::uint32_t kStateFormat = 1;
+/// Written as a native uint32: reads back as 0x04030201 on a machine of the other byte order.
+inline constexpr std::uint32_t kByteOrderMark = 0x01020304u;
+
 /// Types copied as raw bytes: plain numbers and structs of them (Eigen's fixed-size vectors
 /// are standard-layout arrays of doubles, though not formally trivially copyable).
 template <class T>
@@ -20,6 +30,10 @@ inline constexpr bool kBitwise = std::is_standard_layout_v<T> && std::is_trivial
 
 class StateWriter {
  public:
+  StateWriter() {
+    put(kStateFormat);
+    put(kByteOrderMark);
+  }
   void tag(const char* name) { text(name); }
   template <class T>
   void put(const T& v) {
@@ -50,7 +64,17 @@ class StateWriter {
 
 class StateReader {
  public:
-  explicit StateReader(const std::vector<std::uint8_t>& bytes) : bytes_(bytes) {}
+  /// Throws for an archive of another format or byte order.
+  explicit StateReader(const std::vector<std::uint8_t>& bytes) : bytes_(bytes) {
+    const auto format = get<std::uint32_t>();
+    const auto mark = get<std::uint32_t>();
+    if (mark != kByteOrderMark)
+      throw std::runtime_error("checkpoint state: written on a machine of another byte order; a checkpoint resumes only where "
+                               "its numbers read back bit for bit");
+    if (format != kStateFormat)
+      throw std::runtime_error("checkpoint state: format " + std::to_string(format) + ", this build reads format " +
+                               std::to_string(kStateFormat));
+  }
   /// Throws unless the next part is `name`.
   void tag(const char* name) {
     const std::string got = text();

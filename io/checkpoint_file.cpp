@@ -15,7 +15,8 @@ using namespace io;
 namespace {
 // 3: the run driver saves its clocks and then each observer's state; a format-2 checkpoint
 // (observers' state in another order) is refused by name.
-constexpr const char* kCheckpointFormat = "millsim checkpoint 3";
+// 4: the state archive starts with its format and a byte-order mark (core/state_archive.hpp).
+constexpr const char* kCheckpointFormat = "millsim checkpoint 4";
 constexpr char kOverrideSeparator = '\x1f';  // ASCII unit separator: not in any --set value
 constexpr const char* kNotACheckpoint = "not a millsim checkpoint";
 

@@ -1,6 +1,8 @@
 #include "io/h5_util.hpp"
 
+#include <algorithm>
 #include <limits>
+#include <utility>
 #include <stdexcept>
 #include <string>
 
@@ -70,6 +72,43 @@ void write_1d(hid_t loc, const std::string& name, const std::vector<double>& v, 
   H5Dataset d(checked(H5Dcreate2(loc, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                       "creating dataset " + name, path));
   if (n) check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "writing " + name, path);
+  units_attribute(d, name, path);
+}
+
+void strings_attribute(hid_t obj, const char* name, const std::vector<std::string>& values, const std::string& path) {
+  std::size_t width = 1;
+  for (const std::string& v : values) width = std::max(width, v.size());
+  std::string packed(width * values.size(), '\0');
+  for (std::size_t k = 0; k < values.size(); ++k) packed.replace(k * width, values[k].size(), values[k]);
+  H5Type t(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t, width);
+  H5Tset_strpad(t, H5T_STR_NULLPAD);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  const hsize_t n = values.size();
+  H5Space sp(H5Screate_simple(1, &n, nullptr));
+  H5Attr a(checked(H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), std::string("writing attribute ") + name, path));
+  check(H5Awrite(a, t, packed.data()), std::string("writing attribute ") + name, path);
+}
+
+std::string unit_of_name(const std::string& name) {
+  if (name.find("fraction") != std::string::npos || name.find("share") != std::string::npos) return "1";
+  auto ends = [&](const char* suffix) {
+    const std::string s = suffix;
+    return name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0;
+  };
+  // Longest suffixes first: "_m_s" before "_s", "_kg_per_W" before "_W".
+  static const std::pair<const char*, const char*> kSuffixes[] = {
+      {"_kg_per_W", "kg/W"}, {"_W_per_kg", "W/kg"}, {"_rad_s", "rad/s"}, {"_per_s", "1/s"}, {"_m_s", "m/s"}, {"_deg", "deg"},
+      {"_mm", "mm"},         {"_Hz", "Hz"},         {"_kg", "kg"},       {"_W", "W"},       {"_J", "J"},     {"_s", "s"},
+      {"_m", "m"},           {"_g", "g"}};
+  for (const auto& [suffix, unit] : kSuffixes)
+    if (ends(suffix)) return unit;
+  return "1";
+}
+
+void units_attribute(hid_t obj, const std::string& name, const std::string& path) {
+  const auto slash = name.rfind('/');
+  string_attribute(obj, "units", unit_of_name(slash == std::string::npos ? name : name.substr(slash + 1)), path);
 }
 
 H5Group create_group(hid_t file, const std::string& group, const std::string& path) {
@@ -93,8 +132,10 @@ H5Dataset preallocated(hid_t g, const char* name, hsize_t rows, std::vector<hsiz
   const double nan = std::numeric_limits<double>::quiet_NaN();
   H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &nan);
   H5Pset_fill_time(dcpl, H5D_FILL_TIME_ALLOC);
-  return H5Dataset(checked(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT),
-                           std::string("creating /frames/") + name, path));
+  H5Dataset d(checked(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+                      std::string("creating /frames/") + name, path));
+  units_attribute(d, name, path);
+  return d;
 }
 
 void write_row(hid_t d, hsize_t row, const double* data, const std::string& path) {

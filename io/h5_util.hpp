@@ -16,6 +16,17 @@ void check(herr_t status, const std::string& what, const std::string& path);
 hid_t checked(hid_t id, const std::string& what, const std::string& path);
 
 void string_attribute(hid_t obj, const char* name, const std::string& value, const std::string& path);
+/// A 1-D attribute of fixed-length strings (e.g. /impacts' per-field `units`).
+void strings_attribute(hid_t obj, const char* name, const std::vector<std::string>& values, const std::string& path);
+
+/// The unit of a quantity named by millsim's convention, the unit as the name's suffix
+/// (`E_d_W` W, `simulated_s` s, `velocity_m_s` m/s, `collision_rate_per_s` 1/s,
+/// `mb_over_E_d_kg_per_W` kg/W); "1" for counts, ratios, fractions and shares
+/// (`impacts_fraction_above_1e-5_J` is a fraction). Every dataset and summary value carries it
+/// as its `units` attribute.
+std::string unit_of_name(const std::string& name);
+/// Writes `units` = unit_of_name(name) on `obj`.
+void units_attribute(hid_t obj, const std::string& name, const std::string& path);
 /// "" when the attribute is absent; reads fixed-length and variable-length (h5py) strings.
 std::string read_string_attribute(hid_t obj, const char* name);
 

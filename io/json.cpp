@@ -1,5 +1,6 @@
 #include "io/json.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 
@@ -31,9 +32,10 @@ JsonObject& JsonObject::add(const std::string& key, double v) {
     items_.emplace_back(key, "null");
     return *this;
   }
+  // The shortest text that reads back as the same double (0.7, not 0.69999999999999996).
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  items_.emplace_back(key, buf);
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  items_.emplace_back(key, std::string(buf, r.ptr));
   return *this;
 }
 JsonObject& JsonObject::add(const std::string& key, long long v) {

@@ -81,6 +81,8 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
   string_attribute(f, "engine", attrs.identity.engine, path_);
   string_attribute(f, "scene_toml", attrs.identity.scene_toml, path_);
   string_attribute(f, "start_time_utc", attrs.start_time_utc, path_);
+  string_attribute(f, "millsim_commit", attrs.commit, path_);
+  string_attribute(f, "compiler", attrs.compiler, path_);
   number_attribute<std::uint64_t>(f, "seed", attrs.seed, path_);
 
   h_->type = impact_type();
@@ -92,6 +94,9 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
   H5Pset_deflate(dcpl, 4);
   h_->impacts.reset(checked(H5Dcreate2(f, "impacts", h_->type, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT), "creating /impacts", path_));
   string_attribute(h_->impacts, "kind_codes", "0 ball_ball, 1 ball_side, 2 ball_cap", path_);
+  std::vector<std::string> units;  // one per field, in the compound's order ("1": a count, id or code)
+  for (const ImpactFieldInfo& fi : kImpactFields) units.emplace_back(*fi.unit ? fi.unit : "1");
+  strings_attribute(h_->impacts, "units", units, path_);
   string_attribute(h_->impacts, "j_meaning", "partner ball id (ball_ball) or wall id: 0 side, 1 cap -a, 2 cap +a", path_);
   string_attribute(h_->impacts, "flag_bits", "1 open at end of run, 2 reload of an unseparated contact, 4 TC-elastic", path_);
   check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flushing", path_);
@@ -172,7 +177,8 @@ std::unique_ptr<H5RunWriter> H5RunWriter::resume(const std::string& path, const 
   try {
     const H5File old = open_for_reading(path);
     const RunAttributes attrs{read_run_file_identity(path), read_string_attribute(old, "start_time_utc"),
-                              read_number_attribute<std::uint64_t>(old, "seed", path, "not a millsim run file")};
+                              read_number_attribute<std::uint64_t>(old, "seed", path, "not a millsim run file"),
+                              read_string_attribute(old, "millsim_commit"), read_string_attribute(old, "compiler")};
     H5Dataset imp(checked(H5Dopen2(old, "impacts", H5P_DEFAULT), "opening /impacts", path));
     if (rows_of(imp) < at.impacts)
       throw std::runtime_error(path + ": cannot resume into this file: it holds " + std::to_string(rows_of(imp)) +
@@ -325,9 +331,11 @@ void H5RunWriter::write_values(const ValueList& values, const std::string& group
     if (auto x = std::get_if<double>(&value)) {
       H5Dataset d(checked(H5Dcreate2(g, key.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), what, path_));
       check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x), what, path_);
+      units_attribute(d, key, path_);
     } else if (auto n = std::get_if<long long>(&value)) {
       H5Dataset d(checked(H5Dcreate2(g, key.c_str(), H5T_NATIVE_LLONG, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), what, path_));
       check(H5Dwrite(d, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, n), what, path_);
+      units_attribute(d, key, path_);
     } else {
       const std::string& str = std::get<std::string>(value);
       H5Type t(H5Tcopy(H5T_C_S1));
@@ -371,6 +379,7 @@ void H5RunWriter::create_frames(double ball_diameter_m, double vial_radius_m, do
   H5Dataset d(checked(H5Dcreate2(g, "vial_mesh_triangles", H5T_NATIVE_INT32, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                       "creating /frames/vial_mesh_triangles", path_));
   check(H5Dwrite(d, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, tri.data()), "writing triangles", path_);
+  units_attribute(d, "vial_mesh_triangles", path_);
 }
 
 void H5RunWriter::plan_frames(std::uint64_t capacity) {

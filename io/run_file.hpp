@@ -18,6 +18,8 @@ struct RunAttributes {
   RunIdentity identity;
   std::string start_time_utc;
   std::uint64_t seed = 0;
+  std::string commit = "";    ///< git commit of the source that built the writer ("+dirty": with changes)
+  std::string compiler = "";  ///< compiler and build type
 };
 
 /// Named columns written as one group of 1-D datasets (e.g. /series, /spectra/energy).

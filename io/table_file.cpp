@@ -41,6 +41,7 @@ void write_table_file(const std::string& path, const std::string& group, const H
     H5Dataset d(checked(H5Dcreate2(g, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                         "creating " + name, path));
     if (!buf.empty()) check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "writing " + name, path);
+    units_attribute(d, name, path);
   }
 }
 

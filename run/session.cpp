@@ -2,6 +2,7 @@
 
 #include "io/xdmf.hpp"
 #include "run/frames_observer.hpp"
+#include "millsim/commit.hpp"
 #include "millsim/version.hpp"
 
 #include <filesystem>
@@ -49,7 +50,7 @@ Session::Session(Engine& engine, const Scene& scene, const std::string& run_file
     at.frame_capacity = frames_in_run(scene.run.duration_s, resume->frames_every_s);
     writer_ = H5RunWriter::resume(run_file, at);
   } else {
-    writer_ = std::make_unique<H5RunWriter>(run_file, RunAttributes{run, utc_timestamp(), scene.run.seed});
+    writer_ = std::make_unique<H5RunWriter>(run_file, RunAttributes{run, utc_timestamp(), scene.run.seed, kCommit, kCompiler});
   }
   if (options.min_free_bytes > 0) {  // the file could be created; is there room for it to grow?
     std::error_code ec;

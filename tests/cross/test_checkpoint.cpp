@@ -13,6 +13,8 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <fstream>
 
@@ -186,6 +188,16 @@ TEST_CASE("a checkpoint of another engine, another ball count, or cut short is r
   auto again = make_engine(EngineKind::soft, s);
   StateReader r3(cut);
   CHECK(error_of([&] { again->load_state(r3); }).find("truncated or damaged") != std::string::npos);
+
+  // The header: another byte order (the mark's bytes reversed) and another format are refused.
+  std::vector<std::uint8_t> swapped = w.bytes();
+  std::reverse(swapped.begin() + 4, swapped.begin() + 8);
+  CHECK(error_of([&] { StateReader r(swapped); }).find("another byte order") != std::string::npos);
+  std::vector<std::uint8_t> newer = w.bytes();
+  const std::uint32_t format = kStateFormat + 1;
+  std::memcpy(newer.data(), &format, sizeof format);
+  CHECK(error_of([&] { StateReader r(newer); }).find("format 2, this build reads format 1") != std::string::npos);
+  CHECK(error_of([] { StateReader r(std::vector<std::uint8_t>{}); }).find("truncated or damaged") != std::string::npos);
 }
 
 TEST_CASE("reading a checkpoint that is missing, not HDF5, or a run file names the path and the reason") {

@@ -112,7 +112,7 @@ TEST_CASE("a ball spinning at 300 rad/s moving straight onto a cap is recorded h
     const Impact& im = r.impacts[0];
     CHECK(im.kind == ImpactKind::ball_cap);
     CHECK(im.impact_angle_deg < 1.0);
-    CHECK(im.v_n == doctest::Approx(1.0).epsilon(1e-3));
+    CHECK(im.v_n_m_s == doctest::Approx(1.0).epsilon(1e-3));
     CHECK(im.v_slip_m_s == doctest::Approx(300 * s.balls.radius_m).epsilon(1e-3));
   }
 }

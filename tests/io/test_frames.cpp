@@ -161,3 +161,76 @@ TEST_CASE("frames: a run writes exactly the planned frames, and one stopped earl
 }
 
 TEST_SUITE_END();
+
+// Units: every dataset of a run file says its unit, and the suffix rule agrees with the tables.
+#include "io/h5_util.hpp"
+#include "run/run_summary.hpp"
+
+TEST_SUITE_BEGIN("unit/io/units");
+
+TEST_CASE("units: the suffix rule gives each summary field the unit of its table, and reads fractions as 1") {
+  for (const SummaryFieldInfo& f : kSummaryFields) {
+    CAPTURE(f.key);
+    const std::string expected = *f.unit ? f.unit : "1";
+    if (std::string(f.key) == "engine") continue;  // text: no unit
+    CHECK(io::unit_of_name(f.key) == expected);
+  }
+  CHECK(io::unit_of_name("velocity_m_s") == "m/s");
+  CHECK(io::unit_of_name("spin_rad_s") == "rad/s");
+  CHECK(io::unit_of_name("mb_over_E_d_kg_per_W") == "kg/W");
+  CHECK(io::unit_of_name("impacts_fraction_above_1e-5_J") == "1");
+  CHECK(io::unit_of_name("vial_rotation") == "1");
+}
+
+TEST_CASE("units: every dataset of a run file with frames has a units attribute, /impacts one per field") {
+  const std::string dir = (std::filesystem::temp_directory_path() / "millsim_test_frames").string();
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/units.h5";
+  const Scene s = load_scene_file(test::source_path("configs/binary_head_on.toml")).scene;
+  {
+    auto eng = make_engine(EngineKind::event, s);
+    H5RunWriter w(path, RunAttributes{{"test", eng->name(), scene_to_toml(s)}, "", s.run.seed, "abc", "cc"});
+    RunOptions o;
+    o.frames_every_s = 0.001;
+    run_engine(*eng, s, o, &w);  // writes the summary, series and spectra too
+    w.close();
+  }
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  struct Seen {
+    int datasets = 0, without = 0;
+    std::string first_without;
+  } seen;
+  H5Ovisit2(
+      f, H5_INDEX_NAME, H5_ITER_NATIVE,
+      [](hid_t root, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+        auto& s = *static_cast<Seen*>(data);
+        if (info->type != H5O_TYPE_DATASET) return 0;
+        hid_t d = H5Dopen2(root, name, H5P_DEFAULT);
+        hid_t t = H5Dget_type(d);
+        const bool text = H5Tget_class(t) == H5T_STRING;
+        ++s.datasets;
+        if (!text && H5Aexists(d, "units") <= 0 && s.without++ == 0) s.first_without = name;
+        H5Tclose(t);
+        H5Dclose(d);
+        return 0;
+      },
+      &seen, H5O_INFO_BASIC);
+  CHECK(seen.datasets > 90);  // impacts, frames, series, spectra and every summary value
+  CAPTURE(seen.first_without);
+  CHECK(seen.without == 0);
+  CHECK(io::read_string_attribute(f, "millsim_commit") == "abc");
+  hid_t d = H5Dopen2(f, "impacts", H5P_DEFAULT);
+  hid_t a = H5Aopen(d, "units", H5P_DEFAULT);
+  hid_t sp = H5Aget_space(a);
+  CHECK(H5Sget_simple_extent_npoints(sp) == static_cast<hssize_t>(std::size(kImpactFields)));
+  hid_t dt = H5Dget_type(d);
+  CHECK(H5Tget_nmembers(dt) == static_cast<int>(std::size(kImpactFields)));
+  H5Tclose(dt);
+  H5Sclose(sp);
+  H5Aclose(a);
+  H5Dclose(d);
+  H5Fclose(f);
+}
+
+TEST_SUITE_END();

@@ -22,7 +22,7 @@ class MeanImpactSpeed final : public Observer {
   explicit MeanImpactSpeed(double warmup_s) : warmup_s_(warmup_s) {}
   void on_impacts(std::span<const Impact> impacts) override {
     for (const Impact& im : impacts)
-      if (im.t >= warmup_s_) sum_ += im.v_n, ++count_;
+      if (im.t >= warmup_s_) sum_ += im.v_n_m_s, ++count_;
   }
   void save(StateWriter& out) const override { out.put(sum_), out.put(count_); }
   void load(StateReader& in) override { in.get(sum_), in.get(count_); }

@@ -68,7 +68,7 @@ TEST_CASE("binary head-on ball-ball: restitution, dissipation, duration and peak
     CHECK(im.max_overlap_m == doctest::Approx(2 * v * std::sqrt(meff / k1)).epsilon(0.02));
     CHECK(im.kind == ImpactKind::ball_ball);
     CHECK(im.impact_angle_deg == doctest::Approx(0.0));
-    CHECK(im.v_n == doctest::Approx(2 * v).epsilon(1e-3));
+    CHECK(im.v_n_m_s == doctest::Approx(2 * v).epsilon(1e-3));
     CHECK(im.flags == 0u);
   }
 }
@@ -118,7 +118,7 @@ TEST_CASE("head-on against a moving wall: restitution in the wall frame") {
     const Impact& im = o.impacts[0];
     const VialMotion vm(s);
     const double u_open = vm.at(im.t).velocity.z(), u_close = vm.at(im.t + im.duration_s).velocity.z();
-    CHECK(im.v_n == doctest::Approx(u_open).epsilon(1e-3));
+    CHECK(im.v_n_m_s == doctest::Approx(u_open).epsilon(1e-3));
     const double e_meas = (o.v[0].z() - u_close) / u_open;
     CHECK(std::fabs(e_meas - e) < 2e-3);
     const double m = s.balls.ball_mass_kg();
