@@ -100,7 +100,7 @@ else()
   message(STATUS "millsim-mpi: MPI not found or disabled, not built")
 endif()
 
-add_executable(millsim app/main.cpp app/bench.cpp)
+add_executable(millsim app/main.cpp app/bench.cpp app/inspect.cpp)
 millsim_folder(millsim app)
 target_link_libraries(millsim PRIVATE millsim_compare millsim_engines millsim_version CLI11::CLI11)
 
@@ -108,6 +108,7 @@ target_link_libraries(millsim PRIVATE millsim_compare millsim_engines millsim_ve
 # <prefix>/share/millsim/scripts; in the build tree, through this link.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/millsim)
 file(CREATE_LINK ${CMAKE_SOURCE_DIR}/scripts ${CMAKE_BINARY_DIR}/share/millsim/scripts SYMBOLIC)
+file(CREATE_LINK ${CMAKE_SOURCE_DIR}/configs ${CMAKE_BINARY_DIR}/share/millsim/configs SYMBOLIC)
 install(TARGETS millsim RUNTIME DESTINATION bin)
 install(DIRECTORY scripts/ DESTINATION share/millsim/scripts USE_SOURCE_PERMISSIONS)
 install(DIRECTORY configs/ DESTINATION share/millsim/configs)
@@ -159,6 +160,8 @@ if(MILLSIM_TESTS)
   add_test(NAME cli.full_disk_refused_early_or_stops_cleanly
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/disk_full.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   set_tests_properties(cli.full_disk_refused_early_or_stops_cleanly PROPERTIES SKIP_RETURN_CODE 77)
+  add_test(NAME cli.info_check_and_list_scenes
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/info_check.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   # Every CLI test carries the label "cli" and a time limit: a hung run fails, it does not stall

@@ -1,6 +1,7 @@
 // millsim command line: `millsim run` (one scene, one engine), `millsim compare` (a study),
 // `millsim tradeoff` (speed against accuracy on one scene) and `millsim bench`.
 #include "app/bench.hpp"
+#include "app/inspect.hpp"
 #include "compare/command.hpp"
 #include "compare/plots.hpp"
 #include "compare/tradeoff.hpp"
@@ -55,7 +56,7 @@ struct RunArgs {
   std::optional<double> duration, warmup, frames_every, checkpoint_every;
   std::optional<std::uint64_t> seed;
   std::vector<std::string> sets;
-  bool json = false, quiet = false;
+  bool json = false, quiet = false, list_scenes = false;
 };
 
 /// The --set lines of the command line: --set, then --duration/--warmup, then --seed.
@@ -124,61 +125,20 @@ void print_progress(const millsim::Progress& p) {
   std::fflush(stderr);
 }
 
-/// "3.2 min", "10 h": a wall time for a warning.
-std::string rough_duration(double s) {
-  char b[32];
-  if (s < 120) std::snprintf(b, sizeof b, "%.0f s", s);
-  else if (s < 7200) std::snprintf(b, sizeof b, "%.0f min", s / 60);
-  else if (s < 3 * 86400) std::snprintf(b, sizeof b, "%.1f h", s / 3600);
-  else std::snprintf(b, sizeof b, "%.3g days", s / 86400);
-  return b;
-}
-
-/// Warnings before a run that will be long or write a huge file, each one line. The soft
-/// engine's cost is its steps x balls at about 30 ns a ball-step (docs/performance.md); the
-/// event engine's is measured on a probe of the first 0.01 s (or less) of the same scene.
+/// Warnings before a run that will be long or write a huge file, each one line.
 std::vector<std::string> cost_warnings(millsim::EngineKind kind, const millsim::Engine& engine, const millsim::Scene& scene,
                                        double t_from, double frames_every_s) {
   using namespace millsim;
   std::vector<std::string> w;
-  const double span_s = scene.run.duration_s - t_from;
-  const double n = static_cast<double>(scene.balls.count);
-  double wall_s = 0;
-  std::string how;
-  if (kind == EngineKind::soft) {
-    double dt = 0;
-    for (const auto& [k, v] : engine.numerical_settings())
-      if (k == "dt_s") dt = v;
-    const double steps = dt > 0 ? span_s / dt : 0;
-    wall_s = steps * std::max(n, 10.0) * 3e-8;
-    char b[96];
-    std::snprintf(b, sizeof b, "%.3g steps of %.0f balls at about 30 ns a ball-step", steps, n);
-    how = b;
-  } else {
-    const double probe_s = std::min(0.01, scene.run.duration_s);
-    auto probe = make_engine(kind, scene);
-    struct Discard final : ImpactSink {
-      void consume(std::span<const Impact>) override {}
-    } discard;
-    const auto start = std::chrono::steady_clock::now();
-    probe->advance_to(probe_s, discard);
-    const double probe_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    wall_s = probe_wall * span_s / probe_s;
-    char b[96];
-    std::snprintf(b, sizeof b, "%.3g events in its first %g s", static_cast<double>(probe->counters().events), probe_s);
-    how = b;
-  }
-  if (wall_s > 60)
-    w.push_back("this run is estimated to take about " + rough_duration(wall_s) + " of wall time (" + how +
+  const CostEstimate c = estimate_cost(kind, engine, scene, t_from, frames_every_s);
+  if (c.wall_s > 60)
+    w.push_back("this run is estimated to take about " + rough_duration(c.wall_s) + " of wall time (" + c.how +
                 "); Ctrl-C stops it with a summary and a checkpoint");
-  if (frames_every_s > 0) {
-    const double frames = span_s / frames_every_s, bytes = frames * (n * 72 + 66 * 24 + 96);  // 9 doubles a ball, the vial mesh
-    if (bytes > 1e9) {
-      char b[160];
-      std::snprintf(b, sizeof b, "--frames-every %g stores %.3g frames, about %.3g GB in the run file", frames_every_s, frames,
-                    bytes / 1e9);
-      w.push_back(b);
-    }
+  if (c.frame_bytes > 1e9) {
+    char b[160];
+    std::snprintf(b, sizeof b, "--frames-every %g stores %.3g frames, about %.3g GB in the run file", frames_every_s, c.frames,
+                  c.frame_bytes / 1e9);
+    w.push_back(b);
   }
   return w;
 }
@@ -191,6 +151,7 @@ constexpr std::uintmax_t kMinFreeBytes = 64ull << 20;
 
 int cmd_run(const RunArgs& a) {
   using namespace millsim;
+  if (a.list_scenes) return list_scenes();
   std::optional<ResumeSetup> resume;
   Scene scene;
   std::vector<std::string> overrides;
@@ -271,6 +232,15 @@ int cmd_run(const RunArgs& a) {
   return 0;
 }
 
+/// `millsim check SCENE.toml`: the scene loaded as `millsim run` would (with the same flags).
+int cmd_check(const RunArgs& a) {
+  using namespace millsim;
+  const LoadedScene loaded = load_scene_file(a.scene, command_line_overrides(a));
+  std::vector<EngineKind> kinds{EngineKind::soft, EngineKind::event};
+  if (a.engine_given) kinds = {parse_engine_kind(a.engine)};
+  return print_check(loaded.scene, kinds, a.frames_every.value_or(0.0), loaded.warnings);
+}
+
 /// A positive number of seconds, with a one-line message (CLI::PositiveNumber prints its whole
 /// double range).
 const CLI::Validator kPositiveSeconds(
@@ -337,6 +307,23 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   run->add_flag("--json", ra.json, "print the summary as one JSON object on stdout");
   run->add_flag("--quiet", ra.quiet, "no progress line or readable summary");
+  run->add_flag("--list-scenes", ra.list_scenes, "list the shipped scenes and studies, and exit");
+
+  CLI::App* info = app.add_subcommand("info", "what a run file holds: E_d with its error, its parts, the ledger, the settings");
+  std::string info_file;
+  info->add_option("file", info_file, "run file (HDF5) written by millsim run")->required()->check(CLI::ExistingFile);
+
+  RunArgs ca_check;
+  CLI::App* check = app.add_subcommand("check", "validate a scene, print it resolved, and estimate each engine's cost");
+  check->add_option("scene", ca_check.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
+  auto* check_engine = check->add_option("--engine", ca_check.engine, "soft | event (default: both)")
+                           ->check(CLI::IsMember({"soft", "event", "soft_sphere", "event_driven"}));
+  check->add_option("--duration", ca_check.duration, "end time of the run [s] (overrides run.duration_s)");
+  check->add_option("--warmup", ca_check.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
+  check->add_option("--seed", ca_check.seed, "placement seed (overrides run.seed)");
+  check->add_option("--set", ca_check.sets, "override a config key: section.key=value (repeatable)");
+  check->add_option("--frames-every", ca_check.frames_every, "frames every S simulated seconds (for the file size)")
+      ->check(kPositiveSeconds);
 
   millsim::compare::CompareCommand ca;
   CLI::App* compare = app.add_subcommand("compare", "run a study over ball sizes x loads with both engines, fit and report");
@@ -394,7 +381,7 @@ int main(int argc, char** argv) {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
-      std::cerr << "error: unknown command '" << argv[1] << "': use run, compare, tradeoff, render or bench (see millsim --help)\n";
+      std::cerr << "error: unknown command '" << argv[1] << "': use run, check, info, compare, tradeoff, render or bench (see millsim --help)\n";
       return 2;
     }
   }
@@ -413,6 +400,11 @@ int main(int argc, char** argv) {
   try {
     ra.engine_given = engine_opt->count() > 0;
     if (*run) return cmd_run(ra);
+    if (*info) return millsim::cmd_info(info_file);
+    if (*check) {
+      ca_check.engine_given = check_engine->count() > 0;
+      return cmd_check(ca_check);
+    }
     if (*bench) return millsim::run_bench(ba);
     if (*compare) return millsim::compare::run_compare(ca);
     if (*tradeoff) return millsim::compare::run_tradeoff(ta);

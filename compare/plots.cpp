@@ -14,16 +14,25 @@ extern char** environ;
 
 namespace millsim::compare {
 
-std::string scripts_dir() {
-  if (const char* env = std::getenv("MILLSIM_SCRIPTS")) return env;
+std::string share_dir(const std::string& what) {
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) throw std::runtime_error("cannot find the running executable (/proc/self/exe): set MILLSIM_SCRIPTS");
-  // Installed: <prefix>/bin/millsim and <prefix>/share/millsim/scripts; in the build tree, the
-  // build's share/millsim/scripts links to the source's scripts/.
-  for (const auto& dir : {exe.parent_path() / "share/millsim/scripts", exe.parent_path().parent_path() / "share/millsim/scripts"})
+  if (ec) throw std::runtime_error("cannot find the running executable (/proc/self/exe)");
+  // Installed: <prefix>/bin/millsim and <prefix>/share/millsim/<what>; in the build tree, the
+  // build's share/millsim/<what> links to the source's folder.
+  const std::string sub = "share/millsim/" + what;
+  for (const auto& dir : {exe.parent_path() / sub, exe.parent_path().parent_path() / sub})
     if (std::filesystem::is_directory(dir)) return dir.string();
-  throw std::runtime_error("no share/millsim/scripts next to " + exe.string() + " or one folder up: set MILLSIM_SCRIPTS");
+  throw std::runtime_error("no " + sub + " next to " + exe.string() + " or one folder up");
+}
+
+std::string scripts_dir() {
+  if (const char* env = std::getenv("MILLSIM_SCRIPTS")) return env;
+  try {
+    return share_dir("scripts");
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(e.what()) + ": set MILLSIM_SCRIPTS");
+  }
 }
 
 int run_python_script(const std::string& script, const std::vector<std::string>& args) {

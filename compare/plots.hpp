@@ -6,8 +6,11 @@
 
 namespace millsim::compare {
 
-/// The folder of the helper scripts: $MILLSIM_SCRIPTS, else share/millsim/scripts beside the
-/// executable or one folder up (installed: <prefix>/bin and <prefix>/share).
+/// A folder of millsim's shared files ("scripts", "configs"): share/millsim/<what> beside the
+/// executable or one folder up (installed: <prefix>/bin and <prefix>/share; in the build tree,
+/// links to the source's folders). Throws std::runtime_error naming where it looked.
+std::string share_dir(const std::string& what);
+/// The folder of the helper scripts: $MILLSIM_SCRIPTS, else share_dir("scripts").
 std::string scripts_dir();
 /// Runs `script` of scripts_dir() with `args` (no shell: arguments pass as they are) and waits
 /// for it. Returns the script's exit status; throws std::runtime_error if the script or the

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <charconv>
 #include <sstream>
 #include <iomanip>
 
@@ -13,9 +14,8 @@ double Balls::ball_mass_kg() const {
 
 namespace {
 std::string num(double x) {
-  std::ostringstream o;
-  o << std::setprecision(17) << x;
-  std::string s = o.str();
+  char buf[32];  // the shortest text that reads back as the same double: 4.76, not 4.7599999999999998
+  std::string s(buf, std::to_chars(buf, buf + sizeof buf, x).ptr);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep TOML floats floats
   return s;
 }

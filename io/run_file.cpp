@@ -3,7 +3,9 @@
 #include "io/h5_util.hpp"
 #include "io/vial_mesh.hpp"
 
+#include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <cstdio>
 #include <ctime>
 #include <stdexcept>
@@ -150,6 +152,63 @@ std::vector<Vec3> as_points(const std::vector<double>& v, std::size_t from, std:
 RunIdentity read_run_file_identity(const std::string& path) {
   const H5File f = open_for_reading(path);
   return {read_string_attribute(f, "millsim_version"), read_string_attribute(f, "engine"), read_string_attribute(f, "scene_toml")};
+}
+
+namespace {
+/// Every scalar of `group` (numbers and text), in name order; empty when the group is absent.
+ValueList read_values(hid_t file, const char* group, const std::string& path) {
+  ValueList v;
+  if (H5Lexists(file, group, H5P_DEFAULT) <= 0) return v;
+  H5Group g(checked(H5Gopen2(file, group, H5P_DEFAULT), std::string("opening /") + group, path));
+  std::vector<std::string> names;
+  H5Literate(
+      g, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
+        static_cast<std::vector<std::string>*>(out)->emplace_back(name);
+        return 0;
+      },
+      &names);
+  for (const std::string& name : names) {
+    H5Dataset d(checked(H5Dopen2(g, name.c_str(), H5P_DEFAULT), "opening /" + std::string(group) + "/" + name, path));
+    H5Type t(H5Dget_type(d));
+    const std::string what = "reading /" + std::string(group) + "/" + name;
+    if (H5Tget_class(t) == H5T_STRING) {
+      std::string text(H5Tget_size(t), '\0');
+      H5Type mem(H5Tcopy(t));
+      check(H5Dread(d, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), what, path);
+      text.resize(std::strlen(text.c_str()));
+      v.set(name, text);
+    } else if (H5Tget_class(t) == H5T_INTEGER) {
+      long long n = 0;
+      check(H5Dread(d, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, &n), what, path);
+      v.set(name, n);
+    } else {
+      double x = 0;
+      check(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &x), what, path);
+      v.set(name, x);
+    }
+  }
+  return v;
+}
+}  // namespace
+
+RunFileInfo read_run_file_info(const std::string& path) {
+  const H5File f = open_for_reading(path);
+  RunFileInfo info;
+  info.attrs = {read_run_file_identity(path), read_string_attribute(f, "start_time_utc"),
+                read_number_attribute<std::uint64_t>(f, "seed", path, "not a millsim run file"),
+                read_string_attribute(f, "millsim_commit"), read_string_attribute(f, "compiler")};
+  H5Dataset imp(checked(H5Dopen2(f, "impacts", H5P_DEFAULT), "opening /impacts", path));
+  info.impacts = rows_of(imp);
+  if (H5Lexists(f, "frames", H5P_DEFAULT) > 0) {
+    H5Dataset t(checked(H5Dopen2(f, "frames/time_s", H5P_DEFAULT), "opening /frames/time_s", path));
+    std::vector<double> times(rows_of(t));
+    if (!times.empty()) check(H5Dread(t, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times.data()), "reading /frames/time_s", path);
+    for (double x : times) info.frames += !std::isnan(x);  // a run still going (or killed) has rows not yet written
+  }
+  info.summary = read_values(f, "summary", path);
+  info.failure = read_values(f, "failure", path);
+  return info;
 }
 
 void H5RunWriter::copy_frames(hid_t old, std::uint64_t frames) {

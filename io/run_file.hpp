@@ -42,6 +42,17 @@ std::string impact_fields_markdown();
 /// read mode, so the file of a killed run opens too). Throws for a file that is not a run file.
 RunIdentity read_run_file_identity(const std::string& path);
 
+/// What a run file holds, for `millsim info`: its root attributes, its tables' sizes, and its
+/// /summary and /failure groups (empty when absent: a run that did not finish has none).
+struct RunFileInfo {
+  RunAttributes attrs;
+  std::uint64_t impacts = 0, frames = 0;
+  ValueList summary, failure;
+};
+/// Reads it without changing the file (a killed run's file too). Throws for a file that is not
+/// a run file.
+RunFileInfo read_run_file_info(const std::string& path);
+
 /// HDF5 1.10 closes every file still open when the process exits; a file whose close failed
 /// (a full disk) makes that teardown crash. Every millsim file is closed by its owner, so the
 /// command line turns the teardown off at start (H5dont_atexit).
