@@ -112,6 +112,7 @@ file(CREATE_LINK ${CMAKE_SOURCE_DIR}/configs ${CMAKE_BINARY_DIR}/share/millsim/c
 install(TARGETS millsim RUNTIME DESTINATION bin)
 install(DIRECTORY scripts/ DESTINATION share/millsim/scripts USE_SOURCE_PERMISSIONS)
 install(DIRECTORY configs/ DESTINATION share/millsim/configs)
+install(FILES LICENSE CITATION.cff README.md DESTINATION share/doc/millsim)
 
 if(MILLSIM_TESTS)
   enable_testing()
@@ -162,6 +163,10 @@ if(MILLSIM_TESTS)
   set_tests_properties(cli.full_disk_refused_early_or_stops_cleanly PROPERTIES SKIP_RETURN_CODE 77)
   add_test(NAME cli.info_check_and_list_scenes
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/info_check.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  add_test(NAME cli.python_reader_installed_with_pip
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/python_reader.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  add_test(NAME cli.installed_copy_runs_and_renders
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/install_render.sh ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   # Every CLI test carries the label "cli" and a time limit: a hung run fails, it does not stall
