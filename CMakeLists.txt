@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# FindHDF5 needs the C language enabled (DESIGN §6).
+# FindHDF5 needs the C language enabled (docs/model.md §6).
 project(millsim VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -47,7 +47,7 @@ add_custom_target(millsim_commit ALL
 add_dependencies(millsim_version millsim_commit)
 
 # core: the scene, the vial, placement, the impact record and the Engine interface. It knows
-# nothing of either engine (DESIGN §6).
+# nothing of either engine (docs/model.md §6).
 add_library(millsim_core core/scene.cpp core/scene_loader.cpp core/vial_motion.cpp core/placement.cpp core/tallies.cpp)
 millsim_folder(millsim_core core)
 target_link_libraries(millsim_core PUBLIC Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus)

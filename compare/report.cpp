@@ -297,7 +297,7 @@ bool has_size(const std::vector<double>& sizes, double d) {
   return std::any_of(sizes.begin(), sizes.end(), [&](double s) { return std::fabs(s - d) < 0.01; });
 }
 
-/// The paper's findings (DESIGN §9.1-9.4) for one reading and engine: the four verdicts and
+/// The paper's findings (docs/model.md §9.1-9.4) for one reading and engine: the four verdicts and
 /// the lines giving their numbers.
 std::array<std::string, 4> findings_of(const Study& study, const std::vector<Point>& pts, const std::string& rd, EngineKind e,
                                        std::ostringstream& fd) {
@@ -399,9 +399,9 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
      << ". Errors are block-average standard errors over the window (replica errors where seeds repeat). Collision "
         "frequencies, spectra and per-impact averages count real impacts only (no TC-elastic collisions, no soft reloads); "
         "E_d counts all dissipation.\n\n";
-  // The paper's findings, DESIGN §9.1-9.4, first as a summary table.
+  // The paper's findings, docs/model.md §9.1-9.4, first as a summary table.
   std::ostringstream fd;
-  fd << "\n## The paper's findings (DESIGN §9.1–9.4), per reading and engine\n\n";
+  fd << "\n## The paper's findings (docs/model.md §9.1–9.4), per reading and engine\n\n";
   std::ostringstream sm;
   sm << "## Summary: under which reading do the paper's findings hold?\n\n"
      << "| reading | engine | p (E_d vs m_b) | 95 % interval | 9.1 E_d ∝ m_b | 9.2 f ∝ N | 9.3 head-on share | 9.4 energy per impact |\n"

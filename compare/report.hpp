@@ -1,6 +1,6 @@
 #pragma once
 // The study's report: cells.csv, report.md (proportionality verdicts per engine, cross-engine
-// agreement, the paper's findings DESIGN §9.1-9.4 per reading) and study.h5 (the table and the
+// agreement, the paper's findings docs/model.md §9.1-9.4 per reading) and study.h5 (the table and the
 // spectra, which scripts/plot_study.py turns into the paper's figures).
 #include "compare/fits.hpp"
 #include "engines/make_engine.hpp"

@@ -149,7 +149,7 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
 }
 
 std::vector<Cell> expand_cells(const Study& s) {
-  // Coverage model (DESIGN §3): coverage ~ m_p / ball surface ~ rho d / (6 C_R); 1/coverage,
+  // Coverage model (docs/model.md §3): coverage ~ m_p / ball surface ~ rho d / (6 C_R); 1/coverage,
   // i.e. C_R / d, is mapped linearly onto [e_min, e_max] across the study.
   double u_min = 1e300, u_max = -1e300;
   for (double d : s.diameters_mm)

@@ -44,7 +44,7 @@ std::vector<std::string> NumericalSetting::overrides() const {
     std::snprintf(b, sizeof b, "soft_sphere.steps_per_contact=%.17g", steps_per_contact), o.push_back(b);
     std::snprintf(b, sizeof b, "soft_sphere.stiffness_scale=%.17g", stiffness_scale), o.push_back(b);
   } else {
-    // t_c = tc_scale x the contact duration; 0 is the TC model off (DESIGN §5.5).
+    // t_c = tc_scale x the contact duration; 0 is the TC model off (docs/model.md §5.5).
     o.push_back(tc_scale > 0 ? "event_driven.tc_model=true" : "event_driven.tc_model=false");
     o.push_back(std::string("event_driven.tc_rule=") + tc_rule_name(tc_rule));
     std::snprintf(b, sizeof b, "event_driven.tc_scale=%.17g", tc_scale), o.push_back(b);
@@ -104,7 +104,7 @@ std::vector<NumericalSetting> default_ladder() {
   for (double n : {10, 15, 20, 30, 40, 60, 100, 200}) l.push_back({EngineKind::soft, n, 1, 1, 1e-9});
   for (double k : {0.01, 0.1}) l.push_back({EngineKind::soft, 40, k, 1, 1e-9});
   // The event engine: the TC model as first shipped (per ball, t_c x1), then the pair rule
-  // (DESIGN §5.6) over its window, TC off (collapses in a bed) and two root tolerances.
+  // (docs/model.md §5.6) over its window, TC off (collapses in a bed) and two root tolerances.
   l.push_back({EngineKind::event, 40, 1, 1.0, 1e-9, TcRule::ball});
   for (double tc : {0.0, 1.0, 3.0, 10.0, 30.0}) l.push_back({EngineKind::event, 40, 1, tc, 1e-9, TcRule::pair});
   for (double tol : {1e-6, 1e-12}) l.push_back({EngineKind::event, 40, 1, 10.0, tol, TcRule::pair});

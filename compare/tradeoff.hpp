@@ -1,6 +1,6 @@
 #pragma once
 // `millsim tradeoff`: the speed-versus-accuracy trade of each engine's numerical knobs on one
-// scene, measured against a reference run (DESIGN §4.3, §5.3, §5.5). Every setting runs the
+// scene, measured against a reference run (docs/model.md §4.3, §5.3, §5.5). Every setting runs the
 // same scene, seed and window; its E_d, head-on part, collision frequency and mean impact
 // energy are compared with the reference's, next to both runs' statistical uncertainty.
 #include "core/engine.hpp"

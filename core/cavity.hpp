@@ -1,5 +1,5 @@
 #pragma once
-// Cavity geometry queries, DESIGN §1: the closed cylinder |xi| <= L/2, rho <= R in the vial
+// Cavity geometry queries, docs/model.md §1: the closed cylinder |xi| <= L/2, rho <= R in the vial
 // frame. Small inline functions: the soft-sphere engine calls them per ball per step, the
 // event-driven engine and the placement use the same ones.
 #include "core/vial_motion.hpp"
@@ -25,7 +25,7 @@ inline CavityCoords cavity_coords(const Vec3& centre, const Vec3& axis, const Ve
 }
 
 /// Overlap of a ball of radius r with wall `wall` (>0: penetrating), and the unit normal from
-/// the wall towards the ball centre (DESIGN §4: delta = r + rho - R or r + |xi| - L/2).
+/// the wall towards the ball centre (docs/model.md §4: delta = r + rho - R or r + |xi| - L/2).
 inline double wall_overlap(const CavityCoords& cc, const Vec3& axis, double r, double R, double half_L, int wall,
                            Vec3& normal) {
   switch (wall) {

@@ -1,5 +1,5 @@
 #pragma once
-// The Engine interface, DESIGN §6: virtual at engine granularity only; hot loops use concrete
+// The Engine interface, docs/model.md §6: virtual at engine granularity only; hot loops use concrete
 // types inside each engine. core knows nothing of the engines; make_engine (engines/) does.
 #include "core/impact.hpp"
 #include "core/scene.hpp"
@@ -14,7 +14,7 @@
 
 namespace millsim {
 
-/// Energy terms of the ledger (DESIGN §3). Cumulative quantities count from t = 0.
+/// Energy terms of the ledger (docs/model.md §3). Cumulative quantities count from t = 0.
 struct EnergyLedger {
   double wall_work_J = 0;    ///< work done by the moving walls on the balls, cumulative
   double kinetic_J = 0;      ///< sum 1/2 m v^2, now
@@ -25,7 +25,7 @@ struct EnergyLedger {
   double mechanical_J() const { return kinetic_J + rotational_J + potential_J; }
 };
 
-/// Ledger residual over [a, b]: |W - dE_mech - dissipated - stored|, DESIGN §3 [J].
+/// Ledger residual over [a, b]: |W - dE_mech - dissipated - stored|, docs/model.md §3 [J].
 inline double ledger_residual_J(const EnergyLedger& a, const EnergyLedger& b) {
   const double w = b.wall_work_J - a.wall_work_J;
   const double dmech = b.mechanical_J() - a.mechanical_J();
@@ -41,7 +41,7 @@ inline double ledger_residual_rel(const EnergyLedger& a, const EnergyLedger& b) 
 }
 
 /// Adds the balls' kinetic, rotational and potential energy (-m g.x) to the ledger: the one
-/// sum both engines' ledgers use (DESIGN §3). Equal balls of mass m and inertia I.
+/// sum both engines' ledgers use (docs/model.md §3). Equal balls of mass m and inertia I.
 inline void add_ball_energies(EnergyLedger& l, std::span<const Vec3> x, std::span<const Vec3> v,
                               std::span<const Vec3> w, double m, double inertia, const Vec3& g) {
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -79,7 +79,7 @@ class Engine {
   virtual EngineCounters counters() const = 0;
   /// The numerical settings actually used (name, value), for summaries.
   virtual std::vector<std::pair<std::string, double>> numerical_settings() const = 0;
-  /// Short contact threshold [s] for the duration split of DESIGN §3 (2 t_c of a ball-ball impact).
+  /// Short contact threshold [s] for the duration split of docs/model.md §3 (2 t_c of a ball-ball impact).
   virtual double short_contact_s() const = 0;
   /// What most likely went wrong when a guard stops this engine's run (the ledger does not
   /// close), naming the setting to change.

@@ -15,7 +15,7 @@
 
 namespace millsim {
 
-/// How two surfaces meet (DESIGN §3): from the centres' relative velocity (for a wall, the ball's
+/// How two surfaces meet (docs/model.md §3): from the centres' relative velocity (for a wall, the ball's
 /// centre against the wall's velocity at the contact point) its normal component g_n (< 0
 /// approaching) and tangential speed v_t, which give the impact angle; and the slip speed of
 /// the contact points (spin included), which friction acts on.
@@ -84,7 +84,7 @@ class ScopedStopwatch {
   std::chrono::steady_clock::time_point start_;
 };
 
-/// Guard (DESIGN §7): throws std::runtime_error for the first ball whose state is not finite or
+/// Guard (docs/model.md §7): throws std::runtime_error for the first ball whose state is not finite or
 /// whose centre lies further than tolerance_m outside the cavity shrunk by radius_m, naming the
 /// engine, the ball, the time and the likely cause (likely_cause() is called only then).
 template <class Cause>

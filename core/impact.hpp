@@ -1,5 +1,5 @@
 #pragma once
-// The impact record, DESIGN §3: one per collision (not per contact step).
+// The impact record, docs/model.md §3: one per collision (not per contact step).
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -11,7 +11,7 @@ enum class ImpactKind : std::int8_t { ball_ball = 0, ball_side = 1, ball_cap = 2
 enum ImpactFlag : std::uint32_t {
   kImpactOpenAtEnd = 1u,     ///< still in contact when the run ended: dissipation is partial
   kImpactReload = 2u,        ///< soft: re-loading of a contact that had not separated (delta0 > 0 kept)
-  kImpactTcElastic = 4u,     ///< event-driven: made elastic by the TC model (DESIGN §5.5); pair rule: friction still acts
+  kImpactTcElastic = 4u,     ///< event-driven: made elastic by the TC model (docs/model.md §5.5); pair rule: friction still acts
 };
 
 /// One impact: the fields of core/impact_fields.inl, in its order.
@@ -35,7 +35,7 @@ inline constexpr ImpactFieldInfo kImpactFields[] = {
 #undef MILLSIM_IMPACT_FIELD
 };
 
-/// A real impact (DESIGN §3): a new approach of two surfaces. A soft contact re-loading without
+/// A real impact (docs/model.md §3): a new approach of two surfaces. A soft contact re-loading without
 /// having separated (kImpactReload) and a collision the TC model made elastic
 /// (kImpactTcElastic) are the same contact going on, not a new impact: their energy counts in
 /// E_d, but not in the collision frequency, the spectra or the per-impact averages. The one
@@ -43,11 +43,11 @@ inline constexpr ImpactFieldInfo kImpactFields[] = {
 inline constexpr std::uint32_t kImpactNotReal = kImpactReload | kImpactTcElastic;
 inline bool is_real_impact(const Impact& im) { return (im.flags & kImpactNotReal) == 0; }
 
-/// Head-on: impact angle below 30 degrees (the paper, DESIGN §3).
+/// Head-on: impact angle below 30 degrees (the paper, docs/model.md §3).
 inline constexpr double kHeadOnMaxAngleDeg = 30.0;
 inline bool is_head_on(const Impact& im) { return im.impact_angle_deg < kHeadOnMaxAngleDeg; }
 
-/// Impact angle (DESIGN §3): between the relative velocity and the contact normal, from the
+/// Impact angle (docs/model.md §3): between the relative velocity and the contact normal, from the
 /// tangential speed and the normal component; 0 head-on, 90 grazing [deg].
 inline double impact_angle_deg(double v_t, double v_normal) {
   return std::atan2(v_t, std::fabs(v_normal)) * (180.0 / 3.14159265358979323846);

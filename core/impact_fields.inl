@@ -1,4 +1,4 @@
-// The impact record's fields, declared once (DESIGN §3). Each line is
+// The impact record's fields, declared once (docs/model.md §3). Each line is
 //   MILLSIM_IMPACT_FIELD(C++ type, name, storage, unit, meaning)
 // with storage one of real (double), int32, uint32, kind (the ImpactKind enum). The struct
 // Impact, the HDF5 compound type of /impacts, the tests' bit-for-bit comparison and the

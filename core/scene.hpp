@@ -1,5 +1,5 @@
 #pragma once
-// The scene: everything a run needs, in SI units (DESIGN §1). The loader converts from the
+// The scene: everything a run needs, in SI units (docs/model.md §1). The loader converts from the
 // config's units (mm, g, GPa, rpm, deg) at the edge; nothing inside sees those units.
 #include <Eigen/Geometry>  // Vec3::cross
 #include <cmath>
@@ -11,7 +11,7 @@ namespace millsim {
 
 using Vec3 = Eigen::Vector3d;
 
-/// One harmonic term of the vial centre's translation (DESIGN §2):
+/// One harmonic term of the vial centre's translation (docs/model.md §2):
 /// c(t) += axis * amplitude * sin(harmonic * omega * t + phase).
 struct TranslationTerm {
   Vec3 axis{1, 0, 0};        ///< unit vector in the lab frame
@@ -20,7 +20,7 @@ struct TranslationTerm {
   double phase_rad = 0.0;    ///< [rad]
 };
 
-/// The vial axis on a cone of half-angle tilt about cone_axis, going round at rate (DESIGN §2).
+/// The vial axis on a cone of half-angle tilt about cone_axis, going round at rate (docs/model.md §2).
 struct Precession {
   Vec3 cone_axis{0, 0, 1};   ///< unit vector k in the lab frame; the vial axis when tilt = 0
   double tilt_rad = 0.0;     ///< cone half-angle alpha [rad]
@@ -52,26 +52,26 @@ struct Balls {
   int count = 0;                     ///< number of balls (from total_mass_g or count)
   std::vector<BallInit> explicit_init; ///< if non-empty, count == size and no random placement
   double ball_mass_kg() const;
-  /// Moment of inertia of a solid sphere, I = 2/5 m r^2 (DESIGN §1) [kg m^2].
+  /// Moment of inertia of a solid sphere, I = 2/5 m r^2 (docs/model.md §1) [kg m^2].
   double inertia_kg_m2() const { return 0.4 * ball_mass_kg() * radius_m * radius_m; }
   double total_mass_kg() const { return ball_mass_kg() * count; }
 };
 
 enum class TangentialModel { walton, coulomb_spring };
 
-/// Numerical settings of the soft-sphere engine (DESIGN §4). Units and defaults documented in
+/// Numerical settings of the soft-sphere engine (docs/model.md §4). Units and defaults documented in
 /// configs/README.md; these are the defaults.
 struct SoftSphereSettings {
   double steps_per_contact = 40.0;   ///< n of eq. 2, dt = pi e sqrt(m/2K1)/n [-]
   /// K1 = stiffness_scale x 0.01 pi E r [-]. Below 1 is the classic "softer springs for speed"
-  /// trick: dt grows as 1/sqrt(scale); contacts last longer and overlap more (DESIGN §4.2).
+  /// trick: dt grows as 1/sqrt(scale); contacts last longer and overlap more (docs/model.md §4.2).
   double stiffness_scale = 1.0;
   TangentialModel tangential_model = TangentialModel::walton;
   double kt0_over_k1 = 2.0 / 7.0;    ///< initial tangential stiffness K_T0 / K1 [-]
   double skin_over_diameter = 0.1;   ///< Verlet skin of the neighbour list / ball diameter [-]
 };
 
-/// Which collisions the TC model makes elastic (DESIGN §5.5, §5.6; docs/enduring_contacts.md).
+/// Which collisions the TC model makes elastic (docs/model.md §5.5, §5.6; docs/enduring_contacts.md).
 enum class TcRule {
   /// An impact is elastic in its normal part if the *same* pair (or ball and the same wall) met
   /// less than t_c ago: the hard-sphere image of Walton-Braun reloading along K2. Friction acts
@@ -94,13 +94,13 @@ inline bool parse_tc_rule(const std::string& name, TcRule& out) {
 /// 1 for the ball rule (as first shipped).
 inline double default_tc_scale(TcRule r) { return r == TcRule::pair ? 10.0 : 1.0; }
 
-/// Numerical and model settings of the event-driven engine (DESIGN §5).
+/// Numerical and model settings of the event-driven engine (docs/model.md §5).
 struct EventDrivenSettings {
   /// Walton's tangential restitution beta0 in [-1, 1] for sticking impacts: g_t' = -beta0 g_t
   /// (-1: smooth spheres, +1: perfectly rough). The default matches the soft-sphere engine's
   /// Walton friction with K_T0 = 2/7 K1 (measured, see configs/README.md).
   double tangential_restitution = 0.54;
-  bool tc_model = true;           ///< TC model against inelastic collapse (DESIGN §5.5)
+  bool tc_model = true;           ///< TC model against inelastic collapse (docs/model.md §5.5)
   /// t_c = tc_scale x Walton-Braun contact duration of the pair [-]; default_tc_scale(tc_rule).
   double tc_scale = default_tc_scale(TcRule::pair);
   TcRule tc_rule = TcRule::pair;  ///< which collisions TC makes elastic

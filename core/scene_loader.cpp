@@ -214,7 +214,7 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
       double mb = *r.number("total_mass_g");
       if (mb <= 0) r.fail("total_mass_g", "must be > 0 (got " + fmt(mb) + ")");
       const double m1_g = s.balls.ball_mass_kg() * 1e3;
-      double n = std::round(mb / m1_g);  // ball count = total mass / ball mass, rounded (DESIGN §9)
+      double n = std::round(mb / m1_g);  // ball count = total mass / ball mass, rounded (docs/model.md §9)
       if (n < 1)
         r.fail("total_mass_g", "= " + fmt(mb) + " g is less than half a ball (one " + fmt(d) + " mm ball weighs " +
                                    fmt(m1_g) + " g)");

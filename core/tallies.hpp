@@ -1,5 +1,5 @@
 #pragma once
-// Tallies over the measuring window (DESIGN §3): energy dissipation rates and their parts,
+// Tallies over the measuring window (docs/model.md §3): energy dissipation rates and their parts,
 // collision frequencies, energy and angle spectra, block averages for the statistical errors,
 // and the split by impact duration. Impacts are counted by their start time. Every impact's
 // energy counts in E_d and its parts; only real impacts (is_real_impact, core/impact.hpp) count
@@ -45,7 +45,7 @@ BlockPlan block_plan(double window_s, double period_s, int max_blocks = 10);
 
 class Tallies final : public ImpactSink {
  public:
-  /// window = [t_start, t_end); short_contact_s splits impacts by duration (DESIGN §3);
+  /// window = [t_start, t_end); short_contact_s splits impacts by duration (docs/model.md §3);
   /// motion_period_s: the vial motion's period, for the error blocks (block_plan); 0: none.
   /// Dissipation is binned by period (or by a thousandth of the window) and grouped into
   /// blocks at the end, so a window cut short (end_window_at) still gets whole-period blocks.

@@ -27,7 +27,7 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
   axis_kxp_ = k_.cross(axis_perp_);
 }
 
-// c(t) = sum of axis A sin(h w t + phase) and its two derivatives (DESIGN §2).
+// c(t) = sum of axis A sin(h w t + phase) and its two derivatives (docs/model.md §2).
 void VialMotion::translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const {
   centre.setZero();
   velocity.setZero();
@@ -51,7 +51,7 @@ VialState VialMotion::at(double t) const {
     s.axis = s.rotation.col(2);
     s.omega = rate_ * k_;
   } else {
-    // Wobble without spin about the own axis (DESIGN §2):
+    // Wobble without spin about the own axis (docs/model.md §2):
     // Q = Rot(k, phi) Q_tilt Rot(e_z, -phi cos(alpha)), Omega = phi' (k - (k.a) a),
     // dOmega/dt = -phi'^2 cos(alpha) (k x a).
     const double ca = std::cos(tilt_);

@@ -1,5 +1,5 @@
 #pragma once
-// Prescribed vial motion, DESIGN §2. A pure function of time; both engines query this one
+// Prescribed vial motion, docs/model.md §2. A pure function of time; both engines query this one
 // implementation, so they can never disagree about where the wall is or how fast it moves.
 #include "core/scene.hpp"
 
@@ -21,7 +21,7 @@ struct VialState {
   Vec3 omega = Vec3::Zero();         ///< Omega(t) [rad/s]
   Vec3 omega_dot = Vec3::Zero();     ///< dOmega/dt [rad/s^2]
 
-  /// Wall velocity at lab point p: u(p, t) = c' + Omega x (p - c)  (DESIGN §2).
+  /// Wall velocity at lab point p: u(p, t) = c' + Omega x (p - c)  (docs/model.md §2).
   Vec3 wall_velocity(const Vec3& p) const { return velocity + omega.cross(p - centre); }
   /// Lab point p in the vial's body frame, Q^T (p - c): z along the axis, origin at the centre.
   Vec3 to_body(const Vec3& p) const { return rotation.transpose() * (p - centre); }

@@ -1,5 +1,5 @@
 #pragma once
-// The engine factory, beside the engines: the one place that knows every engine (DESIGN §6).
+// The engine factory, beside the engines: the one place that knows every engine (docs/model.md §6).
 // core knows none of them; compare and app reach them only through this and core/engine.hpp.
 #include "core/engine.hpp"
 

@@ -1,6 +1,6 @@
 #pragma once
 // Instantaneous hard-sphere collision operator with Walton's three parameters e, mu, beta0
-// (DESIGN §5.1). A pure function: a unit test can call it with numbers. A wall is a partner
+// (docs/model.md §5.1). A pure function: a unit test can call it with numbers. A wall is a partner
 // of infinite mass and inertia (inv_mass_j = inv_inertia_j = 0) whose contact-point velocity
 // enters g.
 #include "core/scene.hpp"
@@ -11,7 +11,7 @@ namespace millsim::event {
 
 struct CollisionInput {
   Vec3 n;               ///< unit normal from j (or the wall) towards i
-  Vec3 g;               ///< contact-point relative velocity of i against j (DESIGN §4.5) [m/s]
+  Vec3 g;               ///< contact-point relative velocity of i against j (docs/model.md §4.5) [m/s]
   double inv_mass_i, inv_mass_j;        ///< [1/kg]; j = 0 for a wall
   double r_i, r_j;                      ///< lever arms [m]; r_j unused for a wall
   double inv_inertia_i, inv_inertia_j;  ///< [1/(kg m^2)]; j = 0 for a wall

@@ -14,13 +14,13 @@ namespace millsim::event {
 
 namespace {
 constexpr std::size_t kGridMinBalls = 32;  // below: all-pairs prediction, no cells
-/// Inelastic-collapse guard (DESIGN §5.5): a ball with this many collisions in a row, each
+/// Inelastic-collapse guard (docs/model.md §5.5): a ball with this many collisions in a row, each
 /// within kCollapseGapOverContact contact durations of the previous one (and of a tenth of the
 /// TC window when TC is on), is resting on or riding a wall by infinitely many impacts, frozen
 /// or crawling: a collapse the run cannot leave. TC-on chatter keeps its gaps near t_c.
 constexpr std::uint32_t kCollapseCollisions = 100000;
 constexpr double kCollapseGapOverContact = 0.01;
-/// The impact record of an instantaneous collision (DESIGN §3): duration 0, the approach from
+/// The impact record of an instantaneous collision (docs/model.md §3): duration 0, the approach from
 /// the relative velocities before the impact.
 Impact impact_record(const CollisionResult& c, const Approach& a, double t, ImpactKind kind, std::uint32_t i, std::int32_t j,
                      bool tc, double wall_work, const Vec3& contact_body) {
@@ -38,7 +38,7 @@ std::vector<std::string> EventDrivenEngine::validate(const Scene& scene) {
   const double k1 = scene_k1(scene);  // the soft engine's K1, stiffness scale included
   // Hard spheres stand for impacts far shorter than the vial's motion. Balls so soft that a wall
   // contact lasts a twentieth of the period are refused, as the soft engine refuses such a step;
-  // their TC window would also make most impacts elastic (DESIGN §5.5), and E_d a TC artefact.
+  // their TC window would also make most impacts elastic (docs/model.md §5.5), and E_d a TC artefact.
   const double period_s = scene.period_s(), wall_contact_s = contact_duration(m, k1, e);
   if (!(wall_contact_s < period_s / 20) || !std::isfinite(wall_contact_s)) {
     std::ostringstream o;
@@ -63,7 +63,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   const double k1 = scene_k1(scene);  // the soft engine's K1, stiffness scale included
   validate(scene);
   const double wall_contact_s = contact_duration(m_, k1, e);
-  // TC model (DESIGN §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
+  // TC model (docs/model.md §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
   contact_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
   tc_ball_ball_ = tc * contact_ball_ball_;
@@ -169,7 +169,7 @@ Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
 TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t, double tc, double other_last) {
   const double since_any = std::min(t - t_last_collision_[i], t - other_last);
   if (tc_rule_ == TcRule::ball) return since_any < tc ? TcChange::elastic_smooth : TcChange::none;
-  // Pair rule (DESIGN §5.6): the same pair met within t_c, so this is the contact going on, not
+  // Pair rule (docs/model.md §5.6): the same pair met within t_c, so this is the contact going on, not
   // a new impact: elastic, friction acting. Within tc_smooth_fraction x t_c of either ball's
   // last collision with anyone, the per-ball rule at that short window: elastic and smooth, the
   // guard against collapse (friction and new partners would drain a packed cluster otherwise).
@@ -180,9 +180,9 @@ TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, dou
 
 CollisionResult EventDrivenEngine::tc_collide(CollisionInput in, TcChange tc) {
   if (tc == TcChange::none) return collide(in);
-  // TC (DESIGN §5.5): the ball rule makes the collision elastic and smooth; the pair rule only
+  // TC (docs/model.md §5.5): the ball rule makes the collision elastic and smooth; the pair rule only
   // elastic in its normal part (Walton-Braun reloading along K2 restores what it stored), and
-  // friction acts, so a sliding ball comes to roll (DESIGN §5.6).
+  // friction acts, so a sliding ball comes to roll (docs/model.md §5.6).
   const CollisionResult would = collide(in);
   in.restitution = 1.0;
   if (tc == TcChange::elastic_smooth) in.friction = 0.0;
@@ -249,7 +249,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   ++hot_[i].count;
   t_last_collision_[i] = t;
   ++collisions_;
-  const double work = c.impulse.dot(u);  // the wall's work J.u (DESIGN §5.1)
+  const double work = c.impulse.dot(u);  // the wall's work J.u (docs/model.md §5.1)
   wall_work_ += work;
   record(impact_record(c, approach, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc != TcChange::none, work,
                        vial_body_point(p, t)),
@@ -323,7 +323,7 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
                      : std::string(-1 - partner == kWallSide ? "the side wall" : -1 - partner == kWallCapMinus ? "the -a cap" : "the +a cap"))
     << "); the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
     << (scene_.event.tc_model ? "true" : "false") << ", tc_scale = " << scene_.event.tc_scale
-    << "): with constant restitution a ball resting on or riding a wall collides infinitely often (DESIGN §5.5)"
+    << "): with constant restitution a ball resting on or riding a wall collides infinitely often (docs/model.md §5.5)"
     << (t == 0 ? "; at t = 0 it may also be a ball set down exactly touching a wall or a ball with no approach "
                  "speed, which hard spheres cannot hold: start it a little apart"
                : "");

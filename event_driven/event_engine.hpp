@@ -1,5 +1,5 @@
 #pragma once
-// Event-driven hard-sphere engine (DESIGN §5): balls fly on exact ballistic arcs, each with
+// Event-driven hard-sphere engine (docs/model.md §5): balls fly on exact ballistic arcs, each with
 // its own local time, and only the balls in an event are advanced. Parts kept apart as in
 // DynamO: the collision operator (collision.hpp), the predictors and root finder
 // (predict.hpp), the lab-frame cell grid (cell_grid.hpp), and the scheduler (scheduler.hpp:
@@ -24,7 +24,7 @@ namespace millsim::event {
 /// or elastic and smooth.
 enum class TcChange : std::uint8_t { none, elastic, elastic_smooth };
 
-/// The pair-wise TC rule's memory (DESIGN §5.6): the last kPairMemory partners a ball met (ball
+/// The pair-wise TC rule's memory (docs/model.md §5.6): the last kPairMemory partners a ball met (ball
 /// j >= 0, wall w as -1 - w) and when, in a ring. A bed ball touches up to 12 neighbours and a
 /// wall or two, so 16 keep every partner of an enduring cluster.
 inline constexpr int kPairMemory = 16;
@@ -83,7 +83,7 @@ class EventDrivenEngine final : public Engine {
   /// one (before t_last_collision_ is updated) and throws with the ball and partner at the limit.
   void count_rapid(std::uint32_t i, double t, std::int32_t partner);
   /// What the TC model does to ball i meeting `partner` (j, or -1 - wall) at t with window tc
-  /// (DESIGN §5.5, §5.6); updates the pair memory. `other_last` is j's last collision time.
+  /// (docs/model.md §5.5, §5.6); updates the pair memory. `other_last` is j's last collision time.
   TcChange tc_change(std::uint32_t i, std::int32_t partner, double t, double tc, double other_last);
   /// The collision operator with the TC model's change applied, and its tallies.
   CollisionResult tc_collide(CollisionInput in, TcChange tc);

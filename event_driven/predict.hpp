@@ -1,5 +1,5 @@
 #pragma once
-// Event prediction for hard spheres (DESIGN §5.3): ball-ball exactly (a quadratic), ball-wall
+// Event prediction for hard spheres (docs/model.md §5.3): ball-ball exactly (a quadratic), ball-wall
 // against the still vial in closed form (polynomials), against the moving vial by a root
 // finder that provably returns the earliest contact. Pure functions of the ball's arc and the
 // vial motion, so a test can compare them with brute force.

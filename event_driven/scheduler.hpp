@@ -1,5 +1,5 @@
 #pragma once
-// The event engine's scheduler (DESIGN §5.4): one pending event per ball in a Boost.Heap
+// The event engine's scheduler (docs/model.md §5.4): one pending event per ball in a Boost.Heap
 // (4-ary, mutable), earliest first. An event is replaced, never removed: a ball that collides
 // gets a new prediction, and an event whose partner moved on in the meantime is dropped when
 // it reaches the top (lazy invalidation, by the partner's event counter, as in DynamO).
@@ -23,7 +23,7 @@ struct Event {
   std::uint64_t partner_count = 0;    ///< partner's event counter when predicted (lazy invalidation)
 };
 
-/// Earliest first; exact ties broken by ball id, then type (deterministic, DESIGN §5.4).
+/// Earliest first; exact ties broken by ball id, then type (deterministic, docs/model.md §5.4).
 struct EventLater {
   bool operator()(const Event& a, const Event& b) const {
     if (a.t != b.t) return a.t > b.t;

@@ -1,5 +1,5 @@
 #pragma once
-// The HDF5 file of one run, DESIGN §7: the impact table (chunked, compressed, extended as the
+// The HDF5 file of one run, docs/model.md §7: the impact table (chunked, compressed, extended as the
 // run goes and flushed after each chunk, so a run that dies leaves a valid file with every
 // impact up to the last flush), the frames, and at the end the summary, series and spectra.
 #include "core/impact.hpp"

@@ -11,7 +11,7 @@ void RunFileObserver::load(StateReader& in) {
 }
 
 void RunFileObserver::on_failure(const RunContext& ctx, std::string& msg) noexcept {
-  // Keep what was recorded and write the state the run stopped in (DESIGN §7: a run that dies
+  // Keep what was recorded and write the state the run stopped in (docs/model.md §7: a run that dies
   // leaves a valid file).
   try {
     if (writer_.failed()) {

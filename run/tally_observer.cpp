@@ -49,7 +49,7 @@ void TallyObserver::finish(const RunContext& ctx, RunOutcome& out) {
   s.impacts_fraction_above_1e2_J = T.fraction_at_or_above(1e-2);
   s.mean_impact_energy_J = T.real.count ? T.real.energy_J / static_cast<double>(T.real.count) : NAN;
   s.mean_impact_energy_stderr_J = T.mean_energy_stderr_J();
-  // Milling-dose quantities (DESIGN §3): C_R m_p / E_d = m_b / E_d, and D_m = E_d t / m_p.
+  // Milling-dose quantities (docs/model.md §3): C_R m_p / E_d = m_b / E_d, and D_m = E_d t / m_p.
   s.mb_over_E_d_kg_per_W = Ed > 0 ? mb / Ed : NAN;
   s.mb_over_E_d_head_on_kg_per_W = T.head_on.energy_J > 0 ? mb / T.rate_W(T.head_on) : NAN;
   s.mb_over_E_d_glancing_kg_per_W = T.glancing.energy_J > 0 ? mb / T.rate_W(T.glancing) : NAN;

@@ -1,5 +1,5 @@
 #pragma once
-// Walton-Braun contact law, DESIGN §4.1 and §4.4: small pure functions a test can call with
+// Walton-Braun contact law, docs/model.md §4.1 and §4.4: small pure functions a test can call with
 // numbers. The engine loop only wires them together.
 #include "core/scene.hpp"
 
@@ -14,7 +14,7 @@ struct NormalLaw {
   double delta0(double delta_max) const { return delta_max * (1.0 - k1 / k2); }
 };
 
-/// Normal force of the partially latching spring (DESIGN §4.1). Loading beyond the largest
+/// Normal force of the partially latching spring (docs/model.md §4.1). Loading beyond the largest
 /// overlap so far follows F = K1 delta and raises delta_max; below it the contact unloads and
 /// reloads along F = K2 (delta - delta0). F >= 0. Convention for re-approach below delta0:
 /// delta0 stays fixed (the history is kept until geometric separation, delta <= 0).
@@ -65,7 +65,7 @@ inline Vec3 onto_plane(const Vec3& v, const Vec3& n) {
   return p2 > 0 ? Vec3(p * std::sqrt(len2 / p2)) : Vec3(Vec3::Zero());
 }
 
-/// One step of Walton's incremental friction (DESIGN §4.4) for slip increment ds (tangential
+/// One step of Walton's incremental friction (docs/model.md §4.4) for slip increment ds (tangential
 /// relative displacement of i against j over the step) at normal force N.
 /// In the frame of the slip direction t = ds/|ds|: K_T = K_T0 (1 - (S.t - S*.t)/(mu N - S*.t))^gamma,
 /// which is Walton's loading formula when moving on and his unloading formula after a reversal

@@ -1,5 +1,5 @@
 #pragma once
-// Verlet neighbour list, DESIGN §4.6: all pairs closer than a cutoff (contact distance plus a
+// Verlet neighbour list, docs/model.md §4.6: all pairs closer than a cutoff (contact distance plus a
 // skin), found through a cell grid over the balls' bounding box when the ball count makes it
 // pay, by all-pairs search otherwise. Buffers are kept between builds: no allocation once
 // they have grown to the scene's size.

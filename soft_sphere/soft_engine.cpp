@@ -21,7 +21,7 @@ std::vector<std::string> SoftSphereEngine::validate(const Scene& scene) {
     o << std::setprecision(17) << x;
     return o.str();
   };
-  // Velocity Verlet on the stiffest spring is unstable for omega dt >= 2 (DESIGN §4.3); we
+  // Velocity Verlet on the stiffest spring is unstable for omega dt >= 2 (docs/model.md §4.3); we
   // refuse above pi/2 (n < 2 with the default springs: a contact is then barely sampled) and
   // warn above pi/10 (n < 10: the restitution error exceeds a few per cent, see docs/tradeoff).
   const double wdt = soft_stability_omega_dt(scene.material.restitution, soft.steps_per_contact, soft.kt0_over_k1);
@@ -71,11 +71,11 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   half_L_ = 0.5 * scene.vial.length_m;
   gravity_ = scene.gravity_m_s2;
   const double e = scene.material.restitution;
-  // One ball size: K1 from the ball radius for ball-ball and ball-wall contacts (DESIGN §4.2),
+  // One ball size: K1 from the ball radius for ball-ball and ball-wall contacts (docs/model.md §4.2),
   // times the user's stiffness scale (1 = the paper's eq. 3).
   const double k1 = scene_k1(scene);
   normal_ = {k1, stiffness_k2(k1, e)};
-  dt_ = soft_time_step(m_, k1, e, scene.soft.steps_per_contact);  // eq. 2, DESIGN §4.3
+  dt_ = soft_time_step(m_, k1, e, scene.soft.steps_per_contact);  // eq. 2, docs/model.md §4.3
   validate(scene);
   tc_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
   tc_ball_wall_ = contact_duration(m_, k1, e);
@@ -152,8 +152,8 @@ void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind ki
 }
 
 // One contact for one step: normal force, tangential spring, the impact's record. Walton-Braun
-// normal law (DESIGN §4.1), Walton's friction (§4.4), contact-point velocity g (§4.5).
-// Dissipation per impact is the work of the contact force on g (DESIGN §3): exact
+// normal law (docs/model.md §4.1), Walton's friction (§4.4), contact-point velocity g (§4.5).
+// Dissipation per impact is the work of the contact force on g (docs/model.md §3): exact
 // hysteresis-loop area for the normal part, trapezoid sum for the tangential part.
 template <bool kFriction, bool kWallWork>
 Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g,
@@ -164,7 +164,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
   const double N = normal_force(delta, c.delta_max, normal_);
   c.delta = delta;
   const double gn = g.dot(n);
-  if (N > 0 && !c.open) {  // the impact opens: record first-touch quantities (DESIGN §3)
+  if (N > 0 && !c.open) {  // the impact opens: record first-touch quantities (docs/model.md §3)
     c.open = true;
     c.approach = approach_of(n, g_centres, g);
     // First touch interpolated inside the step from the approach speed.
@@ -185,7 +185,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
     }
   }
   if constexpr (kWallWork) {
-    // Work of the moving wall on the ball, trapezoid in time (DESIGN §3 ledger).
+    // Work of the moving wall on the ball, trapezoid in time (docs/model.md §3 ledger).
     const double dw = 0.5 * (c.force_prev + F).dot(wall_u) * dt_;
     c.wall_work += dw;
     wall_work_ += dw;
@@ -203,7 +203,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
   return F;
 }
 
-// The step's stages (velocity Verlet, DESIGN §4.6), named as Box2D names its solver stages.
+// The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
 // Stage 1: half kick and drift; returns the largest squared displacement since the neighbour
 // list was built.
@@ -258,7 +258,7 @@ void SoftSphereEngine::pair_forces(double t) {
     f_[p.i] += F;
     f_[p.j] -= F;
     if constexpr (kFriction) {
-      const Vec3 tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (DESIGN §4.4)
+      const Vec3 tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
       tq_[p.i] += tq;
       tq_[p.j] += tq;
     }

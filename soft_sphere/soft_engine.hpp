@@ -1,5 +1,5 @@
 #pragma once
-// Time-stepped soft-sphere DEM engine with the Walton-Braun contact law (DESIGN §4).
+// Time-stepped soft-sphere DEM engine with the Walton-Braun contact law (docs/model.md §4).
 #include "core/engine.hpp"
 #include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"

@@ -125,7 +125,7 @@ cp "$out/event_int_stopped.checkpoint.h5" "$out/x.checkpoint.h5"
 if "$millsim" run "$scene" --resume "$out/x.h5" --set material.friction=0.1 --quiet 2> "$out/err"; then
   echo "resume with another scene succeeded"; exit 1
 fi
-grep -q "is not the scene of the checkpoint: checkpoint 'friction = 0.40000000000000002', now 'friction = 0.10000000000000001'" "$out/err" \
+grep -q "is not the scene of the checkpoint: checkpoint 'friction = 0.4', now 'friction = 0.1'" "$out/err" \
   || { cat "$out/err"; exit 1; }
 "$py" -c "import h5py, sys; f = h5py.File(sys.argv[1], 'r+'); f.attrs['millsim_version'] = '0.0.0'" "$out/x.checkpoint.h5"
 if "$millsim" run --resume "$out/x.h5" --quiet 2> "$out/err"; then echo "resume from another version succeeded"; exit 1; fi

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # End to end as a user: `millsim run --json` on the validation scene and a short SPEX window,
-# then the HDF5 file opened with h5py (DESIGN §7) and checked against the JSON summary.
+# then the HDF5 file opened with h5py (docs/model.md §7) and checked against the JSON summary.
 . "$(dirname "$0")/common.sh"
 millsim=$1
 out=$2

@@ -1,4 +1,4 @@
-// VialMotion (DESIGN §2): analytic velocities, accelerations and angular velocity against
+// VialMotion (docs/model.md §2): analytic velocities, accelerations and angular velocity against
 // finite differences of the pose, for both spin conventions and both shipped readings.
 #include "core/vial_motion.hpp"
 #include "test_util.hpp"

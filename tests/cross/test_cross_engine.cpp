@@ -100,7 +100,7 @@ TEST_CASE("the first TC rule (per ball, elastic and smooth) never lets a sliding
 }
 
 TEST_CASE("a ball spinning at 300 rad/s moving straight onto a cap is recorded head-on (under 1 deg), its slip speed r w apart") {
-  // DESIGN §3: the impact angle is that of the centres' relative velocity; the contact point's
+  // docs/model.md §3: the impact angle is that of the centres' relative velocity; the contact point's
   // slip (here r w = 0.714 m/s, which the old definition turned into 35.5 deg) is v_slip_m_s.
   const Scene s = test::scene_from("[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, 25.0]\n"
                                    "velocity_m_s = [0, 0, 1]\nspin_rad_s = [300, 0, 0]\n[material]\nfriction = 0.4\n"

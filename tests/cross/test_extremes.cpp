@@ -86,7 +86,7 @@ bool all_inside(const Engine& eng, const Scene& s, double slack) {
   return true;
 }
 
-/// Ledger limits of the two engines (DESIGN §3): soft integrates, event is exact.
+/// Ledger limits of the two engines (docs/model.md §3): soft integrates, event is exact.
 double ledger_limit(EngineKind k) { return k == EngineKind::soft ? 0.01 : 1e-8; }
 
 struct Driven {

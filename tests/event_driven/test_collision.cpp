@@ -1,4 +1,4 @@
-// The hard-sphere collision operator (DESIGN §5.1, §5.2, §8) over many random impacts.
+// The hard-sphere collision operator (docs/model.md §5.1, §5.2, §8) over many random impacts.
 #include "event_driven/collision.hpp"
 
 #include <doctest/doctest.h>

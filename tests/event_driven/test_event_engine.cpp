@@ -1,4 +1,4 @@
-// The event-driven engine against analytic answers (DESIGN §5, §8).
+// The event-driven engine against analytic answers (docs/model.md §5, §8).
 #include "core/placement.hpp"
 #include "run/driver.hpp"
 #include "run/session.hpp"
@@ -40,7 +40,7 @@ TEST_CASE("binary head-on: restitution exactly e, dissipation exactly 1/2 m_eff 
 namespace {
 /// Impact phases of a ball bouncing on the -a cap of a vial vibrating along its vertical axis,
 /// z = A sin(w t + theta0), started leaving the cap at phase theta0 with the period-1 orbit's
-/// speed pi g / w (DESIGN §8).
+/// speed pi g / w (docs/model.md §8).
 std::vector<double> bouncing_phases(double Gamma, double e, double theta0, double start_offset, int impacts) {
   const double f = 10.0, w = 2 * M_PI * f, g = 9.81, A = Gamma * g / (w * w);
   const double theta_start = theta0 + start_offset;
@@ -159,7 +159,7 @@ TEST_CASE("event engine: same config and seed give a bit-identical impact log") 
 TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs without a collapse stop and dissipates what the soft engine does" *
           doctest::test_suite("slow/event_driven/event_engine")) {
   // The balls pile into a sliding bed on the low side of the tilted vial, where the first TC rule
-  // dissipated 0.74 of the soft engine's E_d and the pure pair rule collapsed (DESIGN §5.6).
+  // dissipated 0.74 of the soft engine's E_d and the pure pair rule collapsed (docs/model.md §5.6).
   // Soft reference, same scene and window: 2.471 +- 0.16 W (millsim run
   // configs/spex8000_literal.toml --engine soft --duration 0.3 --warmup 0.1 --set
   // motion.precession.rate_rpm=0 --set balls.diameter_mm=2.36 --set balls.total_mass_g=12.5).

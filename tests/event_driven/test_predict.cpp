@@ -1,4 +1,4 @@
-// Prediction (DESIGN §5.3): the wall root finder against brute-force fine sampling on random
+// Prediction (docs/model.md §5.3): the wall root finder against brute-force fine sampling on random
 // ballistic arcs in the moving, tilted vial (grazing and near-tangent included), the closed
 // forms for the still vial, ball-ball and cell crossings.
 #include "core/scene_loader.hpp"

@@ -1,4 +1,4 @@
-// HDF5 output (DESIGN §7): the impact table streams in chunks and reads back field by field;
+// HDF5 output (docs/model.md §7): the impact table streams in chunks and reads back field by field;
 // a file whose writer never closed (a killed run) still holds every flushed impact.
 #include "io/checkpoint_file.hpp"
 #include "io/run_file.hpp"

@@ -1,4 +1,4 @@
-// The Walton-Braun contact law as pure functions (DESIGN §4.1, §4.4).
+// The Walton-Braun contact law as pure functions (docs/model.md §4.1, §4.4).
 #include "soft_sphere/contact_law.hpp"
 
 #include <doctest/doctest.h>

@@ -1,4 +1,4 @@
-// The soft-sphere engine against the analytic answers of DESIGN §4.3 and §8.
+// The soft-sphere engine against the analytic answers of docs/model.md §4.3 and §8.
 #include "core/contact_scales.hpp"
 #include "core/placement.hpp"
 #include "core/scene_loader.hpp"
@@ -51,7 +51,7 @@ Outcome run_to_end(const Scene& s) {
 
 }  // namespace
 
-TEST_CASE("binary head-on ball-ball: restitution, dissipation, duration and peak overlap (DESIGN §4.3, §8)") {
+TEST_CASE("binary head-on ball-ball: restitution, dissipation, duration and peak overlap (docs/model.md §4.3, §8)") {
   for (double e : {0.3, 0.6, 0.9}) {
     CAPTURE(e);
     const double v = 1.0;
@@ -128,7 +128,7 @@ TEST_CASE("head-on against a moving wall: restitution in the wall frame") {
   }
 }
 
-TEST_CASE("ball released at rest touching the floor: overlap bounds and period (DESIGN §8)") {
+TEST_CASE("ball released at rest touching the floor: overlap bounds and period (docs/model.md §8)") {
   const Scene s = test::scene_from("[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, -26.12]\n"
                                    "[material]\nfriction = 0\nrestitution = 0.7\n[run]\nduration_s = 0.01\nwarmup_s = 0\n");
   SoftSphereEngine eng(s);
@@ -178,7 +178,7 @@ TEST_CASE("a ball settling on a still floor comes to rest at overlap m g / K1 an
   const double overlap = s.balls.radius_m - (eng.balls().position[0].z() + 0.0285);
   // Resting on the K2 branch, delta = delta0 + m g/K2 = delta_max (1 - e^2) + m g/K2: carrying
   // the weight needs delta_max >= m g/K1, so delta >= m g/K1 (equality for slow loading,
-  // DESIGN §8), and delta_max never exceeds the first impact's peak overlap.
+  // docs/model.md §8), and delta_max never exceeds the first impact's peak overlap.
   REQUIRE(!sink.impacts.empty());
   CHECK(overlap >= m * 9.81 / eng.normal_law().k1 * (1 - 1e-6));
   CHECK(overlap <= sink.impacts.front().max_overlap_m);
