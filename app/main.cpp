@@ -352,7 +352,7 @@ int main(int argc, char** argv) {
 
   struct RenderArgs {
     std::vector<std::string> runs;
-    std::string output = "out/movie.gif", color = "speed", heatmap;
+    std::string output = "out/movie.gif", color = "speed", heatmap, frame = "lab";
     std::optional<double> from, to;
   } rna;
   CLI::App* render = app.add_subcommand("render", "draw a run's frames: PNG frames or an animated GIF, and a heat map of wall impacts");
@@ -363,6 +363,8 @@ int main(int argc, char** argv) {
   render->add_option("--color", rna.color, "colour balls by speed or by impact_energy (dissipated since the last frame)")
       ->check(CLI::IsMember({"speed", "impact_energy"}))->capture_default_str();
   render->add_option("--heatmap", rna.heatmap, "heat map PNG (default: next to the output, *_heatmap.png)");
+  render->add_option("--frame", rna.frame, "lab (the vial moving) or vial (the balls seen from the vial, which stands still)")
+      ->check(CLI::IsMember({"lab", "vial"}))->capture_default_str();
 
   millsim::BenchArgs ba;
   CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
@@ -412,7 +414,7 @@ int main(int argc, char** argv) {
       check_render_output(rna.output);
       std::vector<std::string> args = rna.runs;
       auto num = [](double x) { return std::to_string(x); };
-      args.insert(args.end(), {"-o", rna.output, "--color", rna.color});
+      args.insert(args.end(), {"-o", rna.output, "--color", rna.color, "--frame", rna.frame});
       if (rna.from) args.insert(args.end(), {"--from", num(*rna.from)});
       if (rna.to) args.insert(args.end(), {"--to", num(*rna.to)});
       if (!rna.heatmap.empty()) args.insert(args.end(), {"--heatmap", rna.heatmap});

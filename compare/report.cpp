@@ -161,7 +161,7 @@ void write_study_h5(const Study& study, const std::vector<Cell>& cells, const st
   for (const char* col : {"n_balls", "E_d_W", "E_d_stderr_W", "E_d_head_on_W", "E_d_glancing_W", "E_d_ball_ball_W",
                           "E_d_ball_wall_W", "collision_rate_per_s", "mb_over_E_d_kg_per_W", "mb_over_E_d_head_on_kg_per_W",
                           "mb_over_E_d_glancing_kg_per_W", "collision_rate_stderr_per_s", "mean_impact_energy_J",
-                          "head_on_dissipation_share", "impacts", "wall_time_s"}) {
+                          "head_on_dissipation_share", "head_on_dissipation_share_stderr", "impacts", "wall_time_s"}) {
     std::vector<double> v;
     for (const auto& r : results) v.push_back(r.summary.number(col));
     t.numbers.emplace_back(col, v);

@@ -2,9 +2,10 @@
 """Pareto figure of `millsim tradeoff`: |E_d error| against wall time, log-log, both engines.
 
 Usage: /usr/bin/python3 scripts/plot_tradeoff.py DIR   (reads DIR/tradeoff.csv, writes
-DIR/tradeoff_pareto.png). Each point is labelled with its setting; the shaded band is the
-statistical noise of a difference (2 sigma, median over the settings): points inside it are not
-distinguishable from the reference with this window.
+DIR/tradeoff_pareto.png at 200 dpi and .pdf). Each point carries a number, and the key beside
+the plot says which setting it is (labels on the points overlapped where settings cost alike);
+the shaded band is the statistical noise of a difference (2 sigma, median over the settings):
+points inside it are not distinguishable from the reference with this window.
 """
 import csv
 import os
@@ -24,7 +25,9 @@ def main(folder):
     failed = [r for r in rows if r["ok"] != "1"]
     errs = [abs(float(r["err_E_d"])) * 100 for r in ok if abs(float(r["err_E_d"])) > 0]
     floor = min(errs) / 3 if errs else 0.01
-    fig, ax = plt.subplots(figsize=(8, 5.5))
+    fig, (ax, key) = plt.subplots(1, 2, figsize=(9, 5), gridspec_kw={"width_ratios": [2.3, 1]})
+    key.axis("off")
+    lines = []
     style = {"soft": ("o", "tab:blue", "soft-sphere"), "event": ("s", "tab:red", "event-driven")}
     for engine, (marker, colour, name) in style.items():
         pts = [r for r in ok if r["engine"] == engine]
@@ -33,11 +36,13 @@ def main(folder):
         xs = [float(r["wall_s"]) for r in pts]
         ys = [max(abs(float(r["err_E_d"])) * 100, floor) for r in pts]
         ax.scatter(xs, ys, marker=marker, color=colour, label=name, zorder=3)
-        for k, (r, x, y) in enumerate(zip(pts, xs, ys)):
+        for r, x, y in zip(pts, xs, ys):
+            number = len(lines) + 1
             text = r["setting"].replace(engine + " ", "")
             if float(r["err_E_d"]) == 0 and float(r["sigma_E_d"]) == 0:
                 text += " (reference)"
-            ax.annotate(text, (x, y), textcoords="offset points", xytext=(4, 4 if k % 2 == 0 else -10), fontsize=7, color=colour)
+            ax.annotate(str(number), (x, y), textcoords="offset points", xytext=(3, 3), fontsize=7, color=colour)
+            lines.append((f"{number:2d}  {name}: {text}  ({x:.3g} s, {100 * float(r['err_E_d']):+.2g} %)", colour))
     sigmas = [float(r["sigma_E_d"]) * 100 for r in ok if float(r["sigma_E_d"]) > 0]
     if sigmas:
         band = 2 * statistics.median(sigmas)
@@ -49,11 +54,13 @@ def main(folder):
     ax.set_title("Speed against accuracy: " + os.path.basename(os.path.normpath(folder)))
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    if failed:
-        note = "failed: " + "; ".join(r["setting"] for r in failed)
-        ax.text(0.01, 0.01, note, transform=ax.transAxes, fontsize=7, va="bottom")
+    for r in failed:
+        lines.append((f"  failed: {r['setting']}", "0.3"))
+    for k, (text, colour) in enumerate(lines):
+        key.text(0, 1 - k * 0.045, text, transform=key.transAxes, fontsize=7, color=colour, va="top", family="monospace")
     fig.tight_layout()
-    fig.savefig(os.path.join(folder, "tradeoff_pareto.png"), dpi=120)
+    for ext in ("png", "pdf"):
+        fig.savefig(os.path.join(folder, f"tradeoff_pareto.{ext}"), dpi=200)
 
 
 if __name__ == "__main__":

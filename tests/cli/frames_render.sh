@@ -48,6 +48,14 @@ test -s "$out/movie_heatmap.png"
 test "$(ls "$out/frames_png" | wc -l)" -eq 3
 for f in "$out"/frames_png/*.png; do test -s "$f"; done
 test -s "$out/frames_png_heatmap.png"
+# The vial's own frame (the balls seen from the vial), and a frame name that is not one: exit 2.
+"$millsim" render "$out/event.h5" -o "$out/vial_png" --frame vial --from 0.01 --to 0.014
+test "$(ls "$out/vial_png" | wc -l)" -eq 3
+set +e
+"$millsim" render "$out/event.h5" -o "$out/x_png" --frame body 2> "$out/err_frame.txt"
+rc=$?
+set -e
+test $rc -eq 2 && grep -q -- "--frame: body not in {lab,vial}" "$out/err_frame.txt"
 "$py" - "$out/movie.gif" <<'PY'
 import sys
 from PIL import Image
