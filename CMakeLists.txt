@@ -153,9 +153,12 @@ if(MILLSIM_TESTS)
   if(MILLSIM_SANITIZE)  # the sanitizer build runs 10-50x slower: one kill per engine, shorter runs
     set_tests_properties(cli.sigkill_and_resume_bit_identical PROPERTIES ENVIRONMENT "MILLSIM_KILL_TRIALS=1;MILLSIM_KILL_LIGHT=1")
   endif()
-  # tests/cli/kill_frames.sh (24 kills aimed at the frame writes) is a stress test run by hand:
-  # about one run in six still finds a killed file whose frames index fails its checksum (the
-  # open part of the usability issue), and a suite that fails by chance lands nothing.
+  # 24 kills aimed at the frame writes, spread over an event run with frames every 0.005 s.
+  add_test(NAME cli.sigkill_during_frames_resumes_bit_identical
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/kill_frames.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  if(MILLSIM_SANITIZE)
+    set_tests_properties(cli.sigkill_during_frames_resumes_bit_identical PROPERTIES ENVIRONMENT "MILLSIM_FRAME_KILLS=4")
+  endif()
   add_test(NAME cli.compare_killed_resumes_cells_bit_identical
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/compare_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.full_disk_refused_early_or_stops_cleanly

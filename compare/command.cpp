@@ -10,6 +10,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <chrono>
+#include <cmath>
 #include <sstream>
 
 namespace millsim::compare {
@@ -55,6 +57,7 @@ int run_compare(const CompareCommand& a, const std::function<void()>& barrier, i
   }
   const std::vector<Cell> cells = expand_cells(study);
   std::vector<CellResult> results(cells.size());
+  double wall_s = NAN;  // the cells' wall time in this command (single machine, not merged)
   if (!a.merge.empty()) {
     std::vector<std::string> missing;
     for (const Cell& c : cells) {
@@ -84,7 +87,9 @@ int run_compare(const CompareCommand& a, const std::function<void()>& barrier, i
       results[c.index] = std::move(*r);
     }
   } else {
+    const auto t0 = std::chrono::steady_clock::now();
     auto got = run_cells(cells, ro);
+    wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (ro.shard_n > 1) {
       std::cout << "shard " << ro.shard_k << "/" << ro.shard_n << " finished in " << dir
                 << "; when every shard is done: millsim compare " << a.study << " --merge DIR1 DIR2 ... -o OUT\n";
@@ -92,7 +97,7 @@ int run_compare(const CompareCommand& a, const std::function<void()>& barrier, i
     }
     for (std::size_t k = 0; k < cells.size(); ++k) results[k] = std::move(*got[k]);
   }
-  const std::string report = write_report(study, cells, results, dir);
+  const std::string report = write_report(study, cells, results, dir, wall_s);
   if (!a.no_plots) draw_figures("plot_study.py", dir);
   if (!a.quiet) {
     for (const auto& rd : study.readings)
@@ -100,6 +105,7 @@ int run_compare(const CompareCommand& a, const std::function<void()>& barrier, i
         std::cout << rd.name << ", " << engine_name(e) << ": "
                   << proportionality_verdict(slope_of(average_over_seeds(cells, results), rd.name, e), study.tolerance).text
                   << "\n";
+    if (std::isfinite(wall_s)) std::cout << "The cells took " << wall_s << " s of wall time.\n";
     std::cout << "Report: " << dir << "/report.md, table: " << dir << "/cells.csv, data: " << dir << "/study.h5\n";
   }
   return 0;

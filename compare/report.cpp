@@ -382,8 +382,32 @@ std::array<std::string, 4> findings_of(const Study& study, const std::vector<Poi
 
 }  // namespace
 
+/// What the study cost: its wall time, and the cells' wall time per reading and engine.
+std::string cost_section(const std::vector<Cell>& cells, const std::vector<CellResult>& results, double study_wall_s) {
+  std::map<std::pair<std::string, std::string>, std::pair<int, double>> by;  // (reading, engine) -> cells, core-s
+  double total = 0;
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    auto& [n, s] = by[{cells[k].reading, engine_name(cells[k].engine)}];
+    ++n;
+    s += results[k].summary.wall_time_s;
+    total += results[k].summary.wall_time_s;
+  }
+  std::ostringstream o;
+  o << "\n## Cost\n\n";
+  if (std::isfinite(study_wall_s))
+    o << "The cells took " << f("%.1f", study_wall_s) << " s of wall time in this command (" << f("%.0f", total)
+      << " core-seconds of runs).\n\n";
+  else
+    o << "The cells were reused or merged from earlier runs: " << f("%.0f", total) << " core-seconds of runs in all.\n\n";
+  o << "| reading | engine | cells | core-seconds | share |\n|---|---|---|---|---|\n";
+  for (const auto& [key, v] : by)
+    o << "| " << key.first << " | " << key.second << " | " << v.first << " | " << f("%.1f", v.second) << " | "
+      << f("%.1f", total > 0 ? 100 * v.second / total : 0.0) << " % |\n";
+  return o.str();
+}
+
 std::string write_report(const Study& study, const std::vector<Cell>& cells, const std::vector<CellResult>& results,
-                         const std::string& dir) {
+                         const std::string& dir, double study_wall_s) {
   fs::create_directories(dir);
   write_cells_csv(dir, cells, results);
   const std::vector<Point> pts = average_over_seeds(cells, results);
@@ -419,7 +443,7 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
   const bool both = std::find(study.engines.begin(), study.engines.end(), EngineKind::soft) != study.engines.end() &&
                     std::find(study.engines.begin(), study.engines.end(), EngineKind::event) != study.engines.end();
   if (both) md << cross_engine_section(pts);
-  md << fd.str();
+  md << fd.str() << cost_section(cells, results, study_wall_s);
   const std::string report = md.str();
   std::ofstream(fs::path(dir) / "report.md") << report;
   write_study_h5(study, cells, results, dir, report);

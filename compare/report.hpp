@@ -7,6 +7,7 @@
 #include "compare/runner.hpp"
 #include "compare/study.hpp"
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -34,8 +35,9 @@ std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std:
 /// the points' errors.
 LogLogFit slope_of(const std::vector<Point>& pts, const std::string& reading, EngineKind engine, double diameter_mm = 0);
 
-/// Write cells.csv, report.md and study.h5 into dir; returns the report's text.
+/// Write cells.csv, report.md and study.h5 into dir; returns the report's text. `study_wall_s`
+/// is the wall time the cells took in this command (NaN when the cells were reused or merged).
 std::string write_report(const Study& study, const std::vector<Cell>& cells, const std::vector<CellResult>& results,
-                         const std::string& dir);
+                         const std::string& dir, double study_wall_s = NAN);
 
 }  // namespace millsim::compare

@@ -1,4 +1,5 @@
 #include "compare/runner.hpp"
+#include "core/contact_scales.hpp"
 
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
@@ -8,6 +9,7 @@
 #include <toml++/toml.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -154,6 +156,20 @@ std::optional<CellResult> load_cell_result(const std::string& dir, const Cell& c
   return r;
 }
 
+double estimated_cost_s(const Cell& c) {
+  // Only an order for the scheduler, from the 12 paper cells on this machine (docs/performance.md):
+  // the soft engine costs about 25 ns a ball-step; the event engine about 1.4e-3 s per simulated
+  // second times N^1.34 (its events per ball grow with the bed's density).
+  const Scene& s = c.scene;
+  const double n = static_cast<double>(s.balls.count);
+  if (c.engine == EngineKind::soft) {
+    const double k1 = scene_k1(s);
+    const double dt = soft_time_step(s.balls.ball_mass_kg(), k1, s.material.restitution, s.soft.steps_per_contact);
+    return 25e-9 * n * s.run.duration_s / dt;
+  }
+  return 1.4e-3 * std::pow(n, 1.34) * s.run.duration_s;
+}
+
 std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells, const RunnerOptions& opts) {
   fs::create_directories(fs::path(opts.out_dir) / "cells");
   std::vector<std::optional<CellResult>> results(cells.size());
@@ -171,8 +187,13 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
       todo.push_back(c.index);
     }
   }
+  // The dearest cells first, so that the last cells to finish are short ones and every core
+  // stays busy to the end (results go by cell index: the order changes no output).
+  std::stable_sort(todo.begin(), todo.end(),
+                   [&](std::size_t a, std::size_t b) { return estimated_cost_s(cells[a]) > estimated_cost_s(cells[b]); });
   if (opts.progress)
-    std::fprintf(stderr, "study: %zu cells in this shard, %zu reused, %zu to run\n", mine, mine - todo.size(), todo.size());
+    std::fprintf(stderr, "study: %zu cells in this shard, %zu reused, %zu to run (the dearest first)\n", mine, mine - todo.size(),
+                 todo.size());
   const int jobs = std::max(1, opts.jobs > 0 ? opts.jobs : static_cast<int>(std::thread::hardware_concurrency()));
   std::atomic<std::size_t> next{0};
   std::mutex mu;

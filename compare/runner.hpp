@@ -40,6 +40,9 @@ std::optional<CellResult> load_cell_result(const std::string& dir, const Cell& c
 
 /// Run or reuse every cell of this shard. Results are indexed like `cells`; cells outside the
 /// shard are nullopt. Throws std::runtime_error naming every cell that failed.
+/// A cell's expected wall time [s] on one core, rough: the order in which run_cells takes them.
+double estimated_cost_s(const Cell& c);
+
 std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells, const RunnerOptions& opts);
 
 }  // namespace millsim::compare

@@ -62,7 +62,7 @@ def figure_cell(c, sel):
     """The cells of Figs. 2 and 3: the paper's C_R 5 / m_p 2 g, else the load nearest 10 g."""
     exact = sel & np.isclose(c["cr"], PAPER_CR) & np.isclose(c["powder_mass_g"], PAPER_MP)
     if exact.any():
-        return exact, f"C_R {PAPER_CR:g}, m_p {PAPER_MP:g} g ({PAPER_CR * PAPER_MP:g} g of balls)"
+        return exact, f"C_R {PAPER_CR:g}, m_p {PAPER_MP:g} g ({PAPER_CR * PAPER_MP:g} g balls)"
     target = PAPER_CR * PAPER_MP
     loads = np.unique(c["ball_mass_g"][sel])
     mb = loads[np.argmin(np.abs(loads - target))]
@@ -75,7 +75,7 @@ def panels(sizes):
     fig, axes = plt.subplots(rows, cols, figsize=(7, 2.6 * rows + 0.6), squeeze=False, sharex=True, sharey=True)
     for ax in axes.flat[len(sizes):]:
         ax.set_visible(False)
-    return fig, axes.flat
+    return fig, list(axes.flat)
 
 
 def engine_legend(ax, engines, loc="best", extra=()):
@@ -94,14 +94,16 @@ def fig2_energy(c, rd, sel, engines, sizes, save):
             if len(idx) == 0:
                 continue
             k = idx[0]
+            zero = 100 * c["efrac"][k, 0]  # the first bin, [0, 1e-12 J): no place on a log axis
             ax.plot(centres, c["efrac"][k, 1: len(centres) + 1], color="C0" if e == "soft" else "C3", ls=ENGINE[e]["ls"],
-                    label=f"{e} ({100 * c['efrac'][k, 0]:.0f} % below 1e-12 J)")
+                    label=e + (f" ({zero:.1f} % below 1e-12 J)" if zero > 0 else ""))
         ax.set_xscale("log")
         ax.set_title(f"({letter}) {s:g} mm balls")
         ax.legend(loc="upper left", frameon=False)
-    for ax in axes:
-        if ax.get_visible():
+    for k, ax in enumerate(axes[: len(sizes)]):
+        if k >= len(sizes) - 2:
             ax.set_xlabel("energy dissipated per impact (J)")
+        if k % 2 == 0:
             ax.set_ylabel("fraction of real impacts")
     fig.suptitle(f"Energy dissipated per impact, one panel per ball size, {what}\n{reading_title(rd)} "
                  f"(Fig. 2 of {PAPER})")
@@ -125,11 +127,12 @@ def fig3_angle(c, rd, sel, engines, sizes, save):
         ax.axvline(30, color="grey", lw=0.8)
         ax.set_title(f"({letter}) {s:g} mm balls")
         ax.legend(loc="upper left", frameon=False)
-    for ax in axes:
-        if ax.get_visible():
+    for k, ax in enumerate(axes[: len(sizes)]):
+        if k >= len(sizes) - 2:
             ax.set_xlabel("impact angle (deg; 0 = head-on, 90 = grazing)")
+        if k % 2 == 0:
             ax.set_ylabel("fraction of E_d per 5° bin")
-    fig.suptitle(f"Where the energy is dissipated by impact angle, one panel per ball size, {what}\n"
+    fig.suptitle(f"Dissipation by impact angle, one panel per ball size, {what}\n"
                  f"{reading_title(rd)} (Fig. 3 of {PAPER})")
     save(fig, "fig3_angle")
 
@@ -158,7 +161,7 @@ def fig4_frequency(c, rd, sel, engines, sizes, colors, save):
                    label=e) for e in engines]
     fits = ax.get_legend_handles_labels()[0]
     ax.legend(handles=size_handles + mark + fits, loc="upper left", frameon=False)
-    ax.set_title(f"Collision frequency against the number of balls, by ball size, with the fit f ∝ N\n"
+    ax.set_title(f"Collision frequency against the number of balls, and the fit f ∝ N\n"
                  f"{reading_title(rd)} (Fig. 4 of {PAPER})")
     save(fig, "fig4_collision_frequency")
 
