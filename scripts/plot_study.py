@@ -183,6 +183,8 @@ def dose_figures(c, rd, sel, engines, save):
     for name, col, what, fig_no in [("fig5_dose_total", "mb_over_E_d_kg_per_W", "C_R m_p / E_d", 5),
                                     ("fig8_dose_head_on", "mb_over_E_d_head_on_kg_per_W", "C_R m_p / E_d,head-on", 8),
                                     ("fig9_dose_glancing", "mb_over_E_d_glancing_kg_per_W", "C_R m_p / E_d,glancing", 9)]:
+        if not has_cr:  # no powder: the scaling function is m_b / E_d
+            what = what.replace("C_R m_p", "m_b")
         fig, ax = plt.subplots(figsize=(5.5, 4.2))
         y = c[col] * 1e3  # kg/W -> g/W
         yerr = y * rel[col]  # the relative error of m_b / E is that of E
