@@ -73,8 +73,10 @@ H5RunWriter::H5RunWriter(const std::string& path, std::size_t chunk_impacts)
   buffer_.reserve(chunk_);
 }
 
-H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts)
+H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts, int deflate_level)
     : H5RunWriter(path, chunk_impacts) {
+  if (deflate_level < 0 || deflate_level > 9)
+    throw std::invalid_argument("the impact table's deflate level must be 0 (none) to 9, not " + std::to_string(deflate_level));
   h_->file.reset(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, run_file_access(false)));
   if (!h_->file.valid())
     throw std::runtime_error(path + ": cannot create the output file (does the folder exist and is it writable?)");
@@ -92,8 +94,10 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
   H5Space sp(H5Screate_simple(1, &dims, &maxdims));
   H5Plist dcpl(H5Pcreate(H5P_DATASET_CREATE));
   H5Pset_chunk(dcpl, 1, &chunk);
-  H5Pset_shuffle(dcpl);
-  H5Pset_deflate(dcpl, 4);
+  if (deflate_level > 0) {
+    H5Pset_shuffle(dcpl);
+    H5Pset_deflate(dcpl, static_cast<unsigned>(deflate_level));
+  }
   h_->impacts.reset(checked(H5Dcreate2(f, "impacts", h_->type, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT), "creating /impacts", path_));
   string_attribute(h_->impacts, "kind_codes", "0 ball_ball, 1 ball_side, 2 ball_cap", path_);
   std::vector<std::string> units;  // one per field, in the compound's order ("1": a count, id or code)
@@ -231,7 +235,8 @@ void H5RunWriter::copy_frames(hid_t old, std::uint64_t frames) {
   }
 }
 
-std::unique_ptr<H5RunWriter> H5RunWriter::resume(const std::string& path, const ResumePoint& at, std::size_t chunk_impacts) {
+std::unique_ptr<H5RunWriter> H5RunWriter::resume(const std::string& path, const ResumePoint& at, std::size_t chunk_impacts,
+                                                  int deflate_level) {
   const std::string tmp = path + ".resume.tmp";
   try {
     const H5File old = open_for_reading(path);
@@ -244,7 +249,7 @@ std::unique_ptr<H5RunWriter> H5RunWriter::resume(const std::string& path, const 
                                " impacts, fewer than the " + std::to_string(at.impacts) + " the checkpoint had written");
     if (H5Lexists(old, "frames", H5P_DEFAULT) <= 0 && at.frames > 0)
       throw std::runtime_error(path + ": cannot resume into this file: its /frames group is missing");
-    H5RunWriter fresh(tmp, attrs, chunk_impacts);
+    H5RunWriter fresh(tmp, attrs, chunk_impacts, deflate_level);
     fresh.plan_frames(at.frame_capacity);
     std::vector<Impact> block(std::min<std::uint64_t>(at.impacts, std::uint64_t{1} << 16));
     const H5Type type = impact_type();

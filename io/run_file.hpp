@@ -70,13 +70,16 @@ class H5RunWriter final : public ImpactSink {
  public:
   /// Creates (truncates) the file and writes the root attributes. Throws std::runtime_error
   /// with the path and the reason if the file cannot be created.
-  H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts = 4096);
+  /// `deflate_level` 1-9 compresses /impacts (shuffle + deflate, about 37 % smaller); 0 (the
+  /// default) stores it as it is: zlib at level 1-4 took more than half of an event run's time.
+  H5RunWriter(const std::string& path, const RunAttributes& attrs, std::size_t chunk_impacts = 4096, int deflate_level = 0);
   /// Continues the file of an interrupted run at its checkpoint's counts: the file is written
   /// anew, with the first `at.impacts` impacts and `at.frames` frames of the old one (what came
   /// after is written again, identically), and renamed over it. A file whose writer was killed
   /// may index chunks past its recorded end, readable in SWMR mode only, so it is read that way
   /// and never written in place. Refuses a file with fewer rows than the checkpoint wrote.
-  static std::unique_ptr<H5RunWriter> resume(const std::string& path, const ResumePoint& at, std::size_t chunk_impacts = 4096);
+  static std::unique_ptr<H5RunWriter> resume(const std::string& path, const ResumePoint& at, std::size_t chunk_impacts = 4096,
+                                             int deflate_level = 0);
   ~H5RunWriter() override;
   H5RunWriter(const H5RunWriter&) = delete;
   H5RunWriter& operator=(const H5RunWriter&) = delete;

@@ -48,9 +48,10 @@ Session::Session(Engine& engine, const Scene& scene, const std::string& run_file
       throw std::runtime_error(run_file + ": cannot resume into this file: " + *why);
     ResumePoint at = resume->resume_point();
     at.frame_capacity = frames_in_run(scene.run.duration_s, resume->frames_every_s);
-    writer_ = H5RunWriter::resume(run_file, at);
+    writer_ = H5RunWriter::resume(run_file, at, 4096, options.impact_deflate_level);
   } else {
-    writer_ = std::make_unique<H5RunWriter>(run_file, RunAttributes{run, utc_timestamp(), scene.run.seed, kCommit, kCompiler});
+    writer_ = std::make_unique<H5RunWriter>(run_file, RunAttributes{run, utc_timestamp(), scene.run.seed, kCommit, kCompiler}, 4096,
+                                            options.impact_deflate_level);
   }
   if (options.min_free_bytes > 0) {  // the file could be created; is there room for it to grow?
     std::error_code ec;

@@ -27,6 +27,8 @@ struct SessionOptions {
   /// Refuse to start when the file's folder has less free space than this [bytes]: a run
   /// needs room for its impact table. 0: no check.
   std::uintmax_t min_free_bytes = 0;
+  /// Compress /impacts at this deflate level (1-9; 0: none). The data are the same either way.
+  int impact_deflate_level = 0;
 };
 
 class Session {

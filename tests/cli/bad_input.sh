@@ -31,6 +31,7 @@ expect 2 "scene: File does not exist: nosuch.toml" -- "$millsim" run nosuch.toml
 expect 2 "unknown command 'frobnicate': use run, check, info, compare" -- "$millsim" frobnicate
 expect 2 "--frames-every: must be a number of seconds > 0 (got 0)" -- "$millsim" run "$spex" --frames-every 0 -o "$out/x.h5"
 expect 2 "error: --duration 0.05: run.duration_s = 0.05 s must be longer" -- "$millsim" run "$spex" --duration 0.05 --warmup 0.1 -o "$out/x.h5"
+expect 2 "--compress: Value 11 not in range 0 to 9" -- "$millsim" run "$spex" --compress 11 -o "$out/x.h5"
 expect 2 "render writes a folder of PNG frames, a .gif or a .mp4, not a .avi file" -- "$millsim" render "$spex" -o "$out/movie.avi"
 for cmd in "run nosuch.toml" "frobnicate" "run $spex --engine hard" "run $spex --frames-every 0"; do
   lines=$("$millsim" $cmd 2>&1 >/dev/null | wc -l)

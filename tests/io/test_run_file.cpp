@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <filesystem>
 #include <vector>
 
@@ -96,6 +97,36 @@ TEST_CASE("impacts written in chunks read back field by field, with the summary"
     CHECK(rows[k].kind == k % 3);
   }
   CHECK(read_scalar(path, "summary/E_d_W") == 1.25);
+}
+
+TEST_CASE("a compressed impact table holds the same impacts as a plain one, in less space; a bad level is refused") {
+  const auto v = sample(5000);
+  std::uintmax_t bytes[2] = {0, 0};
+  std::vector<Row> rows[2];
+  for (int k = 0; k < 2; ++k) {
+    const std::string path = (std::filesystem::temp_directory_path() / ("millsim_test_deflate_" + std::to_string(k) + ".h5")).string();
+    {
+      H5RunWriter w(path, RunAttributes{{"test", "soft", ""}, "now", 1}, 512, k == 0 ? 0 : 6);
+      w.consume(v);
+      w.close();
+    }
+    bytes[k] = std::filesystem::file_size(path);
+    rows[k] = read_impacts(path);
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t d = H5Dopen2(f, "impacts", H5P_DEFAULT);
+    hid_t dcpl = H5Dget_create_plist(d);
+    CHECK(H5Pget_nfilters(dcpl) == (k == 0 ? 0 : 2));  // shuffle + deflate
+    H5Pclose(dcpl);
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  REQUIRE(rows[0].size() == v.size());
+  REQUIRE(rows[1].size() == v.size());
+  CHECK(std::memcmp(rows[0].data(), rows[1].data(), rows[0].size() * sizeof(Row)) == 0);
+  CHECK(bytes[1] < bytes[0]);
+  const std::string bad = (std::filesystem::temp_directory_path() / "millsim_test_deflate_bad.h5").string();
+  CHECK_THROWS_WITH_AS(H5RunWriter(bad, RunAttributes{{"test", "soft", ""}, "now", 1}, 512, 10),
+                       "the impact table's deflate level must be 0 (none) to 9, not 10", std::invalid_argument);
 }
 
 TEST_CASE("a writer that never closes (a killed run) leaves every flushed impact readable") {
