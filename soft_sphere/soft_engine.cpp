@@ -206,19 +206,13 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
 // Stage 1: half kick and drift; returns the largest squared displacement since the neighbour
-// list was built. With kCompleteKick it first gives the previous step's second half kick
-// (stage 5), which advance_to defers to this pass: one sweep over the balls instead of two, the
-// same operations in the same order on each ball, so the same bits.
-template <bool kFriction, bool kCompleteKick>
+// list was built.
+template <bool kFriction>
 double SoftSphereEngine::kick_drift() {
   const double dt = dt_, h = 0.5 * dt_;
   const Vec3 g_h = h * gravity_;
   double max_disp2 = 0;
   for (std::size_t i = 0; i < n_; ++i) {
-    if constexpr (kCompleteKick) {
-      v_[i] += (h * inv_m_) * f_[i] + g_h;
-      if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
-    }
     v_[i] += (h * inv_m_) * f_[i] + g_h;
     x_[i] += dt * v_[i];
     if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
@@ -320,8 +314,8 @@ void SoftSphereEngine::second_kick() {
 }
 
 template <bool kFriction, bool kMovingVial>
-void SoftSphereEngine::step(bool kick_pending) {
-  const double max_disp2 = kick_pending ? kick_drift<kFriction, true>() : kick_drift<kFriction, false>();
+void SoftSphereEngine::step() {
+  const double max_disp2 = kick_drift<kFriction>();
   ++step_;
   const double t = time();
   const VialFrame vial = vial_frame<kMovingVial>(t);
@@ -330,7 +324,7 @@ void SoftSphereEngine::step(bool kick_pending) {
   if constexpr (kFriction) std::fill(tq_.begin(), tq_.end(), Vec3::Zero());
   pair_forces<kFriction>(t);
   wall_forces<kFriction, kMovingVial>(vial, t);
-  // Stage 5, the second half kick, is left to the next step's kick_drift or to advance_to's end.
+  second_kick<kFriction>();
 }
 
 void SoftSphereEngine::check_state(double t) const {
@@ -348,23 +342,15 @@ void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
   {
     const ScopedStopwatch watch(wall_time_);  // the steps only, not the guard
     const bool moving = !motion_.is_still();
-    // Between steps of this call the second half kick is pending (done by the next step's first
-    // pass); the balls are whole again before advance_to returns. Impact sinks see impacts only.
-    bool kick_pending = false;
     while (time() < t_end) {
       if (friction_) {
-        if (moving) step<true, true>(kick_pending);
-        else step<true, false>(kick_pending);
+        if (moving) step<true, true>();
+        else step<true, false>();
       } else {
-        if (moving) step<false, true>(kick_pending);
-        else step<false, false>(kick_pending);
+        if (moving) step<false, true>();
+        else step<false, false>();
       }
-      kick_pending = true;
       if (pending_.full()) pending_.flush(sink);
-    }
-    if (kick_pending) {
-      if (friction_) second_kick<true>();
-      else second_kick<false>();
     }
     pending_.flush(sink);
   }

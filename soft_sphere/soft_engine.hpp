@@ -60,11 +60,11 @@ class SoftSphereEngine final : public Engine {
   struct VialFrame {
     Vec3 centre, axis, c_mid, u_mid, omega_mid;
   };
-  /// One time step: kick_drift (after the previous step's second_kick when `kick_pending`),
-  /// vial_frame, the neighbour list, pair_forces, wall_forces; its second_kick is left pending.
+  /// One time step: kick_drift, vial_frame, the neighbour list, pair_forces, wall_forces,
+  /// second_kick.
   template <bool kFriction, bool kMovingVial>
-  void step(bool kick_pending);
-  template <bool kFriction, bool kCompleteKick>
+  void step();
+  template <bool kFriction>
   double kick_drift();
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
