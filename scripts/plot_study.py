@@ -78,10 +78,13 @@ def panels(sizes):
     return fig, list(axes.flat)
 
 
-def engine_legend(ax, engines, loc="best", extra=()):
-    handles = [Line2D([], [], color="k", ls=ENGINE[e]["ls"], marker=ENGINE[e]["marker"], ms=4, label=ENGINE[e]["name"])
-               for e in engines] + list(extra)
-    ax.legend(handles=handles, loc=loc, frameon=False)
+def label_panels(axes, n, xlabel, ylabel):
+    """Axis labels on the outer panels of a 2-column grid of n panels."""
+    for k, ax in enumerate(axes[:n]):
+        if k >= n - 2:
+            ax.set_xlabel(xlabel)
+        if k % 2 == 0:
+            ax.set_ylabel(ylabel)
 
 
 def fig2_energy(c, rd, sel, engines, sizes, save):
@@ -100,11 +103,7 @@ def fig2_energy(c, rd, sel, engines, sizes, save):
         ax.set_xscale("log")
         ax.set_title(f"({letter}) {s:g} mm balls")
         ax.legend(loc="upper left", frameon=False)
-    for k, ax in enumerate(axes[: len(sizes)]):
-        if k >= len(sizes) - 2:
-            ax.set_xlabel("energy dissipated per impact (J)")
-        if k % 2 == 0:
-            ax.set_ylabel("fraction of real impacts")
+    label_panels(axes, len(sizes), "energy dissipated per impact (J)", "fraction of real impacts")
     fig.suptitle(f"Energy dissipated per impact, one panel per ball size, {what}\n{reading_title(rd)} "
                  f"(Fig. 2 of {PAPER})")
     save(fig, "fig2_energy_spectra")
@@ -127,11 +126,7 @@ def fig3_angle(c, rd, sel, engines, sizes, save):
         ax.axvline(30, color="grey", lw=0.8)
         ax.set_title(f"({letter}) {s:g} mm balls")
         ax.legend(loc="upper left", frameon=False)
-    for k, ax in enumerate(axes[: len(sizes)]):
-        if k >= len(sizes) - 2:
-            ax.set_xlabel("impact angle (deg; 0 = head-on, 90 = grazing)")
-        if k % 2 == 0:
-            ax.set_ylabel("fraction of E_d per 5° bin")
+    label_panels(axes, len(sizes), "impact angle (deg; 0 = head-on, 90 = grazing)", "fraction of E_d per 5° bin")
     fig.suptitle(f"Dissipation by impact angle, one panel per ball size, {what}\n"
                  f"{reading_title(rd)} (Fig. 3 of {PAPER})")
     save(fig, "fig3_angle")

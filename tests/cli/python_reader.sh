@@ -9,7 +9,8 @@ rm -rf "$out"
 mkdir -p "$out"
 "$millsim" run "$src/configs/spex8000.toml" --engine event --duration 0.06 --warmup 0.02 --frames-every 0.01 --quiet -o "$out/run.h5"
 if "$py" -m venv --system-site-packages "$out/venv" 2> "$out/venv_err.txt"; then
-  "$out/venv/bin/pip" install --quiet --no-build-isolation --no-index "$src/python"
+  cp -r "$src/python" "$out/python_src"  # pip builds in the folder it installs from: not in the source tree
+  "$out/venv/bin/pip" install --quiet --no-build-isolation --no-index "$out/python_src"
   reader="$out/venv/bin/python"
   echo "installed with pip into $out/venv"
 else  # python3-venv missing (scripts/setup installs it): the reader from the source tree
