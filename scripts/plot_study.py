@@ -27,8 +27,8 @@ ENGINE = {"soft": dict(ls="-", marker="o", name="soft-sphere (Walton-Braun)"),
           "event": dict(ls="--", marker="s", name="event-driven (hard spheres)")}
 READING = {"horizontal": "horizontal vial, axis precessing",
            "horizontal_fixed_tilt": "horizontal vial, tilt fixed",
-           "literal": "vertical rotation axis (literal reading), precessing",
-           "literal_fixed_tilt": "vertical rotation axis (literal reading), tilt fixed"}
+           "literal": "literal reading (vertical axis), precessing",
+           "literal_fixed_tilt": "literal reading (vertical axis), tilt fixed"}
 PAPER = "Chen et al. 2005"
 PAPER_CR, PAPER_MP = 5.0, 2.0  # the paper's Figs. 2 and 3: C_R 5 with 2 g of powder (10 g of balls)
 
@@ -226,11 +226,13 @@ def fig6_ed(c, rd, sel, engines, sizes, colors, save):
             x = np.linspace(0, mb[m].max() * 1.05, 10)
             ax.plot(x, k * x, ls=ENGINE[e]["ls"], color="k", lw=1, label=f"{e}: E_d = {k:.3g} W/g × m_b")
     size_handles = [Line2D([], [], ls="", marker="o", color=colors[s], label=f"{s:g} mm") for s in sizes]
-    ax.legend(handles=size_handles + ax.get_legend_handles_labels()[0], loc="upper left", frameon=False)
+    mark = [Line2D([], [], ls="", marker=ENGINE[e]["marker"], color="grey", mfc="none" if e == "event" else "grey",
+                   label=e) for e in engines]
+    ax.legend(handles=size_handles + mark + ax.get_legend_handles_labels()[0], loc="upper left", frameon=False)
     ax.set_xlabel("total ball mass m_b (g)")
     ax.set_ylabel("energy dissipation rate E_d (W)")
-    ax.set_title(f"E_d against the ball mass, by ball size, with the fit E_d ∝ m_b\n{reading_title(rd)} "
-                 f"(Figs. 5-6 of {PAPER}; open marks: event-driven)")
+    ax.set_title(f"E_d against the ball mass, by ball size, and the fit E_d ∝ m_b\n{reading_title(rd)} "
+                 f"(Fig. 6 of {PAPER})")
     save(fig, "fig6_Ed_vs_mb")
 
 
