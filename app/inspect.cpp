@@ -100,8 +100,7 @@ void print_settings(const ValueList& s) {
   std::cout << "  engine settings and counters:";
   int k = 0;
   for (const auto& [key, x] : s.items) {
-    const bool in_table = std::any_of(kSummaryFields.begin(), kSummaryFields.end(), [&](const auto& f) { return key == f.key; });
-    if (in_table) continue;
+    if (is_summary_field(key)) continue;
     std::cout << (k++ % 3 == 0 ? "\n    " : ", ") << key << " "
               << (std::holds_alternative<std::string>(x) ? std::get<std::string>(x) : num(value(s, key)));
   }

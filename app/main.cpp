@@ -242,6 +242,14 @@ int cmd_check(const RunArgs& a) {
   return print_check(loaded.scene, kinds, a.frames_every.value_or(0.0), loaded.warnings);
 }
 
+/// The flags that change the scene, the same for `run` and `check` (command_line_overrides).
+void add_scene_flags(CLI::App* cmd, RunArgs& a) {
+  cmd->add_option("--duration", a.duration, "end time of the run [s] (overrides run.duration_s)");
+  cmd->add_option("--warmup", a.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
+  cmd->add_option("--seed", a.seed, "placement seed (overrides run.seed)");
+  cmd->add_option("--set", a.sets, "override a config key: section.key=value (repeatable)");
+}
+
 /// A positive number of seconds, with a one-line message (CLI::PositiveNumber prints its whole
 /// double range).
 const CLI::Validator kPositiveSeconds(
@@ -294,10 +302,7 @@ int main(int argc, char** argv) {
   auto* engine_opt = run->add_option("--engine", ra.engine, "soft | event")
                          ->capture_default_str()
                          ->check(CLI::IsMember({"soft", "event", "soft_sphere", "event_driven"}));
-  run->add_option("--duration", ra.duration, "end time of the run [s] (overrides run.duration_s)");
-  run->add_option("--warmup", ra.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
-  run->add_option("--seed", ra.seed, "placement seed (overrides run.seed)");
-  run->add_option("--set", ra.sets, "override a config key: section.key=value (repeatable)");
+  add_scene_flags(run, ra);
   run->add_option("-o,--output", ra.output, "output HDF5 file (default out/<scene>_<engine>.h5)");
   run->add_option("--frames-every", ra.frames_every, "store ball and vial frames every S simulated seconds (/frames, plus an .xmf for ParaView)")
       ->check(kPositiveSeconds);
@@ -321,10 +326,7 @@ int main(int argc, char** argv) {
   check->add_option("scene", ca_check.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
   auto* check_engine = check->add_option("--engine", ca_check.engine, "soft | event (default: both)")
                            ->check(CLI::IsMember({"soft", "event", "soft_sphere", "event_driven"}));
-  check->add_option("--duration", ca_check.duration, "end time of the run [s] (overrides run.duration_s)");
-  check->add_option("--warmup", ca_check.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
-  check->add_option("--seed", ca_check.seed, "placement seed (overrides run.seed)");
-  check->add_option("--set", ca_check.sets, "override a config key: section.key=value (repeatable)");
+  add_scene_flags(check, ca_check);
   check->add_option("--frames-every", ca_check.frames_every, "frames every S simulated seconds (for the file size)")
       ->check(kPositiveSeconds);
 

@@ -189,8 +189,9 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
   }
   // The dearest cells first, so that the last cells to finish are short ones and every core
   // stays busy to the end (results go by cell index: the order changes no output).
-  std::stable_sort(todo.begin(), todo.end(),
-                   [&](std::size_t a, std::size_t b) { return estimated_cost_s(cells[a]) > estimated_cost_s(cells[b]); });
+  std::vector<double> cost(cells.size(), 0.0);
+  for (std::size_t k : todo) cost[k] = estimated_cost_s(cells[k]);
+  std::stable_sort(todo.begin(), todo.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
   if (opts.progress)
     std::fprintf(stderr, "study: %zu cells in this shard, %zu reused, %zu to run (the dearest first)\n", mine, mine - todo.size(),
                  todo.size());

@@ -1,8 +1,9 @@
 #include "core/scene.hpp"
 
+#include "core/number_text.hpp"
+
 #include <cmath>
 #include <numbers>
-#include <charconv>
 #include <sstream>
 #include <iomanip>
 
@@ -14,8 +15,7 @@ double Balls::ball_mass_kg() const {
 
 namespace {
 std::string num(double x) {
-  char buf[32];  // the shortest text that reads back as the same double: 4.76, not 4.7599999999999998
-  std::string s(buf, std::to_chars(buf, buf + sizeof buf, x).ptr);
+  std::string s = shortest_text(x);  // 4.76, not 4.7599999999999998
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep TOML floats floats
   return s;
 }

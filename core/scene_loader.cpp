@@ -1,6 +1,7 @@
 #include "core/scene_loader.hpp"
 
 #include "core/contact_scales.hpp"
+#include "core/number_text.hpp"
 #include "core/vial_motion.hpp"
 
 #include "core/toml_reader.hpp"
@@ -9,7 +10,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -347,14 +347,9 @@ LoadedScene load_scene_string(std::string_view toml_text, const std::string& sou
 
 std::vector<std::string> window_overrides(std::optional<double> duration_s, std::optional<double> warmup_s) {
   // Shortest text that reads back as the same double: the flag's value as the user wrote it.
-  auto shortest = [](double x) {
-    char b[64];
-    const auto r = std::to_chars(b, b + sizeof b, x);
-    return std::string(b, r.ptr);
-  };
   std::vector<std::string> o;
-  if (duration_s) o.push_back("run.duration_s=" + shortest(*duration_s));
-  if (warmup_s) o.push_back("run.warmup_s=" + shortest(*warmup_s));
+  if (duration_s) o.push_back("run.duration_s=" + shortest_text(*duration_s));
+  if (warmup_s) o.push_back("run.warmup_s=" + shortest_text(*warmup_s));
   return o;
 }
 

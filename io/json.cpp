@@ -1,6 +1,7 @@
 #include "io/json.hpp"
 
-#include <charconv>
+#include "core/number_text.hpp"
+
 #include <cmath>
 #include <cstdio>
 
@@ -32,10 +33,7 @@ JsonObject& JsonObject::add(const std::string& key, double v) {
     items_.emplace_back(key, "null");
     return *this;
   }
-  // The shortest text that reads back as the same double (0.7, not 0.69999999999999996).
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  items_.emplace_back(key, std::string(buf, r.ptr));
+  items_.emplace_back(key, shortest_text(v));
   return *this;
 }
 JsonObject& JsonObject::add(const std::string& key, long long v) {

@@ -151,12 +151,18 @@ std::vector<Vec3> as_points(const std::vector<double>& v, std::size_t from, std:
   for (std::size_t k = 0; k < count; ++k) p[k] = Vec3(v[from + 3 * k], v[from + 3 * k + 1], v[from + 3 * k + 2]);
   return p;
 }
+
+/// The root attributes of the open run file `f`.
+RunAttributes read_run_attributes(hid_t f, const std::string& path) {
+  return {{read_string_attribute(f, "millsim_version"), read_string_attribute(f, "engine"), read_string_attribute(f, "scene_toml")},
+          read_string_attribute(f, "start_time_utc"),
+          read_number_attribute<std::uint64_t>(f, "seed", path, "not a millsim run file"),
+          read_string_attribute(f, "millsim_commit"),
+          read_string_attribute(f, "compiler")};
+}
 }  // namespace
 
-RunIdentity read_run_file_identity(const std::string& path) {
-  const H5File f = open_for_reading(path);
-  return {read_string_attribute(f, "millsim_version"), read_string_attribute(f, "engine"), read_string_attribute(f, "scene_toml")};
-}
+RunIdentity read_run_file_identity(const std::string& path) { return read_run_attributes(open_for_reading(path), path).identity; }
 
 namespace {
 /// Every scalar of `group` (numbers and text), in name order; empty when the group is absent.
@@ -199,9 +205,7 @@ ValueList read_values(hid_t file, const char* group, const std::string& path) {
 RunFileInfo read_run_file_info(const std::string& path) {
   const H5File f = open_for_reading(path);
   RunFileInfo info;
-  info.attrs = {read_run_file_identity(path), read_string_attribute(f, "start_time_utc"),
-                read_number_attribute<std::uint64_t>(f, "seed", path, "not a millsim run file"),
-                read_string_attribute(f, "millsim_commit"), read_string_attribute(f, "compiler")};
+  info.attrs = read_run_attributes(f, path);
   H5Dataset imp(checked(H5Dopen2(f, "impacts", H5P_DEFAULT), "opening /impacts", path));
   info.impacts = rows_of(imp);
   if (H5Lexists(f, "frames", H5P_DEFAULT) > 0) {
@@ -240,9 +244,7 @@ std::unique_ptr<H5RunWriter> H5RunWriter::resume(const std::string& path, const 
   const std::string tmp = path + ".resume.tmp";
   try {
     const H5File old = open_for_reading(path);
-    const RunAttributes attrs{read_run_file_identity(path), read_string_attribute(old, "start_time_utc"),
-                              read_number_attribute<std::uint64_t>(old, "seed", path, "not a millsim run file"),
-                              read_string_attribute(old, "millsim_commit"), read_string_attribute(old, "compiler")};
+    const RunAttributes attrs = read_run_attributes(old, path);
     H5Dataset imp(checked(H5Dopen2(old, "impacts", H5P_DEFAULT), "opening /impacts", path));
     if (rows_of(imp) < at.impacts)
       throw std::runtime_error(path + ": cannot resume into this file: it holds " + std::to_string(rows_of(imp)) +

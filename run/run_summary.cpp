@@ -40,6 +40,12 @@ const std::vector<SummaryFieldInfo> kSummaryFields = {
 #undef MILLSIM_SUMMARY_FIELD
 };
 
+bool is_summary_field(const std::string& key) {
+  for (const SummaryFieldInfo& f : kSummaryFields)
+    if (key == f.key) return true;
+  return false;
+}
+
 double RunSummary::engine_value(const std::string& key) const {
   for (const auto& [k, v] : engine_values)
     if (k == key) return v;
@@ -73,9 +79,7 @@ std::optional<RunSummary> RunSummary::from_values(const ValueList& values) {
 #include "run/run_summary_fields.inl"
 #undef MILLSIM_SUMMARY_FIELD
   for (const auto& [k, v] : values.items) {
-    bool in_table = false;
-    for (const SummaryFieldInfo& f : kSummaryFields) in_table = in_table || k == f.key;
-    if (in_table) continue;
+    if (is_summary_field(k)) continue;
     if (auto d = std::get_if<double>(&v)) s.engine_values.emplace_back(k, *d);
     else if (auto n = std::get_if<long long>(&v)) s.engine_values.emplace_back(k, static_cast<double>(*n));
   }

@@ -43,6 +43,8 @@ struct SummaryFieldInfo {
   const char* unit;
 };
 extern const std::vector<SummaryFieldInfo> kSummaryFields;
+/// Whether `key` is one of kSummaryFields (else an engine's own value).
+bool is_summary_field(const std::string& key);
 
 /// The summary as aligned "key  value" lines for a terminal.
 std::string readable_summary(const RunSummary& s);

@@ -9,7 +9,6 @@
 
 #include <cmath>
 #include <cstddef>
-#include <cstring>
 #include <filesystem>
 #include <vector>
 
@@ -122,7 +121,14 @@ TEST_CASE("a compressed impact table holds the same impacts as a plain one, in l
   }
   REQUIRE(rows[0].size() == v.size());
   REQUIRE(rows[1].size() == v.size());
-  CHECK(std::memcmp(rows[0].data(), rows[1].data(), rows[0].size() * sizeof(Row)) == 0);
+  // Field by field: the struct's padding bytes are whatever HDF5's conversion left there.
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    const Row &a = rows[0][k], &b = rows[1][k];
+    differ += !(a.t == b.t && a.dissipated_J == b.dissipated_J && a.impact_angle_deg == b.impact_angle_deg && a.i == b.i &&
+                a.j == b.j && a.kind == b.kind && a.t == v[k].t && a.i == v[k].i);
+  }
+  CHECK(differ == 0);
   CHECK(bytes[1] < bytes[0]);
   const std::string bad = (std::filesystem::temp_directory_path() / "millsim_test_deflate_bad.h5").string();
   CHECK_THROWS_WITH_AS(H5RunWriter(bad, RunAttributes{{"test", "soft", ""}, "now", 1}, 512, 10),
