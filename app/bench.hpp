@@ -1,5 +1,6 @@
 #pragma once
 #include <string>
+#include <vector>
 
 namespace millsim {
 
@@ -12,6 +13,9 @@ struct BenchArgs {
   bool paper_cells = false;
   double paper_duration_s = 0.5;
   bool scaling = false;          ///< also measure the cost against N = 10, 100, 1000, 5000
+  /// Soft-sphere thread counts, each measured on the same cells in alternating windows (the
+  /// engines evolve bit for bit alike), with the speed-up against the first.
+  std::vector<unsigned> threads{1};
 };
 
 /// Prints, for the SPEX scene at 2.36 mm / 50 g and 4.76 mm / 25 g: soft-sphere ns per

@@ -58,6 +58,7 @@ struct RunArgs {
   std::vector<std::string> sets;
   bool json = false, quiet = false, list_scenes = false;
   int compress = 0;
+  unsigned threads = 1;
 };
 
 /// The --set lines of the command line: --set, then --duration/--warmup, then --seed.
@@ -184,6 +185,11 @@ int cmd_run(const RunArgs& a) {
     if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
   }
   auto engine = make_engine(kind, scene);  // validates placement before the file is created
+  try {
+    engine->set_threads(a.threads);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(std::string("--threads: ") + e.what());
+  }
   if (!a.quiet)
     for (const auto& w : cost_warnings(kind, *engine, scene, resume ? resume->checkpoint.time_s : 0.0,
                                        resume ? resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0)))
@@ -313,6 +319,8 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   run->add_option("--compress", ra.compress, "compress the impact table (deflate level 1-9, about 37 % smaller, slower); 0: none")
       ->check(CLI::Range(0, 9))->capture_default_str();
+  run->add_option("--threads", ra.threads, "threads for the soft-sphere engine (the results are the same for every count)")
+      ->check(CLI::Range(1u, 256u))->capture_default_str();
   run->add_flag("--json", ra.json, "print the summary as one JSON object on stdout");
   run->add_flag("--quiet", ra.quiet, "no progress line or readable summary");
   run->add_flag("--list-scenes", ra.list_scenes, "list the shipped scenes and studies, and exit");
@@ -381,6 +389,8 @@ int main(int argc, char** argv) {
   bench->add_flag("--paper-cells", ba.paper_cells, "also run the 12 paper cells and report E_d and the ledger");
   bench->add_flag("--scaling", ba.scaling, "also measure cost and peak memory against N = 10, 100, 1000, 5000 balls");
   bench->add_option("--paper-duration", ba.paper_duration_s, "simulated seconds per paper cell")->capture_default_str();
+  bench->add_option("--threads", ba.threads, "soft-sphere thread counts, comma-separated (e.g. 1,2: the speed-up of 2)")
+      ->delimiter(',')->check(CLI::Range(1u, 256u))->capture_default_str();
 
   // One convention for every usage or input error: one line naming the flag or the file, exit 2
   // (a run that fails exits 1). CLI11's own errors are mapped to it; --help and --version exit 0.

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -89,6 +90,13 @@ class Engine {
   /// same scene, which then continues exactly as the saved one would have.
   virtual void save_state(StateWriter& out) const = 0;
   virtual void load_state(StateReader& in) = 0;
+  /// Threads for advance_to (default 1). An engine that runs on one thread refuses more with
+  /// std::invalid_argument; one that uses them gives the same results, bit for bit, for every count.
+  virtual void set_threads(unsigned threads) {
+    if (threads != 1)
+      throw std::invalid_argument(std::string("the ") + name() + " engine runs on one thread (threads = " +
+                                  std::to_string(threads) + "; only the soft-sphere engine uses more)");
+  }
 };
 
 }  // namespace millsim

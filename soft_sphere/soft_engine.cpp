@@ -137,18 +137,33 @@ void SoftSphereEngine::rebuild_neighbors() {
   std::swap(pairs_, pairs_scratch_);
   x_at_build_ = x_;
   ++rebuilds_;
+  if (team_) index_pairs_by_ball();
 }
 
-void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
-                            std::uint32_t extra_flags) {
+void SoftSphereEngine::index_pairs_by_ball() {
+  const std::size_t np = pairs_.size();
+  pair_force_.resize(np);
+  pair_torque_.resize(np);
+  pair_active_.resize(np);
+  i_begin_.assign(n_ + 1, 0);
+  j_begin_.assign(n_ + 1, 0);
+  for (const Pair& p : pairs_) ++i_begin_[p.i + 1], ++j_begin_[p.j + 1];
+  for (std::size_t b = 0; b < n_; ++b) i_begin_[b + 1] += i_begin_[b], j_begin_[b + 1] += j_begin_[b];
+  pair_of_j_.resize(np);
+  std::vector<std::int32_t>& cursor = pairs_by_j_cursor_;
+  cursor.assign(j_begin_.begin(), j_begin_.end() - 1);
+  for (std::size_t k = 0; k < np; ++k) pair_of_j_[cursor[pairs_[k].j]++] = static_cast<std::int32_t>(k);  // in pair order
+}
+
+Impact SoftSphereEngine::impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
+                                   std::uint32_t extra_flags) const {
   Impact im = impact_at_touch(c.t_open, kind, i, j, c.contact_body, c.approach);
   set_dissipation(im, normal_dissipated(c.delta_max, normal_) - c.normal_dissipated_at_open, c.tangential_work);
   im.duration_s = t_close - c.t_open;
   im.max_overlap_m = c.max_overlap;
   im.wall_work_J = c.wall_work;
   im.flags = c.flags | extra_flags;
-  pending_.push(im);
-  if (!(extra_flags & kImpactOpenAtEnd)) dissipated_closed_ += im.dissipated_J;
+  return im;
 }
 
 // One contact for one step: normal force, tangential spring, the impact's record. Walton-Braun
@@ -158,7 +173,7 @@ void SoftSphereEngine::emit(const ContactState& c, double t_close, ImpactKind ki
 template <bool kFriction, bool kWallWork>
 Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g,
                                        const Vec3& g_centres, const Vec3& wall_u, const Vec3& anchor, double along_n, double t,
-                                       ImpactKind kind, std::int32_t i, std::int32_t j) {
+                                       ImpactKind kind, std::int32_t i, std::int32_t j, StageLog& log) {
   const double dissipated_before = normal_dissipated(c.delta_max, normal_);
   const double delta0_before = normal_.delta0(c.delta_max);
   const double N = normal_force(delta, c.delta_max, normal_);
@@ -188,7 +203,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
     // Work of the moving wall on the ball, trapezoid in time (docs/model.md §3 ledger).
     const double dw = 0.5 * (c.force_prev + F).dot(wall_u) * dt_;
     c.wall_work += dw;
-    wall_work_ += dw;
+    log.wall_work.push_back(dw);
     c.force_prev = F;
   }
   if (c.open) {
@@ -196,7 +211,7 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
     if (N == 0) {  // the impact closes where the force returns to zero, interpolated in the step
       const double vs = gn > 0 ? gn : 0.0;
       const double over = normal_.delta0(c.delta_max) - delta;
-      emit(c, t - (vs > 0 ? std::fmin(dt_, over / vs) : 0.0), kind, i, j, 0);
+      log.closed.push_back(impact_of(c, t - (vs > 0 ? std::fmin(dt_, over / vs) : 0.0), kind, i, j, 0));
       c.open = false;
     }
   }
@@ -205,21 +220,21 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
-// Stage 1: half kick and drift; returns the largest squared displacement since the neighbour
-// list was built.
+// Stage 1: half kick and drift of balls [begin, end); max_disp2 gets their largest squared
+// displacement since the neighbour list was built.
 template <bool kFriction>
-double SoftSphereEngine::kick_drift() {
+void SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, double& max_disp2) {
   const double dt = dt_, h = 0.5 * dt_;
   const Vec3 g_h = h * gravity_;
-  double max_disp2 = 0;
-  for (std::size_t i = 0; i < n_; ++i) {
+  double m = 0;
+  for (std::size_t i = begin; i < end; ++i) {
     v_[i] += (h * inv_m_) * f_[i] + g_h;
     x_[i] += dt * v_[i];
     if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
     const double disp2 = (x_[i] - x_at_build_[i]).squaredNorm();
-    max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
+    m = disp2 > m ? disp2 : m;  // plain compare: std::fmax is a libm call
   }
-  return max_disp2;
+  max_disp2 = m;
 }
 
 // Stage 2: the vial's centre and axis at the new time; wall velocities at mid-step, where the
@@ -236,95 +251,168 @@ SoftSphereEngine::VialFrame SoftSphereEngine::vial_frame(double t) const {
   return f;
 }
 
-// Stage 4a: ball-ball contact forces over the pair list.
-template <bool kFriction>
-void SoftSphereEngine::pair_forces(double t) {
+// Stage 4a: ball-ball contact forces over pairs [begin, end) of the pair list. A pair without
+// a contact state that comes into contact starts from a fresh state in the log, and one whose
+// contact ends frees its slot through the log (StageLog: slots change after the stages).
+template <bool kFriction, bool kSplit>
+void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log) {
   const double contact = 2 * r_, contact2 = contact * contact;
   const Vec3 no_wall = Vec3::Zero();
-  for (Pair& p : pairs_) {
+  for (std::size_t k = begin; k < end; ++k) {
+    const Pair& p = pairs_[k];
     const Vec3 d = x_[p.i] - x_[p.j];
     const double d2 = d.squaredNorm();
-    if (d2 >= contact2 && p.state < 0) continue;
+    if (d2 >= contact2 && p.state < 0) {
+      if constexpr (kSplit) pair_active_[k] = 0;
+      continue;
+    }
     const double dist = std::sqrt(d2);
     const Vec3 n = d / dist;
-    if (p.state < 0) p.state = acquire_state();
-    ContactState& c = pool_[p.state];
+    if (p.state < 0) log.changes.push_back({static_cast<std::int32_t>(k), static_cast<std::int32_t>(log.fresh.size())});
+    ContactState& c = p.state >= 0 ? pool_[p.state] : log.fresh.emplace_back();
     const Vec3 g_centres = v_[p.i] - v_[p.j];
     Vec3 g = g_centres;
     if constexpr (kFriction) g -= r_ * (w_[p.i] + w_[p.j]).cross(n);
     const double delta = contact - dist;
     const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, g_centres, no_wall, x_[p.j], 0.5 * dist, t,
-                                                     ImpactKind::ball_ball, p.i, p.j);
-    f_[p.i] += F;
-    f_[p.j] -= F;
-    if constexpr (kFriction) {
-      const Vec3 tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
-      tq_[p.i] += tq;
-      tq_[p.j] += tq;
-    }
-    if (delta <= 0) {
-      release_state(p.state);
-      p.state = -1;
-    }
-  }
-}
-
-// Stage 4b: ball-wall contact forces (side, cap -a, cap +a), only for balls near a wall.
-template <bool kFriction, bool kMovingVial>
-void SoftSphereEngine::wall_forces(const VialFrame& vial, double t) {
-  const double side_free = R_ - r_, cap_free = half_L_ - r_;
-  for (std::size_t i = 0; i < n_; ++i) {
-    std::int32_t* slot = &wall_state_[3 * i];
-    if (slot[0] < 0 && slot[1] < 0 && slot[2] < 0 && clear_of_walls(vial.centre, vial.axis, x_[i], side_free, cap_free)) continue;
-    const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x_[i]);
-    for (int w = 0; w < 3; ++w) {
-      Vec3 n;
-      const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, w, n);
-      if (delta <= 0 && slot[w] < 0) continue;
-      if (slot[w] < 0) slot[w] = acquire_state();
-      ContactState& c = pool_[slot[w]];
-      Vec3 u = Vec3::Zero();
-      const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
-      if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x_[i] + along_n * n - vial.c_mid);
-      const Vec3 g_centres = v_[i] - u;
-      Vec3 g = g_centres;
-      if constexpr (kFriction) g -= r_ * w_[i].cross(n);
-      const Vec3 F = resolve_contact<kFriction, kMovingVial>(
-          c, delta, n, g, g_centres, u, x_[i], along_n, t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-          static_cast<std::int32_t>(i), w);
-      f_[i] += F;
-      if constexpr (kFriction) tq_[i] += r_ * n.cross(c.spring.force);
-      if (delta <= 0) {
-        release_state(slot[w]);
-        slot[w] = -1;
+                                                     ImpactKind::ball_ball, p.i, p.j, log);
+    Vec3 tq = Vec3::Zero();
+    if constexpr (kFriction) tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
+    if constexpr (kSplit) {
+      pair_active_[k] = 1;
+      pair_force_[k] = F;
+      if constexpr (kFriction) pair_torque_[k] = tq;
+    } else {
+      f_[p.i] += F;
+      f_[p.j] -= F;
+      if constexpr (kFriction) {
+        tq_[p.i] += tq;
+        tq_[p.j] += tq;
       }
     }
+    if (delta <= 0) log.changes.push_back({static_cast<std::int32_t>(k), -1});  // a fresh contact has delta > 0
   }
 }
 
-// Stage 5: the second half kick.
-template <bool kFriction>
-void SoftSphereEngine::second_kick() {
+// Stage 4b and 5 for balls [begin, end): with threads, the ball's pair terms summed in pair
+// order (the order the one-thread pair stage adds them in); its wall contacts (side, cap -a,
+// cap +a), only near a wall; the second half kick.
+template <bool kFriction, bool kMovingVial, bool kSplit>
+void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame& vial, double t, StageLog& log) {
+  const double side_free = R_ - r_, cap_free = half_L_ - r_;
   const double h = 0.5 * dt_;
   const Vec3 g_h = h * gravity_;
-  for (std::size_t i = 0; i < n_; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
+    if constexpr (kSplit) {
+      Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
+      for (std::int32_t a = j_begin_[i]; a < j_begin_[i + 1]; ++a) {  // pairs (i', i), i' < i: before (i, j)
+        const std::int32_t k = pair_of_j_[a];
+        if (!pair_active_[k]) continue;
+        f -= pair_force_[k];
+        if constexpr (kFriction) tq += pair_torque_[k];
+      }
+      for (std::int32_t k = i_begin_[i]; k < i_begin_[i + 1]; ++k) {
+        if (!pair_active_[k]) continue;
+        f += pair_force_[k];
+        if constexpr (kFriction) tq += pair_torque_[k];
+      }
+      f_[i] = f;
+      if constexpr (kFriction) tq_[i] = tq;
+    }
+    std::int32_t* slot = &wall_state_[3 * i];
+    if (slot[0] >= 0 || slot[1] >= 0 || slot[2] >= 0 || !clear_of_walls(vial.centre, vial.axis, x_[i], side_free, cap_free)) {
+      const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x_[i]);
+      for (int w = 0; w < 3; ++w) {
+        Vec3 n;
+        const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, w, n);
+        if (delta <= 0 && slot[w] < 0) continue;
+        const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + w));
+        if (slot[w] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
+        ContactState& c = slot[w] >= 0 ? pool_[slot[w]] : log.fresh.emplace_back();
+        Vec3 u = Vec3::Zero();
+        const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
+        if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x_[i] + along_n * n - vial.c_mid);
+        const Vec3 g_centres = v_[i] - u;
+        Vec3 g = g_centres;
+        if constexpr (kFriction) g -= r_ * w_[i].cross(n);
+        const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x_[i], along_n, t,
+                                                               w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+                                                               static_cast<std::int32_t>(i), w, log);
+        f_[i] += F;
+        if constexpr (kFriction) tq_[i] += r_ * n.cross(c.spring.force);
+        if (delta <= 0) log.changes.push_back({where, -1});
+      }
+    }
+    // Stage 5: the second half kick.
     v_[i] += (h * inv_m_) * f_[i] + g_h;
     if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
   }
 }
 
+void SoftSphereEngine::apply_logs() {
+  auto apply = [&](StageLog& log) {
+    for (const StageLog::SlotChange& ch : log.changes) {
+      std::int32_t& slot = ch.where >= 0 ? pairs_[ch.where].state : wall_state_[-1 - ch.where];
+      if (ch.fresh >= 0) {
+        slot = acquire_state();
+        pool_[slot] = log.fresh[ch.fresh];
+        pool_[slot].live = true;
+      } else {
+        release_state(slot);
+        slot = -1;
+      }
+    }
+    for (const Impact& im : log.closed) {
+      pending_.push(im);
+      dissipated_closed_ += im.dissipated_J;
+    }
+    for (const double dw : log.wall_work) wall_work_ += dw;
+    log.clear();
+  };
+  for (MemberLog& m : logs_) apply(m.pairs);  // the pair stage's order: all pairs, then all walls
+  for (MemberLog& m : logs_) apply(m.walls);
+}
+
 template <bool kFriction, bool kMovingVial>
 void SoftSphereEngine::step() {
-  const double max_disp2 = kick_drift<kFriction>();
-  ++step_;
-  const double t = time();
+  const unsigned members = static_cast<unsigned>(logs_.size());
+  const bool split = members > 1;
+  auto share = [members](std::size_t count, unsigned k) { return count * k / members; };
+  const double t = static_cast<double>(step_ + 1) * dt_;  // the step's end, time() after it
   const VialFrame vial = vial_frame<kMovingVial>(t);
+  auto drift = [&](unsigned k) { kick_drift<kFriction>(share(n_, k), share(n_, k + 1), logs_[k].max_disp2); };
+  team_ ? team_->run(drift) : drift(0);
+  ++step_;
+  double max_disp2 = 0;
+  for (const MemberLog& m : logs_) max_disp2 = m.max_disp2 > max_disp2 ? m.max_disp2 : max_disp2;
   if (max_disp2 > 0.25 * skin_ * skin_) rebuild_neighbors();  // Stage 3: the neighbour list
-  std::fill(f_.begin(), f_.end(), Vec3::Zero());
-  if constexpr (kFriction) std::fill(tq_.begin(), tq_.end(), Vec3::Zero());
-  pair_forces<kFriction>(t);
-  wall_forces<kFriction, kMovingVial>(vial, t);
-  second_kick<kFriction>();
+  if (split) {
+    auto pairs = [&](unsigned k) {
+      pair_forces<kFriction, true>(share(pairs_.size(), k), share(pairs_.size(), k + 1), t, logs_[k].pairs);
+    };
+    team_->run(pairs);
+    auto balls = [&](unsigned k) {
+      ball_forces<kFriction, kMovingVial, true>(share(n_, k), share(n_, k + 1), vial, t, logs_[k].walls);
+    };
+    team_->run(balls);
+  } else {
+    std::fill(f_.begin(), f_.end(), Vec3::Zero());
+    if constexpr (kFriction) std::fill(tq_.begin(), tq_.end(), Vec3::Zero());
+    pair_forces<kFriction, false>(0, pairs_.size(), t, logs_[0].pairs);
+    ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, logs_[0].walls);
+  }
+  apply_logs();
+}
+
+void SoftSphereEngine::set_threads(unsigned threads) {
+  if (threads < 1) throw std::invalid_argument("soft engine: threads must be at least 1 (got 0)");
+  team_ = threads > 1 ? std::make_unique<WorkerTeam>(threads) : nullptr;
+  logs_.assign(threads, MemberLog{});
+  for (MemberLog& m : logs_)
+    for (StageLog* l : {&m.pairs, &m.walls}) {
+      l->changes.reserve(64), l->fresh.reserve(64), l->closed.reserve(64), l->wall_work.reserve(n_ / threads + 16);
+    }
+  if (threads > 1) index_pairs_by_ball();
 }
 
 void SoftSphereEngine::check_state(double t) const {
@@ -360,13 +448,13 @@ void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
 void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
   const double t = time();
   for (const Pair& p : pairs_)
-    if (p.state >= 0 && pool_[p.state].open) emit(pool_[p.state], t, ImpactKind::ball_ball, p.i, p.j, kImpactOpenAtEnd);
+    if (p.state >= 0 && pool_[p.state].open) pending_.push(impact_of(pool_[p.state], t, ImpactKind::ball_ball, p.i, p.j, kImpactOpenAtEnd));
   for (std::size_t i = 0; i < n_; ++i)
     for (int w = 0; w < 3; ++w) {
       const std::int32_t s = wall_state_[3 * i + w];
       if (s >= 0 && pool_[s].open)
-        emit(pool_[s], t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, static_cast<std::int32_t>(i), w,
-             kImpactOpenAtEnd);
+        pending_.push(impact_of(pool_[s], t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+                                static_cast<std::int32_t>(i), w, kImpactOpenAtEnd));
     }
   pending_.flush(sink);
 }

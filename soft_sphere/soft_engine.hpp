@@ -5,8 +5,10 @@
 #include "core/vial_motion.hpp"
 #include "soft_sphere/contact_law.hpp"
 #include "soft_sphere/neighbor_list.hpp"
+#include "soft_sphere/worker_team.hpp"
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,7 +16,7 @@ namespace millsim::soft {
 
 /// Everything one contact (ball-ball or ball-wall) carries from step to step, and the running
 /// record of the impact it is part of.
-struct ContactState {
+struct alignas(64) ContactState {
   double delta_max = 0;      ///< largest overlap since first touch [m]
   double delta = 0;          ///< overlap at the last step [m]
   TangentialSpring spring;
@@ -51,6 +53,10 @@ class SoftSphereEngine final : public Engine {
     return "a time step too large for this stiffness (soft_sphere.steps_per_contact)";
   }
 
+  /// Threads for the step's stages (1 = none started; the results are bit for bit the same
+  /// for every count: see StageLog). Throws std::invalid_argument for 0.
+  void set_threads(unsigned threads) override;
+
   double dt() const { return dt_; }
   const NormalLaw& normal_law() const { return normal_; }
 
@@ -60,28 +66,59 @@ class SoftSphereEngine final : public Engine {
   struct VialFrame {
     Vec3 centre, axis, c_mid, u_mid, omega_mid;
   };
-  /// One time step: kick_drift, vial_frame, the neighbour list, pair_forces, wall_forces,
-  /// second_kick.
+  /// What one team member's share of a stage (pairs or walls) changes outside its own contacts
+  /// and balls, kept in the order met and applied after the stages by apply_logs(), members in
+  /// order: contact slots taken and freed (so the pool's slot numbers), impacts closed (so the
+  /// log and the dissipation sum), the walls' work terms (summed one by one). A member's share
+  /// is a contiguous range of pairs or balls, so the concatenation is the one-thread order and
+  /// every thread count gives the same bits.
+  struct StageLog {
+    struct SlotChange {
+      std::int32_t where;  ///< pair index k >= 0, or -1 - (3 ball + wall) for a wall contact
+      std::int32_t fresh;  ///< index into `fresh` for a new contact, -1 for a freed one
+    };
+    std::vector<SlotChange> changes;
+    std::vector<ContactState> fresh;  ///< new contacts' states, given pool slots afterwards
+    std::vector<Impact> closed;
+    std::vector<double> wall_work;  ///< dW of every wall contact this step [J], ball order
+    void clear() {
+      changes.clear(), fresh.clear(), closed.clear(), wall_work.clear();
+    }
+  };
+  struct MemberLog {
+    StageLog pairs, walls;
+    double max_disp2 = 0;
+  };
+  /// One time step: vial_frame, kick_drift, the neighbour list, pair_forces, ball_forces
+  /// (the pairs' sums with threads, wall_forces, second_kick), apply_logs. The stages over
+  /// balls and pairs run on the team, each member on its own contiguous range.
   template <bool kFriction, bool kMovingVial>
   void step();
   template <bool kFriction>
-  double kick_drift();
+  void kick_drift(std::size_t begin, std::size_t end, double& max_disp2);
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
-  template <bool kFriction>
-  void pair_forces(double t);
-  template <bool kFriction, bool kMovingVial>
-  void wall_forces(const VialFrame& vial, double t);
-  template <bool kFriction>
-  void second_kick();
+  /// kSplit (threads): each pair's force and torque into pair_force_/pair_torque_, summed per
+  /// ball later in pair order; else straight into f_ and tq_ (the same sums, the same order).
+  template <bool kFriction, bool kSplit>
+  void pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log);
+  /// Balls [begin, end): their pair sums (kSplit), wall contacts, second half kick.
+  template <bool kFriction, bool kMovingVial, bool kSplit>
+  void ball_forces(std::size_t begin, std::size_t end, const VialFrame& vial, double t, StageLog& log);
+  /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
+  void apply_logs();
   template <bool kFriction, bool kWallWork>
   /// g: the contact points' relative velocity (the force law's); g_centres: the centres' (the
   /// impact record's). The contact point is anchor + along_n * n, formed only when an impact opens.
+  /// An impact that closes goes into log.closed, the wall's work term into log.wall_work.
   Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& g_centres, const Vec3& wall_u,
                        const Vec3& anchor, double along_n, double t, ImpactKind kind, std::int32_t i,
-                       std::int32_t j);
-  void emit(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j, std::uint32_t extra_flags);
+                       std::int32_t j, StageLog& log);
+  Impact impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
+                   std::uint32_t extra_flags) const;
   void rebuild_neighbors();
+  /// With threads: where each ball's terms lie in the pair list (pair_of_j_, i_begin_).
+  void index_pairs_by_ball();
   std::int32_t acquire_state();
   void release_state(std::int32_t idx) {
     pool_[idx].live = false;
@@ -119,6 +156,15 @@ class SoftSphereEngine final : public Engine {
   std::vector<std::int32_t> wall_state_;
   std::vector<ContactState> pool_;
   std::vector<std::int32_t> free_states_;
+
+  // Threads (set_threads): the team, one log per member, the ranges of balls and pairs per
+  // member, and the pair terms summed per ball: pair_of_j_ (CSR by j, from j_begin_) lists the
+  // pairs (i, b) of ball b in pair order; its pairs (b, j) are [i_begin_[b], i_begin_[b + 1]).
+  std::unique_ptr<WorkerTeam> team_;
+  std::vector<MemberLog> logs_{1};
+  std::vector<Vec3> pair_force_, pair_torque_;
+  std::vector<std::uint8_t> pair_active_;  ///< the pair had a contact state this step
+  std::vector<std::int32_t> pair_of_j_, j_begin_, i_begin_, pairs_by_j_cursor_;
 
   // Time and bookkeeping.
   std::uint64_t step_ = 0, rebuilds_ = 0;

@@ -196,7 +196,9 @@ TEST_CASE("a checkpoint of another engine, another ball count, or cut short is r
   std::vector<std::uint8_t> newer = w.bytes();
   const std::uint32_t format = kStateFormat + 1;
   std::memcpy(newer.data(), &format, sizeof format);
-  CHECK(error_of([&] { StateReader r(newer); }).find("format 2, this build reads format 1") != std::string::npos);
+  CHECK(error_of([&] { StateReader r(newer); })
+            .find("format " + std::to_string(kStateFormat + 1) + ", this build reads format " + std::to_string(kStateFormat)) !=
+        std::string::npos);
   CHECK(error_of([] { StateReader r(std::vector<std::uint8_t>{}); }).find("truncated or damaged") != std::string::npos);
 }
 

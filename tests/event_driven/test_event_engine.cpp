@@ -155,6 +155,13 @@ TEST_CASE("event engine: same config and seed give a bit-identical impact log") 
   CHECK_FALSE(test::identical(a, run(s2)));
 }
 
+TEST_CASE("event engine: one thread only, and more is refused by name") {
+  EventDrivenEngine eng(load_scene_file(test::source_path("configs/spex8000.toml")).scene);
+  eng.set_threads(1);
+  CHECK_THROWS_WITH_AS(eng.set_threads(2), doctest::Contains("the event engine runs on one thread (threads = 2"),
+                       std::invalid_argument);
+}
+
 // Slow (label "slow"): the sanitizer pass leaves it out.
 TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs without a collapse stop and dissipates what the soft engine does" *
           doctest::test_suite("slow/event_driven/event_engine")) {

@@ -1,6 +1,7 @@
 // The soft-sphere engine against the analytic answers of docs/model.md §4.3 and §8.
 #include "core/contact_scales.hpp"
 #include "core/placement.hpp"
+#include "core/state_archive.hpp"
 #include "core/scene_loader.hpp"
 #include "run/driver.hpp"
 #include "run/session.hpp"
@@ -287,6 +288,55 @@ TEST_CASE("same config and seed give a bit-identical impact log") {
   s2.run.seed = 99;
   const Outcome c = run_to_end(s2);
   CHECK_FALSE(test::identical(a.impacts, c.impacts));
+}
+
+TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit for bit, and a checkpoint moves between them") {
+  // The literal reading's bed (friction, a precessing vial, contacts opening and closing every
+  // step), with springs 100 times softer so that 0.03 s is cheap and contacts last long (about
+  // 4400 impacts): with threads the pairs' forces are summed per ball and the contact slots
+  // change after the stages, in the one-thread order (soft_engine.hpp, StageLog).
+  const Scene s = load_scene_file(test::source_path("configs/spex8000_literal.toml"),
+                                  {"balls.diameter_mm=2.36", "balls.total_mass_g=12.5", "soft_sphere.stiffness_scale=0.01",
+                                   "run.duration_s=0.03", "run.warmup_s=0"})
+                      .scene;
+  struct Run {
+    std::vector<Impact> impacts;
+    std::vector<Vec3> x, v, w;
+    EnergyLedger ledger;
+  };
+  auto run = [&](unsigned threads, unsigned resume_threads) {
+    SoftSphereEngine e(s);
+    e.set_threads(threads);
+    test::Collect sink;
+    e.advance_to(0.5 * s.run.duration_s, sink);
+    SoftSphereEngine f(s);  // the second half on a fresh engine from a checkpoint
+    StateWriter out;
+    e.save_state(out);
+    StateReader in(out.bytes());
+    f.load_state(in);
+    f.set_threads(resume_threads);
+    f.advance_to(s.run.duration_s, sink);
+    f.flush_open_impacts(sink);
+    const BallsView b = f.balls();
+    return Run{sink.impacts, {b.position.begin(), b.position.end()}, {b.velocity.begin(), b.velocity.end()},
+               {b.spin.begin(), b.spin.end()}, f.ledger()};
+  };
+  const Run one = run(1, 1);
+  REQUIRE(one.impacts.size() > 3000);
+  for (const auto& [threads, resume] : {std::pair{2u, 2u}, std::pair{3u, 3u}, std::pair{2u, 1u}, std::pair{1u, 2u}}) {
+    CAPTURE(threads);
+    CAPTURE(resume);
+    const Run r = run(threads, resume);
+    CHECK(test::identical(r.impacts, one.impacts));
+    CHECK(std::memcmp(r.x.data(), one.x.data(), one.x.size() * sizeof(Vec3)) == 0);
+    CHECK(std::memcmp(r.v.data(), one.v.data(), one.v.size() * sizeof(Vec3)) == 0);
+    CHECK(std::memcmp(r.w.data(), one.w.data(), one.w.size() * sizeof(Vec3)) == 0);
+    CHECK(r.ledger.stored_J == one.ledger.stored_J);
+    CHECK(r.ledger.dissipated_J == one.ledger.dissipated_J);
+    CHECK(r.ledger.wall_work_J == one.ledger.wall_work_J);
+  }
+  SoftSphereEngine e(s);
+  CHECK_THROWS_WITH_AS(e.set_threads(0), doctest::Contains("at least 1"), std::invalid_argument);
 }
 
 TEST_CASE("steps per contact past the integrator's stability limit are refused by the engine, few steps warn") {

@@ -1,0 +1,105 @@
+#pragma once
+// A fixed team of threads for the soft engine's step stages (docs/performance.md, "Threads").
+// The caller is member 0, the team's own threads are members 1..n-1; run(f) calls f(k) on every
+// member k and returns when all are done. A stage lasts microseconds and a wake-up through the
+// kernel costs tens of them, so members spin between stages (with the CPU's pause hint) and only
+// then block (C++20 atomic wait), which keeps an idle team off the cores between advance_to
+// calls. No allocation per stage; an exception thrown by any member is rethrown by run() once
+// every member has finished the stage.
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace millsim::soft {
+
+class WorkerTeam {
+ public:
+  /// members >= 1 (1: run(f) is a plain call of f(0) and no thread is started).
+  explicit WorkerTeam(unsigned members)
+      : members_(members < 1 ? 1 : members),
+        // More members than cores: a spinning member holds the core another needs, so block at once.
+        spin_limit_(members_ <= std::max(1u, std::thread::hardware_concurrency()) ? 2000u : 0u) {
+    for (unsigned k = 1; k < members_; ++k) threads_.emplace_back([this, k] { work(k); });
+  }
+  ~WorkerTeam() {
+    stop_.store(true, std::memory_order_relaxed);
+    generation_.fetch_add(1, std::memory_order_release);
+    generation_.notify_all();
+    for (std::thread& t : threads_) t.join();
+  }
+  WorkerTeam(const WorkerTeam&) = delete;
+  WorkerTeam& operator=(const WorkerTeam&) = delete;
+
+  unsigned size() const { return members_; }
+
+  /// Calls f(k) for k = 0..size()-1, k = 0 on the calling thread; returns when all have returned.
+  template <class F>
+  void run(F& f) {
+    if (members_ == 1) {
+      f(0u);
+      return;
+    }
+    task_ = [](void* fn, unsigned k) { (*static_cast<F*>(fn))(k); };
+    context_ = &f;
+    pending_.store(members_ - 1, std::memory_order_relaxed);
+    generation_.fetch_add(1, std::memory_order_release);
+    generation_.notify_all();
+    call(0);
+    unsigned spins = 0;
+    for (unsigned left; (left = pending_.load(std::memory_order_acquire)) != 0;) {
+      if (++spins < spin_limit_) pause();
+      else pending_.wait(left, std::memory_order_acquire);
+    }
+    if (error_) {
+      std::exception_ptr e = error_;
+      error_ = nullptr;
+      std::rethrow_exception(e);
+    }
+  }
+
+ private:
+  static void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  void call(unsigned k) {
+    try {
+      task_(context_, k);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(error_mutex_);
+      if (!error_) error_ = std::current_exception();
+    }
+  }
+  void work(unsigned k) {
+    std::uint64_t seen = 0;
+    for (;;) {
+      std::uint64_t g;
+      for (unsigned spins = 0; (g = generation_.load(std::memory_order_acquire)) == seen;) {
+        if (++spins < spin_limit_) pause();
+        else generation_.wait(seen, std::memory_order_acquire);  // idle between stages: block
+      }
+      seen = g;
+      if (stop_.load(std::memory_order_relaxed)) return;
+      call(k);
+      if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) pending_.notify_one();  // the last one wakes member 0
+    }
+  }
+
+  unsigned members_;
+  unsigned spin_limit_;  ///< pauses before a waiting member blocks
+  std::vector<std::thread> threads_;
+  std::atomic<std::uint64_t> generation_{0};
+  std::atomic<unsigned> pending_{0};
+  std::atomic<bool> stop_{false};
+  void (*task_)(void*, unsigned) = nullptr;
+  void* context_ = nullptr;
+  std::mutex error_mutex_;
+  std::exception_ptr error_;
+};
+
+}  // namespace millsim::soft
