@@ -27,6 +27,7 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 namespace {
 
@@ -190,6 +191,9 @@ int cmd_run(const RunArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError(std::string("--threads: ") + e.what());
   }
+  if (const unsigned cores = std::thread::hardware_concurrency(); !a.quiet && cores > 0 && a.threads > cores)
+    std::cerr << "warning: --threads " << a.threads << " is more than the " << cores
+              << " cores here: the threads take turns on them, and the run is slower than on " << cores << "\n";
   if (!a.quiet)
     for (const auto& w : cost_warnings(kind, *engine, scene, resume ? resume->checkpoint.time_s : 0.0,
                                        resume ? resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0)))
