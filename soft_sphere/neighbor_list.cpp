@@ -5,6 +5,48 @@
 
 namespace millsim::soft {
 
+void NeighborList::bin(std::span<const Vec3> x, double cutoff) {
+  const auto n = static_cast<std::int32_t>(x.size());
+  Vec3 lo = x[0], hi = x[0];
+  for (const Vec3& p : x) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  // Cells at least `cutoff` wide; at most ~2 cells per ball so empty cells stay cheap.
+  double cell = cutoff;
+  for (;;) {
+    long total = 1;
+    for (int k = 0; k < 3; ++k) {
+      dims_[k] = std::max(1, static_cast<int>(std::floor((hi[k] - lo[k]) / cell)) + 1);
+      total *= dims_[k];
+    }
+    if (total <= 2L * n + 64) break;
+    cell *= 1.25;
+  }
+  lo_ = lo;
+  cell_ = cell;
+  const int ncell = dims_[0] * dims_[1] * dims_[2];
+  cell_of_.resize(static_cast<std::size_t>(n));
+  cell_start_.assign(static_cast<std::size_t>(ncell) + 1, 0);
+  cell_items_.resize(static_cast<std::size_t>(n));
+  for (std::int32_t i = 0; i < n; ++i) {
+    const int c = (coord(x[i], 2) * dims_[1] + coord(x[i], 1)) * dims_[0] + coord(x[i], 0);
+    cell_of_[i] = c;
+    ++cell_start_[c + 1];
+  }
+  for (int c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+  // counting sort of ball ids by cell (stable, so deterministic)
+  cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::int32_t i = 0; i < n; ++i) cell_items_[cursor_[cell_of_[i]]++] = i;
+}
+
+std::span<const std::int32_t> NeighborList::order_in_space(std::span<const Vec3> x, double cutoff) {
+  if (!uses_grid(x.size())) {
+    cell_items_.resize(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) cell_items_[i] = static_cast<std::int32_t>(i);
+  } else {
+    bin(x, cutoff);
+  }
+  return cell_items_;
+}
+
 void NeighborList::build(std::span<const Vec3> x, double cutoff) {
   pairs_.clear();
   const auto n = static_cast<std::int32_t>(x.size());
@@ -15,49 +57,19 @@ void NeighborList::build(std::span<const Vec3> x, double cutoff) {
         if ((x[i] - x[j]).squaredNorm() < c2) pairs_.push_back({i, j});
     return;
   }
-  Vec3 lo = x[0], hi = x[0];
-  for (const Vec3& p : x) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-  // Cells at least `cutoff` wide; at most ~2 cells per ball so empty cells stay cheap.
-  int dims[3];
-  double cell = cutoff;
-  for (;;) {
-    long total = 1;
-    for (int k = 0; k < 3; ++k) {
-      dims[k] = std::max(1, static_cast<int>(std::floor((hi[k] - lo[k]) / cell)) + 1);
-      total *= dims[k];
-    }
-    if (total <= 2L * n + 64) break;
-    cell *= 1.25;
-  }
-  const int ncell = dims[0] * dims[1] * dims[2];
-  cell_of_.resize(static_cast<std::size_t>(n));
-  cell_start_.assign(static_cast<std::size_t>(ncell) + 1, 0);
-  cell_items_.resize(static_cast<std::size_t>(n));
-  auto coord = [&](const Vec3& p, int k) {
-    return std::min(dims[k] - 1, static_cast<int>((p[k] - lo[k]) / cell));
-  };
-  for (std::int32_t i = 0; i < n; ++i) {
-    const int c = (coord(x[i], 2) * dims[1] + coord(x[i], 1)) * dims[0] + coord(x[i], 0);
-    cell_of_[i] = c;
-    ++cell_start_[c + 1];
-  }
-  for (int c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  {  // counting sort of ball ids by cell (stable, so deterministic)
-    cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::int32_t i = 0; i < n; ++i) cell_items_[cursor_[cell_of_[i]]++] = i;
-  }
+  bin(x, cutoff);
   for (std::int32_t i = 0; i < n; ++i) {
     const int cx = coord(x[i], 0), cy = coord(x[i], 1), cz = coord(x[i], 2);
     for (int dz = -1; dz <= 1; ++dz) {
       const int z = cz + dz;
-      if (z < 0 || z >= dims[2]) continue;
+      if (z < 0 || z >= dims_[2]) continue;
       for (int dy = -1; dy <= 1; ++dy) {
         const int y = cy + dy;
-        if (y < 0 || y >= dims[1]) continue;
+        if (y < 0 || y >= dims_[1]) continue;
         for (int dx = -1; dx <= 1; ++dx) {
           const int xx = cx + dx;
-          if (xx < 0 || xx >= dims[0]) continue;
-          const int c = (z * dims[1] + y) * dims[0] + xx;
+          if (xx < 0 || xx >= dims_[0]) continue;
+          const int c = (z * dims_[1] + y) * dims_[0] + xx;
           for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
             const std::int32_t j = cell_items_[k];
             if (j > i && (x[i] - x[j]).squaredNorm() < c2) pairs_.push_back({i, j});

@@ -5,6 +5,7 @@
 // they have grown to the scene's size.
 #include "core/scene.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -24,10 +25,21 @@ class NeighborList {
   void build(std::span<const Vec3> x, double cutoff);
   std::span<const BallPair> pairs() const { return pairs_; }
   bool uses_grid(std::size_t n) const { return n >= kGridMinBalls; }
+  /// The balls in the order of the cells build() would put them in (x fastest, then y, then z;
+  /// within a cell by index): numbered in this order, balls near in space are near in memory.
+  /// Below kGridMinBalls, 0..n-1.
+  std::span<const std::int32_t> order_in_space(std::span<const Vec3> x, double cutoff);
 
  private:
+  /// The cell grid over the balls' bounding box (cells at least `cutoff` wide) and the balls
+  /// sorted by cell (cell_items_, stable).
+  void bin(std::span<const Vec3> x, double cutoff);
+  int coord(const Vec3& p, int k) const { return std::min(dims_[k] - 1, static_cast<int>((p[k] - lo_[k]) / cell_)); }
   std::vector<BallPair> pairs_;
   std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, cursor_;
+  Vec3 lo_ = Vec3::Zero();
+  double cell_ = 1;
+  int dims_[3] = {1, 1, 1};
 };
 
 }  // namespace millsim::soft

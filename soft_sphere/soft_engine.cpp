@@ -97,6 +97,8 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   radius_.assign(n_, r_);
   mass_.assign(n_, m_);
   wall_state_.assign(3 * n_, -1);
+  id_.resize(n_);
+  for (std::size_t b = 0; b < n_; ++b) id_[b] = static_cast<std::int32_t>(b);
   pool_.reserve(4 * n_ + 16);
   free_states_.reserve(4 * n_ + 16);
   rebuild_neighbors();
@@ -116,7 +118,32 @@ std::int32_t SoftSphereEngine::acquire_state() {
   return idx;
 }
 
+void SoftSphereEngine::number_in_space() {
+  const std::span<const std::int32_t> order = neighbors_.order_in_space(x_, cutoff_);  // new slot -> old slot
+  new_slot_.resize(n_);
+  for (std::size_t s = 0; s < n_; ++s) new_slot_[order[s]] = static_cast<std::int32_t>(s);
+  for (std::vector<Vec3>* a : {&x_, &v_, &w_, &f_, &tq_}) {
+    permute_scratch_.resize(n_);
+    for (std::size_t s = 0; s < n_; ++s) permute_scratch_[s] = (*a)[order[s]];
+    std::swap(*a, permute_scratch_);
+  }
+  slot_scratch_.resize(n_);
+  for (std::size_t s = 0; s < n_; ++s) slot_scratch_[s] = id_[order[s]];
+  std::swap(id_, slot_scratch_);
+  slot_scratch_.resize(3 * n_);
+  for (std::size_t s = 0; s < n_; ++s)
+    for (int w = 0; w < 3; ++w) slot_scratch_[3 * s + w] = wall_state_[3 * order[s] + w];
+  std::swap(wall_state_, slot_scratch_);
+  // The old pair list in the new numbers, i < j, sorted again for the merge in rebuild_neighbors.
+  for (Pair& p : pairs_) {
+    const std::int32_t a = new_slot_[p.i], b = new_slot_[p.j];
+    p.i = std::min(a, b), p.j = std::max(a, b);
+  }
+  std::sort(pairs_.begin(), pairs_.end(), [](const Pair& a, const Pair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+}
+
 void SoftSphereEngine::rebuild_neighbors() {
+  number_in_space();
   neighbors_.build(x_, cutoff_);
   // Carry contact states over to the new list (both lists are sorted by (i, j)).
   pairs_scratch_.clear();
@@ -275,7 +302,8 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     if constexpr (kFriction) g -= r_ * (w_[p.i] + w_[p.j]).cross(n);
     const double delta = contact - dist;
     const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, g_centres, no_wall, x_[p.j], 0.5 * dist, t,
-                                                     ImpactKind::ball_ball, p.i, p.j, log);
+                                                     ImpactKind::ball_ball, std::min(id_[p.i], id_[p.j]),
+                                                     std::max(id_[p.i], id_[p.j]), log);
     Vec3 tq = Vec3::Zero();
     if constexpr (kFriction) tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
     if constexpr (kSplit) {
@@ -337,7 +365,7 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
         if constexpr (kFriction) g -= r_ * w_[i].cross(n);
         const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x_[i], along_n, t,
                                                                w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                                               static_cast<std::int32_t>(i), w, log);
+                                                               id_[i], w, log);
         f_[i] += F;
         if constexpr (kFriction) tq_[i] += r_ * n.cross(c.spring.force);
         if (delta <= 0) log.changes.push_back({where, -1});
@@ -423,7 +451,8 @@ void SoftSphereEngine::check_state(double t) const {
     return o.str();
   };
   // Centres must stay inside the cavity (radius 0): a ball's own overlap with a wall is its contact.
-  check_balls_inside("soft-sphere", motion_.at(t), R_, half_L_, x_, v_, w_, 0.0, 0.0, t, cause);
+  const BallsView b = balls();  // by ball number, so that the message names the ball
+  check_balls_inside("soft-sphere", motion_.at(t), R_, half_L_, b.position, b.velocity, b.spin, 0.0, 0.0, t, cause);
 }
 
 void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
@@ -448,13 +477,15 @@ void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
 void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
   const double t = time();
   for (const Pair& p : pairs_)
-    if (p.state >= 0 && pool_[p.state].open) pending_.push(impact_of(pool_[p.state], t, ImpactKind::ball_ball, p.i, p.j, kImpactOpenAtEnd));
+    if (p.state >= 0 && pool_[p.state].open)
+      pending_.push(impact_of(pool_[p.state], t, ImpactKind::ball_ball, std::min(id_[p.i], id_[p.j]), std::max(id_[p.i], id_[p.j]),
+                              kImpactOpenAtEnd));
   for (std::size_t i = 0; i < n_; ++i)
     for (int w = 0; w < 3; ++w) {
       const std::int32_t s = wall_state_[3 * i + w];
       if (s >= 0 && pool_[s].open)
         pending_.push(impact_of(pool_[s], t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                static_cast<std::int32_t>(i), w, kImpactOpenAtEnd));
+                                id_[i], w, kImpactOpenAtEnd));
     }
   pending_.flush(sink);
 }
@@ -468,6 +499,7 @@ void SoftSphereEngine::save_state(StateWriter& out) const {
   out.put(rebuilds_);
   for (double x : {wall_work_, dissipated_closed_, wall_time_}) out.put(x);
   for (const auto* a : {&x_, &v_, &w_, &f_, &tq_, &x_at_build_}) out.put(*a);
+  out.put(id_);
   out.put(pairs_);
   out.put(wall_state_);
   out.put(pool_);
@@ -481,6 +513,13 @@ void SoftSphereEngine::load_state(StateReader& in) {
   in.get(rebuilds_);
   for (double* x : {&wall_work_, &dissipated_closed_, &wall_time_}) in.get(*x);
   for (auto* a : {&x_, &v_, &w_, &f_, &tq_, &x_at_build_}) in.get_sized(*a, n_, "a ball array");
+  in.get_sized(id_, n_, "the ball numbers");
+  std::vector<char> seen(n_, 0);
+  for (std::int32_t b : id_) {
+    if (b < 0 || static_cast<std::size_t>(b) >= n_ || seen[b])
+      throw std::runtime_error("checkpoint state: the soft-sphere ball numbers are not a permutation (damaged file)");
+    seen[b] = 1;
+  }
   in.get(pairs_);
   in.get_sized(wall_state_, 3 * n_, "the wall contacts");
   in.get(pool_);
@@ -496,7 +535,15 @@ void SoftSphereEngine::load_state(StateReader& in) {
     if (s < 0 || s >= slots) throw std::runtime_error("checkpoint state: the contact free list is out of range (damaged file)");
 }
 
-BallsView SoftSphereEngine::balls() const { return {x_, v_, w_, radius_, mass_}; }
+BallsView SoftSphereEngine::balls() const {
+  view_x_.resize(n_), view_v_.resize(n_), view_w_.resize(n_);
+  for (std::size_t s = 0; s < n_; ++s) {
+    view_x_[id_[s]] = x_[s];
+    view_v_[id_[s]] = v_[s];
+    view_w_[id_[s]] = w_[s];
+  }
+  return {view_x_, view_v_, view_w_, radius_, mass_};
+}
 
 EnergyLedger SoftSphereEngine::ledger() const {
   EnergyLedger l;

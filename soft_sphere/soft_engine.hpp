@@ -117,6 +117,9 @@ class SoftSphereEngine final : public Engine {
   Impact impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
                    std::uint32_t extra_flags) const;
   void rebuild_neighbors();
+  /// Renumbers the slots in the neighbour grid's cell order and carries the pair list over
+  /// (docs/performance.md, "Balls numbered in space").
+  void number_in_space();
   /// With threads: where each ball's terms lie in the pair list (pair_of_j_, i_begin_).
   void index_pairs_by_ball();
   std::int32_t acquire_state();
@@ -140,11 +143,19 @@ class SoftSphereEngine final : public Engine {
   double skin_, cutoff_;
   bool friction_;
 
-  // Hot per-ball state (structure of arrays).
+  // Hot per-ball state (structure of arrays), in slots renumbered in space at every
+  // neighbour-list rebuild (number_in_space): balls near in the bed are near in memory, and
+  // each thread's range of slots is a slab of the bed. id_[slot] is the ball's number (its
+  // place in the scene, in the impact log and in the view).
   std::vector<Vec3> x_, v_, w_, f_, tq_;
   std::vector<Vec3> x_at_build_;
-  // Cold per-ball data for the view.
+  std::vector<std::int32_t> id_;
+  std::vector<std::int32_t> new_slot_;    ///< number_in_space's scratch
+  std::vector<Vec3> permute_scratch_;     ///< number_in_space's scratch
+  std::vector<std::int32_t> slot_scratch_;
+  // Cold per-ball data for the view, by ball number.
   std::vector<double> radius_, mass_;
+  mutable std::vector<Vec3> view_x_, view_v_, view_w_;
 
   // Contacts: the Verlet pair list, each pair with an index into the contact pool (-1: none);
   // ball-wall contacts: three slots per ball (side, cap -a, cap +a).

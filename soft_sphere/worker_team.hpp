@@ -27,7 +27,7 @@ class WorkerTeam {
   }
   ~WorkerTeam() {
     stop_.store(true, std::memory_order_relaxed);
-    generation_.fetch_add(1, std::memory_order_release);
+    generation_.fetch_add(1);
     generation_.notify_all();
     for (std::thread& t : threads_) t.join();
   }
@@ -46,13 +46,21 @@ class WorkerTeam {
     task_ = [](void* fn, unsigned k) { (*static_cast<F*>(fn))(k); };
     context_ = &f;
     pending_.store(members_ - 1, std::memory_order_relaxed);
-    generation_.fetch_add(1, std::memory_order_release);
-    generation_.notify_all();
+    // A notify is a system call (microseconds, as long as a stage): only when a member sleeps.
+    // Sequentially consistent on both sides: either the sleeper counted here is woken, or its
+    // wait sees the new generation and does not sleep.
+    generation_.fetch_add(1);
+    if (sleepers_.load() > 0) generation_.notify_all();
     call(0);
     unsigned spins = 0;
     for (unsigned left; (left = pending_.load(std::memory_order_acquire)) != 0;) {
-      if (++spins < spin_limit_) pause();
-      else pending_.wait(left, std::memory_order_acquire);
+      if (++spins < spin_limit_) {
+        pause();
+      } else {
+        main_sleeps_.store(true);
+        pending_.wait(left);
+        main_sleeps_.store(false);
+      }
     }
     if (error_) {
       std::exception_ptr e = error_;
@@ -80,13 +88,18 @@ class WorkerTeam {
     for (;;) {
       std::uint64_t g;
       for (unsigned spins = 0; (g = generation_.load(std::memory_order_acquire)) == seen;) {
-        if (++spins < spin_limit_) pause();
-        else generation_.wait(seen, std::memory_order_acquire);  // idle between stages: block
+        if (++spins < spin_limit_) {
+          pause();
+        } else {  // idle between stages: block
+          sleepers_.fetch_add(1);
+          generation_.wait(seen);
+          sleepers_.fetch_sub(1);
+        }
       }
       seen = g;
       if (stop_.load(std::memory_order_relaxed)) return;
       call(k);
-      if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) pending_.notify_one();  // the last one wakes member 0
+      if (pending_.fetch_sub(1) == 1 && main_sleeps_.load()) pending_.notify_one();  // the last one wakes member 0
     }
   }
 
@@ -96,6 +109,8 @@ class WorkerTeam {
   std::atomic<std::uint64_t> generation_{0};
   std::atomic<unsigned> pending_{0};
   std::atomic<bool> stop_{false};
+  std::atomic<unsigned> sleepers_{0};  ///< members blocked in generation_.wait
+  std::atomic<bool> main_sleeps_{false};
   void (*task_)(void*, unsigned) = nullptr;
   void* context_ = nullptr;
   std::mutex error_mutex_;

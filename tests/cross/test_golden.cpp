@@ -2,6 +2,11 @@
 // Any change of results, intended or not, changes the hash and fails here loudly (as Box2D's
 // determinism test does). A change that is meant to move results updates the constants in the
 // same commit and says why.
+//
+// 2026-12-17, soft engine: the balls are renumbered in space at every neighbour-list rebuild
+// (docs/performance.md), which reorders the contact-force sums; the logs diverge from the
+// first bed contacts on, as any reordering of round-off does in a granular flow. E_d moved
+// within its error (the numbers are in docs/performance.md).
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
@@ -39,9 +44,9 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
     const char* digest;
   };
   const Case cases[] = {
-      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1400, "15a2b58ae7960c37"},
+      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1309, "8bd40d7b1b582e95"},
       {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "c53522e9d2424ed3"},
-      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3483, "01ed1b4000986906"},
+      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3719, "5955ded4ec4d9188"},
       {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "d8191ba98d6598b6"},
   };
   for (const Case& c : cases) {
