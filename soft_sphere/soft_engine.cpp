@@ -169,17 +169,17 @@ void SoftSphereEngine::rebuild_neighbors() {
 
 void SoftSphereEngine::index_pairs_by_ball() {
   const std::size_t np = pairs_.size();
-  pair_force_.resize(np);
-  pair_torque_.resize(np);
-  pair_active_.resize(np);
-  i_begin_.assign(n_ + 1, 0);
-  j_begin_.assign(n_ + 1, 0);
-  for (const Pair& p : pairs_) ++i_begin_[p.i + 1], ++j_begin_[p.j + 1];
-  for (std::size_t b = 0; b < n_; ++b) i_begin_[b + 1] += i_begin_[b], j_begin_[b + 1] += j_begin_[b];
-  pair_of_j_.resize(np);
-  std::vector<std::int32_t>& cursor = pairs_by_j_cursor_;
-  cursor.assign(j_begin_.begin(), j_begin_.end() - 1);
-  for (std::size_t k = 0; k < np; ++k) pair_of_j_[cursor[pairs_[k].j]++] = static_cast<std::int32_t>(k);  // in pair order
+  contrib_begin_.assign(n_ + 1, 0);
+  for (const Pair& p : pairs_) ++contrib_begin_[p.i + 1], ++contrib_begin_[p.j + 1];
+  for (std::size_t b = 0; b < n_; ++b) contrib_begin_[b + 1] += contrib_begin_[b];
+  contrib_cursor_.assign(contrib_begin_.begin(), contrib_begin_.end() - 1);
+  contrib_at_.resize(2 * np);
+  for (std::size_t k = 0; k < np; ++k) {  // in pair order, so each ball's entries are in pair order
+    contrib_at_[2 * k] = contrib_cursor_[pairs_[k].i]++;
+    contrib_at_[2 * k + 1] = contrib_cursor_[pairs_[k].j]++;
+  }
+  contrib_force_.resize(2 * np);
+  contrib_torque_.resize(2 * np);
 }
 
 Impact SoftSphereEngine::impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
@@ -247,21 +247,15 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
-// Stage 1: half kick and drift of balls [begin, end); max_disp2 gets their largest squared
-// displacement since the neighbour list was built.
+// Stage 1: half kick and drift of ball i; returns its squared displacement since the neighbour
+// list was built.
 template <bool kFriction>
-void SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, double& max_disp2) {
-  const double dt = dt_, h = 0.5 * dt_;
-  const Vec3 g_h = h * gravity_;
-  double m = 0;
-  for (std::size_t i = begin; i < end; ++i) {
-    v_[i] += (h * inv_m_) * f_[i] + g_h;
-    x_[i] += dt * v_[i];
-    if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
-    const double disp2 = (x_[i] - x_at_build_[i]).squaredNorm();
-    m = disp2 > m ? disp2 : m;  // plain compare: std::fmax is a libm call
-  }
-  max_disp2 = m;
+double SoftSphereEngine::kick_drift(std::size_t i) {
+  const double h = 0.5 * dt_;
+  v_[i] += (h * inv_m_) * f_[i] + h * gravity_;
+  x_[i] += dt_ * v_[i];
+  if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
+  return (x_[i] - x_at_build_[i]).squaredNorm();
 }
 
 // Stage 2: the vial's centre and axis at the new time; wall velocities at mid-step, where the
@@ -290,7 +284,10 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     const Vec3 d = x_[p.i] - x_[p.j];
     const double d2 = d.squaredNorm();
     if (d2 >= contact2 && p.state < 0) {
-      if constexpr (kSplit) pair_active_[k] = 0;
+      if constexpr (kSplit) {
+        contrib_force_[contrib_at_[2 * k]] = contrib_force_[contrib_at_[2 * k + 1]] = Vec3::Zero();
+        if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = Vec3::Zero();
+      }
       continue;
     }
     const double dist = std::sqrt(d2);
@@ -307,9 +304,9 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     Vec3 tq = Vec3::Zero();
     if constexpr (kFriction) tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
     if constexpr (kSplit) {
-      pair_active_[k] = 1;
-      pair_force_[k] = F;
-      if constexpr (kFriction) pair_torque_[k] = tq;
+      contrib_force_[contrib_at_[2 * k]] = F;
+      contrib_force_[contrib_at_[2 * k + 1]] = -F;  // f - F is f + (-F), bit for bit
+      if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = tq;
     } else {
       f_[p.i] += F;
       f_[p.j] -= F;
@@ -326,23 +323,19 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
 // order (the order the one-thread pair stage adds them in); its wall contacts (side, cap -a,
 // cap +a), only near a wall; the second half kick.
 template <bool kFriction, bool kMovingVial, bool kSplit>
-void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame& vial, double t, StageLog& log) {
+void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame& vial, double t, bool then_drift,
+                                   MemberLog& member) {
+  StageLog& log = member.walls;
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
   const double h = 0.5 * dt_;
   const Vec3 g_h = h * gravity_;
+  double max_disp2 = 0;
   for (std::size_t i = begin; i < end; ++i) {
     if constexpr (kSplit) {
       Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
-      for (std::int32_t a = j_begin_[i]; a < j_begin_[i + 1]; ++a) {  // pairs (i', i), i' < i: before (i, j)
-        const std::int32_t k = pair_of_j_[a];
-        if (!pair_active_[k]) continue;
-        f -= pair_force_[k];
-        if constexpr (kFriction) tq += pair_torque_[k];
-      }
-      for (std::int32_t k = i_begin_[i]; k < i_begin_[i + 1]; ++k) {
-        if (!pair_active_[k]) continue;
-        f += pair_force_[k];
-        if constexpr (kFriction) tq += pair_torque_[k];
+      for (std::int32_t e = contrib_begin_[i]; e < contrib_begin_[i + 1]; ++e) {
+        f += contrib_force_[e];
+        if constexpr (kFriction) tq += contrib_torque_[e];
       }
       f_[i] = f;
       if constexpr (kFriction) tq_[i] = tq;
@@ -374,7 +367,12 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
     // Stage 5: the second half kick.
     v_[i] += (h * inv_m_) * f_[i] + g_h;
     if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
+    if (then_drift) {  // the next step's stage 1 for this ball (it needs nothing but the ball)
+      const double disp2 = kick_drift<kFriction>(i);
+      max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
+    }
   }
+  member.max_disp2 = max_disp2;
 }
 
 void SoftSphereEngine::apply_logs() {
@@ -402,15 +400,27 @@ void SoftSphereEngine::apply_logs() {
 }
 
 template <bool kFriction, bool kMovingVial>
-void SoftSphereEngine::step() {
+void SoftSphereEngine::step(double t_end) {
   const unsigned members = static_cast<unsigned>(logs_.size());
   const bool split = members > 1;
   auto share = [members](std::size_t count, unsigned k) { return count * k / members; };
   const double t = static_cast<double>(step_ + 1) * dt_;  // the step's end, time() after it
   const VialFrame vial = vial_frame<kMovingVial>(t);
-  auto drift = [&](unsigned k) { kick_drift<kFriction>(share(n_, k), share(n_, k + 1), logs_[k].max_disp2); };
-  team_ ? team_->run(drift) : drift(0);
+  if (!drifted_) {
+    auto drift = [&](unsigned k) {
+      double m = 0;
+      for (std::size_t i = share(n_, k), end = share(n_, k + 1); i < end; ++i) {
+        const double disp2 = kick_drift<kFriction>(i);
+        m = disp2 > m ? disp2 : m;
+      }
+      logs_[k].max_disp2 = m;
+    };
+    team_ ? team_->run(drift) : drift(0);
+  }
   ++step_;
+  // advance_to runs another step after this one: its half kick and drift go with this step's
+  // last stage, ball by ball (the same operations on each ball, one hand-over fewer).
+  const bool then_drift = time() < t_end;
   double max_disp2 = 0;
   for (const MemberLog& m : logs_) max_disp2 = m.max_disp2 > max_disp2 ? m.max_disp2 : max_disp2;
   if (max_disp2 > 0.25 * skin_ * skin_) rebuild_neighbors();  // Stage 3: the neighbour list
@@ -420,16 +430,17 @@ void SoftSphereEngine::step() {
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
-      ball_forces<kFriction, kMovingVial, true>(share(n_, k), share(n_, k + 1), vial, t, logs_[k].walls);
+      ball_forces<kFriction, kMovingVial, true>(share(n_, k), share(n_, k + 1), vial, t, then_drift, logs_[k]);
     };
     team_->run(balls);
   } else {
     std::fill(f_.begin(), f_.end(), Vec3::Zero());
     if constexpr (kFriction) std::fill(tq_.begin(), tq_.end(), Vec3::Zero());
     pair_forces<kFriction, false>(0, pairs_.size(), t, logs_[0].pairs);
-    ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, logs_[0].walls);
+    ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, then_drift, logs_[0]);
   }
   apply_logs();
+  drifted_ = then_drift;
 }
 
 void SoftSphereEngine::set_threads(unsigned threads) {
@@ -461,11 +472,11 @@ void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
     const bool moving = !motion_.is_still();
     while (time() < t_end) {
       if (friction_) {
-        if (moving) step<true, true>();
-        else step<true, false>();
+        if (moving) step<true, true>(t_end);
+        else step<true, false>(t_end);
       } else {
-        if (moving) step<false, true>();
-        else step<false, false>();
+        if (moving) step<false, true>(t_end);
+        else step<false, false>(t_end);
       }
       if (pending_.full()) pending_.flush(sink);
     }

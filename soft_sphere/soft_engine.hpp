@@ -92,19 +92,22 @@ class SoftSphereEngine final : public Engine {
   /// One time step: vial_frame, kick_drift, the neighbour list, pair_forces, ball_forces
   /// (the pairs' sums with threads, wall_forces, second_kick), apply_logs. The stages over
   /// balls and pairs run on the team, each member on its own contiguous range.
+  /// t_end: advance_to's; when another step follows, this one ends with its stage 1 (drifted_).
   template <bool kFriction, bool kMovingVial>
-  void step();
+  void step(double t_end);
   template <bool kFriction>
-  void kick_drift(std::size_t begin, std::size_t end, double& max_disp2);
+  double kick_drift(std::size_t i);
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
-  /// kSplit (threads): each pair's force and torque into pair_force_/pair_torque_, summed per
-  /// ball later in pair order; else straight into f_ and tq_ (the same sums, the same order).
+  /// kSplit (threads): each pair's force and torque into its two entries of the per-ball terms
+  /// (contrib_), summed per ball later in pair order; else straight into f_ and tq_ (the same
+  /// sums in the same order).
   template <bool kFriction, bool kSplit>
   void pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log);
-  /// Balls [begin, end): their pair sums (kSplit), wall contacts, second half kick.
+  /// Balls [begin, end): their pair sums (kSplit), wall contacts, second half kick, and with
+  /// then_drift the next step's half kick and drift (their largest displacement in log).
   template <bool kFriction, bool kMovingVial, bool kSplit>
-  void ball_forces(std::size_t begin, std::size_t end, const VialFrame& vial, double t, StageLog& log);
+  void ball_forces(std::size_t begin, std::size_t end, const VialFrame& vial, double t, bool then_drift, MemberLog& log);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   template <bool kFriction, bool kWallWork>
@@ -120,7 +123,8 @@ class SoftSphereEngine final : public Engine {
   /// Renumbers the slots in the neighbour grid's cell order and carries the pair list over
   /// (docs/performance.md, "Balls numbered in space").
   void number_in_space();
-  /// With threads: where each ball's terms lie in the pair list (pair_of_j_, i_begin_).
+  /// With threads: each ball's block of pair terms (contrib_begin_) and each pair's two
+  /// entries in them (contrib_at_).
   void index_pairs_by_ball();
   std::int32_t acquire_state();
   void release_state(std::int32_t idx) {
@@ -168,17 +172,22 @@ class SoftSphereEngine final : public Engine {
   std::vector<ContactState> pool_;
   std::vector<std::int32_t> free_states_;
 
-  // Threads (set_threads): the team, one log per member, the ranges of balls and pairs per
-  // member, and the pair terms summed per ball: pair_of_j_ (CSR by j, from j_begin_) lists the
-  // pairs (i, b) of ball b in pair order; its pairs (b, j) are [i_begin_[b], i_begin_[b + 1]).
+  // Threads (set_threads): the team and one log per member (each member takes a contiguous
+  // range of balls and of pairs), and the pair terms summed per ball: ball b's terms are the
+  // entries [contrib_begin_[b], contrib_begin_[b + 1]), one per pair of b in pair order (the
+  // order the one-thread pair stage adds them in); pair k writes its force and torque at
+  // contrib_at_[2k] (ball i: F) and contrib_at_[2k + 1] (ball j: -F), zeros when the pair has
+  // no contact (adding +0 to a sum that starts at +0 changes no bit).
   std::unique_ptr<WorkerTeam> team_;
   std::vector<MemberLog> logs_{1};
-  std::vector<Vec3> pair_force_, pair_torque_;
-  std::vector<std::uint8_t> pair_active_;  ///< the pair had a contact state this step
-  std::vector<std::int32_t> pair_of_j_, j_begin_, i_begin_, pairs_by_j_cursor_;
+  std::vector<Vec3> contrib_force_, contrib_torque_;
+  std::vector<std::int32_t> contrib_begin_, contrib_at_, contrib_cursor_;
 
   // Time and bookkeeping.
   std::uint64_t step_ = 0, rebuilds_ = 0;
+  /// The next step's half kick and drift are done (only inside advance_to's loop: between
+  /// advance_to calls the balls are at the step's end, as the view and checkpoints need).
+  bool drifted_ = false;
   ImpactBuffer pending_;
   double wall_work_ = 0;          ///< cumulative work of the walls on the balls [J]
   double dissipated_closed_ = 0;  ///< dissipation of impacts already closed [J]
