@@ -180,6 +180,16 @@ void SoftSphereEngine::index_pairs_by_ball() {
   }
   contrib_force_.resize(2 * np);
   contrib_torque_.resize(2 * np);
+  // Each member's pairs are those whose ball i is in its range of balls: a pair's terms then
+  // mostly land in the member's own blocks (balls are numbered in space).
+  const auto members = static_cast<unsigned>(logs_.size());
+  pair_split_.resize(members + 1);
+  for (unsigned k = 0; k <= members; ++k) {
+    const auto first_ball = static_cast<std::int32_t>(n_ * k / members);
+    pair_split_[k] = static_cast<std::size_t>(
+        std::lower_bound(pairs_.begin(), pairs_.end(), first_ball, [](const Pair& p, std::int32_t b) { return p.i < b; }) -
+        pairs_.begin());
+  }
 }
 
 Impact SoftSphereEngine::impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
@@ -426,7 +436,7 @@ void SoftSphereEngine::step(double t_end) {
   if (max_disp2 > 0.25 * skin_ * skin_) rebuild_neighbors();  // Stage 3: the neighbour list
   if (split) {
     auto pairs = [&](unsigned k) {
-      pair_forces<kFriction, true>(share(pairs_.size(), k), share(pairs_.size(), k + 1), t, logs_[k].pairs);
+      pair_forces<kFriction, true>(pair_split_[k], pair_split_[k + 1], t, logs_[k].pairs);
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {

@@ -182,6 +182,7 @@ class SoftSphereEngine final : public Engine {
   std::vector<MemberLog> logs_{1};
   std::vector<Vec3> contrib_force_, contrib_torque_;
   std::vector<std::int32_t> contrib_begin_, contrib_at_, contrib_cursor_;
+  std::vector<std::size_t> pair_split_;  ///< member k's pairs: [pair_split_[k], pair_split_[k + 1])
 
   // Time and bookkeeping.
   std::uint64_t step_ = 0, rebuilds_ = 0;
