@@ -258,13 +258,18 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
 // Stage 1: half kick and drift of ball i; returns its squared displacement since the neighbour
-// list was built.
+// list was built. The ball's force and torque are spent then: they are zeroed here, for the
+// pair stage to add into (no separate sweep to clear them).
 template <bool kFriction>
 double SoftSphereEngine::kick_drift(std::size_t i) {
   const double h = 0.5 * dt_;
   v_[i] += (h * inv_m_) * f_[i] + h * gravity_;
   x_[i] += dt_ * v_[i];
-  if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
+  f_[i].setZero();
+  if constexpr (kFriction) {
+    w_[i] += (h * inv_inertia_) * tq_[i];
+    tq_[i].setZero();
+  }
   return (x_[i] - x_at_build_[i]).squaredNorm();
 }
 
@@ -444,8 +449,6 @@ void SoftSphereEngine::step(double t_end) {
     };
     team_->run(balls);
   } else {
-    std::fill(f_.begin(), f_.end(), Vec3::Zero());
-    if constexpr (kFriction) std::fill(tq_.begin(), tq_.end(), Vec3::Zero());
     pair_forces<kFriction, false>(0, pairs_.size(), t, logs_[0].pairs);
     ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, then_drift, logs_[0]);
   }
