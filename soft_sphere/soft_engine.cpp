@@ -338,7 +338,7 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
 // order (the order the one-thread pair stage adds them in); its wall contacts (side, cap -a,
 // cap +a), only near a wall; the second half kick.
 template <bool kFriction, bool kMovingVial, bool kSplit>
-void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame& vial, double t, bool then_drift,
+void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, bool then_drift,
                                    MemberLog& member) {
   StageLog& log = member.walls;
   const double side_free = R_ - r_, cap_free = half_L_ - r_;

@@ -105,9 +105,11 @@ class SoftSphereEngine final : public Engine {
   template <bool kFriction, bool kSplit>
   void pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log);
   /// Balls [begin, end): their pair sums (kSplit), wall contacts, second half kick, and with
-  /// then_drift the next step's half kick and drift (their largest displacement in log).
+  /// then_drift the next step's half kick and drift (their largest displacement in log). The
+  /// vial by value: each member reads its own copy, not a line of the caller's stack that the
+  /// caller keeps writing (the loop reloads it for every ball).
   template <bool kFriction, bool kMovingVial, bool kSplit>
-  void ball_forces(std::size_t begin, std::size_t end, const VialFrame& vial, double t, bool then_drift, MemberLog& log);
+  void ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, bool then_drift, MemberLog& log);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   template <bool kFriction, bool kWallWork>
