@@ -257,20 +257,27 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
-// Stage 1: half kick and drift of ball i; returns its squared displacement since the neighbour
-// list was built. The ball's force and torque are spent then: they are zeroed here, for the
-// pair stage to add into (no separate sweep to clear them).
+// Stage 1: half kick and drift of balls [begin, end); returns their largest squared
+// displacement since the neighbour list was built. A ball's force and torque are spent then:
+// they are zeroed here, for the pair stage to add into (no separate sweep to clear them). A
+// loop over a range, not a call per ball: the call per ball cost 10-15 % of a from-rest run.
 template <bool kFriction>
-double SoftSphereEngine::kick_drift(std::size_t i) {
-  const double h = 0.5 * dt_;
-  v_[i] += (h * inv_m_) * f_[i] + h * gravity_;
-  x_[i] += dt_ * v_[i];
-  f_[i].setZero();
-  if constexpr (kFriction) {
-    w_[i] += (h * inv_inertia_) * tq_[i];
-    tq_[i].setZero();
+double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end) {
+  const double dt = dt_, h = 0.5 * dt_;
+  const Vec3 g_h = h * gravity_;
+  double max_disp2 = 0;
+  for (std::size_t i = begin; i < end; ++i) {
+    v_[i] += (h * inv_m_) * f_[i] + g_h;
+    x_[i] += dt * v_[i];
+    f_[i].setZero();
+    if constexpr (kFriction) {
+      w_[i] += (h * inv_inertia_) * tq_[i];
+      tq_[i].setZero();
+    }
+    const double disp2 = (x_[i] - x_at_build_[i]).squaredNorm();
+    max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
   }
-  return (x_[i] - x_at_build_[i]).squaredNorm();
+  return max_disp2;
 }
 
 // Stage 2: the vial's centre and axis at the new time; wall velocities at mid-step, where the
@@ -338,13 +345,10 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
 // order (the order the one-thread pair stage adds them in); its wall contacts (side, cap -a,
 // cap +a), only near a wall; the second half kick.
 template <bool kFriction, bool kMovingVial, bool kSplit>
-void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, bool then_drift,
-                                   MemberLog& member) {
-  StageLog& log = member.walls;
+void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, StageLog& log) {
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
   const double h = 0.5 * dt_;
   const Vec3 g_h = h * gravity_;
-  double max_disp2 = 0;
   for (std::size_t i = begin; i < end; ++i) {
     if constexpr (kSplit) {
       Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
@@ -382,12 +386,7 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
     // Stage 5: the second half kick.
     v_[i] += (h * inv_m_) * f_[i] + g_h;
     if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
-    if (then_drift) {  // the next step's stage 1 for this ball (it needs nothing but the ball)
-      const double disp2 = kick_drift<kFriction>(i);
-      max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
-    }
   }
-  member.max_disp2 = max_disp2;
 }
 
 void SoftSphereEngine::apply_logs() {
@@ -415,27 +414,15 @@ void SoftSphereEngine::apply_logs() {
 }
 
 template <bool kFriction, bool kMovingVial>
-void SoftSphereEngine::step(double t_end) {
+void SoftSphereEngine::step() {
   const unsigned members = static_cast<unsigned>(logs_.size());
   const bool split = members > 1;
   auto share = [members](std::size_t count, unsigned k) { return count * k / members; };
   const double t = static_cast<double>(step_ + 1) * dt_;  // the step's end, time() after it
   const VialFrame vial = vial_frame<kMovingVial>(t);
-  if (!drifted_) {
-    auto drift = [&](unsigned k) {
-      double m = 0;
-      for (std::size_t i = share(n_, k), end = share(n_, k + 1); i < end; ++i) {
-        const double disp2 = kick_drift<kFriction>(i);
-        m = disp2 > m ? disp2 : m;
-      }
-      logs_[k].max_disp2 = m;
-    };
-    team_ ? team_->run(drift) : drift(0);
-  }
+  auto drift = [&](unsigned k) { logs_[k].max_disp2 = kick_drift<kFriction>(share(n_, k), share(n_, k + 1)); };
+  team_ ? team_->run(drift) : drift(0);
   ++step_;
-  // advance_to runs another step after this one: its half kick and drift go with this step's
-  // last stage, ball by ball (the same operations on each ball, one hand-over fewer).
-  const bool then_drift = time() < t_end;
   double max_disp2 = 0;
   for (const MemberLog& m : logs_) max_disp2 = m.max_disp2 > max_disp2 ? m.max_disp2 : max_disp2;
   if (max_disp2 > 0.25 * skin_ * skin_) rebuild_neighbors();  // Stage 3: the neighbour list
@@ -445,15 +432,14 @@ void SoftSphereEngine::step(double t_end) {
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
-      ball_forces<kFriction, kMovingVial, true>(share(n_, k), share(n_, k + 1), vial, t, then_drift, logs_[k]);
+      ball_forces<kFriction, kMovingVial, true>(share(n_, k), share(n_, k + 1), vial, t, logs_[k].walls);
     };
     team_->run(balls);
   } else {
     pair_forces<kFriction, false>(0, pairs_.size(), t, logs_[0].pairs);
-    ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, then_drift, logs_[0]);
+    ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, logs_[0].walls);
   }
   apply_logs();
-  drifted_ = then_drift;
 }
 
 void SoftSphereEngine::set_threads(unsigned threads) {
@@ -485,11 +471,11 @@ void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
     const bool moving = !motion_.is_still();
     while (time() < t_end) {
       if (friction_) {
-        if (moving) step<true, true>(t_end);
-        else step<true, false>(t_end);
+        if (moving) step<true, true>();
+        else step<true, false>();
       } else {
-        if (moving) step<false, true>(t_end);
-        else step<false, false>(t_end);
+        if (moving) step<false, true>();
+        else step<false, false>();
       }
       if (pending_.full()) pending_.flush(sink);
     }

@@ -92,11 +92,10 @@ class SoftSphereEngine final : public Engine {
   /// One time step: vial_frame, kick_drift, the neighbour list, pair_forces, ball_forces
   /// (the pairs' sums with threads, wall_forces, second_kick), apply_logs. The stages over
   /// balls and pairs run on the team, each member on its own contiguous range.
-  /// t_end: advance_to's; when another step follows, this one ends with its stage 1 (drifted_).
   template <bool kFriction, bool kMovingVial>
-  void step(double t_end);
+  void step();
   template <bool kFriction>
-  double kick_drift(std::size_t i);
+  double kick_drift(std::size_t begin, std::size_t end);
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
   /// kSplit (threads): each pair's force and torque into its two entries of the per-ball terms
@@ -104,12 +103,11 @@ class SoftSphereEngine final : public Engine {
   /// sums in the same order).
   template <bool kFriction, bool kSplit>
   void pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log);
-  /// Balls [begin, end): their pair sums (kSplit), wall contacts, second half kick, and with
-  /// then_drift the next step's half kick and drift (their largest displacement in log). The
-  /// vial by value: each member reads its own copy, not a line of the caller's stack that the
-  /// caller keeps writing (the loop reloads it for every ball).
+  /// Balls [begin, end): their pair sums (kSplit), wall contacts, second half kick. The vial by
+  /// value: each member reads its own copy, not a line of the caller's stack that the caller
+  /// keeps writing (the loop reloads it for every ball).
   template <bool kFriction, bool kMovingVial, bool kSplit>
-  void ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, bool then_drift, MemberLog& log);
+  void ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, StageLog& log);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   template <bool kFriction, bool kWallWork>
@@ -188,9 +186,6 @@ class SoftSphereEngine final : public Engine {
 
   // Time and bookkeeping.
   std::uint64_t step_ = 0, rebuilds_ = 0;
-  /// The next step's half kick and drift are done (only inside advance_to's loop: between
-  /// advance_to calls the balls are at the step's end, as the view and checkpoints need).
-  bool drifted_ = false;
   ImpactBuffer pending_;
   double wall_work_ = 0;          ///< cumulative work of the walls on the balls [J]
   double dissipated_closed_ = 0;  ///< dissipation of impacts already closed [J]
