@@ -21,8 +21,11 @@ class WorkerTeam {
   /// members >= 1 (1: run(f) is a plain call of f(0) and no thread is started).
   explicit WorkerTeam(unsigned members)
       : members_(members < 1 ? 1 : members),
-        // More members than cores: a spinning member holds the core another needs, so block at once.
-        spin_limit_(members_ <= std::max(1u, std::thread::hardware_concurrency()) ? 2000u : 0u) {
+        // More members than cores: a spinning member holds the core another needs, so block at
+        // once. Else spin up to ~1 ms: on a virtual machine whose host takes a core away for a
+        // while (steal), a member that slept after a short spin needed a system call and a
+        // wake-up per stage (5000 balls, 2 threads: 21-24 s with 2000 pauses, 6.5-9.5 s with 50000).
+        spin_limit_(members_ <= std::max(1u, std::thread::hardware_concurrency()) ? 50000u : 0u) {
     for (unsigned k = 1; k < members_; ++k) threads_.emplace_back([this, k] { work(k); });
   }
   ~WorkerTeam() {
