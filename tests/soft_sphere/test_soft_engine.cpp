@@ -290,6 +290,42 @@ TEST_CASE("same config and seed give a bit-identical impact log") {
   CHECK_FALSE(test::identical(a.impacts, c.impacts));
 }
 
+TEST_CASE("balls renumbered in space keep their numbers: the view and the log name each ball as the scene placed it") {
+  // 40 balls (enough for the neighbour grid, so the engine renumbers them) on a 8 x 5 grid,
+  // numbered against the grid's cell order; all at rest without gravity except ball 0, which
+  // runs into ball 1 along -x.
+  std::string toml = "[balls]\ndiameter_mm = 2.0\n";
+  std::vector<Vec3> placed;
+  for (int k = 0; k < 40; ++k) {
+    const Vec3 p_mm(3.0 * (7 - k % 8) - 10.5, 3.0 * (4 - k / 8) - 6.0, 0.0);
+    placed.push_back(1e-3 * p_mm);
+    toml += "[[balls.at]]\nposition_mm = [" + fmt(p_mm.x()) + ", " + fmt(p_mm.y()) + ", 0]\nvelocity_m_s = [" +
+            (k == 0 ? "-1.0" : "0") + ", 0, 0]\n";
+  }
+  toml += "[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.002\nwarmup_s = 0\n";
+  const Scene s = test::scene_from(toml);
+  SoftSphereEngine eng(s);
+  test::Collect sink;
+  eng.advance_to(0.0004, sink);  // before the contact (1 mm gap at 1 m/s)
+  BallsView b = eng.balls();
+  REQUIRE(b.position.size() == 40);
+  for (int k = 1; k < 40; ++k) {
+    CAPTURE(k);
+    CHECK(b.position[k] == placed[k]);  // at rest, untouched: bit for bit where placed
+  }
+  CHECK(b.position[0].x() == doctest::Approx(placed[0].x() - eng.time() * 1.0).epsilon(1e-9));
+  CHECK(b.velocity[0].x() == -1.0);
+  CHECK(sink.impacts.empty());
+  eng.advance_to(0.002, sink);
+  REQUIRE(!sink.impacts.empty());
+  CHECK(sink.impacts.front().kind == ImpactKind::ball_ball);
+  CHECK(sink.impacts.front().i == 0);
+  CHECK(sink.impacts.front().j == 1);
+  b = eng.balls();
+  CHECK(b.velocity[1].x() < -0.1);  // ball 1 took the momentum
+  for (int k = 9; k < 40; ++k) CHECK(b.position[k] == placed[k]);  // the other rows never moved
+}
+
 TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit for bit, and a checkpoint moves between them") {
   // The literal reading's bed (friction, a precessing vial, contacts opening and closing every
   // step), with springs 100 times softer so that 0.03 s is cheap and contacts last long (about
