@@ -543,6 +543,7 @@ void SoftSphereEngine::load_state(StateReader& in) {
     if (bad(s)) throw std::runtime_error("checkpoint state: a soft-sphere wall contact is out of range (damaged file)");
   for (std::int32_t s : free_states_)
     if (s < 0 || s >= slots) throw std::runtime_error("checkpoint state: the contact free list is out of range (damaged file)");
+  if (team_) index_pairs_by_ball();  // the loaded pair list's blocks of terms
 }
 
 BallsView SoftSphereEngine::balls() const {

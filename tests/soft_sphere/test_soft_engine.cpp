@@ -346,11 +346,11 @@ TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit fo
     test::Collect sink;
     e.advance_to(0.5 * s.run.duration_s, sink);
     SoftSphereEngine f(s);  // the second half on a fresh engine from a checkpoint
+    f.set_threads(resume_threads);  // before the state, as millsim run --resume does
     StateWriter out;
     e.save_state(out);
     StateReader in(out.bytes());
     f.load_state(in);
-    f.set_threads(resume_threads);
     f.advance_to(s.run.duration_s, sink);
     f.flush_open_impacts(sink);
     const BallsView b = f.balls();
