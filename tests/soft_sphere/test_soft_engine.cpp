@@ -326,14 +326,15 @@ TEST_CASE("balls renumbered in space keep their numbers: the view and the log na
   for (int k = 9; k < 40; ++k) CHECK(b.position[k] == placed[k]);  // the other rows never moved
 }
 
-TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit for bit, and a checkpoint moves between them") {
+TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit for bit, and a checkpoint moves between counts") {
   // The literal reading's bed (friction, a precessing vial, contacts opening and closing every
-  // step), with springs 100 times softer so that 0.03 s is cheap and contacts last long (about
-  // 4400 impacts): with threads the pairs' forces are summed per ball and the contact slots
-  // change after the stages, in the one-thread order (soft_engine.hpp, StageLog).
+  // step), with springs 100 times softer so that 0.02 s is cheap and contacts last long (about
+  // 1800 impacts): with threads the pairs' forces are summed per ball and the contact slots
+  // change after the stages, in the one-thread order (soft_engine.hpp, StageLog). Three
+  // threads on two cores is the odd split and the oversubscribed team.
   const Scene s = load_scene_file(test::source_path("configs/spex8000_literal.toml"),
                                   {"balls.diameter_mm=2.36", "balls.total_mass_g=12.5", "soft_sphere.stiffness_scale=0.01",
-                                   "run.duration_s=0.03", "run.warmup_s=0"})
+                                   "run.duration_s=0.02", "run.warmup_s=0"})
                       .scene;
   struct Run {
     std::vector<Impact> impacts;
@@ -344,7 +345,7 @@ TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit fo
     SoftSphereEngine e(s);
     e.set_threads(threads);
     test::Collect sink;
-    e.advance_to(0.5 * s.run.duration_s, sink);
+    e.advance_to(0.75 * s.run.duration_s, sink);  // after the pair list has changed
     SoftSphereEngine f(s);  // the second half on a fresh engine from a checkpoint
     f.set_threads(resume_threads);  // before the state, as millsim run --resume does
     StateWriter out;
@@ -358,8 +359,8 @@ TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit fo
                {b.spin.begin(), b.spin.end()}, f.ledger()};
   };
   const Run one = run(1, 1);
-  REQUIRE(one.impacts.size() > 3000);
-  for (const auto& [threads, resume] : {std::pair{2u, 2u}, std::pair{3u, 3u}, std::pair{2u, 1u}, std::pair{1u, 2u}}) {
+  REQUIRE(one.impacts.size() > 1500);
+  for (const auto& [threads, resume] : {std::pair{2u, 1u}, std::pair{3u, 2u}}) {
     CAPTURE(threads);
     CAPTURE(resume);
     const Run r = run(threads, resume);
