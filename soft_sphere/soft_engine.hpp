@@ -89,9 +89,10 @@ class SoftSphereEngine final : public Engine {
     StageLog pairs, walls;
     double max_disp2 = 0;
   };
-  /// One time step: vial_frame, kick_drift, the neighbour list, pair_forces, ball_forces
-  /// (the pairs' sums with threads, wall_forces, second_kick), apply_logs. The stages over
-  /// balls and pairs run on the team, each member on its own contiguous range.
+  /// One time step: vial_frame, kick_drift, the neighbour list (number_in_space at a rebuild),
+  /// pair_forces, ball_forces (with threads the pairs' sums; the wall contacts; the second half
+  /// kick), apply_logs. The stages over balls and pairs run on the team, each member on its own
+  /// contiguous range.
   template <bool kFriction, bool kMovingVial>
   void step();
   template <bool kFriction>
