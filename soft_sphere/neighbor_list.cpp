@@ -78,8 +78,7 @@ void NeighborList::build(std::span<const Vec3> x, double cutoff) {
       }
     }
   }
-  std::sort(pairs_.begin(), pairs_.end(),
-            [](const BallPair& a, const BallPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+  std::sort(pairs_.begin(), pairs_.end(), in_pair_order<BallPair>);
 }
 
 }  // namespace millsim::soft

@@ -16,6 +16,13 @@ struct BallPair {
   std::int32_t i, j;  ///< i < j
 };
 
+/// The pair lists' order, (i, j) lexicographic: the neighbour list's and the soft engine's
+/// (whose merge of contact states and force sums rely on it).
+template <class P>
+bool in_pair_order(const P& a, const P& b) {
+  return a.i != b.i ? a.i < b.i : a.j < b.j;
+}
+
 class NeighborList {
  public:
   /// Balls below this count use the all-pairs search (no cell grid).

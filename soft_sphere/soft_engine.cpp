@@ -139,7 +139,7 @@ void SoftSphereEngine::number_in_space() {
     const std::int32_t a = new_slot_[p.i], b = new_slot_[p.j];
     p.i = std::min(a, b), p.j = std::max(a, b);
   }
-  std::sort(pairs_.begin(), pairs_.end(), [](const Pair& a, const Pair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+  std::sort(pairs_.begin(), pairs_.end(), in_pair_order<Pair>);
 }
 
 void SoftSphereEngine::rebuild_neighbors() {
@@ -321,8 +321,7 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     if constexpr (kFriction) g -= r_ * (w_[p.i] + w_[p.j]).cross(n);
     const double delta = contact - dist;
     const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, g_centres, no_wall, x_[p.j], 0.5 * dist, t,
-                                                     ImpactKind::ball_ball, std::min(id_[p.i], id_[p.j]),
-                                                     std::max(id_[p.i], id_[p.j]), log);
+                                                     ImpactKind::ball_ball, first_id(p), second_id(p), log);
     Vec3 tq = Vec3::Zero();
     if constexpr (kFriction) tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
     if constexpr (kSplit) {
@@ -488,8 +487,7 @@ void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
   const double t = time();
   for (const Pair& p : pairs_)
     if (p.state >= 0 && pool_[p.state].open)
-      pending_.push(impact_of(pool_[p.state], t, ImpactKind::ball_ball, std::min(id_[p.i], id_[p.j]), std::max(id_[p.i], id_[p.j]),
-                              kImpactOpenAtEnd));
+      pending_.push(impact_of(pool_[p.state], t, ImpactKind::ball_ball, first_id(p), second_id(p), kImpactOpenAtEnd));
   for (std::size_t i = 0; i < n_; ++i)
     for (int w = 0; w < 3; ++w) {
       const std::int32_t s = wall_state_[3 * i + w];

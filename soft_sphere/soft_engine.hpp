@@ -7,6 +7,7 @@
 #include "soft_sphere/neighbor_list.hpp"
 #include "soft_sphere/worker_team.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -167,6 +168,9 @@ class SoftSphereEngine final : public Engine {
   struct Pair {
     std::int32_t i, j, state;
   };
+  /// A pair's two balls by number, smaller first (the impact record's i < j).
+  std::int32_t first_id(const Pair& p) const { return std::min(id_[p.i], id_[p.j]); }
+  std::int32_t second_id(const Pair& p) const { return std::max(id_[p.i], id_[p.j]); }
   NeighborList neighbors_;
   std::vector<Pair> pairs_, pairs_scratch_;
   std::vector<std::int32_t> wall_state_;
