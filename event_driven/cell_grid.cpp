@@ -58,14 +58,15 @@ void CellGrid::unlink(std::uint32_t i) {
   if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
 }
 
-void CellGrid::move(std::uint32_t i, int code) {
+bool CellGrid::move(std::uint32_t i, int code) {
   const int axis = code / 2, dir = (code % 2) ? 1 : -1;
   const int c = cell_of_[i];
   int idx[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
   idx[axis] += dir;
-  if (idx[axis] < 0 || idx[axis] >= dims_[axis]) return;  // the grid has a margin; cannot happen inside the vial
+  if (idx[axis] < 0 || idx[axis] >= dims_[axis]) return false;  // the grid has a margin; cannot happen inside the vial
   unlink(i);
   link(i, (idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]);
+  return true;
 }
 
 void CellGrid::save_state(StateWriter& out) const {

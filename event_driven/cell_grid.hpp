@@ -21,8 +21,9 @@ class CellGrid {
   int cell_of(std::uint32_t i) const { return cell_of_[i]; }
   void link(std::uint32_t i, int cell);
   void unlink(std::uint32_t i);
-  /// Moves ball i one cell along a crossing code (axis * 2 + (dir > 0)).
-  void move(std::uint32_t i, int code);
+  /// Moves ball i one cell along a crossing code (axis * 2 + (dir > 0)); false (and no move)
+  /// at the grid's edge, which its margin keeps balls in the vial from reaching.
+  bool move(std::uint32_t i, int code);
   /// The cell's box [lo, lo + size) in the lab frame.
   Vec3 cell_lo(int cell) const;
   double cell_size() const { return cell_size_; }
@@ -38,6 +39,24 @@ class CellGrid {
           if (X < 0 || Y < 0 || Z < 0 || X >= dims_[0] || Y >= dims_[1] || Z >= dims_[2]) continue;
           for (std::int32_t j = head_[(Z * dims_[1] + Y) * dims_[0] + X]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
         }
+  }
+  /// After ball i moved one cell along `code`: calls f(j) for every ball in the 9 cells that
+  /// came within its 27 (the slab beyond its new cell in the direction of the move).
+  template <class F>
+  void for_each_newly_near(std::uint32_t i, int code, F&& f) const {
+    const int axis = code / 2, dir = (code % 2) ? 1 : -1;
+    const int c = cell_of_[i];
+    const int at[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
+    const int u = (axis + 1) % 3, w = (axis + 2) % 3;  // the slab's two axes
+    int idx[3];
+    idx[axis] = at[axis] + dir;
+    if (idx[axis] < 0 || idx[axis] >= dims_[axis]) return;
+    for (int dw = -1; dw <= 1; ++dw)
+      for (int du = -1; du <= 1; ++du) {
+        idx[u] = at[u] + du, idx[w] = at[w] + dw;
+        if (idx[u] < 0 || idx[w] < 0 || idx[u] >= dims_[u] || idx[w] >= dims_[w]) continue;
+        for (std::int32_t j = head_[(idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
+      }
   }
   /// Checkpoint: the lists link for link (their order decides which of two equal-time
   /// predictions a ball keeps). load_state checks every index against this grid's size.

@@ -78,6 +78,10 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   for (const auto& t : scene.translation) fastest = std::max(fastest, t.harmonic * scene.frequency_hz);
   fastest = std::max(fastest, std::fabs(scene.precession.rate_rad_s) / (2 * M_PI));
   horizon_s_ = fastest > 0 ? 0.125 / fastest : kNever;
+  // A lattice step of 1/256 of the horizon: a few hundred events share one frame, and the arcs
+  // are extended back by a small fraction of a contact's worth of flight.
+  frame_lattice_s_ = horizon_s_ / 256;
+  gap_bounds_ = GapCurvature(motion_, lim_, g_);
 
   BallSetup setup = place_balls(scene, motion_);
   hot_.resize(n_);
@@ -98,8 +102,12 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
     for (std::uint32_t i = 0; i < n_; ++i) grid_.link(i, grid_.cell_of_point(hot_[i].x0));
   }
   wall_cache_.resize(n_);
+  candidates_.resize(std::size_t{n_} * kListCapacity);
+  list_size_.assign(n_, 0);
+  list_incomplete_.assign(n_, 0);
+  if (use_cells_) cell_exit_.resize(n_);
   scheduler_.reset(n_);
-  for (std::uint32_t i = 0; i < n_; ++i) predict(i, 0.0);
+  for (std::uint32_t i = 0; i < n_; ++i) predict(i, 0.0, Rescan::all);
 }
 
 void EventDrivenEngine::stream(std::uint32_t i, double t) {
@@ -109,31 +117,73 @@ void EventDrivenEngine::stream(std::uint32_t i, double t) {
   b.t0 = t;
 }
 
-void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
+void EventDrivenEngine::predict(std::uint32_t i, double t_now, Rescan scan, int cell_code) {
   const BallArc arc{hot_[i].x0, hot_[i].v0, hot_[i].t0};
-  const Vec3 x = arc.position(t_now, g_), v = arc.velocity(t_now, g_);
+  Candidate* const list = candidates_.data() + std::size_t{i} * kListCapacity;
+  std::uint32_t& size = list_size_[i];
+  if (list_incomplete_[i]) scan = Rescan::all;  // contacts were left out: find them again
+  // The earliest live contact in the list (the first of equal times). What this call scans is
+  // live; contacts kept from before whose partner has moved on since are dropped.
   Event best{kNever, i, EventType::none, -1, 0};
-  const double sigma = 2 * r_;
-  auto consider_ball = [&](std::uint32_t j) {
-    if (j == i) return;
-    const double s = ball_ball_time(x - hot_[j].position(t_now, g_), v - hot_[j].velocity(t_now, g_), sigma);
-    if (t_now + s < best.t) best = {t_now + s, i, EventType::ball_ball, static_cast<std::int32_t>(j), hot_[j].count};
+  auto take = [&](const Candidate& c) {
+    if (c.t < best.t) best = {c.t, i, EventType::ball_ball, static_cast<std::int32_t>(c.partner), c.partner_count};
   };
-  if (use_cells_) {
-    grid_.for_each_near(i, consider_ball);
-    // leaving the cell
-    const Vec3 lo = grid_.cell_lo(grid_.cell_of(i)), hi = lo + Vec3::Constant(grid_.cell_size());
-    int axis = 0, dir = 1;
-    const double s = cell_exit_time(x, v, g_, lo, hi, axis, dir);
-    if (t_now + s < best.t) best = {t_now + s, i, EventType::cell, axis * 2 + (dir > 0 ? 1 : 0), 0};
+  if (scan == Rescan::all) {
+    size = 0;
+    list_incomplete_[i] = 0;
   } else {
-    for (std::uint32_t j = 0; j < n_; ++j) consider_ball(j);
+    std::uint32_t kept = 0;
+    for (std::uint32_t k = 0; k < size; ++k) {
+      const Candidate c = list[k];
+      if (hot_[static_cast<std::size_t>(c.partner)].count != c.partner_count) continue;
+      take(c);
+      list[kept++] = c;
+    }
+    size = kept;
   }
+  if (scan != Rescan::none) {
+    const Vec3 x = arc.position(t_now, g_), v = arc.velocity(t_now, g_);
+    const double sigma = 2 * r_;
+    auto consider_ball = [&](std::uint32_t j) __attribute__((always_inline)) {  // the hot loop: inline in each scan
+      if (j == i) return;
+      const double s = ball_ball_time(x - hot_[j].position(t_now, g_), v - hot_[j].velocity(t_now, g_), sigma);
+      if (s < kNever) {
+        const Candidate c{t_now + s, hot_[j].count, static_cast<std::int64_t>(j)};
+        take(c);
+        if (size < kListCapacity) list[size++] = c;
+        else list_incomplete_[i] = 1, ++list_overflows_;
+      }
+    };
+    if (!use_cells_) {
+      for (std::uint32_t j = 0; j < n_; ++j) consider_ball(j);
+    } else {
+      if (scan == Rescan::all) grid_.for_each_near(i, consider_ball);
+      else grid_.for_each_newly_near(i, cell_code, consider_ball);
+      // leaving the cell
+      const Vec3 lo = grid_.cell_lo(grid_.cell_of(i)), hi = lo + Vec3::Constant(grid_.cell_size());
+      int axis = 0, dir = 1;
+      const double s = cell_exit_time(x, v, g_, lo, hi, axis, dir);
+      cell_exit_[i] = {t_now + s, axis * 2 + (dir > 0 ? 1 : 0)};
+    }
+  }
+  if (use_cells_ && cell_exit_[i].t < best.t)
+    best = {cell_exit_[i].t, i, EventType::cell, static_cast<std::int32_t>(cell_exit_[i].code), 0};
   // walls: closed form for a still vial, the root finder for a moving one (cached per trajectory)
   WallCache& wc = wall_cache_[i];
   if (wc.count != hot_[i].count) wc = WallCache{hot_[i].count, t_now, WallHit{}};
   if (moving_) {
     const double t_limit = std::min(t_now + horizon_s_, best.t);
+    if (wc.hit.t == kNever && wc.searched_to < t_limit) {
+      // A ball away from the walls is proved free of them up to t_limit by one conservative step
+      // from a remembered frame, without evaluating the vial (its sines are a fifth of a run).
+      double t_k = 0;
+      const VialMotion::AxisFrame& frame = lattice_frame(wc.searched_to, t_k);
+      const double free_to = wall_free_until(gap_bounds_, frame, t_k, lim_, arc, g_, t_limit, tol_m_);
+      if (free_to > wc.searched_to) {
+        wc.searched_to = free_to;
+        if (free_to >= t_limit) ++wall_proofs_;
+      }
+    }
     if (wc.hit.t == kNever && wc.searched_to < t_limit) {
       const WallHit hit = predict_wall_moving(motion_, lim_, arc, g_, wc.searched_to, t_limit, tol_m_);
       root_iterations_ += static_cast<std::uint64_t>(hit.iterations);
@@ -154,6 +204,14 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now) {
     if (wc.hit.t < best.t) best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
   }
   scheduler_.push(best);
+}
+
+const VialMotion::AxisFrame& EventDrivenEngine::lattice_frame(double t, double& t_k) {
+  auto k = static_cast<std::int64_t>(std::floor(t / frame_lattice_s_));
+  if (static_cast<double>(k) * frame_lattice_s_ > t) --k;  // the division's rounding: never after t
+  t_k = static_cast<double>(k) * frame_lattice_s_;
+  if (k != frame_k_) frame_memo_ = motion_.axis_frame(t_k), frame_k_ = k;
+  return frame_memo_;
 }
 
 void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
@@ -279,28 +337,28 @@ void EventDrivenEngine::advance_events(double t_end, ImpactSink& sink) {
     switch (e.type) {
       case EventType::ball_ball: {
         const auto j = static_cast<std::uint32_t>(e.partner);
-        if (Scheduler::stale(e, hot_[j].count)) {  // the partner moved on (lazy invalidation)
+        if (Scheduler::stale(e, hot_[j].count)) {  // the partner moved on (lazy invalidation): the next in the list
           ++stale_;
-          predict(e.ball, e.t);
+          predict(e.ball, e.t, Rescan::none);
           break;
         }
         collide_balls(e.ball, j, e.t);
-        predict(e.ball, e.t);
-        predict(j, e.t);
+        predict(e.ball, e.t, Rescan::all);
+        predict(j, e.t, Rescan::all);
         break;
       }
       case EventType::wall:
         collide_wall(e.ball, e.partner, e.t);
-        predict(e.ball, e.t);
+        predict(e.ball, e.t, Rescan::all);
         break;
       case EventType::cell:
         ++cell_moves_;
-        grid_.move(e.ball, e.partner);
-        predict(e.ball, e.t);
+        if (grid_.move(e.ball, e.partner)) predict(e.ball, e.t, Rescan::newly_near, e.partner);
+        else predict(e.ball, e.t, Rescan::all);
         break;
       case EventType::recheck:
         ++rechecks_;
-        predict(e.ball, e.t);
+        predict(e.ball, e.t, Rescan::none);
         break;
       case EventType::none:
         throw std::logic_error("event engine: a ball with no event reached the top of the queue");
@@ -336,7 +394,7 @@ void EventDrivenEngine::save_state(StateWriter& out) const {
   out.tag("event_driven");
   out.put(time_);
   for (std::uint64_t c : {events_, collisions_, stale_, cell_moves_, rechecks_, tc_elastic_, corrections_, root_iterations_,
-                          root_searches_})
+                          root_searches_, wall_proofs_})
     out.put(c);
   for (double x : {tc_undissipated_, wall_work_, dissipated_, wall_time_}) out.put(x);
   out.put(hot_);
@@ -346,6 +404,17 @@ void EventDrivenEngine::save_state(StateWriter& out) const {
   out.put(rapid_);
   out.put(wall_cache_);
   out.put(scheduler_.events());
+  // the event lists: their lengths and flags, then their contacts in order (the order breaks exact ties)
+  std::vector<Candidate> contacts;
+  for (std::uint32_t i = 0; i < n_; ++i) {
+    const auto from = candidates_.begin() + static_cast<std::ptrdiff_t>(std::size_t{i} * kListCapacity);
+    contacts.insert(contacts.end(), from, from + list_size_[i]);
+  }
+  out.put(list_size_);
+  out.put(list_incomplete_);
+  out.put(list_overflows_);
+  out.put(contacts);
+  out.put(cell_exit_);
   if (use_cells_) grid_.save_state(out);
 }
 
@@ -354,7 +423,7 @@ void EventDrivenEngine::load_state(StateReader& in) {
   in.tag("event_driven");
   in.get(time_);
   for (std::uint64_t* c : {&events_, &collisions_, &stale_, &cell_moves_, &rechecks_, &tc_elastic_, &corrections_,
-                           &root_iterations_, &root_searches_})
+                           &root_iterations_, &root_searches_, &wall_proofs_})
     in.get(*c);
   for (double* x : {&tc_undissipated_, &wall_work_, &dissipated_, &wall_time_}) in.get(*x);
   in.get_sized(hot_, n_, "the balls");
@@ -365,6 +434,23 @@ void EventDrivenEngine::load_state(StateReader& in) {
   in.get_sized(wall_cache_, n_, "the wall predictions");
   std::vector<Event> events;
   in.get_sized(events, n_, "the event queue");
+  std::vector<Candidate> contacts;
+  in.get_sized(list_size_, n_, "the event lists");
+  in.get_sized(list_incomplete_, n_, "the event lists' flags");
+  in.get(list_overflows_);
+  in.get(contacts);
+  std::size_t at = 0;
+  for (std::uint32_t i = 0; i < n_; ++i) {
+    if (list_size_[i] > kListCapacity || list_size_[i] > contacts.size() - at)
+      throw std::runtime_error("checkpoint state: the event lists are damaged");
+    for (std::uint32_t k = 0; k < list_size_[i]; ++k, ++at) {
+      if (contacts[at].partner < 0 || contacts[at].partner >= static_cast<std::int64_t>(n_))
+        throw std::runtime_error("checkpoint state: an event list names a ball out of range (damaged file)");
+      candidates_[std::size_t{i} * kListCapacity + k] = contacts[at];
+    }
+  }
+  if (at != contacts.size()) throw std::runtime_error("checkpoint state: the event lists are damaged");
+  in.get_sized(cell_exit_, use_cells_ ? n_ : 0, "the cell exits");
   if (use_cells_) grid_.load_state(in, n_);
   scheduler_.restore(events, n_);
 }
@@ -402,6 +488,8 @@ EngineCounters EventDrivenEngine::counters() const {
              {"tc_undissipated_J", tc_undissipated_},
              {"wall_position_corrections", static_cast<double>(corrections_)},
              {"wall_root_searches", static_cast<double>(root_searches_)},
+             {"wall_free_proofs", static_cast<double>(wall_proofs_)},
+             {"event_list_overflows", static_cast<double>(list_overflows_)},
              {"root_iterations_per_search",
               root_searches_ ? static_cast<double>(root_iterations_) / static_cast<double>(root_searches_) : 0.0}};
   return c;

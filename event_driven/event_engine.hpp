@@ -73,7 +73,12 @@ class EventDrivenEngine final : public Engine {
  private:
   /// advance_to without the guard: the events before t_end, then the clock to t_end.
   void advance_events(double t_end, ImpactSink& sink);
-  void predict(std::uint32_t i, double t_now);
+  /// What a prediction scans for ball-ball contacts: every neighbour (the ball's arc changed),
+  /// only the 9 cells a cell crossing brought near, or nothing (a stale event or a wall
+  /// re-check: the ball's list still holds its contacts).
+  enum class Rescan : std::uint8_t { all, newly_near, none };
+  /// Ball i's next event from its list, its cell exit and its walls, into the scheduler.
+  void predict(std::uint32_t i, double t_now, Rescan scan, int cell_code = 0);
   void collide_balls(std::uint32_t i, std::uint32_t j, double t);
   void collide_wall(std::uint32_t i, int wall, double t);
   void stream(std::uint32_t i, double t);
@@ -117,6 +122,29 @@ class EventDrivenEngine final : public Engine {
   TcRule tc_rule_;
   double tc_smooth_fraction_;
 
+  // Per-ball event lists (DynamO's, docs/model.md §5.4): every ball-ball contact predicted on
+  // ball i's present arc, with the partner's event counter then. A list holds while i's arc
+  // does: a cell crossing adds the newly near balls' contacts, a stale event (its partner moved
+  // on) is dropped and the next one takes its place, and only a new arc scans all neighbours.
+  struct Candidate {
+    double t;
+    std::uint64_t partner_count;
+    std::int64_t partner;
+  };
+  /// Ball i's list: kListCapacity slots from candidates_[i * kListCapacity], list_size_[i] of
+  /// them used. A list that overflowed (more contacts than slots: not seen in the shipped
+  /// scenes) is marked incomplete, and the ball's next prediction scans all its neighbours.
+  static constexpr std::uint32_t kListCapacity = 24;
+  std::vector<Candidate> candidates_;
+  std::vector<std::uint32_t> list_size_;
+  std::vector<std::uint8_t> list_incomplete_;
+  std::uint64_t list_overflows_ = 0;
+  struct CellExit {
+    double t = kNever;
+    std::int64_t code = 0;  ///< crossing code (axis * 2 + (dir > 0))
+  };
+  std::vector<CellExit> cell_exit_;  ///< with use_cells_ only
+
   // Wall prediction per ball, kept while the ball's trajectory is unchanged (cell crossings,
   // stale partners and re-checks do not change it): a found contact stays valid, and a search
   // that found none resumes where it stopped, since no contact lies before that time.
@@ -126,6 +154,14 @@ class EventDrivenEngine final : public Engine {
     WallHit hit;
   };
   std::vector<WallCache> wall_cache_;
+  // The moving vial on a lattice of times k * frame_lattice_s_, one frame remembered: the start
+  // of wall_free_until's proof (a pure function of the time, so runs and restarts agree).
+  GapCurvature gap_bounds_;
+  double frame_lattice_s_ = 0;
+  std::int64_t frame_k_ = -1;
+  VialMotion::AxisFrame frame_memo_{};
+  /// The vial's axis frame at the lattice time t_k <= t nearest t.
+  const VialMotion::AxisFrame& lattice_frame(double t, double& t_k);
 
   Scheduler scheduler_;
   CellGrid grid_;  ///< with use_cells_ only
@@ -135,7 +171,7 @@ class EventDrivenEngine final : public Engine {
   ImpactBuffer pending_;
   ImpactSink* sink_ = nullptr;
   std::uint64_t events_ = 0, collisions_ = 0, stale_ = 0, cell_moves_ = 0, rechecks_ = 0, tc_elastic_ = 0;
-  std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0;
+  std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0, wall_proofs_ = 0;
   double tc_undissipated_ = 0, wall_work_ = 0, dissipated_ = 0, wall_time_ = 0;
   double collapse_gap_s_ = 0;       ///< collapse guard: a collision this soon after the last is "rapid"
   std::vector<std::uint32_t> rapid_;  ///< per ball: rapid collisions in a row

@@ -119,13 +119,38 @@ WallHit predict_wall_still(const Vec3& centre, const Vec3& axis, const CavityLim
   return hit;
 }
 
+GapCurvature::GapCurvature(const VialMotion& motion, const CavityLimits& lim, const Vec3& g)
+    : gnorm(g.norm()),
+      A(gnorm + motion.max_acceleration()),
+      w1(motion.axis_rate_bound()),
+      w2(motion.axis_accel_bound()),
+      D(std::hypot(lim.side, lim.cap)),  // |x - c| while the ball is inside
+      max_speed(motion.max_speed()) {}
+
+double wall_free_until(const GapCurvature& bounds, const VialMotion::AxisFrame& frame, double t_k, const CavityLimits& lim,
+                       const BallArc& arc, const Vec3& g, double t_to, double tol_m) {
+  // The arc is a polynomial valid at any time; back at t_k the ball may be outside (it came
+  // off a wall after t_k): then a gap is negative and nothing is proved. With every gap above
+  // its tolerance at t_k, each stays positive until its conservative step (the bounds hold
+  // while the ball is inside), so none closes before the earliest of the steps.
+  const Vec3 x = arc.position(t_k, g), v = arc.velocity(t_k, g);
+  double gap[3], rate[3], M[3];
+  wall_gaps(frame, lim, x, v, gap, rate);
+  bounds.curvature(v.norm(), std::max(0.0, t_to - t_k), M);
+  const double tol[3] = {2 * lim.side * tol_m, tol_m, tol_m};
+  double step = kNever;
+  for (int k = 0; k < 3; ++k) {
+    if (!(gap[k] > tol[k])) return t_k;
+    step = std::min(step, safe_step(gap[k], rate[k], M[k]));
+  }
+  return std::min(t_k + step, t_to);
+}
+
 WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, const BallArc& arc, const Vec3& g,
                             double t_from, double t_to, double tol_m) {
   constexpr int kMaxIterations = 100000;
-  const double gnorm = g.norm(), A = gnorm + motion.max_acceleration();
-  const double w1 = motion.axis_rate_bound(), w2 = motion.axis_accel_bound();
-  const double D = std::hypot(lim.side, lim.cap);  // |x - c| while the ball is inside
   const double tol[3] = {2 * lim.side * tol_m, tol_m, tol_m};
+  const GapCurvature bounds(motion, lim, g);
   WallHit hit;
   double t = t_from;
   for (int it = 0; it < kMaxIterations && t <= t_to; ++it) {
@@ -135,10 +160,8 @@ WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, c
     double gap[3], rate[3];
     wall_gaps(f, lim, x, v, gap, rate);
     // No contact can occur before the conservative step below; compute the bounds first.
-    const double V = v.norm() + motion.max_speed() + gnorm * std::max(0.0, t_to - t);
-    const double M_cap = A + 2 * V * w1 + D * w2;
-    const double M_side = 2 * (V * V + D * A) + 2 * ((V + D * w1) * (V + D * w1) + D * M_cap);
-    const double M[3] = {M_side, M_cap, M_cap};
+    double M[3];
+    bounds.curvature(v.norm(), std::max(0.0, t_to - t), M);
     // A gap within tolerance that surely closes: f + f' s + M s^2/2 (an upper bound) reaches 0
     // at s* while f' + M s < 0 on [0, s*], so f falls monotonically and has exactly one root in
     // [t, t + s*]: the contact, polished by Brent on that bracket. A gap within tolerance that

@@ -66,6 +66,30 @@ WallHit predict_wall_still(const Vec3& centre, const Vec3& axis, const CavityLim
 WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, const BallArc& arc, const Vec3& g,
                             double t_from, double t_to, double tol_m);
 
+/// The constants of the bounds M_k on |f_k''| of predict_wall_moving (docs/model.md §5.3), fixed by
+/// the vial motion, the cavity and gravity; curvature() gives the M_k for a ball of speed
+/// `speed` at a window's start and a window of `window` seconds: [0] side [m^2/s^2], [1] and [2]
+/// caps [m/s^2]. One definition for the root finder and for wall_free_until.
+struct GapCurvature {
+  double gnorm = 0, A = 0, w1 = 0, w2 = 0, D = 0, max_speed = 0;
+  GapCurvature() = default;
+  GapCurvature(const VialMotion& motion, const CavityLimits& lim, const Vec3& g);
+  void curvature(double speed, double window, double M[3]) const {
+    const double V = speed + max_speed + gnorm * window;  // the ball's speed relative to the vial, over the window
+    const double M_cap = A + 2 * V * w1 + D * w2;
+    M[0] = 2 * (V * V + D * A) + 2 * ((V + D * w1) * (V + D * w1) + D * M_cap);
+    M[1] = M[2] = M_cap;
+  }
+};
+
+/// A cheap proof that a ball meets no wall before some time, without evaluating the vial at
+/// the ball's time: one conservative step (predict_wall_moving's, with the same bounds) from
+/// `frame`, the vial at an earlier time t_k, along the ball's arc extended back to t_k. Returns
+/// the time up to which no wall contact can occur, at most t_to; t_k when it proves nothing
+/// (a gap at t_k within tol_m of its wall, or behind it).
+double wall_free_until(const GapCurvature& bounds, const VialMotion::AxisFrame& frame, double t_k, const CavityLimits& lim,
+                       const BallArc& arc, const Vec3& g, double t_to, double tol_m);
+
 /// The three gaps (>= 0 inside) and their time derivatives for a ball at (x, v) and the vial
 /// frame `f`: [0] side (R-r)^2 - rho^2 [m^2], [1] cap -a: h + xi, [2] cap +a: h - xi [m].
 void wall_gaps(const VialMotion::AxisFrame& f, const CavityLimits& lim, const Vec3& x, const Vec3& v, double gap[3],

@@ -7,6 +7,13 @@
 // (docs/performance.md), which reorders the contact-force sums; the logs diverge from the
 // first bed contacts on, as any reordering of round-off does in a granular flow. E_d moved
 // within its error (the numbers are in docs/performance.md).
+//
+// 2026-12-17, event engine: per-ball event lists (a stale event or a cell crossing no longer
+// re-predicts against every neighbour, so a contact's time is the one computed when its ball's
+// arc began, not a re-computation later that differs in the last bits) and the wall-free proof
+// before the root finder (its searches start at other times, so a wall contact's polished root
+// differs within the solver's tolerance). The same number of impacts in both scenes; E_d
+// within its error (docs/performance.md).
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
@@ -45,9 +52,9 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
   };
   const Case cases[] = {
       {EngineKind::soft, "configs/spex8000.toml", 0.05, 1309, "8bd40d7b1b582e95"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "c53522e9d2424ed3"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "aa9a1c86a0473fb5"},
       {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3719, "5955ded4ec4d9188"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "d8191ba98d6598b6"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "c14ca5a42e087d5f"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));

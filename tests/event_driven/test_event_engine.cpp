@@ -7,6 +7,7 @@
 
 #include <doctest/doctest.h>
 
+#include <limits>
 #include <random>
 
 TEST_SUITE_BEGIN("unit/event_driven/event_engine");
@@ -99,6 +100,38 @@ TEST_CASE("elastic gas in a still vial: energy conserved to 1e-9 over 1e6 events
                           << (e1 - e0) / e0);
   CHECK(std::fabs(e1 - e0) / e0 < 1e-9);
   CHECK(sink.impacts.size() > 100000);
+}
+
+TEST_CASE("event lists: with cell crossings and stale events taken from the lists, no two balls ever pass through each other") {
+  // 300 balls in the shaking vial (cell grid, per-ball event lists): a crossing scans only the
+  // 9 cells it brings near, a stale event takes the next contact in the ball's list. A contact
+  // either shortcut missed would let two balls interpenetrate; every pair is checked after
+  // each of 400 short advances.
+  const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"),
+                                  {"balls.diameter_mm=2.36", "balls.count=300", "run.duration_s=0.1", "run.warmup_s=0"})
+                      .scene;
+  EventDrivenEngine eng(s);
+  test::Collect sink;
+  const double sigma = 2 * s.balls.radius_m;
+  double closest = std::numeric_limits<double>::infinity();
+  for (int k = 1; k <= 400; ++k) {
+    eng.advance_to(0.1 * k / 400, sink);
+    const BallsView b = eng.balls();
+    for (std::size_t i = 0; i < b.position.size(); ++i)
+      for (std::size_t j = i + 1; j < b.position.size(); ++j) closest = std::min(closest, (b.position[i] - b.position[j]).norm() / sigma);
+  }
+  const EngineCounters c = eng.counters();
+  auto counter = [&](const std::string& name) {
+    for (const auto& [key, value] : c.extra)
+      if (key == name) return value;
+    return -1.0;
+  };
+  MESSAGE("event lists: " << c.events << " events, " << counter("cell_crossings") << " crossings, " << counter("stale_events")
+                          << " stale; closest pair " << closest << " diameters");
+  CHECK(counter("cell_crossings") > 10000);
+  CHECK(counter("stale_events") > 1000);
+  CHECK(counter("event_list_overflows") == 0);
+  CHECK(closest > 1 - 1e-6);
 }
 
 TEST_CASE("the energy ledger closes to 1e-8 on the SPEX scene") {

@@ -154,6 +154,47 @@ TEST_CASE("near the cap-side edge the root finder returns the wall hit first, ne
   }
 }
 
+TEST_CASE("wall_free_until proves a wall-free time from an earlier frame, never past a contact") {
+  // Random arcs (interior, near a wall, grazing), each started at t0 and proved from the vial's
+  // frame at an earlier t_k along the arc extended back: no wall may be touched before the
+  // returned time (brute force), and the interior balls must get a proof.
+  for (const std::string cfg : {"configs/spex8000.toml", "configs/spex8000_literal.toml"}) {
+    CAPTURE(cfg);
+    Setup s(cfg, {});
+    const Vec3 g = s.scene.gravity_m_s2;
+    const double tol = 1e-9 * s.r;
+    const GapCurvature bounds(s.vm, s.lim, g);
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> U(0, 1);
+    std::normal_distribution<double> N(0, 1);
+    int proved = 0, interior = 0, interior_proved = 0, wrong = 0;
+    for (int k = 0; k < 1500; ++k) {
+      const double t0 = 0.1 * U(rng), t_k = t0 - 3e-5 * U(rng), t_to = t0 + 0.002 * U(rng);
+      const auto f = s.vm.axis_frame(t0);
+      const Vec3 e1 = f.axis.unitOrthogonal(), e2 = f.axis.cross(e1);
+      const double depth = std::pow(U(rng), 3);  // 0 on the wall, 1 at the axis
+      const double rho = s.lim.side * (1 - depth), phi = 2 * M_PI * U(rng), xi = s.lim.cap * (2 * U(rng) - 1);
+      const Vec3 radial = std::cos(phi) * e1 + std::sin(phi) * e2;
+      const BallArc arc{f.centre + xi * f.axis + rho * radial, f.velocity + 0.8 * Vec3(N(rng), N(rng), N(rng)), t0};
+      if (min_gap(s.vm, s.lim, arc, g, t0) < 0) continue;
+      const double free_to = wall_free_until(bounds, s.vm.axis_frame(t_k), t_k, s.lim, arc, g, t_to, tol);
+      REQUIRE(free_to <= t_to);
+      const bool inside = depth > 0.2 && std::fabs(xi) < 0.5 * s.lim.cap;
+      interior += inside;
+      if (free_to <= t0) continue;
+      ++proved;
+      interior_proved += inside;
+      // nothing touched on [t0, free_to]: brute force at 1 us and the root finder agree
+      if (brute_force(s.vm, s.lim, arc, g, t0, free_to, 1e-6) < kNever) ++wrong;
+      const WallHit hit = predict_wall_moving(s.vm, s.lim, arc, g, t0, t_to, tol);
+      if (hit.t < free_to) ++wrong;
+    }
+    MESSAGE(cfg << ": " << proved << " proofs, " << interior_proved << " of " << interior << " interior arcs proved");
+    CHECK(wrong == 0);
+    CHECK(interior_proved > 0.9 * interior);
+  }
+}
+
 TEST_CASE("the root finder does not re-find the contact just processed") {
   Setup s("configs/spex8000.toml", {});
   const Vec3 g = s.scene.gravity_m_s2;
