@@ -63,6 +63,25 @@ VialState VialMotion::at(double t) const {
   return s;
 }
 
+namespace {
+/// v rotated about unit axis u by an angle of cosine c and sine s (Rodrigues).
+Vec3 rotated(const Vec3& u, double c, double s, const Vec3& v) { return c * v + s * u.cross(v) + ((1 - c) * u.dot(v)) * u; }
+}  // namespace
+
+Vec3 VialMotion::to_body(const Vec3& p, double t) const {
+  // Q^T (p - c), with Q as in at(): Q^T = [Rot(e_z, phi cos(alpha))] Q_tilt^T Rot(k, -phi),
+  // applied right to left to the one vector.
+  Vec3 d = p;
+  for (const auto& term : terms_) d -= term.axis * (term.amplitude_m * std::sin(term.harmonic * omega0_ * t + term.phase_rad));
+  const double phi = rate_ * t;
+  d = q_tilt_.transpose() * rotated(k_, std::cos(phi), -std::sin(phi), d);
+  if (!spin_) {
+    const double psi = phi * std::cos(tilt_);
+    d = rotated(Vec3::UnitZ(), std::cos(psi), std::sin(psi), d);
+  }
+  return d;
+}
+
 void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const {
   Vec3 acceleration;
   translation(t, centre, velocity, acceleration);

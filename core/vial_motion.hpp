@@ -33,6 +33,9 @@ class VialMotion {
   explicit VialMotion(const Scene& s) : VialMotion(s.frequency_hz, s.translation, s.precession) {}
 
   VialState at(double t) const;
+  /// Lab point p in the body frame at t: at(t).to_body(p) to round-off, by rotating the one
+  /// vector instead of building Q (the event engine's impact record, once per impact).
+  Vec3 to_body(const Vec3& p, double t) const;
   /// Only the centre velocity and the angular velocity (cheaper, for wall velocities).
   void velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const;
 

@@ -11,12 +11,15 @@ CellGrid::CellGrid(const Scene& scene, double r, std::uint32_t n) {
   for (const auto& t : scene.translation) reach += t.amplitude_m * t.axis.cwiseAbs();
   const double rb = std::hypot(scene.vial.radius_m, 0.5 * scene.vial.length_m);
   cell_size_ = 2 * r * 1.0001;
-  const Vec3 lo = -reach - Vec3::Constant(rb + cell_size_), hi = reach + Vec3::Constant(rb + cell_size_);
   long total = 1;
   auto size_up = [&] {
+    // a margin of one whole cell around the swept box: a ball inside the vial is never in the
+    // grid's outer layer, so its 27 cells are always on the grid (for_each_near checks no bounds)
+    lo_ = -reach - Vec3::Constant(rb + cell_size_);
+    const Vec3 hi = reach + Vec3::Constant(rb + cell_size_);
     total = 1;
     for (int k = 0; k < 3; ++k) {
-      dims_[k] = std::max(3, static_cast<int>(std::ceil((hi[k] - lo[k]) / cell_size_)));
+      dims_[k] = std::max(3, static_cast<int>(std::ceil((hi[k] - lo_[k]) / cell_size_)));
       total *= dims_[k];
     }
   };
@@ -25,7 +28,6 @@ CellGrid::CellGrid(const Scene& scene, double r, std::uint32_t n) {
     cell_size_ *= 1.25;
     size_up();
   }
-  lo_ = lo;
   head_.assign(static_cast<std::size_t>(total), -1);
   cell_of_.assign(n, -1);
   next_.assign(n, -1);
@@ -34,7 +36,9 @@ CellGrid::CellGrid(const Scene& scene, double r, std::uint32_t n) {
 
 int CellGrid::cell_of_point(const Vec3& x) const {
   int c[3];
-  for (int k = 0; k < 3; ++k) c[k] = std::clamp(static_cast<int>(std::floor((x[k] - lo_[k]) / cell_size_)), 0, dims_[k] - 1);
+  // Inside the vial a ball is never in the outer layer; a point outside the swept box (a ball
+  // escaped, which the engine's guard reports) is kept on the inner cells.
+  for (int k = 0; k < 3; ++k) c[k] = std::clamp(static_cast<int>(std::floor((x[k] - lo_[k]) / cell_size_)), 1, dims_[k] - 2);
   return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0];
 }
 
@@ -63,7 +67,7 @@ bool CellGrid::move(std::uint32_t i, int code) {
   const int c = cell_of_[i];
   int idx[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
   idx[axis] += dir;
-  if (idx[axis] < 0 || idx[axis] >= dims_[axis]) return false;  // the grid has a margin; cannot happen inside the vial
+  if (idx[axis] < 1 || idx[axis] > dims_[axis] - 2) return false;  // into the outer layer: only a ball outside the vial
   unlink(i);
   link(i, (idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]);
   return true;
@@ -93,7 +97,7 @@ void CellGrid::load_state(StateReader& in, std::uint32_t n) {
     head_[static_cast<std::size_t>(heads[k])] = heads[k + 1];
   }
   for (std::size_t i = 0; i < n; ++i)
-    if (cell_of_[i] < -1 || cell_of_[i] >= cells || next_[i] < -1 || next_[i] >= balls || prev_[i] < -1 || prev_[i] >= balls)
+    if (!inner(cell_of_[i]) || next_[i] < -1 || next_[i] >= balls || prev_[i] < -1 || prev_[i] >= balls)
       throw std::runtime_error("checkpoint state: a cell link is out of range (damaged file)");
 }
 

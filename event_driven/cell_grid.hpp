@@ -35,8 +35,8 @@ class CellGrid {
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
+          // on the grid: a ball's cell is never in the outer layer (cell_of_point, move)
           const int X = cx + dx, Y = cy + dy, Z = cz + dz;
-          if (X < 0 || Y < 0 || Z < 0 || X >= dims_[0] || Y >= dims_[1] || Z >= dims_[2]) continue;
           for (std::int32_t j = head_[(Z * dims_[1] + Y) * dims_[0] + X]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
         }
   }
@@ -49,14 +49,20 @@ class CellGrid {
     const int at[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
     const int u = (axis + 1) % 3, w = (axis + 2) % 3;  // the slab's two axes
     int idx[3];
-    idx[axis] = at[axis] + dir;
-    if (idx[axis] < 0 || idx[axis] >= dims_[axis]) return;
+    idx[axis] = at[axis] + dir;  // on the grid, as in for_each_near
     for (int dw = -1; dw <= 1; ++dw)
       for (int du = -1; du <= 1; ++du) {
         idx[u] = at[u] + du, idx[w] = at[w] + dw;
-        if (idx[u] < 0 || idx[w] < 0 || idx[u] >= dims_[u] || idx[w] >= dims_[w]) continue;
         for (std::int32_t j = head_[(idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
       }
+  }
+  /// A cell off the grid's outer layer (where every ball's cell is).
+  bool inner(int cell) const {
+    if (cell < 0) return false;
+    const int at[3] = {cell % dims_[0], (cell / dims_[0]) % dims_[1], cell / (dims_[0] * dims_[1])};
+    for (int k = 0; k < 3; ++k)
+      if (at[k] < 1 || at[k] > dims_[k] - 2) return false;
+    return true;
   }
   /// Checkpoint: the lists link for link (their order decides which of two equal-time
   /// predictions a ball keeps). load_state checks every index against this grid's size.

@@ -221,7 +221,7 @@ void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
 }
 
 Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
-  return (moving_ ? motion_.at(t) : still_).to_body(p);
+  return moving_ ? motion_.to_body(p, t) : still_.to_body(p);
 }
 
 TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t, double tc, double other_last) {

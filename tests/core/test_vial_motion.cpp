@@ -42,6 +42,11 @@ void check_against_finite_differences(const VialMotion& vm) {
     CHECK((af.axis_accel - (afp.axis_rate - afm.axis_rate) / (2 * h)).norm() <= 1e-5 * (1 + af.axis_accel.norm()));
     CHECK(af.axis_rate.norm() <= vm.axis_rate_bound() * (1 + 1e-12));
     CHECK(af.axis_accel.norm() <= vm.axis_accel_bound() * (1 + 1e-12));
+    // a lab point into the body frame: the rotated vector equals Q^T (p - c)
+    for (const Vec3& lab : {Vec3(0.01, -0.02, 0.005), Vec3(-0.03, 0.001, 0.02)}) {
+      const Vec3 q = s.to_body(lab);
+      CHECK((vm.to_body(lab, t) - q).norm() <= 1e-15 * (1 + q.norm()));
+    }
     // wall velocity of a point fixed in the body = finite difference of its lab position
     const Vec3 body(0.003, -0.01, 0.02);
     const Vec3 p = s.centre + s.rotation * body;

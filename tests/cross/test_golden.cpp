@@ -13,7 +13,9 @@
 // arc began, not a re-computation later that differs in the last bits) and the wall-free proof
 // before the root finder (its searches start at other times, so a wall contact's polished root
 // differs within the solver's tolerance). The same number of impacts in both scenes; E_d
-// within its error (docs/performance.md).
+// within its error (docs/performance.md). Then the impact's contact point in the body frame by
+// rotating the one vector (VialMotion::to_body) instead of building Q: only contact_x/y/z_m
+// moved, by at most 2e-17 m, in 400 413 impacts of the 924-ball scene.
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
@@ -52,9 +54,9 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
   };
   const Case cases[] = {
       {EngineKind::soft, "configs/spex8000.toml", 0.05, 1309, "8bd40d7b1b582e95"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "aa9a1c86a0473fb5"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "0278a1d3aa0d9af2"},
       {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3719, "5955ded4ec4d9188"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "c14ca5a42e087d5f"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "a07a26baf4dd5e87"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));
