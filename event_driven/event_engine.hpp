@@ -4,7 +4,8 @@
 // DynamO: the collision operator (collision.hpp), the predictors and root finder
 // (predict.hpp), the lab-frame cell grid (cell_grid.hpp), and the scheduler (scheduler.hpp:
 // one earliest event per ball, stale events dropped by per-ball counters). This class wires
-// them together and applies the TC model.
+// them together, keeps each ball's list of predicted contacts (docs/model.md §5.4) and applies
+// the TC model.
 #include "core/engine.hpp"
 #include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"
