@@ -263,18 +263,26 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 // loop over a range, not a call per ball: the call per ball cost 10-15 % of a from-rest run.
 template <bool kFriction>
 double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end) {
-  const double dt = dt_, h = 0.5 * dt_;
+  const double dt = dt_, h = 0.5 * dt_, kick_v = h * inv_m_, kick_w = h * inv_inertia_;
   const Vec3 g_h = h * gravity_;
+  // The arrays through unaliased pointers: the stores into them then cannot change the
+  // engine's members, and the loop keeps its pointers in registers (the same arithmetic).
+  Vec3* __restrict x = x_.data();
+  Vec3* __restrict v = v_.data();
+  Vec3* __restrict f = f_.data();
+  Vec3* __restrict w = w_.data();
+  Vec3* __restrict tq = tq_.data();
+  const Vec3* __restrict x_build = x_at_build_.data();
   double max_disp2 = 0;
   for (std::size_t i = begin; i < end; ++i) {
-    v_[i] += (h * inv_m_) * f_[i] + g_h;
-    x_[i] += dt * v_[i];
-    f_[i].setZero();
+    v[i] += kick_v * f[i] + g_h;
+    x[i] += dt * v[i];
+    f[i].setZero();
     if constexpr (kFriction) {
-      w_[i] += (h * inv_inertia_) * tq_[i];
-      tq_[i].setZero();
+      w[i] += kick_w * tq[i];
+      tq[i].setZero();
     }
-    const double disp2 = (x_[i] - x_at_build_[i]).squaredNorm();
+    const double disp2 = (x[i] - x_build[i]).squaredNorm();
     max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
   }
   return max_disp2;
@@ -301,9 +309,15 @@ template <bool kFriction, bool kSplit>
 void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log) {
   const double contact = 2 * r_, contact2 = contact * contact;
   const Vec3 no_wall = Vec3::Zero();
+  // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
+  const Vec3* __restrict x = x_.data();
+  const Vec3* __restrict v = v_.data();
+  const Vec3* __restrict w = w_.data();
+  Vec3* __restrict f = f_.data();
+  Vec3* __restrict tq = tq_.data();
   for (std::size_t k = begin; k < end; ++k) {
     const Pair& p = pairs_[k];
-    const Vec3 d = x_[p.i] - x_[p.j];
+    const Vec3 d = x[p.i] - x[p.j];
     const double d2 = d.squaredNorm();
     if (d2 >= contact2 && p.state < 0) {
       if constexpr (kSplit) {
@@ -316,75 +330,90 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     const Vec3 n = d / dist;
     if (p.state < 0) log.changes.push_back({static_cast<std::int32_t>(k), static_cast<std::int32_t>(log.fresh.size())});
     ContactState& c = p.state >= 0 ? pool_[p.state] : log.fresh.emplace_back();
-    const Vec3 g_centres = v_[p.i] - v_[p.j];
+    const Vec3 g_centres = v[p.i] - v[p.j];
     Vec3 g = g_centres;
-    if constexpr (kFriction) g -= r_ * (w_[p.i] + w_[p.j]).cross(n);
+    if constexpr (kFriction) g -= r_ * (w[p.i] + w[p.j]).cross(n);
     const double delta = contact - dist;
-    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, g_centres, no_wall, x_[p.j], 0.5 * dist, t,
+    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, g_centres, no_wall, x[p.j], 0.5 * dist, t,
                                                      ImpactKind::ball_ball, first_id(p), second_id(p), log);
-    Vec3 tq = Vec3::Zero();
-    if constexpr (kFriction) tq = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
+    Vec3 torque = Vec3::Zero();
+    if constexpr (kFriction) torque = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
     if constexpr (kSplit) {
       contrib_force_[contrib_at_[2 * k]] = F;
       contrib_force_[contrib_at_[2 * k + 1]] = -F;  // f - F is f + (-F), bit for bit
-      if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = tq;
+      if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = torque;
     } else {
-      f_[p.i] += F;
-      f_[p.j] -= F;
+      f[p.i] += F;
+      f[p.j] -= F;
       if constexpr (kFriction) {
-        tq_[p.i] += tq;
-        tq_[p.j] += tq;
+        tq[p.i] += torque;
+        tq[p.j] += torque;
       }
     }
     if (delta <= 0) log.changes.push_back({static_cast<std::int32_t>(k), -1});  // a fresh contact has delta > 0
   }
 }
 
+// Stage 4b, a ball near a wall or touching one: its wall contacts (side, cap -a, cap +a). A
+// call of its own, out of line, so that the loop over the balls (most of them clear of the
+// walls) stays small; the arrays through ball_forces' pointers.
+template <bool kFriction, bool kMovingVial>
+void SoftSphereEngine::wall_contacts(std::size_t i, const VialFrame& vial, double t, StageLog& log, const Vec3* x, const Vec3* v,
+                                     const Vec3* w, Vec3* f, Vec3* tq) {
+  std::int32_t* slot = &wall_state_[3 * i];
+  const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[i]);
+  for (int wall = 0; wall < 3; ++wall) {
+    Vec3 n;
+    const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, wall, n);
+    if (delta <= 0 && slot[wall] < 0) continue;
+    const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + wall));
+    if (slot[wall] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
+    ContactState& c = slot[wall] >= 0 ? pool_[slot[wall]] : log.fresh.emplace_back();
+    Vec3 u = Vec3::Zero();
+    const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
+    if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x[i] + along_n * n - vial.c_mid);
+    const Vec3 g_centres = v[i] - u;
+    Vec3 g = g_centres;
+    if constexpr (kFriction) g -= r_ * w[i].cross(n);
+    const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x[i], along_n, t,
+                                                           wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, id_[i],
+                                                           wall, log);
+    f[i] += F;
+    if constexpr (kFriction) tq[i] += r_ * n.cross(c.spring.force);
+    if (delta <= 0) log.changes.push_back({where, -1});
+  }
+}
+
 // Stage 4b and 5 for balls [begin, end): with threads, the ball's pair terms summed in pair
-// order (the order the one-thread pair stage adds them in); its wall contacts (side, cap -a,
-// cap +a), only near a wall; the second half kick.
+// order (the order the one-thread pair stage adds them in); its wall contacts, only near a
+// wall; the second half kick.
 template <bool kFriction, bool kMovingVial, bool kSplit>
 void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, StageLog& log) {
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
-  const double h = 0.5 * dt_;
+  const double h = 0.5 * dt_, kick_v = h * inv_m_, kick_w = h * inv_inertia_;
   const Vec3 g_h = h * gravity_;
+  // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
+  const Vec3* __restrict x = x_.data();
+  Vec3* __restrict v = v_.data();
+  Vec3* __restrict f = f_.data();
+  Vec3* __restrict w = w_.data();
+  Vec3* __restrict tq = tq_.data();
   for (std::size_t i = begin; i < end; ++i) {
     if constexpr (kSplit) {
-      Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
+      Vec3 f_sum = Vec3::Zero(), tq_sum = Vec3::Zero();
       for (std::int32_t e = contrib_begin_[i]; e < contrib_begin_[i + 1]; ++e) {
-        f += contrib_force_[e];
-        if constexpr (kFriction) tq += contrib_torque_[e];
+        f_sum += contrib_force_[e];
+        if constexpr (kFriction) tq_sum += contrib_torque_[e];
       }
-      f_[i] = f;
-      if constexpr (kFriction) tq_[i] = tq;
+      f[i] = f_sum;
+      if constexpr (kFriction) tq[i] = tq_sum;
     }
-    std::int32_t* slot = &wall_state_[3 * i];
-    if (slot[0] >= 0 || slot[1] >= 0 || slot[2] >= 0 || !clear_of_walls(vial.centre, vial.axis, x_[i], side_free, cap_free)) {
-      const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x_[i]);
-      for (int w = 0; w < 3; ++w) {
-        Vec3 n;
-        const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, w, n);
-        if (delta <= 0 && slot[w] < 0) continue;
-        const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + w));
-        if (slot[w] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
-        ContactState& c = slot[w] >= 0 ? pool_[slot[w]] : log.fresh.emplace_back();
-        Vec3 u = Vec3::Zero();
-        const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
-        if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x_[i] + along_n * n - vial.c_mid);
-        const Vec3 g_centres = v_[i] - u;
-        Vec3 g = g_centres;
-        if constexpr (kFriction) g -= r_ * w_[i].cross(n);
-        const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x_[i], along_n, t,
-                                                               w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                                               id_[i], w, log);
-        f_[i] += F;
-        if constexpr (kFriction) tq_[i] += r_ * n.cross(c.spring.force);
-        if (delta <= 0) log.changes.push_back({where, -1});
-      }
-    }
+    const std::int32_t* slot = &wall_state_[3 * i];
+    if (slot[0] >= 0 || slot[1] >= 0 || slot[2] >= 0 || !clear_of_walls(vial.centre, vial.axis, x[i], side_free, cap_free))
+      wall_contacts<kFriction, kMovingVial>(i, vial, t, log, x, v, w, f, tq);
     // Stage 5: the second half kick.
-    v_[i] += (h * inv_m_) * f_[i] + g_h;
-    if constexpr (kFriction) w_[i] += (h * inv_inertia_) * tq_[i];
+    v[i] += kick_v * f[i] + g_h;
+    if constexpr (kFriction) w[i] += kick_w * tq[i];
   }
 }
 
