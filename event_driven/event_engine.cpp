@@ -491,7 +491,12 @@ EngineCounters EventDrivenEngine::counters() const {
              {"wall_free_proofs", static_cast<double>(wall_proofs_)},
              {"event_list_overflows", static_cast<double>(list_overflows_)},
              {"root_iterations_per_search",
-              root_searches_ ? static_cast<double>(root_iterations_) / static_cast<double>(root_searches_) : 0.0}};
+              root_searches_ ? static_cast<double>(root_iterations_) / static_cast<double>(root_searches_) : 0.0},
+             // per wall prediction of a moving vial, a proof or a search: the vial evaluations the proof saves
+             {"root_iterations_per_wall_prediction",
+              root_searches_ + wall_proofs_
+                  ? static_cast<double>(root_iterations_) / static_cast<double>(root_searches_ + wall_proofs_)
+                  : 0.0}};
   return c;
 }
 
