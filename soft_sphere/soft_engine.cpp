@@ -354,39 +354,9 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   }
 }
 
-// Stage 4b, a ball near a wall or touching one: its wall contacts (side, cap -a, cap +a). A
-// call of its own, out of line, so that the loop over the balls (most of them clear of the
-// walls) stays small; the arrays through ball_forces' pointers.
-template <bool kFriction, bool kMovingVial>
-void SoftSphereEngine::wall_contacts(std::size_t i, const VialFrame& vial, double t, StageLog& log, const Vec3* x, const Vec3* v,
-                                     const Vec3* w, Vec3* f, Vec3* tq) {
-  std::int32_t* slot = &wall_state_[3 * i];
-  const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[i]);
-  for (int wall = 0; wall < 3; ++wall) {
-    Vec3 n;
-    const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, wall, n);
-    if (delta <= 0 && slot[wall] < 0) continue;
-    const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + wall));
-    if (slot[wall] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
-    ContactState& c = slot[wall] >= 0 ? pool_[slot[wall]] : log.fresh.emplace_back();
-    Vec3 u = Vec3::Zero();
-    const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
-    if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x[i] + along_n * n - vial.c_mid);
-    const Vec3 g_centres = v[i] - u;
-    Vec3 g = g_centres;
-    if constexpr (kFriction) g -= r_ * w[i].cross(n);
-    const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x[i], along_n, t,
-                                                           wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, id_[i],
-                                                           wall, log);
-    f[i] += F;
-    if constexpr (kFriction) tq[i] += r_ * n.cross(c.spring.force);
-    if (delta <= 0) log.changes.push_back({where, -1});
-  }
-}
-
 // Stage 4b and 5 for balls [begin, end): with threads, the ball's pair terms summed in pair
-// order (the order the one-thread pair stage adds them in); its wall contacts, only near a
-// wall; the second half kick.
+// order (the order the one-thread pair stage adds them in); its wall contacts (side, cap -a,
+// cap +a), only near a wall; the second half kick.
 template <bool kFriction, bool kMovingVial, bool kSplit>
 void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, StageLog& log) {
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
@@ -408,9 +378,30 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
       f[i] = f_sum;
       if constexpr (kFriction) tq[i] = tq_sum;
     }
-    const std::int32_t* slot = &wall_state_[3 * i];
-    if (slot[0] >= 0 || slot[1] >= 0 || slot[2] >= 0 || !clear_of_walls(vial.centre, vial.axis, x[i], side_free, cap_free))
-      wall_contacts<kFriction, kMovingVial>(i, vial, t, log, x, v, w, f, tq);
+    std::int32_t* slot = &wall_state_[3 * i];
+    if (slot[0] >= 0 || slot[1] >= 0 || slot[2] >= 0 || !clear_of_walls(vial.centre, vial.axis, x[i], side_free, cap_free)) {
+      const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[i]);
+      for (int wall = 0; wall < 3; ++wall) {
+        Vec3 n;
+        const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, wall, n);
+        if (delta <= 0 && slot[wall] < 0) continue;
+        const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + wall));
+        if (slot[wall] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
+        ContactState& c = slot[wall] >= 0 ? pool_[slot[wall]] : log.fresh.emplace_back();
+        Vec3 u = Vec3::Zero();
+        const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
+        if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x[i] + along_n * n - vial.c_mid);
+        const Vec3 g_centres = v[i] - u;
+        Vec3 g = g_centres;
+        if constexpr (kFriction) g -= r_ * w[i].cross(n);
+        const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x[i], along_n, t,
+                                                               wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+                                                               id_[i], wall, log);
+        f[i] += F;
+        if constexpr (kFriction) tq[i] += r_ * n.cross(c.spring.force);
+        if (delta <= 0) log.changes.push_back({where, -1});
+      }
+    }
     // Stage 5: the second half kick.
     v[i] += kick_v * f[i] + g_h;
     if constexpr (kFriction) w[i] += kick_w * tq[i];

@@ -110,10 +110,6 @@ class SoftSphereEngine final : public Engine {
   /// keeps writing (the loop reloads it for every ball).
   template <bool kFriction, bool kMovingVial, bool kSplit>
   void ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, StageLog& log);
-  /// Ball i's wall contacts (ball_forces, for a ball near a wall), out of line.
-  template <bool kFriction, bool kMovingVial>
-  [[gnu::noinline]] void wall_contacts(std::size_t i, const VialFrame& vial, double t, StageLog& log, const Vec3* x,
-                                       const Vec3* v, const Vec3* w, Vec3* f, Vec3* tq);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   template <bool kFriction, bool kWallWork>
