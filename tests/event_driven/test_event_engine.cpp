@@ -134,6 +134,42 @@ TEST_CASE("event lists: with cell crossings and stale events taken from the list
   CHECK(closest > 1 - 1e-6);
 }
 
+TEST_CASE("event lists: a ball with more predicted contacts than its list holds is rescanned in full, and nothing is missed") {
+  // 31 balls on a sphere of 10 mm, all moving to its centre (no gravity, elastic, smooth): every
+  // pair approaches and would meet, 30 contacts per ball against the list's 24 slots. The
+  // overflow must stay in its slots (without the bound the lists run into each other and off
+  // the end: a crash), be counted, and the ball be rescanned: no two balls may pass through each
+  // other, and the energy stays. (Here the partners' own rescans also find what an overflow
+  // leaves out, so this scene alone does not show the rescan is needed.)
+  Scene s = test::scene_from("[balls]\ndiameter_mm = 2.36\ncount = 31\n[material]\nfriction = 0\nrestitution = 1.0\n"
+                             "[gravity]\nvector_m_s2 = [0, 0, 0]\n[event_driven]\ntc_model = false\n");
+  const int n = 31;
+  for (int k = 0; k < n; ++k) {  // a Fibonacci sphere: about 6 mm between neighbours
+    const double z = 1 - (2 * k + 1.0) / n, rho = std::sqrt(1 - z * z), phi = k * M_PI * (3 - std::sqrt(5.0));
+    const Vec3 u(rho * std::cos(phi), rho * std::sin(phi), z);
+    s.balls.explicit_init.push_back({0.01 * u, -0.5 * u, Vec3::Zero()});
+  }
+  EventDrivenEngine eng(s);
+  test::Collect sink;
+  const double e0 = eng.ledger().kinetic_J, sigma = 2 * s.balls.radius_m;
+  double closest = std::numeric_limits<double>::infinity();
+  for (int k = 1; k <= 400; ++k) {
+    eng.advance_to(0.04 * k / 400, sink);
+    const BallsView b = eng.balls();
+    for (std::size_t i = 0; i < b.position.size(); ++i)
+      for (std::size_t j = i + 1; j < b.position.size(); ++j) closest = std::min(closest, (b.position[i] - b.position[j]).norm() / sigma);
+  }
+  double overflows = -1;
+  for (const auto& [key, value] : eng.counters().extra)
+    if (key == "event_list_overflows") overflows = value;
+  MESSAGE("converging balls: " << sink.impacts.size() << " impacts, " << overflows << " list overflows, closest pair " << closest
+                               << " diameters");
+  CHECK(overflows > 0);
+  CHECK(sink.impacts.size() > 60);
+  CHECK(closest > 1 - 1e-6);
+  CHECK(std::fabs(eng.ledger().kinetic_J - e0) / e0 < 1e-9);
+}
+
 TEST_CASE("the energy ledger closes to 1e-8 on the SPEX scene") {
   const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
   EventDrivenEngine eng(s);
