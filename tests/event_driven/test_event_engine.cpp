@@ -17,6 +17,26 @@ using millsim::event::EventDrivenEngine;
 
 namespace {
 using test::fmt;
+
+/// The closest two balls come, in diameters, over `advances` equal advances of the engine to
+/// t_end, every pair looked at after each.
+double closest_pair_over(EventDrivenEngine& eng, double t_end, int advances, test::Collect& sink, double diameter) {
+  double closest = std::numeric_limits<double>::infinity();
+  for (int k = 1; k <= advances; ++k) {
+    eng.advance_to(t_end * k / advances, sink);
+    const BallsView b = eng.balls();
+    for (std::size_t i = 0; i < b.position.size(); ++i)
+      for (std::size_t j = i + 1; j < b.position.size(); ++j) closest = std::min(closest, (b.position[i] - b.position[j]).norm() / diameter);
+  }
+  return closest;
+}
+
+/// An engine counter by name; -1 when the engine reports none of that name.
+double counter(const EngineCounters& c, const std::string& name) {
+  for (const auto& [key, value] : c.extra)
+    if (key == name) return value;
+  return -1.0;
+}
 }  // namespace
 
 TEST_CASE("binary head-on: restitution exactly e, dissipation exactly 1/2 m_eff v^2 (1 - e^2)") {
@@ -112,25 +132,13 @@ TEST_CASE("event lists: with cell crossings and stale events taken from the list
                       .scene;
   EventDrivenEngine eng(s);
   test::Collect sink;
-  const double sigma = 2 * s.balls.radius_m;
-  double closest = std::numeric_limits<double>::infinity();
-  for (int k = 1; k <= 400; ++k) {
-    eng.advance_to(0.1 * k / 400, sink);
-    const BallsView b = eng.balls();
-    for (std::size_t i = 0; i < b.position.size(); ++i)
-      for (std::size_t j = i + 1; j < b.position.size(); ++j) closest = std::min(closest, (b.position[i] - b.position[j]).norm() / sigma);
-  }
+  const double closest = closest_pair_over(eng, 0.1, 400, sink, 2 * s.balls.radius_m);
   const EngineCounters c = eng.counters();
-  auto counter = [&](const std::string& name) {
-    for (const auto& [key, value] : c.extra)
-      if (key == name) return value;
-    return -1.0;
-  };
-  MESSAGE("event lists: " << c.events << " events, " << counter("cell_crossings") << " crossings, " << counter("stale_events")
-                          << " stale; closest pair " << closest << " diameters");
-  CHECK(counter("cell_crossings") > 10000);
-  CHECK(counter("stale_events") > 1000);
-  CHECK(counter("event_list_overflows") == 0);
+  MESSAGE("event lists: " << c.events << " events, " << counter(c, "cell_crossings") << " crossings, "
+                          << counter(c, "stale_events") << " stale; closest pair " << closest << " diameters");
+  CHECK(counter(c, "cell_crossings") > 10000);
+  CHECK(counter(c, "stale_events") > 1000);
+  CHECK(counter(c, "event_list_overflows") == 0);
   CHECK(closest > 1 - 1e-6);
 }
 
@@ -151,17 +159,9 @@ TEST_CASE("event lists: a ball with more predicted contacts than its list holds 
   }
   EventDrivenEngine eng(s);
   test::Collect sink;
-  const double e0 = eng.ledger().kinetic_J, sigma = 2 * s.balls.radius_m;
-  double closest = std::numeric_limits<double>::infinity();
-  for (int k = 1; k <= 400; ++k) {
-    eng.advance_to(0.04 * k / 400, sink);
-    const BallsView b = eng.balls();
-    for (std::size_t i = 0; i < b.position.size(); ++i)
-      for (std::size_t j = i + 1; j < b.position.size(); ++j) closest = std::min(closest, (b.position[i] - b.position[j]).norm() / sigma);
-  }
-  double overflows = -1;
-  for (const auto& [key, value] : eng.counters().extra)
-    if (key == "event_list_overflows") overflows = value;
+  const double e0 = eng.ledger().kinetic_J;
+  const double closest = closest_pair_over(eng, 0.04, 400, sink, 2 * s.balls.radius_m);
+  const double overflows = counter(eng.counters(), "event_list_overflows");
   MESSAGE("converging balls: " << sink.impacts.size() << " impacts, " << overflows << " list overflows, closest pair " << closest
                                << " diameters");
   CHECK(overflows > 0);
