@@ -39,12 +39,13 @@ int CellGrid::cell_of_point(const Vec3& x) const {
   // Inside the vial a ball is never in the outer layer; a point outside the swept box (a ball
   // escaped, which the engine's guard reports) is kept on the inner cells.
   for (int k = 0; k < 3; ++k) c[k] = std::clamp(static_cast<int>(std::floor((x[k] - lo_[k]) / cell_size_)), 1, dims_[k] - 2);
-  return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0];
+  return index(c[0], c[1], c[2]);
 }
 
 Vec3 CellGrid::cell_lo(int c) const {
-  const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
-  return lo_ + cell_size_ * Vec3(cx, cy, cz);
+  int at[3];
+  coords(c, at);
+  return lo_ + cell_size_ * Vec3(at[0], at[1], at[2]);
 }
 
 void CellGrid::link(std::uint32_t i, int cell) {
@@ -64,12 +65,12 @@ void CellGrid::unlink(std::uint32_t i) {
 
 bool CellGrid::move(std::uint32_t i, int code) {
   const int axis = code / 2, dir = (code % 2) ? 1 : -1;
-  const int c = cell_of_[i];
-  int idx[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
+  int idx[3];
+  coords(cell_of_[i], idx);
   idx[axis] += dir;
   if (idx[axis] < 1 || idx[axis] > dims_[axis] - 2) return false;  // into the outer layer: only a ball outside the vial
   unlink(i);
-  link(i, (idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]);
+  link(i, index(idx[0], idx[1], idx[2]));
   return true;
 }
 

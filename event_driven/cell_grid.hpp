@@ -30,14 +30,15 @@ class CellGrid {
   /// Calls f(j) for every ball in the 27 cells around ball i's (i itself included).
   template <class F>
   void for_each_near(std::uint32_t i, F&& f) const {
-    const int c = cell_of_[i];
-    const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+    int at[3];
+    coords(cell_of_[i], at);
+    const int cx = at[0], cy = at[1], cz = at[2];
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           // on the grid: a ball's cell is never in the outer layer (cell_of_point, move)
           const int X = cx + dx, Y = cy + dy, Z = cz + dz;
-          for (std::int32_t j = head_[(Z * dims_[1] + Y) * dims_[0] + X]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
+          for (std::int32_t j = head_[index(X, Y, Z)]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
         }
   }
   /// After ball i moved one cell along `code`: calls f(j) for every ball in the 9 cells that
@@ -45,21 +46,22 @@ class CellGrid {
   template <class F>
   void for_each_newly_near(std::uint32_t i, int code, F&& f) const {
     const int axis = code / 2, dir = (code % 2) ? 1 : -1;
-    const int c = cell_of_[i];
-    const int at[3] = {c % dims_[0], (c / dims_[0]) % dims_[1], c / (dims_[0] * dims_[1])};
+    int at[3];
+    coords(cell_of_[i], at);
     const int u = (axis + 1) % 3, w = (axis + 2) % 3;  // the slab's two axes
     int idx[3];
     idx[axis] = at[axis] + dir;  // on the grid, as in for_each_near
     for (int dw = -1; dw <= 1; ++dw)
       for (int du = -1; du <= 1; ++du) {
         idx[u] = at[u] + du, idx[w] = at[w] + dw;
-        for (std::int32_t j = head_[(idx[2] * dims_[1] + idx[1]) * dims_[0] + idx[0]]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
+        for (std::int32_t j = head_[index(idx[0], idx[1], idx[2])]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
       }
   }
   /// A cell off the grid's outer layer (where every ball's cell is).
   bool inner(int cell) const {
     if (cell < 0) return false;
-    const int at[3] = {cell % dims_[0], (cell / dims_[0]) % dims_[1], cell / (dims_[0] * dims_[1])};
+    int at[3];
+    coords(cell, at);
     for (int k = 0; k < 3; ++k)
       if (at[k] < 1 || at[k] > dims_[k] - 2) return false;
     return true;
@@ -70,6 +72,11 @@ class CellGrid {
   void load_state(StateReader& in, std::uint32_t balls);
 
  private:
+  /// A cell's three indices, and back: one layout (x fastest) for every use.
+  void coords(int cell, int at[3]) const {
+    at[0] = cell % dims_[0], at[1] = (cell / dims_[0]) % dims_[1], at[2] = cell / (dims_[0] * dims_[1]);
+  }
+  int index(int x, int y, int z) const { return (z * dims_[1] + y) * dims_[0] + x; }
   Vec3 lo_ = Vec3::Zero();
   double cell_size_ = 1;
   int dims_[3] = {1, 1, 1};

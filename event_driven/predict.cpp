@@ -137,7 +137,8 @@ double wall_free_until(const GapCurvature& bounds, const VialMotion::AxisFrame& 
   double gap[3], rate[3], M[3];
   wall_gaps(frame, lim, x, v, gap, rate);
   bounds.curvature(v.norm(), std::max(0.0, t_to - t_k), M);
-  const double tol[3] = {2 * lim.side * tol_m, tol_m, tol_m};
+  double tol[3];
+  gap_tolerances(lim, tol_m, tol);
   double step = kNever;
   for (int k = 0; k < 3; ++k) {
     if (!(gap[k] > tol[k])) return t_k;
@@ -149,7 +150,8 @@ double wall_free_until(const GapCurvature& bounds, const VialMotion::AxisFrame& 
 WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, const BallArc& arc, const Vec3& g,
                             double t_from, double t_to, double tol_m) {
   constexpr int kMaxIterations = 100000;
-  const double tol[3] = {2 * lim.side * tol_m, tol_m, tol_m};
+  double tol[3];
+  gap_tolerances(lim, tol_m, tol);
   const GapCurvature bounds(motion, lim, g);
   WallHit hit;
   double t = t_from;

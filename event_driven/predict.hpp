@@ -66,6 +66,13 @@ WallHit predict_wall_still(const Vec3& centre, const Vec3& axis, const CavityLim
 WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, const BallArc& arc, const Vec3& g,
                             double t_from, double t_to, double tol_m);
 
+/// Each gap's contact tolerance for a tolerance tol_m [m] on the ball's centre: [0] side (in
+/// the squared gap's units, 2 (R - r) tol_m), [1] and [2] caps (tol_m).
+inline void gap_tolerances(const CavityLimits& lim, double tol_m, double tol[3]) {
+  tol[0] = 2 * lim.side * tol_m;
+  tol[1] = tol[2] = tol_m;
+}
+
 /// The constants of the bounds M_k on |f_k''| of predict_wall_moving (docs/model.md §5.3), fixed by
 /// the vial motion, the cavity and gravity; curvature() gives the M_k for a ball of speed
 /// `speed` at a window's start and a window of `window` seconds: [0] side [m^2/s^2], [1] and [2]
