@@ -42,11 +42,13 @@ inline double wall_overlap(const CavityCoords& cc, const Vec3& axis, double r, d
 }
 
 /// True if a ball centre at x is farther than its radius from every wall: rho <= R - r and
-/// |xi| <= L/2 - r, tested without a square root (the common case in the per-step wall loop).
+/// |xi| <= L/2 - r, tested without a square root (the common case in the per-step wall loop)
+/// and without a branch (`&`, not `&&`: for the balls of a bed against the wall the outcome is
+/// a coin toss, and a mispredicted branch costs more than the second test).
 inline bool clear_of_walls(const Vec3& centre, const Vec3& axis, const Vec3& x, double side_free, double cap_free) {
   const Vec3 d = x - centre;
   const double xi = d.dot(axis);
-  return std::fabs(xi) <= cap_free && d.squaredNorm() - xi * xi <= side_free * side_free;
+  return (std::fabs(xi) <= cap_free) & (d.squaredNorm() - xi * xi <= side_free * side_free);
 }
 
 /// Largest overlap of a ball with any wall (<= 0: fully inside the cavity).

@@ -13,6 +13,16 @@
 
 namespace millsim::soft {
 
+namespace {
+/// A ball needs the wall stage when one of its three wall slots (side, cap -a, cap +a) holds
+/// a contact, or when it is closer to a wall than its radius. A free slot is -1 (sign bit
+/// set), so the three ANDed are >= 0 when any holds a contact.
+inline bool needs_wall_stage(const std::int32_t* slot, const Vec3& centre, const Vec3& axis, const Vec3& x, double side_free,
+                             double cap_free) {
+  return ((slot[0] & slot[1] & slot[2]) >= 0) | !clear_of_walls(centre, axis, x, side_free, cap_free);
+}
+}  // namespace
+
 std::vector<std::string> SoftSphereEngine::validate(const Scene& scene) {
   std::vector<std::string> warnings;
   const SoftSphereSettings& soft = scene.soft;
@@ -97,6 +107,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   radius_.assign(n_, r_);
   mass_.assign(n_, m_);
   wall_state_.assign(3 * n_, -1);
+  logs_[0].near_wall.resize(n_);
   id_.resize(n_);
   for (std::size_t b = 0; b < n_; ++b) id_[b] = static_cast<std::int32_t>(b);
   pool_.reserve(4 * n_ + 16);
@@ -257,14 +268,23 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
-// Stage 1: half kick and drift of balls [begin, end); returns their largest squared
-// displacement since the neighbour list was built. A ball's force and torque are spent then:
-// they are zeroed here, for the pair stage to add into (no separate sweep to clear them). A
-// loop over a range, not a call per ball: the call per ball cost 10-15 % of a from-rest run.
-template <bool kFriction>
-double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end) {
+// Stage 1: half kicks and drift of balls [begin, end); returns their largest squared
+// displacement since the neighbour list was built. kPendingKick: first the previous step's
+// second half kick (velocity Verlet, docs/model.md §4.6), with the force and torque it left,
+// then this step's first, from the same ones: the operations of the two kicks in their order,
+// one sweep instead of two. The force and torque are spent then: zeroed here, for the pair
+// stage to add into. The drifted ball is tested against the walls of the vial at the step's
+// end (centre, axis) where it is in registers: the balls with a wall contact or closer to a
+// wall than their radius go into log.near_wall (appended without a branch: the test is a coin
+// toss for the balls of a bed against the wall), the only ones the wall stage visits. A loop
+// over a range, not a call per ball: the call per ball cost 10-15 % of a from-rest run.
+template <bool kFriction, bool kPendingKick>
+double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis,
+                                    MemberLog& log) {
   const double dt = dt_, h = 0.5 * dt_, kick_v = h * inv_m_, kick_w = h * inv_inertia_;
   const Vec3 g_h = h * gravity_;
+  const double side_free = R_ - r_, cap_free = half_L_ - r_;
+  const Vec3 c = centre, a = axis;
   // The arrays through unaliased pointers: the stores into them then cannot change the
   // engine's members, and the loop keeps its pointers in registers (the same arithmetic).
   Vec3* __restrict x = x_.data();
@@ -273,19 +293,49 @@ double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end) {
   Vec3* __restrict w = w_.data();
   Vec3* __restrict tq = tq_.data();
   const Vec3* __restrict x_build = x_at_build_.data();
+  const std::int32_t* __restrict slot = wall_state_.data();
+  std::int32_t* __restrict near = log.near_wall.data();
+  std::size_t near_count = 0;
   double max_disp2 = 0;
   for (std::size_t i = begin; i < end; ++i) {
+    if constexpr (kPendingKick) v[i] += kick_v * f[i] + g_h;
     v[i] += kick_v * f[i] + g_h;
     x[i] += dt * v[i];
     f[i].setZero();
     if constexpr (kFriction) {
+      if constexpr (kPendingKick) w[i] += kick_w * tq[i];
       w[i] += kick_w * tq[i];
       tq[i].setZero();
     }
     const double disp2 = (x[i] - x_build[i]).squaredNorm();
     max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
+    near[near_count] = static_cast<std::int32_t>(i);
+    near_count += static_cast<std::size_t>(needs_wall_stage(slot + 3 * i, c, a, x[i], side_free, cap_free));
   }
+  log.near_wall_count = near_count;
   return max_disp2;
+}
+
+void SoftSphereEngine::find_near_wall(const Vec3& centre, const Vec3& axis) {
+  const double side_free = R_ - r_, cap_free = half_L_ - r_;
+  const auto members = static_cast<unsigned>(logs_.size());
+  for (unsigned k = 0; k < members; ++k) {
+    MemberLog& log = logs_[k];
+    log.near_wall_count = 0;
+    for (std::size_t i = n_ * k / members; i < n_ * (k + 1) / members; ++i)
+      if (needs_wall_stage(&wall_state_[3 * i], centre, axis, x_[i], side_free, cap_free))
+        log.near_wall[log.near_wall_count++] = static_cast<std::int32_t>(i);
+  }
+}
+
+void SoftSphereEngine::finish_half_kick() {
+  const double h = 0.5 * dt_, kick_v = h * inv_m_, kick_w = h * inv_inertia_;
+  const Vec3 g_h = h * gravity_;
+  for (std::size_t i = 0; i < n_; ++i) {
+    v_[i] += kick_v * f_[i] + g_h;
+    if (friction_) w_[i] += kick_w * tq_[i];
+  }
+  half_kick_pending_ = false;
 }
 
 // Stage 2: the vial's centre and axis at the new time; wall velocities at mid-step, where the
@@ -354,22 +404,21 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   }
 }
 
-// Stage 4b and 5 for balls [begin, end): with threads, the ball's pair terms summed in pair
-// order (the order the one-thread pair stage adds them in); its wall contacts (side, cap -a,
-// cap +a), only near a wall; the second half kick.
+// Stage 4b for balls [begin, end): with threads, the ball's pair terms summed in pair order
+// (the order the one-thread pair stage adds them in); the wall contacts (side, cap -a, cap +a)
+// of the balls kick_drift found near a wall. The second half kick waits for the next
+// kick_drift (or finish_half_kick).
 template <bool kFriction, bool kMovingVial, bool kSplit>
-void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, StageLog& log) {
-  const double side_free = R_ - r_, cap_free = half_L_ - r_;
-  const double h = 0.5 * dt_, kick_v = h * inv_m_, kick_w = h * inv_inertia_;
-  const Vec3 g_h = h * gravity_;
+void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span<const std::int32_t> near_wall,
+                                   const VialFrame vial, double t, StageLog& log) {
   // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
   const Vec3* __restrict x = x_.data();
-  Vec3* __restrict v = v_.data();
+  const Vec3* __restrict v = v_.data();
   Vec3* __restrict f = f_.data();
-  Vec3* __restrict w = w_.data();
+  const Vec3* __restrict w = w_.data();
   Vec3* __restrict tq = tq_.data();
-  for (std::size_t i = begin; i < end; ++i) {
-    if constexpr (kSplit) {
+  if constexpr (kSplit) {
+    for (std::size_t i = begin; i < end; ++i) {
       Vec3 f_sum = Vec3::Zero(), tq_sum = Vec3::Zero();
       for (std::int32_t e = contrib_begin_[i]; e < contrib_begin_[i + 1]; ++e) {
         f_sum += contrib_force_[e];
@@ -378,33 +427,32 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
       f[i] = f_sum;
       if constexpr (kFriction) tq[i] = tq_sum;
     }
-    std::int32_t* slot = &wall_state_[3 * i];
-    if (slot[0] >= 0 || slot[1] >= 0 || slot[2] >= 0 || !clear_of_walls(vial.centre, vial.axis, x[i], side_free, cap_free)) {
-      const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[i]);
-      for (int wall = 0; wall < 3; ++wall) {
-        Vec3 n;
-        const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, wall, n);
-        if (delta <= 0 && slot[wall] < 0) continue;
-        const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + wall));
-        if (slot[wall] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
-        ContactState& c = slot[wall] >= 0 ? pool_[slot[wall]] : log.fresh.emplace_back();
-        Vec3 u = Vec3::Zero();
-        const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
-        if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x[i] + along_n * n - vial.c_mid);
-        const Vec3 g_centres = v[i] - u;
-        Vec3 g = g_centres;
-        if constexpr (kFriction) g -= r_ * w[i].cross(n);
-        const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x[i], along_n, t,
-                                                               wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                                               id_[i], wall, log);
-        f[i] += F;
-        if constexpr (kFriction) tq[i] += r_ * n.cross(c.spring.force);
-        if (delta <= 0) log.changes.push_back({where, -1});
-      }
+  } else {
+    (void)begin, (void)end;
+  }
+  for (const std::int32_t i : near_wall) {
+    std::int32_t* slot = &wall_state_[3 * static_cast<std::size_t>(i)];
+    const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[i]);
+    for (int wall = 0; wall < 3; ++wall) {
+      Vec3 n;
+      const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, wall, n);
+      if (delta <= 0 && slot[wall] < 0) continue;
+      const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + wall));
+      if (slot[wall] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
+      ContactState& c = slot[wall] >= 0 ? pool_[slot[wall]] : log.fresh.emplace_back();
+      Vec3 u = Vec3::Zero();
+      const double along_n = -(r_ - delta);  // the wall surface point is x + along_n n
+      if constexpr (kMovingVial) u = vial.u_mid + vial.omega_mid.cross(x[i] + along_n * n - vial.c_mid);
+      const Vec3 g_centres = v[i] - u;
+      Vec3 g = g_centres;
+      if constexpr (kFriction) g -= r_ * w[i].cross(n);
+      const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x[i], along_n, t,
+                                                             wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+                                                             id_[i], wall, log);
+      f[i] += F;
+      if constexpr (kFriction) tq[i] += r_ * n.cross(c.spring.force);
+      if (delta <= 0) log.changes.push_back({where, -1});
     }
-    // Stage 5: the second half kick.
-    v[i] += kick_v * f[i] + g_h;
-    if constexpr (kFriction) w[i] += kick_w * tq[i];
   }
 }
 
@@ -439,24 +487,37 @@ void SoftSphereEngine::step() {
   auto share = [members](std::size_t count, unsigned k) { return count * k / members; };
   const double t = static_cast<double>(step_ + 1) * dt_;  // the step's end, time() after it
   const VialFrame vial = vial_frame<kMovingVial>(t);
-  auto drift = [&](unsigned k) { logs_[k].max_disp2 = kick_drift<kFriction>(share(n_, k), share(n_, k + 1)); };
+  const bool pending = half_kick_pending_;
+  auto drift = [&](unsigned k) {
+    const std::size_t b = share(n_, k), e = share(n_, k + 1);
+    logs_[k].max_disp2 = pending ? kick_drift<kFriction, true>(b, e, vial.centre, vial.axis, logs_[k])
+                                 : kick_drift<kFriction, false>(b, e, vial.centre, vial.axis, logs_[k]);
+  };
   team_ ? team_->run(drift) : drift(0);
+  half_kick_pending_ = true;
   ++step_;
   double max_disp2 = 0;
   for (const MemberLog& m : logs_) max_disp2 = m.max_disp2 > max_disp2 ? m.max_disp2 : max_disp2;
-  if (max_disp2 > 0.25 * skin_ * skin_) rebuild_neighbors();  // Stage 3: the neighbour list
+  if (max_disp2 > 0.25 * skin_ * skin_) {  // Stage 3: the neighbour list
+    rebuild_neighbors();
+    find_near_wall(vial.centre, vial.axis);  // the lists hold slots, which the rebuild renumbered
+  }
+  auto near_wall = [&](unsigned k) {
+    const MemberLog& m = logs_[k];
+    return std::span<const std::int32_t>(m.near_wall.data(), m.near_wall_count);
+  };
   if (split) {
     auto pairs = [&](unsigned k) {
       pair_forces<kFriction, true>(pair_split_[k], pair_split_[k + 1], t, logs_[k].pairs);
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
-      ball_forces<kFriction, kMovingVial, true>(share(n_, k), share(n_, k + 1), vial, t, logs_[k].walls);
+      ball_forces<kFriction, kMovingVial, true>(share(n_, k), share(n_, k + 1), near_wall(k), vial, t, logs_[k].walls);
     };
     team_->run(balls);
   } else {
     pair_forces<kFriction, false>(0, pairs_.size(), t, logs_[0].pairs);
-    ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, logs_[0].walls);
+    ball_forces<kFriction, kMovingVial, false>(0, n_, near_wall(0), vial, t, logs_[0].walls);
   }
   apply_logs();
 }
@@ -465,6 +526,7 @@ void SoftSphereEngine::set_threads(unsigned threads) {
   if (threads < 1) throw std::invalid_argument("soft engine: threads must be at least 1 (got 0)");
   team_ = threads > 1 ? std::make_unique<WorkerTeam>(threads) : nullptr;
   logs_.assign(threads, MemberLog{});
+  for (MemberLog& m : logs_) m.near_wall.resize(n_ / threads + 1);
   for (MemberLog& m : logs_)
     for (StageLog* l : {&m.pairs, &m.walls}) {
       l->changes.reserve(64), l->fresh.reserve(64), l->closed.reserve(64), l->wall_work.reserve(n_ / threads + 16);
@@ -498,6 +560,7 @@ void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
       }
       if (pending_.full()) pending_.flush(sink);
     }
+    if (half_kick_pending_) finish_half_kick();
     pending_.flush(sink);
   }
   check_state(time());
@@ -536,6 +599,7 @@ void SoftSphereEngine::save_state(StateWriter& out) const {
 
 void SoftSphereEngine::load_state(StateReader& in) {
   if (!pending_.empty()) throw std::logic_error("soft engine: load_state with impacts pending");
+  half_kick_pending_ = false;  // advance_to leaves none, and a checkpoint is taken between its calls
   in.tag("soft_sphere");
   in.get(step_);
   in.get(rebuilds_);

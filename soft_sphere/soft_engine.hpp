@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -89,15 +90,28 @@ class SoftSphereEngine final : public Engine {
   struct MemberLog {
     StageLog pairs, walls;
     double max_disp2 = 0;
+    /// The member's balls that need the wall stage this step (a wall contact, or closer to a
+    /// wall than their radius), in ascending order: written by kick_drift, read by ball_forces.
+    std::vector<std::int32_t> near_wall;
+    std::size_t near_wall_count = 0;
   };
-  /// One time step: vial_frame, kick_drift, the neighbour list (number_in_space at a rebuild),
-  /// pair_forces, ball_forces (with threads the pairs' sums; the wall contacts; the second half
-  /// kick), apply_logs. The stages over balls and pairs run on the team, each member on its own
-  /// contiguous range.
+  /// One time step: vial_frame, kick_drift (the previous step's second half kick, this step's
+  /// first, the drift, the balls near a wall), the neighbour list (number_in_space at a
+  /// rebuild), pair_forces, ball_forces (with threads the pairs' sums; the wall contacts),
+  /// apply_logs. The stages over balls and pairs run on the team, each member on its own
+  /// contiguous range. The second half kick of a step waits for the next step's kick_drift
+  /// (one sweep over the balls instead of two; the same operations in the same order), and
+  /// advance_to gives it with finish_half_kick() before it returns.
   template <bool kFriction, bool kMovingVial>
   void step();
-  template <bool kFriction>
-  double kick_drift(std::size_t begin, std::size_t end);
+  /// kPendingKick: the last step's second half kick is still due (every step of advance_to
+  /// but its first).
+  template <bool kFriction, bool kPendingKick>
+  double kick_drift(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis, MemberLog& log);
+  /// The second half kick of the last step (velocity Verlet, docs/model.md §4.6) for every ball.
+  void finish_half_kick();
+  /// Every member's near_wall list afresh (after a rebuild renumbered the slots).
+  void find_near_wall(const Vec3& centre, const Vec3& axis);
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
   /// kSplit (threads): each pair's force and torque into its two entries of the per-ball terms
@@ -105,11 +119,12 @@ class SoftSphereEngine final : public Engine {
   /// sums in the same order).
   template <bool kFriction, bool kSplit>
   void pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log);
-  /// Balls [begin, end): their pair sums (kSplit), wall contacts, second half kick. The vial by
-  /// value: each member reads its own copy, not a line of the caller's stack that the caller
-  /// keeps writing (the loop reloads it for every ball).
+  /// Balls [begin, end): their pair sums (kSplit); the wall contacts of the balls in
+  /// near_wall. The vial by value: each member reads its own copy, not a line of the caller's
+  /// stack that the caller keeps writing (the loop reloads it for every ball).
   template <bool kFriction, bool kMovingVial, bool kSplit>
-  void ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, StageLog& log);
+  void ball_forces(std::size_t begin, std::size_t end, std::span<const std::int32_t> near_wall, const VialFrame vial,
+                   double t, StageLog& log);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   template <bool kFriction, bool kWallWork>
@@ -191,6 +206,7 @@ class SoftSphereEngine final : public Engine {
 
   // Time and bookkeeping.
   std::uint64_t step_ = 0, rebuilds_ = 0;
+  bool half_kick_pending_ = false;  ///< inside advance_to: the last step's second half kick is due
   ImpactBuffer pending_;
   double wall_work_ = 0;          ///< cumulative work of the walls on the balls [J]
   double dissipated_closed_ = 0;  ///< dissipation of impacts already closed [J]
