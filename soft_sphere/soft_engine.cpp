@@ -268,45 +268,74 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
-// Stage 1: half kicks and drift of balls [begin, end); returns their largest squared
-// displacement since the neighbour list was built. kPendingKick: first the previous step's
-// second half kick (velocity Verlet, docs/model.md §4.6), with the force and torque it left,
-// then this step's first, from the same ones: the operations of the two kicks in their order,
-// one sweep instead of two. The force and torque are spent then: zeroed here, for the pair
-// stage to add into. The drifted ball is tested against the walls of the vial at the step's
-// end (centre, axis) where it is in registers: the balls with a wall contact or closer to a
-// wall than their radius go into log.near_wall (appended without a branch: the test is a coin
-// toss for the balls of a bed against the wall), the only ones the wall stage visits. A loop
-// over a range, not a call per ball: the call per ball cost 10-15 % of a from-rest run.
+// x86-64 builds carry an AVX2 copy of the kick-and-drift loop beside the baseline one (SSE2),
+// chosen once at load time by the CPU (GCC's target_clones): 4 coordinates per instruction
+// instead of 2. AVX2 without FMA does each operation of the baseline, rounded the same, so the
+// two copies give the same bits (the golden digests hold on either).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define MILLSIM_AVX2_CLONE __attribute__((target_clones("avx2", "default")))
+#else
+#define MILLSIM_AVX2_CLONE
+#endif
+
+namespace {
+/// Velocity Verlet's kicks and drift (docs/model.md §4.6), coordinate by coordinate over
+/// `count3` consecutive coordinates of the balls (3 per ball, the arrays' Vec3 seen as doubles):
+/// kPendingKick: v += kick_v f + g_h (the last step's second half kick); then this step's first,
+/// v += kick_v f + g_h; x += dt v; f = 0; with friction w += kick_w tq (once or twice) and tq = 0.
+/// Each coordinate on its own, so the loop vectorises; a block of four balls is twelve
+/// coordinates, in which gravity's period of three repeats.
+template <bool kPendingKick, bool kFriction>
+MILLSIM_AVX2_CLONE void kick_and_drift(std::size_t count3, double* __restrict x, double* __restrict v, double* __restrict f,
+                                       double* __restrict w, double* __restrict tq, double dt, double kick_v, double kick_w,
+                                       const Vec3& g_h) {
+  double g12[12];
+  for (int j = 0; j < 12; ++j) g12[j] = g_h[j % 3];
+  auto one = [&](std::size_t k, double g) {
+    if constexpr (kPendingKick) v[k] += kick_v * f[k] + g;
+    v[k] += kick_v * f[k] + g;
+    x[k] += dt * v[k];
+    f[k] = 0;
+    if constexpr (kFriction) {
+      if constexpr (kPendingKick) w[k] += kick_w * tq[k];
+      w[k] += kick_w * tq[k];
+      tq[k] = 0;
+    }
+  };
+  std::size_t k = 0;
+  for (; k + 12 <= count3; k += 12)
+    for (std::size_t j = 0; j < 12; ++j) one(k + j, g12[j]);
+  for (std::size_t j = 0; k < count3; ++k, ++j) one(k, g12[j]);  // fewer than 12 left
+}
+}  // namespace
+
+// Stage 1: half kicks and drift of balls [begin, end) (kick_and_drift); returns their largest
+// squared displacement since the neighbour list was built. The second half kick of the last
+// step comes first (kPendingKick), with the force and torque it left, then this step's first
+// from the same ones: the operations of the two kicks in their order, one sweep instead of two.
+// The force and torque are spent then: zeroed, for the pair stage to add into. Then each
+// drifted ball is tested against the walls of the vial at the step's end (centre, axis): the
+// balls with a wall contact or closer to a wall than their radius go into log.near_wall
+// (appended without a branch: for the balls of a bed against the wall the test is a coin
+// toss), the only ones the wall stage visits.
 template <bool kFriction, bool kPendingKick>
 double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis,
                                     MemberLog& log) {
-  const double dt = dt_, h = 0.5 * dt_, kick_v = h * inv_m_, kick_w = h * inv_inertia_;
-  const Vec3 g_h = h * gravity_;
+  const double h = 0.5 * dt_;
+  auto flat = [begin](std::vector<Vec3>& a) { return a[0].data() + 3 * begin; };
+  kick_and_drift<kPendingKick, kFriction>(3 * (end - begin), flat(x_), flat(v_), flat(f_), flat(w_), flat(tq_), dt_,
+                                          h * inv_m_, h * inv_inertia_, h * gravity_);
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
   const Vec3 c = centre, a = axis;
-  // The arrays through unaliased pointers: the stores into them then cannot change the
-  // engine's members, and the loop keeps its pointers in registers (the same arithmetic).
-  Vec3* __restrict x = x_.data();
-  Vec3* __restrict v = v_.data();
-  Vec3* __restrict f = f_.data();
-  Vec3* __restrict w = w_.data();
-  Vec3* __restrict tq = tq_.data();
+  // Unaliased pointers: the stores cannot change the engine's members, and the loop keeps its
+  // pointers in registers.
+  const Vec3* __restrict x = x_.data();
   const Vec3* __restrict x_build = x_at_build_.data();
   const std::int32_t* __restrict slot = wall_state_.data();
   std::int32_t* __restrict near = log.near_wall.data();
   std::size_t near_count = 0;
   double max_disp2 = 0;
   for (std::size_t i = begin; i < end; ++i) {
-    if constexpr (kPendingKick) v[i] += kick_v * f[i] + g_h;
-    v[i] += kick_v * f[i] + g_h;
-    x[i] += dt * v[i];
-    f[i].setZero();
-    if constexpr (kFriction) {
-      if constexpr (kPendingKick) w[i] += kick_w * tq[i];
-      w[i] += kick_w * tq[i];
-      tq[i].setZero();
-    }
     const double disp2 = (x[i] - x_build[i]).squaredNorm();
     max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
     near[near_count] = static_cast<std::int32_t>(i);
