@@ -53,7 +53,7 @@ millsim_folder(millsim_core core)
 target_link_libraries(millsim_core PUBLIC Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus)
 
 # Each engine depends only on core.
-add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/neighbor_list.cpp)
+add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/neighbor_list.cpp soft_sphere/integrator.cpp)
 millsim_folder(millsim_soft soft_sphere)
 target_link_libraries(millsim_soft PUBLIC millsim_core)
 
@@ -123,7 +123,7 @@ if(MILLSIM_TESTS)
     tests/core/test_vial_motion.cpp tests/core/test_scene_loader.cpp tests/core/test_placement.cpp
     tests/core/test_tallies.cpp tests/io/test_run_file.cpp tests/io/test_frames.cpp tests/io/test_impact_fields.cpp
     tests/run/test_observers.cpp
-    tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_soft_engine.cpp
+    tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_integrator.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
     tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp)

@@ -4,6 +4,7 @@
 #include "core/contact_scales.hpp"
 #include "core/placement.hpp"
 #include "core/scene_loader.hpp"
+#include "soft_sphere/integrator.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -268,47 +269,6 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
-// x86-64 builds carry an AVX2 copy of the kick-and-drift loop beside the baseline one (SSE2),
-// chosen once at load time by the CPU (GCC's target_clones): 4 coordinates per instruction
-// instead of 2. AVX2 without FMA does each operation of the baseline, rounded the same, so the
-// two copies give the same bits (the golden digests hold on either).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define MILLSIM_AVX2_CLONE __attribute__((target_clones("avx2", "default")))
-#else
-#define MILLSIM_AVX2_CLONE
-#endif
-
-namespace {
-/// Velocity Verlet's kicks and drift (docs/model.md §4.6), coordinate by coordinate over
-/// `count3` consecutive coordinates of the balls (3 per ball, the arrays' Vec3 seen as doubles):
-/// kPendingKick: v += kick_v f + g_h (the last step's second half kick); then this step's first,
-/// v += kick_v f + g_h; x += dt v; f = 0; with friction w += kick_w tq (once or twice) and tq = 0.
-/// Each coordinate on its own, so the loop vectorises; a block of four balls is twelve
-/// coordinates, in which gravity's period of three repeats.
-template <bool kPendingKick, bool kFriction>
-MILLSIM_AVX2_CLONE void kick_and_drift(std::size_t count3, double* __restrict x, double* __restrict v, double* __restrict f,
-                                       double* __restrict w, double* __restrict tq, double dt, double kick_v, double kick_w,
-                                       const Vec3& g_h) {
-  double g12[12];
-  for (int j = 0; j < 12; ++j) g12[j] = g_h[j % 3];
-  auto one = [&](std::size_t k, double g) {
-    if constexpr (kPendingKick) v[k] += kick_v * f[k] + g;
-    v[k] += kick_v * f[k] + g;
-    x[k] += dt * v[k];
-    f[k] = 0;
-    if constexpr (kFriction) {
-      if constexpr (kPendingKick) w[k] += kick_w * tq[k];
-      w[k] += kick_w * tq[k];
-      tq[k] = 0;
-    }
-  };
-  std::size_t k = 0;
-  for (; k + 12 <= count3; k += 12)
-    for (std::size_t j = 0; j < 12; ++j) one(k + j, g12[j]);
-  for (std::size_t j = 0; k < count3; ++k, ++j) one(k, g12[j]);  // fewer than 12 left
-}
-}  // namespace
-
 // Stage 1: half kicks and drift of balls [begin, end) (kick_and_drift); returns their largest
 // squared displacement since the neighbour list was built. The second half kick of the last
 // step comes first (kPendingKick), with the force and torque it left, then this step's first
@@ -323,8 +283,8 @@ double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Ve
                                     MemberLog& log) {
   const double h = 0.5 * dt_;
   auto flat = [begin](std::vector<Vec3>& a) { return a[0].data() + 3 * begin; };
-  kick_and_drift<kPendingKick, kFriction>(3 * (end - begin), flat(x_), flat(v_), flat(f_), flat(w_), flat(tq_), dt_,
-                                          h * inv_m_, h * inv_inertia_, h * gravity_);
+  kick_and_drift(3 * (end - begin), flat(x_), flat(v_), flat(f_), flat(w_), flat(tq_), dt_, h * inv_m_, h * inv_inertia_,
+                 h * gravity_, kPendingKick, kFriction);
   const double side_free = R_ - r_, cap_free = half_L_ - r_;
   const Vec3 c = centre, a = axis;
   // Unaliased pointers: the stores cannot change the engine's members, and the loop keeps its
