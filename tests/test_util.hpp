@@ -25,6 +25,11 @@ inline std::string fmt(double x) {
 
 inline std::string source_path(const std::string& rel) { return std::string(MILLSIM_SOURCE_DIR) + "/" + rel; }
 
+/// The shipped SPEX scene (configs/spex8000.toml, the horizontal reading) with overrides.
+inline Scene spex_scene(const std::vector<std::string>& overrides = {}) {
+  return load_scene_file(source_path("configs/spex8000.toml"), overrides).scene;
+}
+
 /// Bit-for-bit equality of two impact logs, field by field (padding bytes excluded), over the
 /// fields of core/impact_fields.inl.
 inline bool identical(const std::vector<Impact>& a, const std::vector<Impact>& b) {

@@ -24,10 +24,6 @@ using namespace millsim;
 
 namespace {
 
-Scene spex(const std::vector<std::string>& overrides = {}) {
-  return load_scene_file(test::source_path("configs/spex8000.toml"), overrides).scene;
-}
-
 bool same_bits(std::span<const Vec3> a, std::span<const Vec3> b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
 }
@@ -73,9 +69,9 @@ TEST_CASE("an engine restored from its saved state continues bit for bit (both e
   };
   const Case cases[] = {
       // 56 balls, friction, the shaking tilted vial: cell grids, open contacts, tangential springs.
-      {"SPEX 4.76 mm / 25 g", spex(), 0.05, 0.08},
+      {"SPEX 4.76 mm / 25 g", test::spex_scene(), 0.05, 0.08},
       // 924 balls: the soft cell grid and the event engine's cells with many moves.
-      {"2.36 mm / 50 g", spex({"balls.diameter_mm=2.36", "balls.total_mass_g=50"}), 0.003, 0.005},
+      {"2.36 mm / 50 g", test::spex_scene({"balls.diameter_mm=2.36", "balls.total_mass_g=50"}), 0.003, 0.005},
       // Two balls, no friction, a still vial: all-pairs search, no spin.
       {"two balls, still, frictionless",
        test::scene_from(two_balls_still),
@@ -115,7 +111,7 @@ TEST_CASE("an engine restored from its saved state continues bit for bit (both e
 TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's summary, series and impacts") {
   for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
     CAPTURE(engine_name(kind));
-    const Scene s = spex({"run.duration_s=0.1", "run.warmup_s=0.02"});
+    const Scene s = test::spex_scene({"run.duration_s=0.1", "run.warmup_s=0.02"});
     const std::string h5_full = temp("millsim_ckpt_full.h5"), h5_part = temp("millsim_ckpt_part.h5");
     const std::string ckpt = checkpoint_path_for(h5_part);
     RunOutcome full;
@@ -169,7 +165,7 @@ TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's 
 }
 
 TEST_CASE("a checkpoint of another engine, another ball count, or cut short is refused with a reason") {
-  const Scene s = spex();
+  const Scene s = test::spex_scene();
   auto soft = make_engine(EngineKind::soft, s);
   test::Collect sink;
   soft->advance_to(0.002, sink);
@@ -180,7 +176,7 @@ TEST_CASE("a checkpoint of another engine, another ball count, or cut short is r
   StateReader r1(w.bytes());
   CHECK(error_of([&] { event->load_state(r1); }).find("expected part 'event_driven', found 'soft_sphere'") != std::string::npos);
 
-  auto fewer = make_engine(EngineKind::soft, spex({"balls.total_mass_g=1.4"}));
+  auto fewer = make_engine(EngineKind::soft, test::spex_scene({"balls.total_mass_g=1.4"}));
   StateReader r2(w.bytes());
   CHECK(error_of([&] { fewer->load_state(r2); }).find("has 56 entries, the scene needs 3") != std::string::npos);
 
@@ -218,7 +214,7 @@ TEST_CASE("reading a checkpoint that is missing, not HDF5, or a run file names t
 }
 
 TEST_CASE("resuming into a run file of another scene, engine or version is refused, and the file is left as it was") {
-  const Scene s = spex({"run.duration_s=0.2"});
+  const Scene s = test::spex_scene({"run.duration_s=0.2"});
   auto e = make_engine(EngineKind::soft, s);
   const RunIdentity run = identity_of(*e, s);
   const std::string path = temp("millsim_other_scene.h5");

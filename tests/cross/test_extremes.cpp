@@ -60,11 +60,6 @@ std::string head_on(double e, double v, const std::string& extra = "") {
 }
 double measured_restitution(const Ran& r, double v) { return (r.v[1].x() - r.v[0].x()) / (2 * v); }
 
-/// The SPEX scene (horizontal reading) with overrides, for runs through the run driver.
-Scene spex(std::vector<std::string> overrides) {
-  return load_scene_file(test::source_path("configs/spex8000.toml"), overrides).scene;
-}
-
 /// The total mass [g] of `count` steel balls of diameter d_mm (the loader rounds mass to a count).
 std::string mass_of(int count, double d_mm) {
   Balls steel;  // the default density
@@ -205,7 +200,7 @@ TEST_CASE("one ball and two balls in the shaking SPEX vial: both engines stay in
       CAPTURE(count);
       const std::string engine = engine_name(k);
       CAPTURE(engine);
-      const Scene s = spex({"balls.total_mass_g=" + mass_of(count, 4.76), "run.duration_s=0.3", "run.warmup_s=0.05"});
+      const Scene s = test::spex_scene({"balls.total_mass_g=" + mass_of(count, 4.76), "run.duration_s=0.3", "run.warmup_s=0.05"});
       REQUIRE(s.balls.count == count);
       const Driven d = drive(k, s);
       CHECK(d.inside);
@@ -225,7 +220,7 @@ TEST_CASE("a dense load (40 % of the vial by volume), 9.52 mm balls, and 2.36 mm
       CAPTURE(load);
       const std::string engine = engine_name(k);
       CAPTURE(engine);
-      const Scene s = spex({"balls.diameter_mm=" + fmt(L.d_mm), "balls.total_mass_g=" + fmt(L.mass_g),
+      const Scene s = test::spex_scene({"balls.diameter_mm=" + fmt(L.d_mm), "balls.total_mass_g=" + fmt(L.mass_g),
                             "run.duration_s=" + fmt(L.duration_s), "run.warmup_s=0"});
       if (load == "dense 40 %") {
         const double ball_volume = 4.0 / 3 * M_PI * std::pow(s.balls.radius_m, 3);
@@ -244,7 +239,7 @@ TEST_CASE("a vial at 100 Hz and 10x the amplitude (1e4 g): both engines stay ins
   for (EngineKind k : kBoth) {
     const std::string engine = engine_name(k);
       CAPTURE(engine);
-    const Scene s = spex({"motion.frequency_hz=100", "motion.translation.0.amplitude_mm=250",
+    const Scene s = test::spex_scene({"motion.frequency_hz=100", "motion.translation.0.amplitude_mm=250",
                           "motion.translation.1.amplitude_mm=60", "run.duration_s=0.03", "run.warmup_s=0"});
     const double accel_g = VialMotion(s).max_acceleration() / 9.81;  // the overrides took effect
     CHECK(accel_g > 1e4);
@@ -315,7 +310,7 @@ TEST_CASE("exactly simultaneous impacts: Newton's cradle and a symmetric pincer,
 // Slow (label "slow"): the sanitizer pass leaves it out.
 TEST_CASE("1e7 soft steps and 1e7 events keep the ledger, every ball inside, nothing NaN" * doctest::test_suite("slow/cross/extremes")) {
   {
-    const Scene s = spex({"balls.diameter_mm=9.52", "balls.total_mass_g=" + mass_of(3, 9.52), "run.duration_s=4.3", "run.warmup_s=0.1"});
+    const Scene s = test::spex_scene({"balls.diameter_mm=9.52", "balls.total_mass_g=" + mass_of(3, 9.52), "run.duration_s=4.3", "run.warmup_s=0.1"});
     auto eng = make_engine(EngineKind::soft, s);
     RunOutcome out = run_engine(*eng, s, RunOptions{}, nullptr);
     MESSAGE("soft: " << out.summary.steps << " steps, ledger " << out.summary.ledger_residual_rel);
@@ -324,7 +319,7 @@ TEST_CASE("1e7 soft steps and 1e7 events keep the ledger, every ball inside, not
     CHECK(all_inside(*eng, s, 0.2 * s.balls.radius_m));
   }
   {
-    const Scene s = spex({"balls.diameter_mm=4.76", "balls.total_mass_g=25", "run.duration_s=100", "run.warmup_s=0"});
+    const Scene s = test::spex_scene({"balls.diameter_mm=4.76", "balls.total_mass_g=25", "run.duration_s=100", "run.warmup_s=0"});
     auto eng = make_engine(EngineKind::event, s);
     test::Collect sink;
     const EnergyLedger a = eng->ledger();
