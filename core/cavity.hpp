@@ -41,14 +41,20 @@ inline double wall_overlap(const CavityCoords& cc, const Vec3& axis, double r, d
   }
 }
 
-/// True if a ball centre at x is farther than its radius from every wall: rho <= R - r and
-/// |xi| <= L/2 - r, tested without a square root (the common case in the per-step wall loop)
-/// and without a branch (`&`, not `&&`: for the balls of a bed against the wall the outcome is
-/// a coin toss, and a mispredicted branch costs more than the second test).
+/// True if a ball centre at offset d = x - centre (by components) is farther than its radius
+/// from every wall: rho <= R - r and |xi| <= L/2 - r for the unit axis a, tested without a
+/// square root and without a branch (`&`, not `&&`: for the balls of a bed against the wall the
+/// outcome is a coin toss, and a mispredicted branch costs more than the second test). The sums
+/// in Eigen's order for a Vec3 (x and y first), so the Vec3 form below gives the same bits.
+inline bool clear_of_walls(double dx, double dy, double dz, double ax, double ay, double az, double side_free,
+                           double cap_free) {
+  const double xi = (dx * ax + dy * ay) + dz * az;
+  const double d2 = (dx * dx + dy * dy) + dz * dz;
+  return (std::fabs(xi) <= cap_free) & (d2 - xi * xi <= side_free * side_free);
+}
 inline bool clear_of_walls(const Vec3& centre, const Vec3& axis, const Vec3& x, double side_free, double cap_free) {
   const Vec3 d = x - centre;
-  const double xi = d.dot(axis);
-  return (std::fabs(xi) <= cap_free) & (d.squaredNorm() - xi * xi <= side_free * side_free);
+  return clear_of_walls(d.x(), d.y(), d.z(), axis.x(), axis.y(), axis.z(), side_free, cap_free);
 }
 
 /// Largest overlap of a ball with any wall (<= 0: fully inside the cavity).

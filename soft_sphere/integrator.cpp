@@ -1,6 +1,15 @@
 #include "soft_sphere/integrator.hpp"
 
+#include "core/cavity.hpp"
+
 #include <stdexcept>
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define MILLSIM_HAS_AVX2_COPY 1
+#include <immintrin.h>
+#else
+#define MILLSIM_HAS_AVX2_COPY 0
+#endif
 
 namespace millsim::soft {
 
@@ -40,19 +49,103 @@ void kick_baseline(std::size_t count3, double* __restrict x, double* __restrict 
   kick_loop<kPendingKick, kFriction>(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define MILLSIM_HAS_AVX2_COPY 1
+/// The scan's constants: the vial at the step's end and the free room.
+struct ScanFrame {
+  double c[3], a[3], side_free, cap_free;
+};
+
+// One ball of the scan (the baseline, and the AVX2 copy's last balls): its squared displacement
+// into max_disp2 (a plain compare: std::fmax is a libm call), and whether it needs the wall stage.
+// A free slot is -1 (sign bit set): the three ANDed are >= 0 when any holds a contact.
+inline bool scan_one(const double* p, const double* q, const std::int32_t* slot, const ScanFrame& fr, double& max_disp2) {
+  const double e0 = p[0] - q[0], e1 = p[1] - q[1], e2 = p[2] - q[2];
+  const double disp2 = (e0 * e0 + e1 * e1) + e2 * e2;
+  max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;
+  const bool contact = (slot[0] & slot[1] & slot[2]) >= 0;
+  return contact | !clear_of_walls(p[0] - fr.c[0], p[1] - fr.c[1], p[2] - fr.c[2], fr.a[0], fr.a[1], fr.a[2], fr.side_free,
+                                   fr.cap_free);
+}
+
+/// Balls [from, count) one by one, continuing `out` (the list appended without a branch).
+inline void scan_rest(std::size_t from, std::size_t count, const double* x, const double* x_build, const std::int32_t* slot,
+                      const ScanFrame& fr, std::int32_t first, std::int32_t* near, DriftScan& out) {
+  for (std::size_t b = from; b < count; ++b) {
+    near[out.near] = first + static_cast<std::int32_t>(b);
+    out.near += scan_one(x + 3 * b, x_build + 3 * b, slot + 3 * b, fr, out.max_disp2);
+  }
+}
+
+DriftScan scan_baseline(std::size_t count, const double* x, const double* x_build, const std::int32_t* slot,
+                        const ScanFrame& fr, std::int32_t first, std::int32_t* near) {
+  DriftScan out;
+  scan_rest(0, count, x, x_build, slot, fr, first, near, out);
+  return out;
+}
+
+using ScanFn = DriftScan (*)(std::size_t, const double*, const double*, const std::int32_t*, const ScanFrame&, std::int32_t,
+                             std::int32_t*);
+
+#if MILLSIM_HAS_AVX2_COPY
 template <bool kPendingKick, bool kFriction>
 [[gnu::target("avx2")]] void kick_avx2(std::size_t count3, double* __restrict x, double* __restrict v,
                                        double* __restrict f, double* __restrict w, double* __restrict tq, double dt,
                                        double kick_v, double kick_w, const double* g3) {
   kick_loop<kPendingKick, kFriction>(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
 }
-#else
-#define MILLSIM_HAS_AVX2_COPY 0
+
+// Four balls at a time, lane by lane the operations of scan_one in its order (GCC does not
+// vectorise the scalar loop: three coordinates per ball, interleaved). MAXPD(a, b) is
+// a > b ? a : b, scan_one's compare; a maximum does not depend on the order it is taken in
+// (NaNs are passed over by both), so the lanes' maxima combined at the end give scan_one's.
+[[gnu::target("avx2")]] DriftScan scan_avx2(std::size_t count, const double* x, const double* x_build,
+                                            const std::int32_t* slot, const ScanFrame& fr, std::int32_t first,
+                                            std::int32_t* near) {
+  const __m256d c0 = _mm256_set1_pd(fr.c[0]), c1 = _mm256_set1_pd(fr.c[1]), c2 = _mm256_set1_pd(fr.c[2]);
+  const __m256d a0 = _mm256_set1_pd(fr.a[0]), a1 = _mm256_set1_pd(fr.a[1]), a2 = _mm256_set1_pd(fr.a[2]);
+  const __m256d cap = _mm256_set1_pd(fr.cap_free), side2 = _mm256_set1_pd(fr.side_free * fr.side_free);
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  __m256d m = _mm256_setzero_pd();
+  DriftScan out;
+  std::size_t b = 0;
+  for (; b + 4 <= count; b += 4) {
+    const double* p = x + 3 * b;
+    const double* q = x_build + 3 * b;
+    const __m256d X = _mm256_set_pd(p[9], p[6], p[3], p[0]), Y = _mm256_set_pd(p[10], p[7], p[4], p[1]),
+                  Z = _mm256_set_pd(p[11], p[8], p[5], p[2]);
+    const __m256d e0 = _mm256_sub_pd(X, _mm256_set_pd(q[9], q[6], q[3], q[0])),
+                  e1 = _mm256_sub_pd(Y, _mm256_set_pd(q[10], q[7], q[4], q[1])),
+                  e2 = _mm256_sub_pd(Z, _mm256_set_pd(q[11], q[8], q[5], q[2]));
+    const __m256d disp2 =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(e0, e0), _mm256_mul_pd(e1, e1)), _mm256_mul_pd(e2, e2));
+    m = _mm256_max_pd(disp2, m);
+    const __m256d dx = _mm256_sub_pd(X, c0), dy = _mm256_sub_pd(Y, c1), dz = _mm256_sub_pd(Z, c2);
+    const __m256d xi = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, a0), _mm256_mul_pd(dy, a1)), _mm256_mul_pd(dz, a2));
+    const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    const __m256d clear = _mm256_and_pd(_mm256_cmp_pd(_mm256_andnot_pd(sign, xi), cap, _CMP_LE_OQ),
+                                        _mm256_cmp_pd(_mm256_sub_pd(d2, _mm256_mul_pd(xi, xi)), side2, _CMP_LE_OQ));
+    const int clear_bits = _mm256_movemask_pd(clear);
+    for (int j = 0; j < 4; ++j) {
+      const std::int32_t* s = slot + 3 * (b + static_cast<std::size_t>(j));
+      const bool contact = (s[0] & s[1] & s[2]) >= 0;
+      near[out.near] = first + static_cast<std::int32_t>(b) + j;
+      out.near += contact | !((clear_bits >> j) & 1);
+    }
+  }
+  alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, m);
+  for (const double l : lanes) out.max_disp2 = l > out.max_disp2 ? l : out.max_disp2;
+  scan_rest(b, count, x, x_build, slot, fr, first, near, out);
+  return out;
+}
 #endif
 
-KickFn pick(bool avx2, bool pending_kick, bool friction) {
+bool use_avx2(LoopCopy copy) {
+  if (copy == LoopCopy::avx2 && !avx2_copy_available())
+    throw std::invalid_argument("soft engine loops: the AVX2 copy is not in this build or not supported by this CPU");
+  return copy == LoopCopy::avx2 || (copy == LoopCopy::automatic && avx2_copy_available());
+}
+
+KickFn pick_kick(bool avx2, bool pending_kick, bool friction) {
 #if MILLSIM_HAS_AVX2_COPY
   if (avx2) {
     if (pending_kick) return friction ? kick_avx2<true, true> : kick_avx2<true, false>;
@@ -65,9 +158,18 @@ KickFn pick(bool avx2, bool pending_kick, bool friction) {
   return friction ? kick_baseline<false, true> : kick_baseline<false, false>;
 }
 
+ScanFn pick_scan(bool avx2) {
+#if MILLSIM_HAS_AVX2_COPY
+  if (avx2) return scan_avx2;
+#else
+  (void)avx2;
+#endif
+  return scan_baseline;
+}
+
 }  // namespace
 
-bool kick_avx2_available() {
+bool avx2_copy_available() {
 #if MILLSIM_HAS_AVX2_COPY
   static const bool available = __builtin_cpu_supports("avx2");
   return available;
@@ -77,12 +179,16 @@ bool kick_avx2_available() {
 }
 
 void kick_and_drift(std::size_t count3, double* x, double* v, double* f, double* w, double* tq, double dt, double kick_v,
-                    double kick_w, const Vec3& g_h, bool pending_kick, bool friction, KickPath path) {
-  if (path == KickPath::avx2 && !kick_avx2_available())
-    throw std::invalid_argument("kick_and_drift: the AVX2 copy is not in this build or not supported by this CPU");
-  const bool avx2 = path == KickPath::avx2 || (path == KickPath::automatic && kick_avx2_available());
+                    double kick_w, const Vec3& g_h, bool pending_kick, bool friction, LoopCopy copy) {
   const double g3[3] = {g_h.x(), g_h.y(), g_h.z()};
-  pick(avx2, pending_kick, friction)(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
+  pick_kick(use_avx2(copy), pending_kick, friction)(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
+}
+
+DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build, const std::int32_t* wall_slots,
+                       const Vec3& centre, const Vec3& axis, double side_free, double cap_free, std::int32_t first,
+                       std::int32_t* near_wall, LoopCopy copy) {
+  const ScanFrame fr{{centre.x(), centre.y(), centre.z()}, {axis.x(), axis.y(), axis.z()}, side_free, cap_free};
+  return pick_scan(use_avx2(copy))(count, x, x_build, wall_slots, fr, first, near_wall);
 }
 
 }  // namespace millsim::soft

@@ -14,15 +14,6 @@
 
 namespace millsim::soft {
 
-namespace {
-/// A ball needs the wall stage when one of its three wall slots (side, cap -a, cap +a) holds
-/// a contact, or when it is closer to a wall than its radius. A free slot is -1 (sign bit
-/// set), so the three ANDed are >= 0 when any holds a contact.
-inline bool needs_wall_stage(const std::int32_t* slot, const Vec3& centre, const Vec3& axis, const Vec3& x, double side_free,
-                             double cap_free) {
-  return ((slot[0] & slot[1] & slot[2]) >= 0) | !clear_of_walls(centre, axis, x, side_free, cap_free);
-}
-}  // namespace
 
 std::vector<std::string> SoftSphereEngine::validate(const Scene& scene) {
   std::vector<std::string> warnings;
@@ -269,15 +260,12 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
 
 // The step's stages (velocity Verlet, docs/model.md §4.6), named as Box2D names its solver stages.
 
-// Stage 1: half kicks and drift of balls [begin, end) (kick_and_drift); returns their largest
-// squared displacement since the neighbour list was built. The second half kick of the last
-// step comes first (kPendingKick), with the force and torque it left, then this step's first
-// from the same ones: the operations of the two kicks in their order, one sweep instead of two.
-// The force and torque are spent then: zeroed, for the pair stage to add into. Then each
-// drifted ball is tested against the walls of the vial at the step's end (centre, axis): the
-// balls with a wall contact or closer to a wall than their radius go into log.near_wall
-// (appended without a branch: for the balls of a bed against the wall the test is a coin
-// toss), the only ones the wall stage visits.
+// Stage 1: half kicks and drift of balls [begin, end) (kick_and_drift, soft_sphere/integrator);
+// returns their largest squared displacement since the neighbour list was built. The second
+// half kick of the last step comes first (kPendingKick), with the force and torque it left, then
+// this step's first from the same ones: the operations of the two kicks in their order, one
+// sweep instead of two. The force and torque are spent then: zeroed, for the pair stage to add
+// into. Then the scan of the drifted balls (list_near_wall).
 template <bool kFriction, bool kPendingKick>
 double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis,
                                     MemberLog& log) {
@@ -285,36 +273,18 @@ double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Ve
   auto flat = [begin](std::vector<Vec3>& a) { return a[0].data() + 3 * begin; };
   kick_and_drift(3 * (end - begin), flat(x_), flat(v_), flat(f_), flat(w_), flat(tq_), dt_, h * inv_m_, h * inv_inertia_,
                  h * gravity_, kPendingKick, kFriction);
-  const double side_free = R_ - r_, cap_free = half_L_ - r_;
-  const Vec3 c = centre, a = axis;
-  // Unaliased pointers: the stores cannot change the engine's members, and the loop keeps its
-  // pointers in registers.
-  const Vec3* __restrict x = x_.data();
-  const Vec3* __restrict x_build = x_at_build_.data();
-  const std::int32_t* __restrict slot = wall_state_.data();
-  std::int32_t* __restrict near = log.near_wall.data();
-  std::size_t near_count = 0;
-  double max_disp2 = 0;
-  for (std::size_t i = begin; i < end; ++i) {
-    const double disp2 = (x[i] - x_build[i]).squaredNorm();
-    max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;  // plain compare: std::fmax is a libm call
-    near[near_count] = static_cast<std::int32_t>(i);
-    near_count += static_cast<std::size_t>(needs_wall_stage(slot + 3 * i, c, a, x[i], side_free, cap_free));
-  }
-  log.near_wall_count = near_count;
-  return max_disp2;
+  return list_near_wall(begin, end, centre, axis, log);
 }
 
-void SoftSphereEngine::find_near_wall(const Vec3& centre, const Vec3& axis) {
-  const double side_free = R_ - r_, cap_free = half_L_ - r_;
-  const auto members = static_cast<unsigned>(logs_.size());
-  for (unsigned k = 0; k < members; ++k) {
-    MemberLog& log = logs_[k];
-    log.near_wall_count = 0;
-    for (std::size_t i = n_ * k / members; i < n_ * (k + 1) / members; ++i)
-      if (needs_wall_stage(&wall_state_[3 * i], centre, axis, x_[i], side_free, cap_free))
-        log.near_wall[log.near_wall_count++] = static_cast<std::int32_t>(i);
-  }
+// The scan after the drift (scan_drifted, soft_sphere/integrator): the balls with a wall
+// contact or closer to a wall than their radius, the only ones the wall stage visits.
+double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis,
+                                        MemberLog& log) {
+  const DriftScan scan =
+      scan_drifted(end - begin, x_[0].data() + 3 * begin, x_at_build_[0].data() + 3 * begin, &wall_state_[3 * begin], centre,
+                   axis, R_ - r_, half_L_ - r_, static_cast<std::int32_t>(begin), log.near_wall.data());
+  log.near_wall_count = scan.near;
+  return scan.max_disp2;
 }
 
 void SoftSphereEngine::finish_half_kick() {
@@ -489,7 +459,8 @@ void SoftSphereEngine::step() {
   for (const MemberLog& m : logs_) max_disp2 = m.max_disp2 > max_disp2 ? m.max_disp2 : max_disp2;
   if (max_disp2 > 0.25 * skin_ * skin_) {  // Stage 3: the neighbour list
     rebuild_neighbors();
-    find_near_wall(vial.centre, vial.axis);  // the lists hold slots, which the rebuild renumbered
+    for (unsigned k = 0; k < members; ++k)  // the lists hold slots, which the rebuild renumbered
+      list_near_wall(share(n_, k), share(n_, k + 1), vial.centre, vial.axis, logs_[k]);
   }
   auto near_wall = [&](unsigned k) {
     const MemberLog& m = logs_[k];

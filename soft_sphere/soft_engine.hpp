@@ -110,8 +110,10 @@ class SoftSphereEngine final : public Engine {
   double kick_drift(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis, MemberLog& log);
   /// The second half kick of the last step (velocity Verlet, docs/model.md §4.6) for every ball.
   void finish_half_kick();
-  /// Every member's near_wall list afresh (after a rebuild renumbered the slots).
-  void find_near_wall(const Vec3& centre, const Vec3& axis);
+  /// The scan after the drift of balls [begin, end) (scan_drifted): their near_wall list in
+  /// `log` for the vial at (centre, axis); returns their largest squared displacement since the
+  /// neighbour list was built. Also after a rebuild, which renumbers the slots.
+  double list_near_wall(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis, MemberLog& log);
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
   /// kSplit (threads): each pair's force and torque into its two entries of the per-ball terms

@@ -1,9 +1,13 @@
-// Velocity Verlet's kicks and drift as a pure function (docs/model.md §4.6): the values of one
-// sweep, and the AVX2 copy giving the baseline's bits.
+// The soft engine's sweeps over the balls as pure functions (docs/model.md §4.6): the values of
+// one kick-and-drift, the scan's list and largest displacement against the cavity's own test,
+// and the AVX2 copies giving the baseline's bits.
 #include "soft_sphere/integrator.hpp"
+
+#include "core/cavity.hpp"
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <random>
@@ -24,7 +28,7 @@ struct Coords {
     for (std::vector<double>* a : {&x, &v, &f, &w, &tq})
       for (double& e : *a) e = u(rng) * 1e-3;
   }
-  void run(double dt, bool pending, bool friction, KickPath path) {
+  void run(double dt, bool pending, bool friction, LoopCopy path) {
     const double h = 0.5 * dt;
     kick_and_drift(x.size(), x.data(), v.data(), f.data(), w.data(), tq.data(), dt, h / 0.0137, h / 3.1e-7,
                    Vec3(0.3, -0.2, -9.81) * h, pending, friction, path);
@@ -45,7 +49,7 @@ TEST_CASE("kick_and_drift: one and two kicks, the drift with the new velocity, f
       const std::size_t n3 = 3 * 7;  // a block of four balls and three left over
       std::vector<double> x(n3, 0.0), v(n3, 1.0), f(n3, 2.0), w(n3, 1.0), tq(n3, 4.0);
       kick_and_drift(n3, x.data(), v.data(), f.data(), w.data(), tq.data(), 0.5, 0.25, 0.125, Vec3(0.5, 0.5, 0.5), pending,
-                     friction, KickPath::baseline);
+                     friction, LoopCopy::baseline);
       const double v_end = pending ? 3.0 : 2.0;  // 1 + (0.25 * 2 + 0.5) per kick
       for (std::size_t k = 0; k < n3; ++k) {
         CHECK(v[k] == v_end);
@@ -66,10 +70,10 @@ TEST_CASE("kick_and_drift: gravity's three components go to x, y and z of every 
 }
 
 TEST_CASE("kick_and_drift: the AVX2 copy gives the baseline's bits") {
-  if (!kick_avx2_available()) {
+  if (!avx2_copy_available()) {
     MESSAGE("no AVX2 copy in this build or on this CPU: only the refusal is checked");
     Coords c(3, 1);
-    CHECK_THROWS_WITH_AS(c.run(1e-7, false, true, KickPath::avx2), doctest::Contains("AVX2"), std::invalid_argument);
+    CHECK_THROWS_WITH_AS(c.run(1e-7, false, true, LoopCopy::avx2), doctest::Contains("AVX2"), std::invalid_argument);
     return;
   }
   for (const std::size_t balls : {0u, 1u, 3u, 4u, 5u, 924u})
@@ -77,8 +81,8 @@ TEST_CASE("kick_and_drift: the AVX2 copy gives the baseline's bits") {
       for (const bool friction : {false, true}) {
         Coords a(3 * balls, static_cast<unsigned>(balls) + 7), b = a;
         for (int step = 0; step < 50; ++step) {
-          a.run(1.03e-7, pending, friction, KickPath::baseline);
-          b.run(1.03e-7, pending, friction, KickPath::avx2);
+          a.run(1.03e-7, pending, friction, LoopCopy::baseline);
+          b.run(1.03e-7, pending, friction, LoopCopy::avx2);
           // Restore forces so that later steps still kick with something.
           for (Coords* c : {&a, &b})
             for (std::size_t k = 0; k < c->f.size(); ++k) c->f[k] = 1e-3 * static_cast<double>(k % 5), c->tq[k] = 1e-9 * static_cast<double>(k % 3);
@@ -88,6 +92,75 @@ TEST_CASE("kick_and_drift: the AVX2 copy gives the baseline's bits") {
         CAPTURE(friction);
         CHECK(a.same_bits(b));
       }
+}
+
+namespace {
+/// Balls scattered through and around a vial of radius 10 mm and length 30 mm (centre c, a
+/// tilted unit axis a; the balls' radius 1 mm), every fifth with a wall slot taken.
+struct ScanScene {
+  std::size_t n;
+  std::vector<double> x, x_build;
+  std::vector<std::int32_t> slots;
+  Vec3 c{0.001, -0.002, 0.0005}, a = Vec3(0.2, 0.3, 0.9).normalized();
+  double side_free = 0.009, cap_free = 0.014;
+  ScanScene(std::size_t balls, unsigned seed) : n(balls), x(3 * balls), x_build(3 * balls), slots(3 * balls, -1) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-0.016, 0.016), small(-2e-4, 2e-4);
+    for (std::size_t k = 0; k < 3 * n; ++k) x[k] = u(rng), x_build[k] = x[k] + small(rng);
+    for (std::size_t b = 0; b < n; b += 5) slots[3 * b + b % 3] = static_cast<std::int32_t>(b);
+  }
+  DriftScan scan(std::vector<std::int32_t>& near, LoopCopy copy) const {
+    near.assign(n + 1, -7);
+    const DriftScan s = scan_drifted(n, x.data(), x_build.data(), slots.data(), c, a, side_free, cap_free, 100, near.data(), copy);
+    near.resize(s.near);
+    return s;
+  }
+};
+}  // namespace
+
+TEST_CASE("scan_drifted: the balls with a wall slot taken or not clear_of_walls, and the largest displacement") {
+  for (const std::size_t balls : {0u, 1u, 7u, 300u}) {
+    const ScanScene sc(balls, 11);
+    std::vector<std::int32_t> near;
+    const DriftScan got = sc.scan(near, LoopCopy::baseline);
+    double want_max = 0;
+    std::vector<std::int32_t> want;
+    std::size_t slot_only = 0;
+    for (std::size_t b = 0; b < balls; ++b) {
+      const Vec3 p(sc.x[3 * b], sc.x[3 * b + 1], sc.x[3 * b + 2]), q(sc.x_build[3 * b], sc.x_build[3 * b + 1], sc.x_build[3 * b + 2]);
+      want_max = std::max(want_max, (p - q).squaredNorm());
+      const bool slot = sc.slots[3 * b] >= 0 || sc.slots[3 * b + 1] >= 0 || sc.slots[3 * b + 2] >= 0;
+      const bool clear = clear_of_walls(sc.c, sc.a, p, sc.side_free, sc.cap_free);
+      if (slot || !clear) want.push_back(100 + static_cast<std::int32_t>(b));
+      slot_only += slot && clear;
+    }
+    CAPTURE(balls);
+    CHECK(got.max_disp2 == want_max);
+    CHECK(near == want);
+    if (balls == 300) {  // the scene has balls of every kind
+      CHECK(want.size() > 30);
+      CHECK(want.size() < 270);
+      CHECK(slot_only > 0);
+    }
+  }
+}
+
+TEST_CASE("scan_drifted: the AVX2 copy gives the baseline's list and maximum") {
+  if (!avx2_copy_available()) {
+    MESSAGE("no AVX2 copy in this build or on this CPU: only the refusal is checked");
+    const ScanScene sc(4, 3);
+    std::vector<std::int32_t> near;
+    CHECK_THROWS_WITH_AS(sc.scan(near, LoopCopy::avx2), doctest::Contains("AVX2"), std::invalid_argument);
+    return;
+  }
+  for (const std::size_t balls : {1u, 3u, 4u, 5u, 17u, 924u}) {
+    const ScanScene sc(balls, static_cast<unsigned>(balls));
+    std::vector<std::int32_t> base, avx2;
+    const DriftScan s_base = sc.scan(base, LoopCopy::baseline), s_avx2 = sc.scan(avx2, LoopCopy::avx2);
+    CAPTURE(balls);
+    CHECK(std::memcmp(&s_base.max_disp2, &s_avx2.max_disp2, sizeof(double)) == 0);
+    CHECK(base == avx2);
+  }
 }
 
 TEST_SUITE_END();
