@@ -7,11 +7,22 @@
 
 namespace millsim::soft {
 
-struct NormalLaw {
-  double k1;  ///< loading stiffness K1 [N/m]
-  double k2;  ///< unloading/reloading stiffness K2 = K1/e^2 [N/m]
+class NormalLaw {
+ public:
+  NormalLaw() = default;
+  /// k1: loading stiffness K1 [N/m]; k2: unloading/reloading stiffness K2 = K1/e^2 [N/m].
+  NormalLaw(double k1, double k2) : k1_(k1), k2_(k2), unload_(1.0 - k1 / k2) {}
+  double k1() const { return k1_; }  ///< loading stiffness K1 [N/m]
+  double k2() const { return k2_; }  ///< unloading/reloading stiffness K2 [N/m]
+  /// 1 - K1/K2 (= 1 - e^2), the share of the loading work the loop keeps: computed once with
+  /// K1 and K2 (which cannot change after), not per contact and step (a division in the hot
+  /// loop; the same bits either way).
+  double unload() const { return unload_; }
   /// delta0 = delta_max (1 - K1/K2): where the unloading branch reaches zero force.
-  double delta0(double delta_max) const { return delta_max * (1.0 - k1 / k2); }
+  double delta0(double delta_max) const { return delta_max * unload_; }
+
+ private:
+  double k1_ = 0, k2_ = 0, unload_ = 0;
 };
 
 /// Normal force of the partially latching spring (docs/model.md §4.1). Loading beyond the largest
@@ -22,22 +33,22 @@ inline double normal_force(double delta, double& delta_max, const NormalLaw& law
   if (delta <= 0) return 0.0;
   if (delta >= delta_max) {
     delta_max = delta;
-    return law.k1 * delta;
+    return law.k1() * delta;
   }
-  const double f = law.k2 * (delta - law.delta0(delta_max));
+  const double f = law.k2() * (delta - law.delta0(delta_max));
   return f > 0 ? f : 0.0;
 }
 
 /// Energy dissipated by the normal spring since first touch: the hysteresis loop's area,
 /// 1/2 K1 delta_max^2 (1 - K1/K2); exact for the piecewise-linear law.
 inline double normal_dissipated(double delta_max, const NormalLaw& law) {
-  return 0.5 * law.k1 * delta_max * delta_max * (1.0 - law.k1 / law.k2);
+  return 0.5 * law.k1() * delta_max * delta_max * law.unload();
 }
 
 /// Elastic energy held by the normal spring at overlap delta [J].
 inline double normal_stored(double delta, double delta_max, const NormalLaw& law) {
   const double x = delta - law.delta0(delta_max);
-  return x > 0 ? 0.5 * law.k2 * x * x : 0.0;
+  return x > 0 ? 0.5 * law.k2() * x * x : 0.0;
 }
 
 struct TangentialLaw {

@@ -36,7 +36,7 @@ TEST_CASE("normal law: loading on K1, unloading on K2 to zero at delta0, loop ar
   CHECK(normal_dissipated(dmax, law) == doctest::Approx(w_in - w_out).epsilon(1e-6));
   CHECK(normal_stored(dmax, dmax, law) == doctest::Approx(w_out).epsilon(1e-6));
   // Reloading below delta_max is elastic along K2 (delta0 fixed), beyond it back on K1.
-  CHECK(normal_force(0.9e-5, dmax, law) == doctest::Approx(law.k2 * (0.9e-5 - d0)));
+  CHECK(normal_force(0.9e-5, dmax, law) == doctest::Approx(law.k2() * (0.9e-5 - d0)));
   CHECK(normal_force(1.2e-5, dmax, law) == doctest::Approx(k1 * 1.2e-5));
   CHECK(dmax == 1.2e-5);
 }

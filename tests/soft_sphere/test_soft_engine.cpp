@@ -135,7 +135,7 @@ TEST_CASE("ball released at rest touching the floor: overlap bounds and period (
   SoftSphereEngine eng(s);
   test::Collect sink;
   const double m = s.balls.ball_mass_kg(), g = 9.81, r = s.balls.radius_m;
-  const double k1 = eng.normal_law().k1, k2 = eng.normal_law().k2;
+  const double k1 = eng.normal_law().k1(), k2 = eng.normal_law().k2();
   const double floor_z = -0.0285;
   std::vector<double> t, d;
   for (int k = 0; k < 3000; ++k) {
@@ -181,7 +181,7 @@ TEST_CASE("a ball settling on a still floor comes to rest at overlap m g / K1 an
   // the weight needs delta_max >= m g/K1, so delta >= m g/K1 (equality for slow loading,
   // docs/model.md §8), and delta_max never exceeds the first impact's peak overlap.
   REQUIRE(!sink.impacts.empty());
-  CHECK(overlap >= m * 9.81 / eng.normal_law().k1 * (1 - 1e-6));
+  CHECK(overlap >= m * 9.81 / eng.normal_law().k1() * (1 - 1e-6));
   CHECK(overlap <= sink.impacts.front().max_overlap_m);
   CHECK(std::fabs(eng.balls().velocity[0].z()) < 1e-4);
 }
