@@ -82,6 +82,31 @@ DriftScan scan_baseline(std::size_t count, const double* x, const double* x_buil
   return out;
 }
 
+// One pair of the first pass (the baseline, and the AVX2 copy's last pairs): |x_i - x_j|^2 in
+// Eigen's order for a Vec3 (x and y first), as the pair stage computes it.
+inline bool touching_one(const std::int32_t* pair, const double* x, double contact2) {
+  const double* p = x + 3 * static_cast<std::ptrdiff_t>(pair[0]);
+  const double* q = x + 3 * static_cast<std::ptrdiff_t>(pair[1]);
+  const double d0 = p[0] - q[0], d1 = p[1] - q[1], d2 = p[2] - q[2];
+  return !((d0 * d0 + d1 * d1) + d2 * d2 >= contact2) | (pair[2] >= 0);
+}
+
+inline std::size_t touching_rest(std::size_t from, std::size_t count, const std::int32_t* pairs, const double* x,
+                                 double contact2, std::int32_t first, std::int32_t* touching, std::size_t n) {
+  for (std::size_t k = from; k < count; ++k) {
+    touching[n] = first + static_cast<std::int32_t>(k);
+    n += touching_one(pairs + 3 * k, x, contact2);
+  }
+  return n;
+}
+
+std::size_t touching_baseline(std::size_t count, const std::int32_t* pairs, const double* x, double contact2,
+                              std::int32_t first, std::int32_t* touching) {
+  return touching_rest(0, count, pairs, x, contact2, first, touching, 0);
+}
+
+using TouchFn = std::size_t (*)(std::size_t, const std::int32_t*, const double*, double, std::int32_t, std::int32_t*);
+
 using ScanFn = DriftScan (*)(std::size_t, const double*, const double*, const std::int32_t*, const ScanFrame&, std::int32_t,
                              std::int32_t*);
 
@@ -137,6 +162,35 @@ template <bool kPendingKick, bool kFriction>
   scan_rest(b, count, x, x_build, slot, fr, first, near, out);
   return out;
 }
+
+// Four pairs at a time, lane by lane touching_one's operations in its order; NGE_UQ is
+// !(a >= b), true for a NaN as the baseline's negated compare.
+[[gnu::target("avx2")]] std::size_t touching_avx2(std::size_t count, const std::int32_t* pairs, const double* x,
+                                                  double contact2, std::int32_t first, std::int32_t* touching) {
+  const __m256d c2 = _mm256_set1_pd(contact2);
+  std::size_t n = 0, k = 0;
+  for (; k + 4 <= count; k += 4) {
+    const std::int32_t* pr = pairs + 3 * k;
+    const double* p0 = x + 3 * static_cast<std::ptrdiff_t>(pr[0]);
+    const double* p1 = x + 3 * static_cast<std::ptrdiff_t>(pr[3]);
+    const double* p2 = x + 3 * static_cast<std::ptrdiff_t>(pr[6]);
+    const double* p3 = x + 3 * static_cast<std::ptrdiff_t>(pr[9]);
+    const double* q0 = x + 3 * static_cast<std::ptrdiff_t>(pr[1]);
+    const double* q1 = x + 3 * static_cast<std::ptrdiff_t>(pr[4]);
+    const double* q2 = x + 3 * static_cast<std::ptrdiff_t>(pr[7]);
+    const double* q3 = x + 3 * static_cast<std::ptrdiff_t>(pr[10]);
+    const __m256d d0 = _mm256_sub_pd(_mm256_set_pd(p3[0], p2[0], p1[0], p0[0]), _mm256_set_pd(q3[0], q2[0], q1[0], q0[0]));
+    const __m256d d1 = _mm256_sub_pd(_mm256_set_pd(p3[1], p2[1], p1[1], p0[1]), _mm256_set_pd(q3[1], q2[1], q1[1], q0[1]));
+    const __m256d d2 = _mm256_sub_pd(_mm256_set_pd(p3[2], p2[2], p1[2], p0[2]), _mm256_set_pd(q3[2], q2[2], q1[2], q0[2]));
+    const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)), _mm256_mul_pd(d2, d2));
+    const int near_bits = _mm256_movemask_pd(_mm256_cmp_pd(r2, c2, _CMP_NGE_UQ));
+    for (int j = 0; j < 4; ++j) {
+      touching[n] = first + static_cast<std::int32_t>(k) + j;
+      n += ((near_bits >> j) & 1) | (pr[3 * j + 2] >= 0);
+    }
+  }
+  return touching_rest(k, count, pairs, x, contact2, first, touching, n);
+}
 #endif
 
 bool use_avx2(LoopCopy copy) {
@@ -167,6 +221,15 @@ ScanFn pick_scan(bool avx2) {
   return scan_baseline;
 }
 
+TouchFn pick_touching(bool avx2) {
+#if MILLSIM_HAS_AVX2_COPY
+  if (avx2) return touching_avx2;
+#else
+  (void)avx2;
+#endif
+  return touching_baseline;
+}
+
 }  // namespace
 
 bool avx2_copy_available() {
@@ -189,6 +252,11 @@ DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build
                        std::int32_t* near_wall, LoopCopy copy) {
   const ScanFrame fr{{centre.x(), centre.y(), centre.z()}, {axis.x(), axis.y(), axis.z()}, side_free, cap_free};
   return pick_scan(use_avx2(copy))(count, x, x_build, wall_slots, fr, first, near_wall);
+}
+
+std::size_t pairs_touching(std::size_t count, const std::int32_t* pairs, const double* x, double contact, std::int32_t first,
+                           std::int32_t* touching, LoopCopy copy) {
+  return pick_touching(use_avx2(copy))(count, pairs, x, contact * contact, first, touching);
 }
 
 }  // namespace millsim::soft

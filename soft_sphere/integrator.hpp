@@ -1,7 +1,8 @@
 #pragma once
-// The soft engine's two sweeps over all balls in a step (docs/model.md §4.6), as pure functions a
-// test can call with numbers: velocity Verlet's kicks and drift, and the scan after the drift
-// (the displacement since the neighbour list was built, the balls near a wall). Each in a
+// The soft engine's sweeps over all balls and all pairs in a step (docs/model.md §4.6), as pure
+// functions a test can call with numbers: velocity Verlet's kicks and drift, the scan after the
+// drift (the displacement since the neighbour list was built, the balls near a wall), and the
+// pairs that touch (the pair stage's first pass). Each in a
 // baseline copy and, on x86-64 with GCC, an AVX2 copy (4 doubles per instruction instead of
 // SSE2's 2). AVX2 without FMA performs each operation of the baseline with the same rounding, so
 // the two give the same bits; a unit test holds them to it.
@@ -41,5 +42,13 @@ struct DriftScan {
 DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build, const std::int32_t* wall_slots,
                        const Vec3& centre, const Vec3& axis, double side_free, double cap_free, std::int32_t first,
                        std::int32_t* near_wall, LoopCopy copy = LoopCopy::automatic);
+
+/// The pair stage's first pass over `count` pairs of the Verlet list (pairs: 3 int32 per pair,
+/// ball i, ball j, contact state or -1 for none; x: 3 coordinates per ball [m]): lists in
+/// touching (room for `count`), in ascending order, first + k for every pair k that is closer
+/// than `contact` [m] (|x_i - x_j|^2 < contact^2, and a NaN distance too) or holds a contact
+/// state; returns how many. Throws as kick_and_drift.
+std::size_t pairs_touching(std::size_t count, const std::int32_t* pairs, const double* x, double contact, std::int32_t first,
+                           std::int32_t* touching, LoopCopy copy = LoopCopy::automatic);
 
 }  // namespace millsim::soft

@@ -7,6 +7,7 @@
 #include "soft_sphere/integrator.hpp"
 
 #include <algorithm>
+#include <cstddef>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -311,12 +312,16 @@ SoftSphereEngine::VialFrame SoftSphereEngine::vial_frame(double t) const {
   return f;
 }
 
-// Stage 4a: ball-ball contact forces over pairs [begin, end) of the pair list. A pair without
-// a contact state that comes into contact starts from a fresh state in the log, and one whose
-// contact ends frees its slot through the log (StageLog: slots change after the stages).
+// Stage 4a: ball-ball contact forces over pairs [begin, end) of the pair list, in two passes:
+// pairs_touching (soft_sphere/integrator) lists the pairs that touch or hold a contact state,
+// four at a time and without a branch (in a bed, whether a listed pair touches is a coin toss),
+// and the second resolves those. A pair without a contact state that comes into contact starts
+// from a fresh state in the log, and one whose contact ends frees its slot through the log
+// (StageLog: slots change after the stages).
 template <bool kFriction, bool kSplit>
-void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log) {
-  const double contact = 2 * r_, contact2 = contact * contact;
+void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t, MemberLog& member) {
+  StageLog& log = member.pairs;
+  const double contact = 2 * r_;
   const Vec3 no_wall = Vec3::Zero();
   // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
   const Vec3* __restrict x = x_.data();
@@ -324,17 +329,23 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   const Vec3* __restrict w = w_.data();
   Vec3* __restrict f = f_.data();
   Vec3* __restrict tq = tq_.data();
-  for (std::size_t k = begin; k < end; ++k) {
+  static_assert(sizeof(Pair) == 3 * sizeof(std::int32_t) && offsetof(Pair, j) == 4 && offsetof(Pair, state) == 8,
+                "pairs_touching reads the pair list as 3 int32 per pair");
+  if (member.touching.size() < end - begin) member.touching.resize(end - begin);  // after a rebuild, if at all
+  const std::size_t count =
+      pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(pairs_.data() + begin), x_[0].data(), contact,
+                     static_cast<std::int32_t>(begin), member.touching.data());
+  if constexpr (kSplit) {  // zeros for the pairs without contact; the others are written below
+    for (std::size_t k = begin; k < end; ++k) {
+      contrib_force_[contrib_at_[2 * k]] = contrib_force_[contrib_at_[2 * k + 1]] = Vec3::Zero();
+      if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = Vec3::Zero();
+    }
+  }
+  for (std::size_t e = 0; e < count; ++e) {
+    const auto k = static_cast<std::size_t>(member.touching[e]);
     const Pair& p = pairs_[k];
     const Vec3 d = x[p.i] - x[p.j];
     const double d2 = d.squaredNorm();
-    if (d2 >= contact2 && p.state < 0) {
-      if constexpr (kSplit) {
-        contrib_force_[contrib_at_[2 * k]] = contrib_force_[contrib_at_[2 * k + 1]] = Vec3::Zero();
-        if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = Vec3::Zero();
-      }
-      continue;
-    }
     const double dist = std::sqrt(d2);
     const Vec3 n = d / dist;
     if (p.state < 0) log.changes.push_back({static_cast<std::int32_t>(k), static_cast<std::int32_t>(log.fresh.size())});
@@ -468,7 +479,7 @@ void SoftSphereEngine::step() {
   };
   if (split) {
     auto pairs = [&](unsigned k) {
-      pair_forces<kFriction, true>(pair_split_[k], pair_split_[k + 1], t, logs_[k].pairs);
+      pair_forces<kFriction, true>(pair_split_[k], pair_split_[k + 1], t, logs_[k]);
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
@@ -476,7 +487,7 @@ void SoftSphereEngine::step() {
     };
     team_->run(balls);
   } else {
-    pair_forces<kFriction, false>(0, pairs_.size(), t, logs_[0].pairs);
+    pair_forces<kFriction, false>(0, pairs_.size(), t, logs_[0]);
     ball_forces<kFriction, kMovingVial, false>(0, n_, near_wall(0), vial, t, logs_[0].walls);
   }
   apply_logs();

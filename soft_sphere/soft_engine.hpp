@@ -94,6 +94,8 @@ class SoftSphereEngine final : public Engine {
     /// wall than their radius), in ascending order: written by kick_drift, read by ball_forces.
     std::vector<std::int32_t> near_wall;
     std::size_t near_wall_count = 0;
+    /// pair_forces' list of the member's pairs that touch or hold a contact state this step.
+    std::vector<std::int32_t> touching;
   };
   /// One time step: vial_frame, kick_drift (the previous step's second half kick, this step's
   /// first, the drift, the balls near a wall), the neighbour list (number_in_space at a
@@ -120,7 +122,7 @@ class SoftSphereEngine final : public Engine {
   /// (contrib_), summed per ball later in pair order; else straight into f_ and tq_ (the same
   /// sums in the same order).
   template <bool kFriction, bool kSplit>
-  void pair_forces(std::size_t begin, std::size_t end, double t, StageLog& log);
+  void pair_forces(std::size_t begin, std::size_t end, double t, MemberLog& member);
   /// Balls [begin, end): their pair sums (kSplit); the wall contacts of the balls in
   /// near_wall. The vial by value: each member reads its own copy, not a line of the caller's
   /// stack that the caller keeps writing (the loop reloads it for every ball).

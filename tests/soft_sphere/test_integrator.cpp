@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -160,6 +161,69 @@ TEST_CASE("scan_drifted: the AVX2 copy gives the baseline's list and maximum") {
     CAPTURE(balls);
     CHECK(std::memcmp(&s_base.max_disp2, &s_avx2.max_disp2, sizeof(double)) == 0);
     CHECK(base == avx2);
+  }
+}
+
+namespace {
+/// Balls in a 6 mm box of radius 1 mm (contact at 2 mm) and a pair list over all of them, every
+/// seventh pair holding a contact state; one ball at NaN.
+struct PairScene {
+  std::vector<double> x;
+  std::vector<std::int32_t> pairs;  // i, j, state
+  explicit PairScene(std::size_t balls, unsigned seed) : x(3 * balls) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0, 0.006);
+    for (double& e : x) e = u(rng);
+    if (balls > 5) x[3 * 5 + 1] = std::nan("");
+    for (std::size_t i = 0; i < balls; ++i)
+      for (std::size_t j = i + 1; j < balls; ++j) {
+        const auto k = static_cast<std::int32_t>(pairs.size() / 3);
+        pairs.insert(pairs.end(), {static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), k % 7 == 3 ? k : -1});
+      }
+  }
+  std::size_t count() const { return pairs.size() / 3; }
+  std::vector<std::int32_t> touching(LoopCopy copy) const {
+    std::vector<std::int32_t> out(count() + 1, -7);
+    out.resize(pairs_touching(count(), pairs.data(), x.data(), 0.002, 40, out.data(), copy));
+    return out;
+  }
+};
+}  // namespace
+
+TEST_CASE("pairs_touching: the pairs closer than contact (a NaN distance too) or holding a state, in order") {
+  for (const std::size_t balls : {0u, 2u, 3u, 40u}) {
+    const PairScene sc(balls, 5);
+    std::vector<std::int32_t> want;
+    std::size_t close = 0, state_only = 0, nan = 0;
+    for (std::size_t k = 0; k < sc.count(); ++k) {
+      const std::int32_t* p = &sc.pairs[3 * k];
+      const Vec3 a(sc.x[3 * p[0]], sc.x[3 * p[0] + 1], sc.x[3 * p[0] + 2]), b(sc.x[3 * p[1]], sc.x[3 * p[1] + 1], sc.x[3 * p[1] + 2]);
+      const double d2 = (a - b).squaredNorm();  // the pair stage's own expression
+      const bool is_close = d2 < 0.002 * 0.002, is_nan = std::isnan(d2);
+      if (is_close || is_nan || p[2] >= 0) want.push_back(40 + static_cast<std::int32_t>(k));
+      close += is_close, nan += is_nan, state_only += !is_close && !is_nan && p[2] >= 0;
+    }
+    CAPTURE(balls);
+    CHECK(sc.touching(LoopCopy::baseline) == want);
+    if (balls == 40) {  // the scene has pairs of every kind
+      CHECK(close > 10);
+      CHECK(nan == 39);
+      CHECK(state_only > 10);
+      CHECK(want.size() < sc.count() / 2);
+    }
+  }
+}
+
+TEST_CASE("pairs_touching: the AVX2 copy gives the baseline's list") {
+  if (!avx2_copy_available()) {
+    MESSAGE("no AVX2 copy in this build or on this CPU: only the refusal is checked");
+    CHECK_THROWS_WITH_AS(PairScene(4, 1).touching(LoopCopy::avx2), doctest::Contains("AVX2"), std::invalid_argument);
+    return;
+  }
+  for (const std::size_t balls : {2u, 3u, 4u, 5u, 40u, 200u}) {
+    const PairScene sc(balls, static_cast<unsigned>(balls));
+    CAPTURE(balls);
+    CHECK(sc.touching(LoopCopy::baseline) == sc.touching(LoopCopy::avx2));
   }
 }
 
