@@ -243,6 +243,7 @@ bool avx2_copy_available() {
 
 void kick_and_drift(std::size_t count3, double* x, double* v, double* f, double* w, double* tq, double dt, double kick_v,
                     double kick_w, const Vec3& g_h, bool pending_kick, bool friction, LoopCopy copy) {
+  if (count3 == 0) return;  // the arrays may be null then (GCC turns the zeroing into memset, which may not take null)
   const double g3[3] = {g_h.x(), g_h.y(), g_h.z()};
   pick_kick(use_avx2(copy), pending_kick, friction)(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
 }
