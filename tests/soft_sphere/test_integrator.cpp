@@ -96,6 +96,9 @@ TEST_CASE("kick_and_drift: the AVX2 copy gives the baseline's bits") {
 }
 
 namespace {
+/// Ball b of an array of 3 coordinates per ball.
+Vec3 ball_at(const std::vector<double>& a, std::size_t b) { return {a[3 * b], a[3 * b + 1], a[3 * b + 2]}; }
+
 /// Balls scattered through and around a vial of radius 10 mm and length 30 mm (centre c, a
 /// tilted unit axis a; the balls' radius 1 mm), every fifth with a wall slot taken.
 struct ScanScene {
@@ -128,7 +131,7 @@ TEST_CASE("scan_drifted: the balls with a wall slot taken or not clear_of_walls,
     std::vector<std::int32_t> want;
     std::size_t slot_only = 0;
     for (std::size_t b = 0; b < balls; ++b) {
-      const Vec3 p(sc.x[3 * b], sc.x[3 * b + 1], sc.x[3 * b + 2]), q(sc.x_build[3 * b], sc.x_build[3 * b + 1], sc.x_build[3 * b + 2]);
+      const Vec3 p = ball_at(sc.x, b), q = ball_at(sc.x_build, b);
       want_max = std::max(want_max, (p - q).squaredNorm());
       const bool slot = sc.slots[3 * b] >= 0 || sc.slots[3 * b + 1] >= 0 || sc.slots[3 * b + 2] >= 0;
       const bool clear = clear_of_walls(sc.c, sc.a, p, sc.side_free, sc.cap_free);
@@ -197,7 +200,7 @@ TEST_CASE("pairs_touching: the pairs closer than contact (a NaN distance too) or
     std::size_t close = 0, state_only = 0, nan = 0;
     for (std::size_t k = 0; k < sc.count(); ++k) {
       const std::int32_t* p = &sc.pairs[3 * k];
-      const Vec3 a(sc.x[3 * p[0]], sc.x[3 * p[0] + 1], sc.x[3 * p[0] + 2]), b(sc.x[3 * p[1]], sc.x[3 * p[1] + 1], sc.x[3 * p[1] + 2]);
+      const Vec3 a = ball_at(sc.x, static_cast<std::size_t>(p[0])), b = ball_at(sc.x, static_cast<std::size_t>(p[1]));
       const double d2 = (a - b).squaredNorm();  // the pair stage's own expression
       const bool is_close = d2 < 0.002 * 0.002, is_nan = std::isnan(d2);
       if (is_close || is_nan || p[2] >= 0) want.push_back(40 + static_cast<std::int32_t>(k));
