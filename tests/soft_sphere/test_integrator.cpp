@@ -36,7 +36,8 @@ struct Coords {
   }
   bool same_bits(const Coords& o) const {
     auto eq = [](const std::vector<double>& a, const std::vector<double>& b) {
-      return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+      // memcmp may not be given the null data() of an empty vector, even for 0 bytes
+      return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
     };
     return eq(x, o.x) && eq(v, o.v) && eq(f, o.f) && eq(w, o.w) && eq(tq, o.tq);
   }
