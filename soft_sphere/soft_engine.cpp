@@ -7,14 +7,13 @@
 #include "soft_sphere/integrator.hpp"
 
 #include <algorithm>
-#include <cstddef>
 #include <cmath>
+#include <cstddef>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
 namespace millsim::soft {
-
 
 std::vector<std::string> SoftSphereEngine::validate(const Scene& scene) {
   std::vector<std::string> warnings;
@@ -288,6 +287,7 @@ double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, cons
   return scan.max_disp2;
 }
 
+// The second half kick alone, kick_and_drift's pending kick (the same expression per coordinate).
 void SoftSphereEngine::finish_half_kick() {
   const double h = 0.5 * dt_, kick_v = h * inv_m_, kick_w = h * inv_inertia_;
   const Vec3 g_h = h * gravity_;
