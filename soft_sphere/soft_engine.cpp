@@ -344,6 +344,8 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   for (std::size_t e = 0; e < count; ++e) {
     const auto k = static_cast<std::size_t>(member.touching[e]);
     const Pair& p = pairs_[k];
+    // The first pass's distance again, for the touching pairs only (a fraction of the list):
+    // cheaper than keeping every pair's offset from the first pass.
     const Vec3 d = x[p.i] - x[p.j];
     const double d2 = d.squaredNorm();
     const double dist = std::sqrt(d2);

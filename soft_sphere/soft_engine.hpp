@@ -91,7 +91,8 @@ class SoftSphereEngine final : public Engine {
     StageLog pairs, walls;
     double max_disp2 = 0;
     /// The member's balls that need the wall stage this step (a wall contact, or closer to a
-    /// wall than their radius), in ascending order: written by kick_drift, read by ball_forces.
+    /// wall than their radius), in ascending order: written by list_near_wall (after the drift,
+    /// and again after a rebuild renumbers the slots), read by ball_forces.
     std::vector<std::int32_t> near_wall;
     std::size_t near_wall_count = 0;
     /// pair_forces' list of the member's pairs that touch or hold a contact state this step.
