@@ -30,7 +30,7 @@ CellGrid::CellGrid(const Scene& scene, double r, std::uint32_t n) {
   }
   head_.assign(static_cast<std::size_t>(total), -1);
   cell_of_.assign(n, -1);
-  next_.assign(n, -1);
+  next_.assign(std::size_t{n} + 1, -1);  // [0]: the end's sentinel (next_of(-1) = -1)
   prev_.assign(n, -1);
 }
 
@@ -51,16 +51,17 @@ Vec3 CellGrid::cell_lo(int c) const {
 void CellGrid::link(std::uint32_t i, int cell) {
   cell_of_[i] = cell;
   prev_[i] = -1;
-  next_[i] = head_[cell];
+  next_of(static_cast<std::int32_t>(i)) = head_[cell];
   if (head_[cell] >= 0) prev_[head_[cell]] = static_cast<std::int32_t>(i);
   head_[cell] = static_cast<std::int32_t>(i);
 }
 
 void CellGrid::unlink(std::uint32_t i) {
   const int cell = cell_of_[i];
-  if (prev_[i] >= 0) next_[prev_[i]] = next_[i];
-  else head_[cell] = next_[i];
-  if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+  const std::int32_t next = next_of(static_cast<std::int32_t>(i));
+  if (prev_[i] >= 0) next_of(prev_[i]) = next;
+  else head_[cell] = next;
+  if (next >= 0) prev_[next] = prev_[i];
 }
 
 bool CellGrid::move(std::uint32_t i, int code) {
@@ -76,7 +77,7 @@ bool CellGrid::move(std::uint32_t i, int code) {
 
 void CellGrid::save_state(StateWriter& out) const {
   out.put(cell_of_);
-  out.put(next_);
+  out.put(std::vector<std::int32_t>(next_.begin() + 1, next_.end()));  // the balls' links, without the sentinel
   out.put(prev_);
   std::vector<std::int32_t> heads;  // (cell, first ball) of the occupied cells
   for (std::size_t c = 0; c < head_.size(); ++c)
@@ -86,7 +87,10 @@ void CellGrid::save_state(StateWriter& out) const {
 
 void CellGrid::load_state(StateReader& in, std::uint32_t n) {
   in.get_sized(cell_of_, n, "the cell of each ball");
-  in.get_sized(next_, n, "the cell links");
+  std::vector<std::int32_t> links;
+  in.get_sized(links, n, "the cell links");
+  next_.assign(1, -1);
+  next_.insert(next_.end(), links.begin(), links.end());
   in.get_sized(prev_, n, "the cell links");
   std::vector<std::int32_t> heads;
   in.get(heads);
@@ -98,7 +102,7 @@ void CellGrid::load_state(StateReader& in, std::uint32_t n) {
     head_[static_cast<std::size_t>(heads[k])] = heads[k + 1];
   }
   for (std::size_t i = 0; i < n; ++i)
-    if (!inner(cell_of_[i]) || next_[i] < -1 || next_[i] >= balls || prev_[i] < -1 || prev_[i] >= balls)
+    if (!inner(cell_of_[i]) || links[i] < -1 || links[i] >= balls || prev_[i] < -1 || prev_[i] >= balls)
       throw std::runtime_error("checkpoint state: a cell link is out of range (damaged file)");
 }
 

@@ -27,36 +27,40 @@ class CellGrid {
   /// The cell's box [lo, lo + size) in the lab frame.
   Vec3 cell_lo(int cell) const;
   double cell_size() const { return cell_size_; }
-  /// Calls f(j) for every ball in the 27 cells around ball i's (i itself included).
-  template <class F>
-  void for_each_near(std::uint32_t i, F&& f) const {
+  /// Writes the balls in the 27 cells around ball i's (i itself included) to `out`, cell by
+  /// cell (x fastest, each cell's list in its order), and returns how many. `out` holds at
+  /// least max_near() entries. Gathering first and timing the balls in a loop of their own lets
+  /// the loads of the balls' arcs overlap instead of waiting on each list link.
+  std::uint32_t gather_near(std::uint32_t i, std::uint32_t* __restrict out) const {
     int at[3];
     coords(cell_of_[i], at);
-    const int cx = at[0], cy = at[1], cz = at[2];
+    std::uint32_t count = 0;
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          // on the grid: a ball's cell is never in the outer layer (cell_of_point, move)
-          const int X = cx + dx, Y = cy + dy, Z = cz + dz;
-          for (std::int32_t j = head_[index(X, Y, Z)]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
-        }
+        for (int dx = -1; dx <= 1; ++dx)  // on the grid: a ball's cell is never in the outer layer (cell_of_point, move)
+          gather_cell(index(at[0] + dx, at[1] + dy, at[2] + dz), out, count);
+    return count;
   }
-  /// After ball i moved one cell along `code`: calls f(j) for every ball in the 9 cells that
-  /// came within its 27 (the slab beyond its new cell in the direction of the move).
-  template <class F>
-  void for_each_newly_near(std::uint32_t i, int code, F&& f) const {
+  /// After ball i moved one cell along `code`: writes the balls in the 9 cells that came within
+  /// its 27 (the slab beyond its new cell in the direction of the move) to `out`, as gather_near.
+  std::uint32_t gather_newly_near(std::uint32_t i, int code, std::uint32_t* __restrict out) const {
     const int axis = code / 2, dir = (code % 2) ? 1 : -1;
     int at[3];
     coords(cell_of_[i], at);
     const int u = (axis + 1) % 3, w = (axis + 2) % 3;  // the slab's two axes
     int idx[3];
-    idx[axis] = at[axis] + dir;  // on the grid, as in for_each_near
+    idx[axis] = at[axis] + dir;  // on the grid, as in gather_near
+    std::uint32_t count = 0;
     for (int dw = -1; dw <= 1; ++dw)
       for (int du = -1; du <= 1; ++du) {
         idx[u] = at[u] + du, idx[w] = at[w] + dw;
-        for (std::int32_t j = head_[index(idx[0], idx[1], idx[2])]; j >= 0; j = next_[j]) f(static_cast<std::uint32_t>(j));
+        gather_cell(index(idx[0], idx[1], idx[2]), out, count);
       }
+    return count;
   }
+  /// The size of the buffer a gather writes: every ball on the grid, and one entry the
+  /// gather may write past the balls it returns (a bound that needs no packing argument).
+  std::uint32_t max_near() const { return static_cast<std::uint32_t>(cell_of_.size()) + 1; }
   /// A cell off the grid's outer layer (where every ball's cell is).
   bool inner(int cell) const {
     if (cell < 0) return false;
@@ -77,10 +81,27 @@ class CellGrid {
     at[0] = cell % dims_[0], at[1] = (cell / dims_[0]) % dims_[1], at[2] = cell / (dims_[0] * dims_[1]);
   }
   int index(int x, int y, int z) const { return (z * dims_[1] + y) * dims_[0] + x; }
+  /// The ball after j in its cell's list (-1 at the end), and for j = -1 the sentinel -1.
+  std::int32_t& next_of(std::int32_t j) { return next_[static_cast<std::size_t>(j + 1)]; }
+  std::int32_t next_of(std::int32_t j) const { return next_[static_cast<std::size_t>(j + 1)]; }
+  /// Appends a cell's balls to out[count...]. A cell one ball wide holds one or two balls most
+  /// of the time, and how many is a coin toss: its first two links are followed without a
+  /// branch (each written, and counted when it is a ball; the sentinel makes the link after
+  /// the end -1 again), the rest, rare, by a loop.
+  void gather_cell(int cell, std::uint32_t* __restrict out, std::uint32_t& count) const {
+    std::int32_t j = head_[static_cast<std::size_t>(cell)];
+    out[count] = static_cast<std::uint32_t>(j);
+    count += j >= 0;
+    j = next_of(j);
+    out[count] = static_cast<std::uint32_t>(j);
+    count += j >= 0;
+    for (j = next_of(j); j >= 0; j = next_of(j)) out[count++] = static_cast<std::uint32_t>(j);
+  }
   Vec3 lo_ = Vec3::Zero();
   double cell_size_ = 1;
   int dims_[3] = {1, 1, 1};
-  std::vector<std::int32_t> cell_of_, head_, next_, prev_;
+  std::vector<std::int32_t> cell_of_, head_, prev_;
+  std::vector<std::int32_t> next_;  ///< ball j's successor at [j + 1]; [0] the sentinel -1 (next_of)
 };
 
 }  // namespace millsim::event

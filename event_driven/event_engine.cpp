@@ -105,7 +105,8 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   candidates_.resize(std::size_t{n_} * kListCapacity);
   list_size_.assign(n_, 0);
   list_incomplete_.assign(n_, 0);
-  if (use_cells_) cell_exit_.resize(n_);
+  if (use_cells_) cell_exit_.resize(n_), near_.resize(grid_.max_near());
+  meetings_.resize(use_cells_ ? grid_.max_near() : n_, Meeting{PairApproach(Vec3::Zero(), Vec3::Zero(), 0), 0});
   scheduler_.reset(n_);
   for (std::uint32_t i = 0; i < n_; ++i) predict(i, 0.0, Rescan::all);
 }
@@ -144,21 +145,33 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now, Rescan scan, int 
   if (scan != Rescan::none) {
     const Vec3 x = arc.position(t_now, g_), v = arc.velocity(t_now, g_);
     const double sigma = 2 * r_;
-    auto consider_ball = [&](std::uint32_t j) __attribute__((always_inline)) {  // the hot loop: inline in each scan
-      if (j == i) return;
-      const double s = ball_ball_time(x - hot_[j].position(t_now, g_), v - hot_[j].velocity(t_now, g_), sigma);
-      if (s < kNever) {
-        const Candidate c{t_now + s, hot_[j].count, static_cast<std::int64_t>(j)};
-        take(c);
-        if (size < kListCapacity) list[size++] = c;
-        else list_incomplete_[i] = 1, ++list_overflows_;
-      }
-    };
-    if (!use_cells_) {
-      for (std::uint32_t j = 0; j < n_; ++j) consider_ball(j);
-    } else {
-      if (scan == Rescan::all) grid_.for_each_near(i, consider_ball);
-      else grid_.for_each_newly_near(i, cell_code, consider_ball);
+    // The balls to time, gathered first (all of them without cells), then timed in their order
+    // (cell by cell, each cell's list in order: that order breaks exact ties).
+    std::uint32_t* const near = near_.data();
+    std::uint32_t count = n_;
+    if (use_cells_) count = scan == Rescan::all ? grid_.gather_near(i, near) : grid_.gather_newly_near(i, cell_code, near);
+    // Two passes (docs/performance.md, "2026-12-17, night"): whether a neighbour approaches on a
+    // path that reaches contact is a coin toss, so the first pass keeps those that do by
+    // counting, without a branch; the second times only them, in the same order.
+    const HotBall* __restrict const hot = hot_.data();
+    Meeting* __restrict const meets = meetings_.data();
+    const Vec3 g = g_;  // a local: the stores below cannot change it
+    std::uint32_t met = 0;
+    for (std::uint32_t k = 0; k < count; ++k) {
+      const std::uint32_t j = use_cells_ ? near[k] : k;
+      // ball i itself: dx = dv = 0 exactly (the same arc at the same time), so b = 0: no meeting
+      const PairApproach p(x - hot[j].position(t_now, g), v - hot[j].velocity(t_now, g), sigma);
+      meets[met] = Meeting{p, j};
+      met += p.meets();
+    }
+    for (std::uint32_t k = 0; k < met; ++k) {
+      const std::uint32_t j = meets[k].ball;
+      const Candidate c{t_now + meets[k].approach.time(), hot[j].count, static_cast<std::int64_t>(j)};
+      take(c);
+      if (size < kListCapacity) list[size++] = c;
+      else list_incomplete_[i] = 1, ++list_overflows_;
+    }
+    if (use_cells_) {
       // leaving the cell
       const Vec3 lo = grid_.cell_lo(grid_.cell_of(i)), hi = lo + Vec3::Constant(grid_.cell_size());
       int axis = 0, dir = 1;

@@ -145,6 +145,12 @@ class EventDrivenEngine final : public Engine {
     std::int64_t code = 0;  ///< crossing code (axis * 2 + (dir > 0))
   };
   std::vector<CellExit> cell_exit_;  ///< with use_cells_ only
+  std::vector<std::uint32_t> near_;  ///< with use_cells_ only: the balls a prediction times (CellGrid::gather_near)
+  struct Meeting {
+    PairApproach approach;
+    std::uint32_t ball;
+  };
+  std::vector<Meeting> meetings_;  ///< a prediction's scratch: the balls on a path to contact (predict's first pass)
 
   // Wall prediction per ball, kept while the ball's trajectory is unchanged (cell crossings,
   // stale partners and re-checks do not change it): a found contact stays valid, and a search

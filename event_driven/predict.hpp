@@ -6,6 +6,7 @@
 #include "core/scene.hpp"
 #include "core/vial_motion.hpp"
 
+#include <cmath>
 #include <limits>
 
 namespace millsim::event {
@@ -23,17 +24,26 @@ struct BallArc {
   Vec3 velocity(double t, const Vec3& g) const { return v0 + (t - t0) * g; }
 };
 
+/// The terms of the pair's contact equation |dx + dv s|^2 = sigma^2 (Gravity cancels in the
+/// relative motion): b = dx.dv, c = |dx|^2 - sigma^2 and disc = b^2 - |dv|^2 c.
+struct PairApproach {
+  double b, c, disc;
+  PairApproach(const Vec3& dx, const Vec3& dv, double sigma)
+      : b(dx.dot(dv)), c(dx.squaredNorm() - sigma * sigma), disc(b * b - dv.squaredNorm() * c) {}
+  /// Whether the balls touch in the future: approaching (b < 0), and overlapping (c <= 0) or
+  /// on a path that reaches contact (disc >= 0). Without && or ||, so that a scan can use it as
+  /// a count rather than a branch (whether a neighbour approaches is a coin toss).
+  bool meets() const { return (b < 0) & ((c <= 0) | (disc >= 0)); }
+  /// The time to contact when meets(): 0 when overlapping, else the smaller root
+  /// c / (-b + sqrt(disc)), without cancellation.
+  double time() const { return c <= 0 ? 0.0 : c / (-b + std::sqrt(disc)); }
+};
+
 /// Time from now until two balls touch (|dx + dv s| = sigma, approaching), or kNever.
-/// Gravity cancels in the relative motion. Overlapping and approaching: 0.
+/// Overlapping and approaching: 0.
 inline double ball_ball_time(const Vec3& dx, const Vec3& dv, double sigma) {
-  const double b = dx.dot(dv);
-  if (b >= 0) return kNever;
-  const double c = dx.squaredNorm() - sigma * sigma;
-  if (c <= 0) return 0.0;
-  const double a = dv.squaredNorm();
-  const double disc = b * b - a * c;
-  if (disc < 0) return kNever;
-  return c / (-b + std::sqrt(disc));  // the smaller root, without cancellation
+  const PairApproach p(dx, dv, sigma);
+  return p.meets() ? p.time() : kNever;
 }
 
 /// The cavity as the ball centre sees it: free region |xi| <= h, rho <= s.
