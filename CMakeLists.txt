@@ -48,7 +48,8 @@ add_dependencies(millsim_version millsim_commit)
 
 # core: the scene, the vial, placement, the impact record and the Engine interface. It knows
 # nothing of either engine (docs/model.md §6).
-add_library(millsim_core core/scene.cpp core/scene_loader.cpp core/vial_motion.cpp core/placement.cpp core/tallies.cpp)
+add_library(millsim_core core/scene.cpp core/scene_loader.cpp core/vial_motion.cpp core/placement.cpp core/tallies.cpp
+  core/loop_copy.cpp)
 millsim_folder(millsim_core core)
 target_link_libraries(millsim_core PUBLIC Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus)
 
@@ -57,7 +58,8 @@ add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/neighbor_list.c
 millsim_folder(millsim_soft soft_sphere)
 target_link_libraries(millsim_soft PUBLIC millsim_core)
 
-add_library(millsim_event event_driven/predict.cpp event_driven/event_engine.cpp event_driven/cell_grid.cpp)
+add_library(millsim_event event_driven/predict.cpp event_driven/event_engine.cpp event_driven/cell_grid.cpp
+  event_driven/neighbour_scan.cpp)
 millsim_folder(millsim_event event_driven)
 target_link_libraries(millsim_event PUBLIC millsim_core Boost::boost GSL::gsl)
 
@@ -125,6 +127,7 @@ if(MILLSIM_TESTS)
     tests/run/test_observers.cpp
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_integrator.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
+    tests/event_driven/test_neighbour_scan.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
     tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp)
   # The suites test the engines' insides too: they see every folder.

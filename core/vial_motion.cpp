@@ -12,6 +12,7 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
       k_(p.cone_axis.normalized()),
       tilt_(p.tilt_rad),
       rate_(p.rate_rad_s),
+      cos_tilt_(std::cos(p.tilt_rad)),
       spin_(p.spin) {
   translates_ = false;
   for (const auto& t : terms_) translates_ |= (t.amplitude_m > 0 && omega0_ > 0);
@@ -54,7 +55,7 @@ VialState VialMotion::at(double t) const {
     // Wobble without spin about the own axis (docs/model.md §2):
     // Q = Rot(k, phi) Q_tilt Rot(e_z, -phi cos(alpha)), Omega = phi' (k - (k.a) a),
     // dOmega/dt = -phi'^2 cos(alpha) (k x a).
-    const double ca = std::cos(tilt_);
+    const double ca = cos_tilt_;
     s.rotation = rotation_about(k_, phi) * q_tilt_ * rotation_about(Vec3::UnitZ(), -phi * ca);
     s.axis = s.rotation.col(2);
     s.omega = rate_ * (k_ - k_.dot(s.axis) * s.axis);
@@ -76,7 +77,7 @@ Vec3 VialMotion::to_body(const Vec3& p, double t) const {
   const double phi = rate_ * t;
   d = q_tilt_.transpose() * rotated(k_, std::cos(phi), -std::sin(phi), d);
   if (!spin_) {
-    const double psi = phi * std::cos(tilt_);
+    const double psi = phi * cos_tilt_;
     d = rotated(Vec3::UnitZ(), std::cos(psi), std::sin(psi), d);
   }
   return d;

@@ -63,6 +63,7 @@ class VialMotion {
   std::vector<TranslationTerm> terms_;
   Vec3 k_;
   double tilt_, rate_;
+  double cos_tilt_;  ///< cos(tilt_), once: the wobble's spin-back rate factor, needed at every impact (to_body)
   bool spin_;
   bool translates_;
   Mat3 q_tilt_;

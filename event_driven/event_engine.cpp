@@ -106,7 +106,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   list_size_.assign(n_, 0);
   list_incomplete_.assign(n_, 0);
   if (use_cells_) cell_exit_.resize(n_), near_.resize(grid_.max_near());
-  meetings_.resize(use_cells_ ? grid_.max_near() : n_, Meeting{PairApproach(Vec3::Zero(), Vec3::Zero(), 0), 0});
+  meetings_.resize(use_cells_ ? grid_.max_near() : n_, Meeting{{0, 0, 0}, 0});
   scheduler_.reset(n_);
   for (std::uint32_t i = 0; i < n_; ++i) predict(i, 0.0, Rescan::all);
 }
@@ -154,16 +154,8 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now, Rescan scan, int 
     // path that reaches contact is a coin toss, so the first pass keeps those that do by
     // counting, without a branch; the second times only them, in the same order.
     const HotBall* __restrict const hot = hot_.data();
-    Meeting* __restrict const meets = meetings_.data();
-    const Vec3 g = g_;  // a local: the stores below cannot change it
-    std::uint32_t met = 0;
-    for (std::uint32_t k = 0; k < count; ++k) {
-      const std::uint32_t j = use_cells_ ? near[k] : k;
-      // ball i itself: dx = dv = 0 exactly (the same arc at the same time), so b = 0: no meeting
-      const PairApproach p(x - hot[j].position(t_now, g), v - hot[j].velocity(t_now, g), sigma);
-      meets[met] = Meeting{p, j};
-      met += p.meets();
-    }
+    const std::uint32_t met = meeting_balls(count, use_cells_ ? near : nullptr, hot, t_now, x, v, g_, sigma, meetings_.data());
+    const Meeting* __restrict const meets = meetings_.data();
     for (std::uint32_t k = 0; k < met; ++k) {
       const std::uint32_t j = meets[k].ball;
       const Candidate c{t_now + meets[k].approach.time(), hot[j].count, static_cast<std::int64_t>(j)};

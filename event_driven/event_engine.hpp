@@ -11,6 +11,7 @@
 #include "core/vial_motion.hpp"
 #include "event_driven/collision.hpp"
 #include "event_driven/cell_grid.hpp"
+#include "event_driven/neighbour_scan.hpp"
 #include "event_driven/predict.hpp"
 #include "event_driven/scheduler.hpp"
 
@@ -106,15 +107,7 @@ class EventDrivenEngine final : public Engine {
   bool friction_, moving_, use_cells_;
   VialState still_;  ///< the vial when it does not move
 
-  // Hot per-ball state, one cache line per ball: the arc (position and velocity at local time
-  // t0) and the event counter, read together for every neighbour a prediction looks at.
-  struct alignas(64) HotBall {
-    Vec3 x0, v0;
-    double t0;
-    std::uint64_t count;
-    Vec3 position(double t, const Vec3& g) const { return BallArc{x0, v0, t0}.position(t, g); }
-    Vec3 velocity(double t, const Vec3& g) const { return BallArc{x0, v0, t0}.velocity(t, g); }
-  };
+  // Hot per-ball state (neighbour_scan.hpp): the arcs and event counters.
   std::vector<HotBall> hot_;
   // Colder per-ball state.
   std::vector<Vec3> w_;
@@ -146,10 +139,6 @@ class EventDrivenEngine final : public Engine {
   };
   std::vector<CellExit> cell_exit_;  ///< with use_cells_ only
   std::vector<std::uint32_t> near_;  ///< with use_cells_ only: the balls a prediction times (CellGrid::gather_near)
-  struct Meeting {
-    PairApproach approach;
-    std::uint32_t ball;
-  };
   std::vector<Meeting> meetings_;  ///< a prediction's scratch: the balls on a path to contact (predict's first pass)
 
   // Wall prediction per ball, kept while the ball's trajectory is unchanged (cell crossings,

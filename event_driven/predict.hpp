@@ -24,12 +24,14 @@ struct BallArc {
   Vec3 velocity(double t, const Vec3& g) const { return v0 + (t - t0) * g; }
 };
 
-/// The terms of the pair's contact equation |dx + dv s|^2 = sigma^2 (Gravity cancels in the
+/// The terms of the pair's contact equation |dx + dv s|^2 = sigma^2 (gravity cancels in the
 /// relative motion): b = dx.dv, c = |dx|^2 - sigma^2 and disc = b^2 - |dv|^2 c.
 struct PairApproach {
   double b, c, disc;
-  PairApproach(const Vec3& dx, const Vec3& dv, double sigma)
-      : b(dx.dot(dv)), c(dx.squaredNorm() - sigma * sigma), disc(b * b - dv.squaredNorm() * c) {}
+  static PairApproach of(const Vec3& dx, const Vec3& dv, double sigma) {
+    const double b = dx.dot(dv), c = dx.squaredNorm() - sigma * sigma;
+    return {b, c, b * b - dv.squaredNorm() * c};
+  }
   /// Whether the balls touch in the future: approaching (b < 0), and overlapping (c <= 0) or
   /// on a path that reaches contact (disc >= 0). Without && or ||, so that a scan can use it as
   /// a count rather than a branch (whether a neighbour approaches is a coin toss).
@@ -42,7 +44,7 @@ struct PairApproach {
 /// Time from now until two balls touch (|dx + dv s| = sigma, approaching), or kNever.
 /// Overlapping and approaching: 0.
 inline double ball_ball_time(const Vec3& dx, const Vec3& dv, double sigma) {
-  const PairApproach p(dx, dv, sigma);
+  const PairApproach p = PairApproach::of(dx, dv, sigma);
   return p.meets() ? p.time() : kNever;
 }
 

@@ -2,13 +2,8 @@
 
 #include "core/cavity.hpp"
 
-#include <stdexcept>
-
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define MILLSIM_HAS_AVX2_COPY 1
+#if MILLSIM_HAS_AVX2_COPY
 #include <immintrin.h>
-#else
-#define MILLSIM_HAS_AVX2_COPY 0
 #endif
 
 namespace millsim::soft {
@@ -193,11 +188,7 @@ template <bool kPendingKick, bool kFriction>
 }
 #endif
 
-bool use_avx2(LoopCopy copy) {
-  if (copy == LoopCopy::avx2 && !avx2_copy_available())
-    throw std::invalid_argument("soft engine loops: the AVX2 copy is not in this build or not supported by this CPU");
-  return copy == LoopCopy::avx2 || (copy == LoopCopy::automatic && avx2_copy_available());
-}
+bool use_avx2(LoopCopy copy) { return millsim::use_avx2(copy, "soft engine loops"); }
 
 KickFn pick_kick(bool avx2, bool pending_kick, bool friction) {
 #if MILLSIM_HAS_AVX2_COPY
@@ -231,15 +222,6 @@ TouchFn pick_touching(bool avx2) {
 }
 
 }  // namespace
-
-bool avx2_copy_available() {
-#if MILLSIM_HAS_AVX2_COPY
-  static const bool available = __builtin_cpu_supports("avx2");
-  return available;
-#else
-  return false;
-#endif
-}
 
 void kick_and_drift(std::size_t count3, double* x, double* v, double* f, double* w, double* tq, double dt, double kick_v,
                     double kick_w, const Vec3& g_h, bool pending_kick, bool friction, LoopCopy copy) {

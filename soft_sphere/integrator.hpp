@@ -6,6 +6,7 @@
 // baseline copy and, on x86-64 with GCC, an AVX2 copy (4 doubles per instruction instead of
 // SSE2's 2). AVX2 without FMA performs each operation of the baseline with the same rounding, so
 // the two give the same bits; a unit test holds them to it.
+#include "core/loop_copy.hpp"
 #include "core/scene.hpp"
 
 #include <cstddef>
@@ -13,11 +14,7 @@
 
 namespace millsim::soft {
 
-/// Which copy of a loop runs: `automatic` takes AVX2 where the CPU has it (decided once).
-enum class LoopCopy { automatic, baseline, avx2 };
-
-/// True if this build has the AVX2 copies and this CPU runs them.
-bool avx2_copy_available();
+// LoopCopy and avx2_copy_available(): core/loop_copy.hpp.
 
 /// The kicks and drift of `count3` consecutive coordinates (3 per ball: the Vec3 arrays seen as
 /// doubles, x y z x y z ...; count3 a multiple of 3, the first coordinate an x):
