@@ -32,30 +32,34 @@ class CellGrid {
   /// least max_near() entries. Gathering first and timing the balls in a loop of their own lets
   /// the loads of the balls' arcs overlap instead of waiting on each list link.
   std::uint32_t gather_near(std::uint32_t i, std::uint32_t* __restrict out) const {
-    int at[3];
-    coords(cell_of_[i], at);
+    // on the grid: a ball's cell is never in the outer layer (cell_of_point, move)
+    const int c = cell_of_[i], sy = dims_[0], sz = dims_[0] * dims_[1];
+    const Lists lists = this->lists();
     std::uint32_t count = 0;
+#pragma GCC unroll 3
     for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx)  // on the grid: a ball's cell is never in the outer layer (cell_of_point, move)
-          gather_cell(index(at[0] + dx, at[1] + dy, at[2] + dz), out, count);
+#pragma GCC unroll 3
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int row = c + dz * sz + dy * sy;  // index(x, y + dy, z + dz); x - 1, x, x + 1 follow it
+        gather_cell(lists, row - 1, out, count);
+        gather_cell(lists, row, out, count);
+        gather_cell(lists, row + 1, out, count);
+      }
     return count;
   }
   /// After ball i moved one cell along `code`: writes the balls in the 9 cells that came within
   /// its 27 (the slab beyond its new cell in the direction of the move) to `out`, as gather_near.
   std::uint32_t gather_newly_near(std::uint32_t i, int code, std::uint32_t* __restrict out) const {
     const int axis = code / 2, dir = (code % 2) ? 1 : -1;
-    int at[3];
-    coords(cell_of_[i], at);
-    const int u = (axis + 1) % 3, w = (axis + 2) % 3;  // the slab's two axes
-    int idx[3];
-    idx[axis] = at[axis] + dir;  // on the grid, as in gather_near
+    const int stride[3] = {1, dims_[0], dims_[0] * dims_[1]};  // index()'s, per axis
+    const int u = (axis + 1) % 3, w = (axis + 2) % 3;          // the slab's two axes
+    const int slab = cell_of_[i] + dir * stride[axis];         // on the grid, as in gather_near
+    const Lists lists = this->lists();
     std::uint32_t count = 0;
+#pragma GCC unroll 3
     for (int dw = -1; dw <= 1; ++dw)
-      for (int du = -1; du <= 1; ++du) {
-        idx[u] = at[u] + du, idx[w] = at[w] + dw;
-        gather_cell(index(idx[0], idx[1], idx[2]), out, count);
-      }
+#pragma GCC unroll 3
+      for (int du = -1; du <= 1; ++du) gather_cell(lists, slab + du * stride[u] + dw * stride[w], out, count);
     return count;
   }
   /// The size of the buffer a gather writes: every ball on the grid, and one entry the
@@ -84,18 +88,25 @@ class CellGrid {
   /// The ball after j in its cell's list (-1 at the end), and for j = -1 the sentinel -1.
   std::int32_t& next_of(std::int32_t j) { return next_[static_cast<std::size_t>(j + 1)]; }
   std::int32_t next_of(std::int32_t j) const { return next_[static_cast<std::size_t>(j + 1)]; }
+  /// The lists' arrays for a gather: head[cell], and next[j] ball j's successor with
+  /// next[-1] = -1 (the sentinel, next_[0]).
+  struct Lists {
+    const std::int32_t* __restrict head;
+    const std::int32_t* __restrict next;
+  };
+  Lists lists() const { return {head_.data(), next_.data() + 1}; }
   /// Appends a cell's balls to out[count...]. A cell one ball wide holds one or two balls most
   /// of the time, and how many is a coin toss: its first two links are followed without a
   /// branch (each written, and counted when it is a ball; the sentinel makes the link after
   /// the end -1 again), the rest, rare, by a loop.
-  void gather_cell(int cell, std::uint32_t* __restrict out, std::uint32_t& count) const {
-    std::int32_t j = head_[static_cast<std::size_t>(cell)];
+  static void gather_cell(const Lists& l, int cell, std::uint32_t* __restrict out, std::uint32_t& count) {
+    std::int32_t j = l.head[cell];
     out[count] = static_cast<std::uint32_t>(j);
     count += j >= 0;
-    j = next_of(j);
+    j = l.next[j];
     out[count] = static_cast<std::uint32_t>(j);
     count += j >= 0;
-    for (j = next_of(j); j >= 0; j = next_of(j)) out[count++] = static_cast<std::uint32_t>(j);
+    for (j = l.next[j]; j >= 0; j = l.next[j]) out[count++] = static_cast<std::uint32_t>(j);
   }
   Vec3 lo_ = Vec3::Zero();
   double cell_size_ = 1;
