@@ -190,7 +190,7 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now, Rescan scan, int 
       }
     }
     if (wc.hit.t == kNever && wc.searched_to < t_limit) {
-      const WallHit hit = predict_wall_moving(motion_, lim_, arc, g_, wc.searched_to, t_limit, tol_m_);
+      const WallHit hit = predict_wall_moving(motion_, gap_bounds_, lim_, arc, g_, wc.searched_to, t_limit, tol_m_);
       root_iterations_ += static_cast<std::uint64_t>(hit.iterations);
       ++root_searches_;
       if (hit.t < kNever && hit.wall >= 0) wc.hit = hit;

@@ -149,10 +149,14 @@ double wall_free_until(const GapCurvature& bounds, const VialMotion::AxisFrame& 
 
 WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, const BallArc& arc, const Vec3& g,
                             double t_from, double t_to, double tol_m) {
+  return predict_wall_moving(motion, GapCurvature(motion, lim, g), lim, arc, g, t_from, t_to, tol_m);
+}
+
+WallHit predict_wall_moving(const VialMotion& motion, const GapCurvature& bounds, const CavityLimits& lim, const BallArc& arc,
+                            const Vec3& g, double t_from, double t_to, double tol_m) {
   constexpr int kMaxIterations = 100000;
   double tol[3];
   gap_tolerances(lim, tol_m, tol);
-  const GapCurvature bounds(motion, lim, g);
   WallHit hit;
   double t = t_from;
   for (int it = 0; it < kMaxIterations && t <= t_to; ++it) {

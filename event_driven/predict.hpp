@@ -101,6 +101,11 @@ struct GapCurvature {
   }
 };
 
+/// predict_wall_moving with its bounds given: GapCurvature(motion, lim, g), fixed by the scene,
+/// which the engine keeps instead of computing it for every search (it takes powers and sines).
+WallHit predict_wall_moving(const VialMotion& motion, const GapCurvature& bounds, const CavityLimits& lim, const BallArc& arc,
+                            const Vec3& g, double t_from, double t_to, double tol_m);
+
 /// A cheap proof that a ball meets no wall before some time, without evaluating the vial at
 /// the ball's time: one conservative step (predict_wall_moving's, with the same bounds) from
 /// `frame`, the vial at an earlier time t_k, along the ball's arc extended back to t_k. Returns
