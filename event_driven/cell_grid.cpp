@@ -14,7 +14,7 @@ CellGrid::CellGrid(const Scene& scene, double r, std::uint32_t n) {
   long total = 1;
   auto size_up = [&] {
     // a margin of one whole cell around the swept box: a ball inside the vial is never in the
-    // grid's outer layer, so its 27 cells are always on the grid (for_each_near checks no bounds)
+    // grid's outer layer, so its 27 cells are always on the grid (the gathers check no bounds)
     lo_ = -reach - Vec3::Constant(rb + cell_size_);
     const Vec3 hi = reach + Vec3::Constant(rb + cell_size_);
     total = 1;
