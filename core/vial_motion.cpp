@@ -8,14 +8,16 @@ Mat3 rotation_about(const Vec3& u, double angle) { return Eigen::AngleAxisd(angl
 
 VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& p)
     : omega0_(2 * M_PI * frequency_hz),
-      terms_(std::move(translation)),
       k_(p.cone_axis.normalized()),
       tilt_(p.tilt_rad),
       rate_(p.rate_rad_s),
       cos_tilt_(std::cos(p.tilt_rad)),
       spin_(p.spin) {
   translates_ = false;
-  for (const auto& t : terms_) translates_ |= (t.amplitude_m > 0 && omega0_ > 0);
+  for (const TranslationTerm& t : translation) {
+    terms_.push_back({t.axis, t.amplitude_m, t.harmonic * omega0_, std::cos(t.phase_rad), std::sin(t.phase_rad)});
+    translates_ |= (t.amplitude_m > 0 && omega0_ > 0);
+  }
   // Q_tilt: body z onto k, then tilted by alpha about a fixed direction perpendicular to k
   // (chosen from the lab axis least aligned with k, so the choice is deterministic).
   const Mat3 align = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), k_).toRotationMatrix();
@@ -28,18 +30,34 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
   axis_kxp_ = k_.cross(axis_perp_);
 }
 
+// sin and cos of w t + phase from those of w t (one sincos per harmonic: a term with the w of the
+// term before it shares its sincos; the shipped scenes' x = A sin(wt), y = A cos(wt) take one,
+// not two). sin(w t + phase) = sin(w t) cos(phase) + cos(w t) sin(phase): besides a sincos less,
+// the phase is not added to w t before the sine, where its rounding (half an ulp of w t, 7e-15
+// rad at t = 1 s in the SPEX scene) would be the argument's error.
+template <class F>
+void VialMotion::for_each_term(double t, F&& f) const {
+  double w_prev = NAN, s = 0, c = 0;
+  for (const Term& term : terms_) {
+    if (!(term.w == w_prev)) {
+      s = std::sin(term.w * t);
+      c = std::cos(term.w * t);
+      w_prev = term.w;
+    }
+    f(term, s * term.cos_phase + c * term.sin_phase, c * term.cos_phase - s * term.sin_phase);
+  }
+}
+
 // c(t) = sum of axis A sin(h w t + phase) and its two derivatives (docs/model.md §2).
 void VialMotion::translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const {
   centre.setZero();
   velocity.setZero();
   acceleration.setZero();
-  for (const auto& term : terms_) {
-    const double w = term.harmonic * omega0_, ph = w * t + term.phase_rad;
-    const double sn = std::sin(ph), cs = std::cos(ph);
+  for_each_term(t, [&](const Term& term, double sn, double cs) {
     centre += term.axis * (term.amplitude_m * sn);
-    velocity += term.axis * (term.amplitude_m * w * cs);
-    acceleration -= term.axis * (term.amplitude_m * w * w * sn);
-  }
+    velocity += term.axis * (term.amplitude_m * term.w * cs);
+    acceleration -= term.axis * (term.amplitude_m * term.w * term.w * sn);
+  });
 }
 
 VialState VialMotion::at(double t) const {
@@ -73,7 +91,7 @@ Vec3 VialMotion::to_body(const Vec3& p, double t) const {
   // Q^T (p - c), with Q as in at(): Q^T = [Rot(e_z, phi cos(alpha))] Q_tilt^T Rot(k, -phi),
   // applied right to left to the one vector.
   Vec3 d = p;
-  for (const auto& term : terms_) d -= term.axis * (term.amplitude_m * std::sin(term.harmonic * omega0_ * t + term.phase_rad));
+  for_each_term(t, [&](const Term& term, double sn, double) { d -= term.axis * (term.amplitude_m * sn); });
   const double phi = rate_ * t;
   d = q_tilt_.transpose() * rotated(k_, std::cos(phi), -std::sin(phi), d);
   if (!spin_) {
@@ -111,12 +129,12 @@ VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
 
 double VialMotion::max_acceleration() const {
   double a = 0;
-  for (const auto& t : terms_) a += t.amplitude_m * std::pow(t.harmonic * omega0_, 2);
+  for (const Term& t : terms_) a += t.amplitude_m * std::pow(t.w, 2);
   return a;
 }
 double VialMotion::max_speed() const {
   double v = 0;
-  for (const auto& t : terms_) v += t.amplitude_m * t.harmonic * omega0_;
+  for (const Term& t : terms_) v += t.amplitude_m * t.w;
   return v;
 }
 

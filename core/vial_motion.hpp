@@ -59,8 +59,18 @@ class VialMotion {
 
  private:
   void translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const;
+  /// f(term, sin(w t + phase), cos(w t + phase)) for each term in order (docs/model.md §2).
+  template <class F>
+  void for_each_term(double t, F&& f) const;
+  /// A translation term as the motion evaluates it: w and the phase's cosine and sine once.
+  struct Term {
+    Vec3 axis;           ///< unit vector in the lab frame
+    double amplitude_m;  ///< [m]
+    double w;            ///< harmonic * 2 pi f [rad/s]
+    double cos_phase, sin_phase;
+  };
   double omega0_;  // 2 pi f
-  std::vector<TranslationTerm> terms_;
+  std::vector<Term> terms_;
   Vec3 k_;
   double tilt_, rate_;
   double cos_tilt_;  ///< cos(tilt_), once: the wobble's spin-back rate factor, needed at every impact (to_body)

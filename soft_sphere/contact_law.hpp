@@ -3,9 +3,46 @@
 // numbers. The engine loop only wires them together.
 #include "core/scene.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace millsim::soft {
+
+/// Cube root of a, within one unit in the last place of the exact root (a test checks it
+/// against long double over the whole range of doubles); exact at 0 and at the cubes of powers
+/// of two; NaN, inf and the sign as they are. Walton's stiffness (1 - x)^(1/3) takes one at every
+/// contact and step, and glibc's cbrt spends about 135 instructions on it (two library calls to
+/// split and rebuild the exponent); this is about 40 and one division.
+/// |a| = m 2^e with m in [1, 2); e = 3q + r with r in {0, 1, 2}; then cbrt(a) = cbrt(m 2^r) 2^q,
+/// the first factor from a polynomial in m (a Chebyshev fit of m^(1/3) on [1, 2), relative error
+/// 1.6e-6) times 2^(r/3), refined by one Halley step on w = m 2^r (the error cubed: ~4e-18).
+inline double cube_root(double a) {
+  std::uint64_t bits = std::bit_cast<std::uint64_t>(a);
+  const std::uint64_t sign = bits & 0x8000000000000000ull;
+  bits ^= sign;
+  int biased = static_cast<int>(bits >> 52);
+  if (biased == 0x7ff || bits == 0) return a + a;  // NaN, inf, +0 and -0 as they are
+  double scale_back = 1.0;
+  if (biased == 0) {  // subnormal: times 2^54 (exact), and the root back by 2^-18
+    bits = std::bit_cast<std::uint64_t>(std::bit_cast<double>(bits) * 0x1p54);
+    biased = static_cast<int>(bits >> 52);
+    scale_back = 0x1p-18;
+  }
+  const int e = biased - 1023;
+  const int q = (e + 3069) / 3 - 1023;  // floor(e / 3): e + 3069 = e + 3 * 1023 >= 0
+  const int r = e - 3 * q;
+  static constexpr double kPow2[3] = {1.0, 2.0, 4.0};
+  static constexpr double kCbrtPow2[3] = {1.0, 1.2599210498948731648, 1.5874010519681994748};  // 2^(r/3)
+  const double m = std::bit_cast<double>((bits & 0x000fffffffffffffull) | 0x3ff0000000000000ull);
+  const double w = m * kPow2[r];  // |a| = w 2^(3q), exactly
+  double y = 0.47450222 + m * (0.83401109 + m * (-0.46344042 + m * (0.19879982 + m * (-0.04903984 + m * 0.0051687))));
+  y *= kCbrtPow2[r];
+  const double y3 = y * y * y;
+  y += y * (w - y3) / (2.0 * y3 + w);  // Halley's step for y^3 = w, as a small correction
+  y *= std::bit_cast<double>(static_cast<std::uint64_t>(q + 1023) << 52) * scale_back;  // 2^q, exact
+  return sign ? -y : y;
+}
 
 class NormalLaw {
  public:
@@ -63,7 +100,7 @@ struct TangentialLaw {
 struct TangentialSpring {
   Vec3 force = Vec3::Zero();      ///< S [N]
   Vec3 reversal = Vec3::Zero();   ///< S* : S at the last reversal of the slip direction [N]
-  Vec3 last_dir = Vec3::Zero();   ///< unit direction of the previous slip increment
+  Vec3 last_dir = Vec3::Zero();   ///< the previous slip increment (tangential part) [m]; only its direction is read
   double normal_prev = 0.0;       ///< N at the previous update [N]
 };
 
@@ -97,18 +134,21 @@ inline double tangential_update(TangentialSpring& sp, const Vec3& n, const Vec3&
   const Vec3 s_old = sp.force;
   const double limit = law.mu * N;
   const Vec3 ds_t = ds - ds.dot(n) * n;  // only the tangential part of the slip loads the spring
-  const double ds_len = ds_t.norm();
-  if (ds_len > 0) {
+  const double ds2 = ds_t.squaredNorm();
+  if (ds2 > 0) {
     double k = law.kt0;
     if (law.walton) {
-      const Vec3 t = ds_t / ds_len;
-      if (sp.last_dir.dot(t) < 0) sp.reversal = sp.force;  // the slip reversed
-      sp.last_dir = t;
-      const double s_par = sp.force.dot(t), star = sp.reversal.dot(t);
-      const double room = limit - star;
-      double x = room > 0 ? (s_par - star) / room : 1.0;
+      // With t = ds_t / |ds_t|: S.t - S*.t = (S - S*).ds_t / |ds_t| and mu N - S*.t = (mu N |ds_t| -
+      // S*.ds_t) / |ds_t|, so x = (S.ds_t - S*.ds_t) / (mu N |ds_t| - S*.ds_t): one division where
+      // t took three and x one more, on the chain each contact waits for. The reversal test
+      // needs only the sign of last_dir.t, so last_dir keeps ds_t as it is.
+      if (sp.last_dir.dot(ds_t) < 0) sp.reversal = sp.force;  // the slip reversed
+      sp.last_dir = ds_t;
+      const double star_ds = sp.reversal.dot(ds_t);
+      const double room_ds = limit * std::sqrt(ds2) - star_ds;
+      double x = room_ds > 0 ? (sp.force.dot(ds_t) - star_ds) / room_ds : 1.0;
       x = x < 0 ? 0 : (x > 1 ? 1 : x);
-      k = law.kt0 * (law.gamma == 1.0 / 3.0 ? std::cbrt(1.0 - x) : std::pow(1.0 - x, law.gamma));
+      k = law.kt0 * (law.gamma == 1.0 / 3.0 ? cube_root(1.0 - x) : std::pow(1.0 - x, law.gamma));
     }
     sp.force += k * ds_t;
   }

@@ -85,6 +85,32 @@ TEST_CASE("the vial axis stays on the cone, and without spin Omega has no compon
   CHECK(vm.max_speed() == doctest::Approx((0.025 + 0.006) * w));
 }
 
+TEST_CASE("translation: each term is A sin(h w t + phase), also where consecutive terms share a harmonic and where they do not") {
+  // Terms of harmonics 1, 1, 2, 1: the second shares the first's sincos, the third and fourth
+  // must not reuse it. The reference is the plain formula in long double.
+  const std::vector<TranslationTerm> terms = {{Vec3::UnitX(), 0.025, 1, 0.0},
+                                              {Vec3::UnitY(), 0.006, 1, 0.5 * M_PI},
+                                              {Vec3::UnitZ(), 0.004, 2, 0.3},
+                                              {Vec3(0.6, 0.8, 0.0), 0.002, 1, 2.0}};
+  const double f = 17.6;
+  const VialMotion m(f, terms, Precession{});
+  for (double t = 0; t < 1.0; t += 0.0137) {
+    Vec3 c_ref = Vec3::Zero(), v_ref = Vec3::Zero(), a_ref = Vec3::Zero();
+    for (const TranslationTerm& k : terms) {
+      const long double w = k.harmonic * 2 * M_PIl * f, ph = w * t + k.phase_rad;
+      c_ref += k.axis * static_cast<double>(k.amplitude_m * std::sin(ph));
+      v_ref += k.axis * static_cast<double>(k.amplitude_m * w * std::cos(ph));
+      a_ref -= k.axis * static_cast<double>(k.amplitude_m * w * w * std::sin(ph));
+    }
+    const VialState s = m.at(t);
+    CAPTURE(t);
+    CHECK((s.centre - c_ref).norm() <= 1e-15);      // [m]; A = 25 mm, so 4e-14 of it
+    CHECK((s.velocity - v_ref).norm() <= 1e-12);    // [m/s], of 2.8 m/s
+    CHECK((s.acceleration - a_ref).norm() <= 1e-9); // [m/s^2], of 310 m/s^2
+    CHECK((m.axis_frame(t).centre - s.centre).norm() == 0.0);  // one formula serves both
+  }
+}
+
 TEST_CASE("a vial with no amplitude and no rate is still") {
   Scene s = test::scene_from("[balls]\ndiameter_mm = 5\ncount = 1\n");
   const VialMotion vm(s);

@@ -16,6 +16,13 @@
 // within its error (docs/performance.md). Then the impact's contact point in the body frame by
 // rotating the one vector (VialMotion::to_body) instead of building Q: only contact_x/y/z_m
 // moved, by at most 2e-17 m, in 400 413 impacts of the 924-ball scene.
+//
+// 2026-12-18, both engines: the vial's translation takes one sincos per harmonic (sin(w t +
+// phase) from sin(w t), cos(w t) and the phase's cosine and sine), which moves the wall's
+// position by round-off; the soft engine's Walton stiffness takes its cube root from
+// soft::cube_root (within 1 ulp, where glibc's cbrt is within 3.3) and x = (S - S*).ds_t /
+// (mu N |ds_t| - S*.ds_t) with one division. The event logs keep their impact counts; E_d of
+// both engines moved within its error (docs/performance.md, "2026-12-18").
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
@@ -53,10 +60,10 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
     const char* digest;
   };
   const Case cases[] = {
-      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1309, "8bd40d7b1b582e95"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "0278a1d3aa0d9af2"},
-      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3719, "5955ded4ec4d9188"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "a07a26baf4dd5e87"},
+      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1431, "72c784d269e97259"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "6249ed71051d1157"},
+      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3493, "9813149688945601"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "23d87330f7d2f191"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));

@@ -3,6 +3,9 @@
 
 #include <doctest/doctest.h>
 
+#include <cfloat>
+#include <cmath>
+#include <limits>
 #include <random>
 
 TEST_SUITE_BEGIN("unit/soft_sphere/contact_law");
@@ -39,6 +42,36 @@ TEST_CASE("normal law: loading on K1, unloading on K2 to zero at delta0, loop ar
   CHECK(normal_force(0.9e-5, dmax, law) == doctest::Approx(law.k2() * (0.9e-5 - d0)));
   CHECK(normal_force(1.2e-5, dmax, law) == doctest::Approx(k1 * 1.2e-5));
   CHECK(dmax == 1.2e-5);
+}
+
+TEST_CASE("cube root: within one ulp of the exact root over the doubles, exact at 0 and at cubes of powers of two") {
+  // The reference: long double's cube root (64-bit mantissa), rounded to double only in the ulp.
+  auto ulps_off = [](double a) {
+    const long double ref = std::cbrt(static_cast<long double>(a));
+    const double ref_d = static_cast<double>(ref);
+    const double ulp = std::nextafter(std::fabs(ref_d), INFINITY) - std::fabs(ref_d);
+    return static_cast<double>(std::fabs(static_cast<long double>(cube_root(a)) - ref) / ulp);
+  };
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), exponent(-1074.0, 1023.0);
+  double worst_unit = 0, worst_wide = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const double a = unit(rng);  // Walton's 1 - x: [0, 1]
+    worst_unit = std::fmax(worst_unit, ulps_off(a));
+    const double b = std::exp2(exponent(rng)) * (k % 2 ? -1.0 : 1.0);  // the whole range, subnormals, both signs
+    if (b != 0 && std::isfinite(b)) worst_wide = std::fmax(worst_wide, ulps_off(b));
+  }
+  CHECK(worst_unit <= 1.0);
+  CHECK(worst_wide <= 1.0);
+  MESSAGE("cube_root: worst error " << worst_unit << " ulp on [0, 1], " << worst_wide << " ulp over the doubles");
+  for (const double a : {0x1p-53, 0x1p-1074, DBL_MIN, DBL_MAX, 1.0 - 0x1p-53, 0.5, 1e-300}) CHECK(ulps_off(a) <= 1.0);
+  for (int q = -300; q <= 300; ++q) CHECK(cube_root(std::ldexp(1.0, 3 * q)) == std::ldexp(1.0, q));
+  CHECK(cube_root(-8.0) == -2.0);
+  CHECK(cube_root(0.0) == 0.0);
+  CHECK(std::signbit(cube_root(-0.0)));
+  CHECK(cube_root(INFINITY) == INFINITY);
+  CHECK(cube_root(-INFINITY) == -INFINITY);
+  CHECK(std::isnan(cube_root(std::numeric_limits<double>::quiet_NaN())));
 }
 
 TEST_CASE("tangential spring: |T| <= mu N at every step, for random slips and varying N, both models") {
