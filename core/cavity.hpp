@@ -24,21 +24,32 @@ inline CavityCoords cavity_coords(const Vec3& centre, const Vec3& axis, const Ve
   return {xi, radial, radial.norm()};
 }
 
-/// Overlap of a ball of radius r with wall `wall` (>0: penetrating), and the unit normal from
-/// the wall towards the ball centre (docs/model.md §4: delta = r + rho - R or r + |xi| - L/2).
+/// Overlap of a ball of radius r with wall `wall` (>0: penetrating) (docs/model.md §4: delta =
+/// r + rho - R or r + |xi| - L/2).
+inline double wall_depth(const CavityCoords& cc, double r, double R, double half_L, int wall) {
+  switch (wall) {
+    case kWallSide: return r + cc.rho - R;
+    case kWallCapMinus: return r - cc.xi - half_L;
+    default: return r + cc.xi - half_L;
+  }
+}
+
+/// The unit normal of wall `wall` towards the ball centre. Apart from wall_depth, because a
+/// ball near one wall is tested against all three and needs the normal (three divisions for
+/// the side) only where it touches.
+inline Vec3 wall_normal(const CavityCoords& cc, const Vec3& axis, int wall) {
+  switch (wall) {
+    case kWallSide: return cc.rho > 0 ? Vec3(-cc.radial / cc.rho) : Vec3(Vec3::Zero());
+    case kWallCapMinus: return axis;
+    default: return -axis;
+  }
+}
+
+/// wall_depth and wall_normal at once.
 inline double wall_overlap(const CavityCoords& cc, const Vec3& axis, double r, double R, double half_L, int wall,
                            Vec3& normal) {
-  switch (wall) {
-    case kWallSide:
-      normal = cc.rho > 0 ? Vec3(-cc.radial / cc.rho) : Vec3(Vec3::Zero());
-      return r + cc.rho - R;
-    case kWallCapMinus:
-      normal = axis;
-      return r - cc.xi - half_L;
-    default:
-      normal = -axis;
-      return r + cc.xi - half_L;
-  }
+  normal = wall_normal(cc, axis, wall);
+  return wall_depth(cc, r, R, half_L, wall);
 }
 
 /// True if a ball centre at offset d = x - centre (by components) is farther than its radius

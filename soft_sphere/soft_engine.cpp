@@ -406,9 +406,9 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span
     std::int32_t* slot = &wall_state_[3 * static_cast<std::size_t>(i)];
     const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[i]);
     for (int wall = 0; wall < 3; ++wall) {
-      Vec3 n;
-      const double delta = wall_overlap(cc, vial.axis, r_, R_, half_L_, wall, n);
+      const double delta = wall_depth(cc, r_, R_, half_L_, wall);
       if (delta <= 0 && slot[wall] < 0) continue;
+      const Vec3 n = wall_normal(cc, vial.axis, wall);
       const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + wall));
       if (slot[wall] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
       ContactState& c = slot[wall] >= 0 ? pool_[slot[wall]] : log.fresh.emplace_back();
