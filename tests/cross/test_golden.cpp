@@ -17,12 +17,13 @@
 // rotating the one vector (VialMotion::to_body) instead of building Q: only contact_x/y/z_m
 // moved, by at most 2e-17 m, in 400 413 impacts of the 924-ball scene.
 //
-// 2026-12-17 (late night), both engines: the vial's translation takes one sincos per harmonic (sin(w t +
-// phase) from sin(w t), cos(w t) and the phase's cosine and sine), which moves the wall's
-// position by round-off; the soft engine's Walton stiffness takes its cube root from
-// soft::cube_root (within 1 ulp, where glibc's cbrt is within 3.3) and x = (S - S*).ds_t /
-// (mu N |ds_t| - S*.ds_t) with one division. The event logs keep their impact counts; E_d of
-// both engines moved within its error (docs/performance.md, "2026-12-17, late night").
+// 2026-12-17 (late night), both engines: the vial's translation takes one sincos per harmonic
+// (sin(w t + phase) from sin(w t), cos(w t) and the phase's cosine and sine), which moves the
+// wall's position by round-off; the soft engine's Walton stiffness takes its cube root from
+// soft::cube_root (within 1 ulp, where glibc's cbrt is off by up to 3.3 ulp) and x =
+// (S - S*).ds_t / (mu N |ds_t| - S*.ds_t) with one division. The event logs keep their impact
+// counts; E_d of both engines moved within its error (docs/performance.md, "2026-12-17, late
+// night").
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
