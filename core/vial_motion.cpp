@@ -1,21 +1,37 @@
 #include "core/vial_motion.hpp"
 
+#include "core/sin_cos.hpp"
+
+#include <algorithm>
 #include <cmath>
 
 namespace millsim {
 
-Mat3 rotation_about(const Vec3& u, double angle) { return Eigen::AngleAxisd(angle, u).toRotationMatrix(); }
+Mat3 rotation_about(const Vec3& u, double angle) {
+  // Rodrigues: R = cos I + sin [u]x + (1 - cos) u u^T, with the motion's one sine and cosine.
+  const SinCos a = sin_cos(angle);
+  Mat3 ux;
+  ux << 0, -u.z(), u.y(), u.z(), 0, -u.x(), -u.y(), u.x(), 0;
+  return a.cos * Mat3::Identity() + a.sin * ux + (1 - a.cos) * (u * u.transpose());
+}
 
 VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& p)
     : omega0_(2 * M_PI * frequency_hz),
       k_(p.cone_axis.normalized()),
       tilt_(p.tilt_rad),
       rate_(p.rate_rad_s),
-      cos_tilt_(std::cos(p.tilt_rad)),
+      cos_tilt_(sin_cos(p.tilt_rad).cos),
       spin_(p.spin) {
   translates_ = false;
   for (const TranslationTerm& t : translation) {
-    terms_.push_back({t.axis, t.amplitude_m, t.harmonic * omega0_, std::cos(t.phase_rad), std::sin(t.phase_rad)});
+    const double w = t.harmonic * omega0_;
+    const SinCos phase = sin_cos(t.phase_rad);
+    auto same = std::find_if(harmonics_.begin(), harmonics_.end(), [w](const Harmonic& h) { return h.w == w; });
+    if (same == harmonics_.end()) same = harmonics_.insert(harmonics_.end(), {w, Vec3::Zero(), Vec3::Zero()});
+    same->sin_part += t.axis * (t.amplitude_m * phase.cos);
+    same->cos_part += t.axis * (t.amplitude_m * phase.sin);
+    max_speed_ += t.amplitude_m * w;
+    max_acceleration_ += t.amplitude_m * std::pow(w, 2);
     translates_ |= (t.amplitude_m > 0 && omega0_ > 0);
   }
   // Q_tilt: body z onto k, then tilted by alpha about a fixed direction perpendicular to k
@@ -30,34 +46,22 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
   axis_kxp_ = k_.cross(axis_perp_);
 }
 
-// sin and cos of w t + phase from those of w t (one sincos per harmonic: a term with the w of the
-// term before it shares its sincos; the shipped scenes' x = A sin(wt), y = A cos(wt) take one,
-// not two). sin(w t + phase) = sin(w t) cos(phase) + cos(w t) sin(phase): besides a sincos less,
-// the phase is not added to w t before the sine, where its rounding (half an ulp of w t, 7e-15
-// rad at t = 1 s in the SPEX scene) would be the argument's error.
-template <class F>
-void VialMotion::for_each_term(double t, F&& f) const {
-  double w_prev = NAN, s = 0, c = 0;
-  for (const Term& term : terms_) {
-    if (!(term.w == w_prev)) {
-      s = std::sin(term.w * t);
-      c = std::cos(term.w * t);
-      w_prev = term.w;
-    }
-    f(term, s * term.cos_phase + c * term.sin_phase, c * term.cos_phase - s * term.sin_phase);
-  }
-}
-
-// c(t) = sum of axis A sin(h w t + phase) and its two derivatives (docs/model.md §2).
+// c(t) = sum of axis A sin(h w t + phase) and its two derivatives (docs/model.md §2), one
+// harmonic at a time: sin_part sin(w t) + cos_part cos(w t). Besides one sincos per harmonic
+// (the shipped scenes' x = A sin(wt), y = A cos(wt) take one, not two), the phase is not added
+// to w t before the sine, where its rounding (half an ulp of w t, 7e-15 rad at t = 1 s in the
+// SPEX scene) would be the argument's error.
 void VialMotion::translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const {
   centre.setZero();
   velocity.setZero();
   acceleration.setZero();
-  for_each_term(t, [&](const Term& term, double sn, double cs) {
-    centre += term.axis * (term.amplitude_m * sn);
-    velocity += term.axis * (term.amplitude_m * term.w * cs);
-    acceleration -= term.axis * (term.amplitude_m * term.w * term.w * sn);
-  });
+  for (const Harmonic& h : harmonics_) {
+    const SinCos wt = sin_cos(h.w * t);
+    const Vec3 part = centre_part(h, wt.sin, wt.cos);
+    centre += part;
+    velocity += h.w * centre_part(h, wt.cos, -wt.sin);
+    acceleration -= (h.w * h.w) * part;
+  }
 }
 
 VialState VialMotion::at(double t) const {
@@ -91,12 +95,16 @@ Vec3 VialMotion::to_body(const Vec3& p, double t) const {
   // Q^T (p - c), with Q as in at(): Q^T = [Rot(e_z, phi cos(alpha))] Q_tilt^T Rot(k, -phi),
   // applied right to left to the one vector.
   Vec3 d = p;
-  for_each_term(t, [&](const Term& term, double sn, double) { d -= term.axis * (term.amplitude_m * sn); });
+  for (const Harmonic& h : harmonics_) {
+    const SinCos wt = sin_cos(h.w * t);
+    d -= centre_part(h, wt.sin, wt.cos);
+  }
   const double phi = rate_ * t;
-  d = q_tilt_.transpose() * rotated(k_, std::cos(phi), -std::sin(phi), d);
+  const SinCos cone = sin_cos(phi);
+  d = q_tilt_.transpose() * rotated(k_, cone.cos, -cone.sin, d);
   if (!spin_) {
-    const double psi = phi * cos_tilt_;
-    d = rotated(Vec3::UnitZ(), std::cos(psi), std::sin(psi), d);
+    const SinCos psi = sin_cos(phi * cos_tilt_);
+    d = rotated(Vec3::UnitZ(), psi.cos, psi.sin, d);
   }
   return d;
 }
@@ -107,8 +115,8 @@ void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega)
   if (spin_) {
     omega = rate_ * k_;
   } else if (rate_ != 0.0 && tilt_ != 0.0) {
-    const double phi = rate_ * t;
-    const Vec3 a = axis_par_ + std::cos(phi) * axis_perp_ + std::sin(phi) * axis_kxp_;
+    const SinCos p = sin_cos(rate_ * t);
+    const Vec3 a = axis_par_ + p.cos * axis_perp_ + p.sin * axis_kxp_;
     omega = rate_ * (k_ - k_.dot(a) * a);
   } else {
     omega.setZero();
@@ -120,22 +128,12 @@ VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
   translation(t, f.centre, f.velocity, f.acceleration);
   // a(t) = Rot(k, phi) a0 = (k.a0) k + cos(phi) a0_perp + sin(phi) k x a0_perp: the same for
   // spin true and false (the spin convention changes Omega, not the axis).
-  const double phi = rate_ * t, sp = std::sin(phi), cp = std::cos(phi);
+  const SinCos p = sin_cos(rate_ * t);
+  const double sp = p.sin, cp = p.cos;
   f.axis = axis_par_ + cp * axis_perp_ + sp * axis_kxp_;
   f.axis_rate = rate_ * (-sp * axis_perp_ + cp * axis_kxp_);
   f.axis_accel = -rate_ * rate_ * (cp * axis_perp_ + sp * axis_kxp_);
   return f;
-}
-
-double VialMotion::max_acceleration() const {
-  double a = 0;
-  for (const Term& t : terms_) a += t.amplitude_m * std::pow(t.w, 2);
-  return a;
-}
-double VialMotion::max_speed() const {
-  double v = 0;
-  for (const Term& t : terms_) v += t.amplitude_m * t.w;
-  return v;
 }
 
 }  // namespace millsim

@@ -40,7 +40,7 @@ class VialMotion {
   void velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const;
 
   /// Centre, centre velocity and acceleration, vial axis and its first two time derivatives
-  /// at t: the cheap subset a root finder needs (one sincos per term and one for the cone).
+  /// at t: the cheap subset a root finder needs (one sincos per harmonic and one for the cone).
   struct AxisFrame {
     Vec3 centre, velocity, acceleration, axis, axis_rate, axis_accel;
   };
@@ -52,25 +52,26 @@ class VialMotion {
   bool translates() const { return translates_; }
   bool rotates() const { return rate_ != 0.0 && (spin_ || tilt_ != 0.0); }
   bool is_still() const { return !translates() && !rotates(); }
-  /// Upper bound of |c''| over all time [m/s^2] (sum of the terms' amplitudes).
-  double max_acceleration() const;
-  /// Upper bound of |c'| over all time [m/s].
-  double max_speed() const;
+  /// Upper bound of |c''| over all time [m/s^2] (sum over the terms of A w^2).
+  double max_acceleration() const { return max_acceleration_; }
+  /// Upper bound of |c'| over all time [m/s] (sum over the terms of A w).
+  double max_speed() const { return max_speed_; }
 
  private:
   void translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const;
-  /// f(term, sin(w t + phase), cos(w t + phase)) for each term in order (docs/model.md §2).
-  template <class F>
-  void for_each_term(double t, F&& f) const;
-  /// A translation term as the motion evaluates it: w and the phase's cosine and sine once.
-  struct Term {
-    Vec3 axis;           ///< unit vector in the lab frame
-    double amplitude_m;  ///< [m]
-    double w;            ///< harmonic * 2 pi f [rad/s]
-    double cos_phase, sin_phase;
+  /// The terms of one harmonic together: their sum is sin_part sin(w t) + cos_part cos(w t)
+  /// (A sin(w t + phase) = A cos(phase) sin(w t) + A sin(phase) cos(w t)), one sincos and two
+  /// vector terms however many terms share w.
+  struct Harmonic {
+    double w;       ///< harmonic * 2 pi f [rad/s]
+    Vec3 sin_part;  ///< sum of axis A cos(phase) [m]
+    Vec3 cos_part;  ///< sum of axis A sin(phase) [m]
   };
+  /// The vial centre's part from harmonic h at t, given sin(w t) and cos(w t).
+  static Vec3 centre_part(const Harmonic& h, double s, double c) { return h.sin_part * s + h.cos_part * c; }
   double omega0_;  // 2 pi f
-  std::vector<Term> terms_;
+  std::vector<Harmonic> harmonics_;  ///< in the order of their first term
+  double max_speed_ = 0, max_acceleration_ = 0;  ///< sums over the terms of A w and A w^2
   Vec3 k_;
   double tilt_, rate_;
   double cos_tilt_;  ///< cos(tilt_), once: the wobble's spin-back rate factor, needed at every impact (to_body)

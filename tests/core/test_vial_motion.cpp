@@ -86,8 +86,9 @@ TEST_CASE("the vial axis stays on the cone, and without spin Omega has no compon
 }
 
 TEST_CASE("translation: each term is A sin(h w t + phase), also where consecutive terms share a harmonic and where they do not") {
-  // Terms of harmonics 1, 1, 2, 1: the second shares the first's sincos, the third and fourth
-  // must not reuse it. The reference is the plain formula in long double.
+  // Terms of harmonics 1, 1, 2, 1: the motion sums the first, second and fourth into one
+  // harmonic and keeps the third apart (merged with them, or with a term's phase dropped, the
+  // centre is off by millimetres). The reference is the plain formula in long double.
   const std::vector<TranslationTerm> terms = {{Vec3::UnitX(), 0.025, 1, 0.0},
                                               {Vec3::UnitY(), 0.006, 1, 0.5 * M_PI},
                                               {Vec3::UnitZ(), 0.004, 2, 0.3},

@@ -24,6 +24,12 @@
 // (S - S*).ds_t / (mu N |ds_t| - S*.ds_t) with one division. The event logs keep their impact
 // counts; E_d of both engines moved within its error (docs/performance.md, "2026-12-17, late
 // night").
+//
+// 2026-12-18, both engines: the vial's motion takes its sines and cosines from sin_cos
+// (core/sin_cos.hpp, within 1 ulp like glibc's, about a third fewer instructions and a shorter
+// dependency chain), and sums the translation one harmonic at a time (sin_part sin(w t) +
+// cos_part cos(w t)). The wall moves by round-off; the soft logs diverge from there, the event
+// logs keep their impact counts. E_d within its error (docs/performance.md, "2026-12-18").
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
@@ -61,10 +67,10 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
     const char* digest;
   };
   const Case cases[] = {
-      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1431, "72c784d269e97259"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "6249ed71051d1157"},
-      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3493, "9813149688945601"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "23d87330f7d2f191"},
+      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1485, "c7e7208fea0eaf60"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "9b7dd487fa700d9f"},
+      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3472, "69b65d240840dbe4"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "a9080c429bf1a981"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));
