@@ -77,30 +77,31 @@ DriftScan scan_baseline(std::size_t count, const double* x, const double* x_buil
   return out;
 }
 
-// One pair of the first pass (the baseline, and the AVX2 copy's last pairs): |x_i - x_j|^2 in
-// Eigen's order for a Vec3 (x and y first), as the pair stage computes it.
-inline bool touching_one(const std::int32_t* pair, const double* x, double contact2) {
-  const double* p = x + 3 * static_cast<std::ptrdiff_t>(pair[0]);
-  const double* q = x + 3 * static_cast<std::ptrdiff_t>(pair[1]);
+// One entry of the first pass (the baseline, and the AVX2 copy's last entries): |x_i - x_j|^2
+// in Eigen's order for a Vec3 (x and y first), as the pair stage computes it; the entry is
+// ball i, ball j and the pair's index k, whose contact state is states[3 k].
+inline bool touching_one(const std::int32_t* entry, const std::int32_t* states, const double* x, double contact2) {
+  const double* p = x + 3 * static_cast<std::ptrdiff_t>(entry[0]);
+  const double* q = x + 3 * static_cast<std::ptrdiff_t>(entry[1]);
   const double d0 = p[0] - q[0], d1 = p[1] - q[1], d2 = p[2] - q[2];
-  return !((d0 * d0 + d1 * d1) + d2 * d2 >= contact2) | (pair[2] >= 0);
+  return !((d0 * d0 + d1 * d1) + d2 * d2 >= contact2) | (states[3 * static_cast<std::ptrdiff_t>(entry[2])] >= 0);
 }
 
-inline std::size_t touching_rest(std::size_t from, std::size_t count, const std::int32_t* pairs, const double* x,
-                                 double contact2, std::int32_t first, std::int32_t* touching, std::size_t n) {
-  for (std::size_t k = from; k < count; ++k) {
-    touching[n] = first + static_cast<std::int32_t>(k);
-    n += touching_one(pairs + 3 * k, x, contact2);
+inline std::size_t touching_rest(std::size_t from, std::size_t count, const std::int32_t* reach, const std::int32_t* states,
+                                 const double* x, double contact2, std::int32_t* touching, std::size_t n) {
+  for (std::size_t e = from; e < count; ++e) {
+    touching[n] = reach[3 * e + 2];
+    n += touching_one(reach + 3 * e, states, x, contact2);
   }
   return n;
 }
 
-std::size_t touching_baseline(std::size_t count, const std::int32_t* pairs, const double* x, double contact2,
-                              std::int32_t first, std::int32_t* touching) {
-  return touching_rest(0, count, pairs, x, contact2, first, touching, 0);
+std::size_t touching_baseline(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,
+                              double contact2, std::int32_t* touching) {
+  return touching_rest(0, count, reach, states, x, contact2, touching, 0);
 }
 
-using TouchFn = std::size_t (*)(std::size_t, const std::int32_t*, const double*, double, std::int32_t, std::int32_t*);
+using TouchFn = std::size_t (*)(std::size_t, const std::int32_t*, const std::int32_t*, const double*, double, std::int32_t*);
 
 using ScanFn = DriftScan (*)(std::size_t, const double*, const double*, const std::int32_t*, const ScanFrame&, std::int32_t,
                              std::int32_t*);
@@ -158,14 +159,14 @@ template <bool kPendingKick, bool kFriction>
   return out;
 }
 
-// Four pairs at a time, lane by lane touching_one's operations in its order; NGE_UQ is
+// Four entries at a time, lane by lane touching_one's operations in its order; NGE_UQ is
 // !(a >= b), true for a NaN as the baseline's negated compare.
-[[gnu::target("avx2")]] std::size_t touching_avx2(std::size_t count, const std::int32_t* pairs, const double* x,
-                                                  double contact2, std::int32_t first, std::int32_t* touching) {
+[[gnu::target("avx2")]] std::size_t touching_avx2(std::size_t count, const std::int32_t* reach, const std::int32_t* states,
+                                                  const double* x, double contact2, std::int32_t* touching) {
   const __m256d c2 = _mm256_set1_pd(contact2);
-  std::size_t n = 0, k = 0;
-  for (; k + 4 <= count; k += 4) {
-    const std::int32_t* pr = pairs + 3 * k;
+  std::size_t n = 0, e = 0;
+  for (; e + 4 <= count; e += 4) {
+    const std::int32_t* pr = reach + 3 * e;
     const double* p0 = x + 3 * static_cast<std::ptrdiff_t>(pr[0]);
     const double* p1 = x + 3 * static_cast<std::ptrdiff_t>(pr[3]);
     const double* p2 = x + 3 * static_cast<std::ptrdiff_t>(pr[6]);
@@ -180,11 +181,12 @@ template <bool kPendingKick, bool kFriction>
     const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)), _mm256_mul_pd(d2, d2));
     const int near_bits = _mm256_movemask_pd(_mm256_cmp_pd(r2, c2, _CMP_NGE_UQ));
     for (int j = 0; j < 4; ++j) {
-      touching[n] = first + static_cast<std::int32_t>(k) + j;
-      n += ((near_bits >> j) & 1) | (pr[3 * j + 2] >= 0);
+      const std::int32_t k = pr[3 * j + 2];
+      touching[n] = k;
+      n += ((near_bits >> j) & 1) | (states[3 * static_cast<std::ptrdiff_t>(k)] >= 0);
     }
   }
-  return touching_rest(k, count, pairs, x, contact2, first, touching, n);
+  return touching_rest(e, count, reach, states, x, contact2, touching, n);
 }
 #endif
 
@@ -237,9 +239,9 @@ DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build
   return pick_scan(use_avx2(copy))(count, x, x_build, wall_slots, fr, first, near_wall);
 }
 
-std::size_t pairs_touching(std::size_t count, const std::int32_t* pairs, const double* x, double contact, std::int32_t first,
-                           std::int32_t* touching, LoopCopy copy) {
-  return pick_touching(use_avx2(copy))(count, pairs, x, contact * contact, first, touching);
+std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,
+                           double contact, std::int32_t* touching, LoopCopy copy) {
+  return pick_touching(use_avx2(copy))(count, reach, states, x, contact * contact, touching);
 }
 
 }  // namespace millsim::soft

@@ -40,12 +40,13 @@ DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build
                        const Vec3& centre, const Vec3& axis, double side_free, double cap_free, std::int32_t first,
                        std::int32_t* near_wall, LoopCopy copy = LoopCopy::automatic);
 
-/// The pair stage's first pass over `count` pairs of the Verlet list (pairs: 3 int32 per pair,
-/// ball i, ball j, contact state or -1 for none; x: 3 coordinates per ball [m]): lists in
-/// touching (room for `count`), in ascending order, first + k for every pair k that is closer
-/// than `contact` [m] (|x_i - x_j|^2 < contact^2, and a NaN distance too) or holds a contact
-/// state; returns how many. Throws as kick_and_drift.
-std::size_t pairs_touching(std::size_t count, const std::int32_t* pairs, const double* x, double contact, std::int32_t first,
-                           std::int32_t* touching, LoopCopy copy = LoopCopy::automatic);
+/// The pair stage's first pass over `count` entries of the pairs within reach (reach: 3 int32
+/// per entry, ball i, ball j and the pair's index k in the Verlet list; states: the Verlet
+/// list's contact states, pair k's at states[3 k] (-1 for none); x: 3 coordinates per ball
+/// [m]): lists in touching (room for `count`), in entry order, the k of every entry closer than
+/// `contact` [m] (|x_i - x_j|^2 < contact^2, and a NaN distance too) or holding a contact state;
+/// returns how many. Throws as kick_and_drift.
+std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,
+                           double contact, std::int32_t* touching, LoopCopy copy = LoopCopy::automatic);
 
 }  // namespace millsim::soft

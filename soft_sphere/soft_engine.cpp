@@ -168,6 +168,41 @@ void SoftSphereEngine::rebuild_neighbors() {
   x_at_build_ = x_;
   ++rebuilds_;
   if (team_) index_pairs_by_ball();
+  measure_gaps();
+  max_disp2_since_build_ = 0;
+  list_within_reach(reach_for(0));
+}
+
+double SoftSphereEngine::reach_for(double disp2) const {
+  const double eighth = 0.125 * skin_;
+  double reach = std::max(1.0, std::ceil(2 * std::sqrt(disp2) / eighth)) * eighth;
+  if (reach * reach < 4 * disp2) reach += eighth;  // the quotient rounded down to a whole number of eighths
+  return reach;
+}
+
+void SoftSphereEngine::measure_gaps() {
+  gap_at_build_.resize(pairs_.size());
+  for (std::size_t k = 0; k < pairs_.size(); ++k)
+    gap_at_build_[k] = (x_at_build_[pairs_[k].i] - x_at_build_[pairs_[k].j]).norm() - 2 * r_;
+}
+
+void SoftSphereEngine::list_within_reach(double reach) {
+  reach_m_ = reach;
+  // A margin of a millionth of the skin over the reach: the gaps and displacements are rounded
+  // (by ~1e-19 m), and a pair listed in excess is only checked, never changes a result.
+  const double listed = reach + 1e-6 * skin_;
+  reach_.clear();
+  for (std::size_t k = 0; k < pairs_.size(); ++k)
+    if (!(gap_at_build_[k] > listed)) reach_.push_back({pairs_[k].i, pairs_[k].j, static_cast<std::int32_t>(k)});
+  // Member m's entries: those of its pairs [pair_split_[m], pair_split_[m + 1]) (reach_ is in pair order).
+  const auto members = static_cast<unsigned>(logs_.size());
+  reach_split_.assign(members + 1, reach_.size());
+  reach_split_[0] = 0;
+  for (unsigned m = 1; m < members; ++m)
+    reach_split_[m] = static_cast<std::size_t>(
+        std::lower_bound(reach_.begin(), reach_.end(), pair_split_[m],
+                         [](const ReachEntry& e, std::size_t k) { return static_cast<std::size_t>(e.k) < k; }) -
+        reach_.begin());
 }
 
 void SoftSphereEngine::index_pairs_by_ball() {
@@ -181,8 +216,10 @@ void SoftSphereEngine::index_pairs_by_ball() {
     contrib_at_[2 * k] = contrib_cursor_[pairs_[k].i]++;
     contrib_at_[2 * k + 1] = contrib_cursor_[pairs_[k].j]++;
   }
-  contrib_force_.resize(2 * np);
-  contrib_torque_.resize(2 * np);
+  // Zeros: a pair outside the reach is never written (pair_forces writes the pairs within it),
+  // and its zeros add nothing to its balls' sums.
+  contrib_force_.assign(2 * np, Vec3::Zero());
+  contrib_torque_.assign(2 * np, Vec3::Zero());
   // Each member's pairs are those whose ball i is in its range of balls: a pair's terms then
   // mostly land in the member's own blocks (balls are numbered in space).
   const auto members = static_cast<unsigned>(logs_.size());
@@ -330,13 +367,15 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   Vec3* __restrict f = f_.data();
   Vec3* __restrict tq = tq_.data();
   static_assert(sizeof(Pair) == 3 * sizeof(std::int32_t) && offsetof(Pair, j) == 4 && offsetof(Pair, state) == 8,
-                "pairs_touching reads the pair list as 3 int32 per pair");
+                "pairs_touching reads the pairs' states with a stride of 3 int32");
+  static_assert(sizeof(ReachEntry) == 3 * sizeof(std::int32_t) && offsetof(ReachEntry, k) == 8,
+                "pairs_touching reads the pairs within reach as 3 int32 per entry");
   if (member.touching.size() < end - begin) member.touching.resize(end - begin);  // after a rebuild, if at all
-  const std::size_t count =
-      pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(pairs_.data() + begin), x_[0].data(), contact,
-                     static_cast<std::int32_t>(begin), member.touching.data());
-  if constexpr (kSplit) {  // zeros for the pairs without contact; the others are written below
-    for (std::size_t k = begin; k < end; ++k) {
+  const std::size_t count = pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(reach_.data() + begin),
+                                           &pairs_.data()->state, x_[0].data(), contact, member.touching.data());
+  if constexpr (kSplit) {  // zeros for the pairs within reach without contact; the others are written below
+    for (std::size_t e = begin; e < end; ++e) {
+      const auto k = static_cast<std::size_t>(reach_[e].k);
       contrib_force_[contrib_at_[2 * k]] = contrib_force_[contrib_at_[2 * k + 1]] = Vec3::Zero();
       if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = Vec3::Zero();
     }
@@ -474,6 +513,9 @@ void SoftSphereEngine::step() {
     rebuild_neighbors();
     for (unsigned k = 0; k < members; ++k)  // the lists hold slots, which the rebuild renumbered
       list_near_wall(share(n_, k), share(n_, k + 1), vial.centre, vial.axis, logs_[k]);
+  } else {  // the pairs within reach, for the displacements so far
+    if (max_disp2 > max_disp2_since_build_) max_disp2_since_build_ = max_disp2;
+    if (4 * max_disp2_since_build_ > reach_m_ * reach_m_) list_within_reach(reach_for(max_disp2_since_build_));
   }
   auto near_wall = [&](unsigned k) {
     const MemberLog& m = logs_[k];
@@ -481,7 +523,7 @@ void SoftSphereEngine::step() {
   };
   if (split) {
     auto pairs = [&](unsigned k) {
-      pair_forces<kFriction, true>(pair_split_[k], pair_split_[k + 1], t, logs_[k]);
+      pair_forces<kFriction, true>(reach_split_[k], reach_split_[k + 1], t, logs_[k]);
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
@@ -489,7 +531,7 @@ void SoftSphereEngine::step() {
     };
     team_->run(balls);
   } else {
-    pair_forces<kFriction, false>(0, pairs_.size(), t, logs_[0]);
+    pair_forces<kFriction, false>(0, reach_.size(), t, logs_[0]);
     ball_forces<kFriction, kMovingVial, false>(0, n_, near_wall(0), vial, t, logs_[0].walls);
   }
   apply_logs();
@@ -505,6 +547,7 @@ void SoftSphereEngine::set_threads(unsigned threads) {
       l->changes.reserve(64), l->fresh.reserve(64), l->closed.reserve(64), l->wall_work.reserve(n_ / threads + 16);
     }
   if (threads > 1) index_pairs_by_ball();
+  list_within_reach(reach_m_);  // each member's share
 }
 
 void SoftSphereEngine::check_state(double t) const {
@@ -599,6 +642,12 @@ void SoftSphereEngine::load_state(StateReader& in) {
   for (std::int32_t s : free_states_)
     if (s < 0 || s >= slots) throw std::runtime_error("checkpoint state: the contact free list is out of range (damaged file)");
   if (team_) index_pairs_by_ball();  // the loaded pair list's blocks of terms
+  // The largest displacement since the build at the earlier steps is not in the checkpoint:
+  // the whole list is within reach until the next build (the same touching pairs, a little
+  // more checking).
+  measure_gaps();
+  max_disp2_since_build_ = 0.25 * skin_ * skin_;
+  list_within_reach(skin_);
 }
 
 BallsView SoftSphereEngine::balls() const {

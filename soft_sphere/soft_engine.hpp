@@ -193,6 +193,26 @@ class SoftSphereEngine final : public Engine {
   std::int32_t second_id(const Pair& p) const { return std::max(id_[p.i], id_[p.j]); }
   NeighborList neighbors_;
   std::vector<Pair> pairs_, pairs_scratch_;
+  // The pairs within reach: the Verlet pairs whose gap at the list's build, gap_at_build_[k] =
+  // |x_i - x_j| - 2r, is at most reach_m_ (in pair order, with their index k). While twice the
+  // largest displacement of any ball since the build stays within reach_m_, no other pair can
+  // touch (its distance shrank by at most that), so the pair stage's first pass reads these
+  // only, and its touching list, with all that follows, is the one the whole list gives. The
+  // reach grows in eighths of the skin as the balls move (reach_for).
+  struct ReachEntry {
+    std::int32_t i, j, k;
+  };
+  std::vector<double> gap_at_build_;
+  std::vector<ReachEntry> reach_;
+  std::vector<std::size_t> reach_split_;  ///< member m's entries: [reach_split_[m], reach_split_[m + 1])
+  double reach_m_ = 0;                    ///< [m]
+  double max_disp2_since_build_ = 0;      ///< the largest squared displacement at any step since the build [m^2]
+  /// The reach that covers twice the displacement sqrt(disp2): the next eighth of the skin.
+  double reach_for(double disp2) const;
+  /// gap_at_build_ from the positions at the build (x_at_build_).
+  void measure_gaps();
+  /// reach_ for reach_m_ = reach, and each member's share of it.
+  void list_within_reach(double reach);
   std::vector<std::int32_t> wall_state_;
   std::vector<ContactState> pool_;
   std::vector<std::int32_t> free_states_;

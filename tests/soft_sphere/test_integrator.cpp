@@ -186,33 +186,43 @@ struct PairScene {
       }
   }
   std::size_t count() const { return pairs.size() / 3; }
+  /// The pairs within reach: every pair but those with k % 5 == 1, as (i, j, k).
+  std::vector<std::int32_t> reach() const {
+    std::vector<std::int32_t> r;
+    for (std::size_t k = 0; k < count(); ++k)
+      if (k % 5 != 1) r.insert(r.end(), {pairs[3 * k], pairs[3 * k + 1], static_cast<std::int32_t>(k)});
+    return r;
+  }
   std::vector<std::int32_t> touching(LoopCopy copy) const {
-    std::vector<std::int32_t> out(count() + 1, -7);
-    out.resize(pairs_touching(count(), pairs.data(), x.data(), 0.002, 40, out.data(), copy));
+    const std::vector<std::int32_t> r = reach();
+    std::vector<std::int32_t> out(r.size() / 3 + 1, -7);
+    out.resize(pairs_touching(r.size() / 3, r.data(), pairs.data() + 2, x.data(), 0.002, out.data(), copy));
     return out;
   }
 };
 }  // namespace
 
-TEST_CASE("pairs_touching: the pairs closer than contact (a NaN distance too) or holding a state, in order") {
+TEST_CASE("pairs_touching: the pairs within reach closer than contact (a NaN distance too) or holding a state, in order") {
   for (const std::size_t balls : {0u, 2u, 3u, 40u}) {
     const PairScene sc(balls, 5);
     std::vector<std::int32_t> want;
-    std::size_t close = 0, state_only = 0, nan = 0;
+    std::size_t close = 0, state_only = 0, nan = 0, out_of_reach = 0;
     for (std::size_t k = 0; k < sc.count(); ++k) {
       const std::int32_t* p = &sc.pairs[3 * k];
       const Vec3 a = ball_at(sc.x, static_cast<std::size_t>(p[0])), b = ball_at(sc.x, static_cast<std::size_t>(p[1]));
       const double d2 = (a - b).squaredNorm();  // the pair stage's own expression
-      const bool is_close = d2 < 0.002 * 0.002, is_nan = std::isnan(d2);
-      if (is_close || is_nan || p[2] >= 0) want.push_back(40 + static_cast<std::int32_t>(k));
+      const bool is_close = d2 < 0.002 * 0.002, is_nan = std::isnan(d2), listed = k % 5 != 1;
+      if (listed && (is_close || is_nan || p[2] >= 0)) want.push_back(static_cast<std::int32_t>(k));
       close += is_close, nan += is_nan, state_only += !is_close && !is_nan && p[2] >= 0;
+      out_of_reach += !listed && (is_close || p[2] >= 0);
     }
     CAPTURE(balls);
     CHECK(sc.touching(LoopCopy::baseline) == want);
-    if (balls == 40) {  // the scene has pairs of every kind
+    if (balls == 40) {  // the scene has pairs of every kind, and some left out of reach
       CHECK(close > 10);
       CHECK(nan == 39);
       CHECK(state_only > 10);
+      CHECK(out_of_reach > 10);
       CHECK(want.size() < sc.count() / 2);
     }
   }
