@@ -51,22 +51,22 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
 // (the shipped scenes' x = A sin(wt), y = A cos(wt) take one, not two), the phase is not added
 // to w t before the sine, where its rounding (half an ulp of w t, 7e-15 rad at t = 1 s in the
 // SPEX scene) would be the argument's error.
-void VialMotion::translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const {
+void VialMotion::translation(double t, Vec3& centre, Vec3& velocity, Vec3* acceleration) const {
   centre.setZero();
   velocity.setZero();
-  acceleration.setZero();
+  if (acceleration) acceleration->setZero();
   for (const Harmonic& h : harmonics_) {
     const SinCos wt = sin_cos(h.w * t);
     const Vec3 part = centre_part(h, wt.sin, wt.cos);
     centre += part;
     velocity += h.w * centre_part(h, wt.cos, -wt.sin);
-    acceleration -= (h.w * h.w) * part;
+    if (acceleration) *acceleration -= (h.w * h.w) * part;
   }
 }
 
 VialState VialMotion::at(double t) const {
   VialState s;
-  translation(t, s.centre, s.velocity, s.acceleration);
+  translation(t, s.centre, s.velocity, &s.acceleration);
   const double phi = rate_ * t;
   if (spin_) {
     // Rigid rotation about k: Q = Rot(k, phi) Q_tilt, Omega = phi' k.
@@ -110,8 +110,7 @@ Vec3 VialMotion::to_body(const Vec3& p, double t) const {
 }
 
 void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const {
-  Vec3 acceleration;
-  translation(t, centre, velocity, acceleration);
+  translation(t, centre, velocity, nullptr);
   if (spin_) {
     omega = rate_ * k_;
   } else if (rate_ != 0.0 && tilt_ != 0.0) {
@@ -125,14 +124,13 @@ void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega)
 
 VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
   AxisFrame f;
-  translation(t, f.centre, f.velocity, f.acceleration);
+  translation(t, f.centre, f.velocity, nullptr);
   // a(t) = Rot(k, phi) a0 = (k.a0) k + cos(phi) a0_perp + sin(phi) k x a0_perp: the same for
   // spin true and false (the spin convention changes Omega, not the axis).
   const SinCos p = sin_cos(rate_ * t);
   const double sp = p.sin, cp = p.cos;
   f.axis = axis_par_ + cp * axis_perp_ + sp * axis_kxp_;
   f.axis_rate = rate_ * (-sp * axis_perp_ + cp * axis_kxp_);
-  f.axis_accel = -rate_ * rate_ * (cp * axis_perp_ + sp * axis_kxp_);
   return f;
 }
 

@@ -39,10 +39,11 @@ class VialMotion {
   /// Only the centre velocity and the angular velocity (cheaper, for wall velocities).
   void velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const;
 
-  /// Centre, centre velocity and acceleration, vial axis and its first two time derivatives
-  /// at t: the cheap subset a root finder needs (one sincos per harmonic and one for the cone).
+  /// Centre and its velocity, vial axis and its rate at t: what a wall search needs (one
+  /// sincos per harmonic and one for the cone). Their second derivatives it takes from the
+  /// bounds below, so they are not computed.
   struct AxisFrame {
-    Vec3 centre, velocity, acceleration, axis, axis_rate, axis_accel;
+    Vec3 centre, velocity, axis, axis_rate;
   };
   AxisFrame axis_frame(double t) const;
   /// Bounds over all time: |da/dt| = |phi'| sin(alpha), |d2a/dt2| = phi'^2 sin(alpha).
@@ -58,7 +59,8 @@ class VialMotion {
   double max_speed() const { return max_speed_; }
 
  private:
-  void translation(double t, Vec3& centre, Vec3& velocity, Vec3& acceleration) const;
+  /// c(t), c'(t) and, where `acceleration` is not null, c''(t).
+  void translation(double t, Vec3& centre, Vec3& velocity, Vec3* acceleration) const;
   /// The terms of one harmonic together: their sum is sin_part sin(w t) + cos_part cos(w t)
   /// (A sin(w t + phase) = A cos(phase) sin(w t) + A sin(phase) cos(w t)), one sincos and two
   /// vector terms however many terms share w.

@@ -36,12 +36,15 @@ void check_against_finite_differences(const VialMotion& vm) {
     CHECK((om - s.omega).norm() < 1e-9);
     const VialMotion::AxisFrame af = vm.axis_frame(t), afp = vm.axis_frame(t + h), afm = vm.axis_frame(t - h);
     CHECK((af.centre - s.centre).norm() < 1e-15);
-    CHECK((af.acceleration - s.acceleration).norm() < 1e-9);
+    CHECK((af.velocity - s.velocity).norm() < 1e-12);
     CHECK((af.axis - s.axis).norm() < 1e-12);
     CHECK((af.axis_rate - s.omega.cross(s.axis)).norm() < 1e-9);
-    CHECK((af.axis_accel - (afp.axis_rate - afm.axis_rate) / (2 * h)).norm() <= 1e-5 * (1 + af.axis_accel.norm()));
     CHECK(af.axis_rate.norm() <= vm.axis_rate_bound() * (1 + 1e-12));
-    CHECK(af.axis_accel.norm() <= vm.axis_accel_bound() * (1 + 1e-12));
+    // The wall search bounds the axis's second derivative and the centre's acceleration by
+    // constants: the finite differences of the frame's rates stay within them.
+    const Vec3 axis_accel_fd = (afp.axis_rate - afm.axis_rate) / (2 * h);
+    CHECK(axis_accel_fd.norm() <= vm.axis_accel_bound() * (1 + 1e-6) + 1e-6);
+    CHECK(((afp.velocity - afm.velocity) / (2 * h)).norm() <= vm.max_acceleration() * (1 + 1e-6) + 1e-6);
     // a lab point into the body frame: the rotated vector equals Q^T (p - c)
     for (const Vec3& lab : {Vec3(0.01, -0.02, 0.005), Vec3(-0.03, 0.001, 0.02)}) {
       const Vec3 q = s.to_body(lab);
