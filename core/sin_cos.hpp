@@ -1,8 +1,10 @@
 #pragma once
 // Sine and cosine of one angle together, for the vial's motion (docs/model.md §2): the event
 // engine evaluates the vial at every step of a wall search and at every impact, six or seven
-// angles per event, and glibc's sincos spends about 140 instructions on each. This is about 45,
-// within one unit in the last place (a test checks it against long double).
+// angles per event. In a loop over angles this takes about 100 instructions and 15 ns for the
+// pair where glibc's sin and cos take 155 and 26 ns, and 22 ns where each angle waits for the
+// last result (glibc 26): a wall search waits for each frame. Within one unit in the last
+// place, as glibc's (a test checks it against long double); docs/performance.md, "2026-12-18".
 #include <cmath>
 #include <cstdint>
 
@@ -13,7 +15,8 @@ struct SinCos {
 };
 
 /// sin(x) and cos(x) [x in rad], each within 1 ulp of the exact value for |x| < 2^15 (worst
-/// 0.86 ulp measured on random angles and next to multiples of pi/2; tests/core/test_sin_cos.cpp).
+/// 0.86 ulp measured on 9 M random angles and next to multiples of pi/2, where glibc's is 0.56;
+/// tests/core/test_sin_cos.cpp checks 1 ulp).
 /// Exact at 0, the sign of -0 kept. Beyond 2^15 rad, where k times the third part of pi/2 is no
 /// longer small against r's last place (the SPEX vial's phase passes it after 296 s of simulated
 /// time), and for inf and NaN: the library's sin and cos (0.56 ulp measured), slower.
@@ -33,7 +36,7 @@ inline SinCos sin_cos(double x) {
   // k = x 2/pi rounded to an integer: adding and subtracting 1.5 2^52 rounds to nearest (the
   // default rounding mode; nothing here is compiled with -ffast-math).
   const double k = (x * kTwoOverPi + 0x1.8p52) - 0x1.8p52;
-  const double y = x - k * kPiOver2a;  // exact: k has at most 20 bits, so k a is exact, and x is near it
+  const double y = x - k * kPiOver2a;  // exact: k has at most 15 bits, so k a is exact, and x is near it
   const double w = k * kPiOver2b;      // exact likewise
   // y - w = r + lo exactly (Knuth's two-sum: |w| may exceed |y| near a multiple of pi/2), and
   // the third part of pi/2 into lo. The polynomials take r, the first-order terms lo: the

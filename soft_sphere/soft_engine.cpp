@@ -182,6 +182,7 @@ double SoftSphereEngine::reach_for(double disp2) const {
 
 void SoftSphereEngine::measure_gaps() {
   gap_at_build_.resize(pairs_.size());
+  reach_.reserve(pairs_.size());  // the lists until the next build take no allocation
   for (std::size_t k = 0; k < pairs_.size(); ++k)
     gap_at_build_[k] = (x_at_build_[pairs_[k].i] - x_at_build_[pairs_[k].j]).norm() - 2 * r_;
 }
