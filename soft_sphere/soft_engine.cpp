@@ -371,6 +371,7 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
                 "pairs_touching reads the pairs' states with a stride of 3 int32");
   static_assert(sizeof(ReachEntry) == 3 * sizeof(std::int32_t) && offsetof(ReachEntry, k) == 8,
                 "pairs_touching reads the pairs within reach as 3 int32 per entry");
+  if (begin == end) return;  // no pair within reach (nor, then, any pair's state to point at)
   if (member.touching.size() < end - begin) member.touching.resize(end - begin);  // after a rebuild, if at all
   const std::size_t count = pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(reach_.data() + begin),
                                            &pairs_.data()->state, x_[0].data(), contact, member.touching.data());
