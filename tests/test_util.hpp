@@ -1,4 +1,5 @@
 #pragma once
+#include <doctest/doctest.h>
 // Helpers shared by the suites: scenes from TOML text (through the real loader), impact
 // collectors.
 #include "core/impact.hpp"
@@ -22,6 +23,11 @@ inline std::string fmt(double x) {
   std::snprintf(b, sizeof b, "%.17g", x);
   return b;
 }
+
+/// value within a relative tolerance eps: doctest::Approx with its scale at 0. Approx's
+/// default scale of 1 adds eps in absolute terms, which for SI quantities of 1e-6 m or 1e-5 s
+/// passes any value; use this for those.
+inline doctest::Approx rel(double value, double eps) { return doctest::Approx(value).epsilon(eps).scale(0); }
 
 inline std::string source_path(const std::string& rel) { return std::string(MILLSIM_SOURCE_DIR) + "/" + rel; }
 

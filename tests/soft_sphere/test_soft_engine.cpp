@@ -64,14 +64,38 @@ TEST_CASE("binary head-on ball-ball: restitution, dissipation, duration and peak
     const double k1 = stiffness_k1(s.material.youngs_modulus_pa, s.balls.radius_m);
     const double e_meas = (o.v[1].x() - o.v[0].x()) / (2 * v);
     CHECK(std::fabs(e_meas - e) < 2e-3);
-    CHECK(im.dissipated_J == doctest::Approx(0.5 * meff * 4 * v * v * (1 - e * e)).epsilon(0.005));
-    CHECK(im.duration_s == doctest::Approx(contact_duration(meff, k1, e)).epsilon(0.02));
-    CHECK(im.max_overlap_m == doctest::Approx(2 * v * std::sqrt(meff / k1)).epsilon(0.02));
+    CHECK(im.dissipated_J == test::rel(0.5 * meff * 4 * v * v * (1 - e * e), 0.005));
+    CHECK(im.duration_s == test::rel(contact_duration(meff, k1, e), 0.02));
+    CHECK(im.max_overlap_m == test::rel(2 * v * std::sqrt(meff / k1), 0.02));
     CHECK(im.kind == ImpactKind::ball_ball);
     CHECK(im.impact_angle_deg == doctest::Approx(0.0));
     CHECK(im.v_n_m_s == doctest::Approx(2 * v).epsilon(1e-3));
     CHECK(im.flags == 0u);
   }
+}
+
+TEST_CASE("two balls closing from inside the skin meet on time: the pairs within reach cover twice the largest displacement") {
+  // Head-on at +-v from a gap of 0.4 mm, inside the 0.476 mm skin: the pair is in the Verlet
+  // list from the start, and the balls touch when each has moved 0.2 mm, before the list is
+  // rebuilt (at 0.238 mm). The gap closes at twice the largest displacement, so a reach of one
+  // displacement would leave the pair out until the rebuild and let the balls sink 76 um into
+  // each other; checked here is the analytic impact instead (docs/model.md §4.3).
+  const double e = 0.7, v = 1.0;
+  std::string toml = two_balls(e, v);
+  for (const char* from : {"[-3.0, 0.0, 0.0]", "[3.0, 0.0, 0.0]"}) {
+    const std::string to = from[1] == '-' ? "[-2.58, 0.0, 0.0]" : "[2.58, 0.0, 0.0]";  // centres 5.16 mm apart
+    toml.replace(toml.find(from), std::strlen(from), to);
+  }
+  const Scene s = test::scene_from(toml);
+  REQUIRE(s.soft.skin_over_diameter == doctest::Approx(0.1));
+  const Outcome o = run_to_end(s);
+  REQUIRE(o.impacts.size() == 1);
+  const Impact& im = o.impacts[0];
+  const double m = s.balls.ball_mass_kg(), meff = reduced_mass(m, m);
+  const double k1 = stiffness_k1(s.material.youngs_modulus_pa, s.balls.radius_m);
+  CHECK(im.t == test::rel(0.2e-3 / v, 0.01));  // first touch when each moved 0.2 mm
+  CHECK(im.max_overlap_m == test::rel(2 * v * std::sqrt(meff / k1), 0.02));
+  CHECK((o.v[1].x() - o.v[0].x()) / (2 * v) == doctest::Approx(e).epsilon(3e-3));
 }
 
 TEST_CASE("binary head-on ball-wall (cap): restitution, dissipation, duration and peak overlap") {
@@ -87,9 +111,9 @@ TEST_CASE("binary head-on ball-wall (cap): restitution, dissipation, duration an
     CHECK(std::fabs(-o.v[0].z() / v - e) < 2e-3);
     CHECK(im.kind == ImpactKind::ball_cap);
     CHECK(im.j == 2);  // the +a cap
-    CHECK(im.dissipated_J == doctest::Approx(0.5 * m * v * v * (1 - e * e)).epsilon(0.005));
-    CHECK(im.duration_s == doctest::Approx(contact_duration(m, k1, e)).epsilon(0.02));
-    CHECK(im.max_overlap_m == doctest::Approx(v * std::sqrt(m / k1)).epsilon(0.02));
+    CHECK(im.dissipated_J == test::rel(0.5 * m * v * v * (1 - e * e), 0.005));
+    CHECK(im.duration_s == test::rel(contact_duration(m, k1, e), 0.02));
+    CHECK(im.max_overlap_m == test::rel(v * std::sqrt(m / k1), 0.02));
   }
 }
 
@@ -123,9 +147,9 @@ TEST_CASE("head-on against a moving wall: restitution in the wall frame") {
     const double e_meas = (o.v[0].z() - u_close) / u_open;
     CHECK(std::fabs(e_meas - e) < 2e-3);
     const double m = s.balls.ball_mass_kg();
-    CHECK(im.dissipated_J == doctest::Approx(0.5 * m * u_open * u_open * (1 - e * e)).epsilon(0.005));
+    CHECK(im.dissipated_J == test::rel(0.5 * m * u_open * u_open * (1 - e * e), 0.005));
     // The wall's work = the ball's kinetic energy gain + the dissipation.
-    CHECK(im.wall_work_J == doctest::Approx(0.5 * m * o.v[0].squaredNorm() + im.dissipated_J).epsilon(1e-3));
+    CHECK(im.wall_work_J == test::rel(0.5 * m * o.v[0].squaredNorm() + im.dissipated_J, 1e-3));
   }
 }
 
@@ -144,7 +168,7 @@ TEST_CASE("ball released at rest touching the floor: overlap bounds and period (
     d.push_back(r - (eng.balls().position[0].z() - floor_z));
   }
   const double dmax = *std::max_element(d.begin(), d.end());
-  CHECK(dmax == doctest::Approx(2 * m * g / k1).epsilon(0.01));
+  CHECK(dmax == test::rel(2 * m * g / k1, 0.01));
   // After the first loading the ball oscillates on the K2 branch.
   std::vector<double> minima;
   double dmin = 1;
@@ -159,9 +183,9 @@ TEST_CASE("ball released at rest touching the floor: overlap bounds and period (
     }
   }
   REQUIRE(minima.size() >= 10);
-  CHECK(dmin == doctest::Approx(2 * m * g * (1 / k1 - 1 / k2)).epsilon(0.01));
+  CHECK(dmin == test::rel(2 * m * g * (1 / k1 - 1 / k2), 0.01));
   const double period = (minima.back() - minima.front()) / static_cast<double>(minima.size() - 1);
-  CHECK(period == doctest::Approx(2 * M_PI * std::sqrt(m / k2)).epsilon(0.01));
+  CHECK(period == test::rel(2 * M_PI * std::sqrt(m / k2), 0.01));
 }
 
 TEST_CASE("a ball settling on a still floor comes to rest at overlap m g / K1 and gains no energy") {
@@ -313,7 +337,7 @@ TEST_CASE("balls renumbered in space keep their numbers: the view and the log na
     CAPTURE(k);
     CHECK(b.position[k] == placed[k]);  // at rest, untouched: bit for bit where placed
   }
-  CHECK(b.position[0].x() == doctest::Approx(placed[0].x() - eng.time() * 1.0).epsilon(1e-9));
+  CHECK(b.position[0].x() == test::rel(placed[0].x() - eng.time() * 1.0, 1e-9));
   CHECK(b.velocity[0].x() == -1.0);
   CHECK(sink.impacts.empty());
   eng.advance_to(0.002, sink);
