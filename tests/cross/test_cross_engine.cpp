@@ -32,7 +32,7 @@ TEST_CASE("the same binary head-on impact dissipates the same energy in both eng
     const Result soft = run(EngineKind::soft, s), event = run(EngineKind::event, s);
     REQUIRE(soft.impacts.size() == 1);
     REQUIRE(event.impacts.size() == 1);
-    CHECK(soft.impacts[0].dissipated_J == doctest::Approx(event.impacts[0].dissipated_J).epsilon(0.01));
+    CHECK(soft.impacts[0].dissipated_J == test::rel(event.impacts[0].dissipated_J, 0.01));
   }
 }
 

@@ -294,7 +294,7 @@ TEST_CASE("exactly simultaneous impacts: Newton's cradle and a symmetric pincer,
       const double p0 = s == &cradle ? 1.0 : 0.0;
       const double p = a.v[0].x() + a.v[1].x() + a.v[2].x();
       CHECK(p == doctest::Approx(p0).epsilon(1e-12).scale(1));
-      CHECK(a.end.kinetic_J == doctest::Approx(a.start.kinetic_J).epsilon(k == EngineKind::soft ? 2e-3 : 1e-12));
+      CHECK(a.end.kinetic_J == test::rel(a.start.kinetic_J, k == EngineKind::soft ? 2e-3 : 1e-12));
       MESSAGE(std::string(engine_name(k)) << (s == &cradle ? " cradle" : " pincer") << ": v = " << a.v[0].x() << ", " << a.v[1].x()
                              << ", " << a.v[2].x());
       if (k == EngineKind::event) {

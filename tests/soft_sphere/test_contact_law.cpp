@@ -1,5 +1,6 @@
 // The Walton-Braun contact law as pure functions (docs/model.md §4.1, §4.4).
 #include "soft_sphere/contact_law.hpp"
+#include "test_util.hpp"
 
 #include <doctest/doctest.h>
 
@@ -36,8 +37,8 @@ TEST_CASE("normal law: loading on K1, unloading on K2 to zero at delta0, loop ar
   }
   CHECK(normal_force(0.5 * d0, dmax, law) == 0.0);           // latched: no force below delta0
   CHECK(w_out / w_in == doctest::Approx(e * e).epsilon(1e-6)); // restitution e
-  CHECK(normal_dissipated(dmax, law) == doctest::Approx(w_in - w_out).epsilon(1e-6));
-  CHECK(normal_stored(dmax, dmax, law) == doctest::Approx(w_out).epsilon(1e-6));
+  CHECK(normal_dissipated(dmax, law) == test::rel(w_in - w_out, 1e-6));
+  CHECK(normal_stored(dmax, dmax, law) == test::rel(w_out, 1e-6));
   // Reloading below delta_max is elastic along K2 (delta0 fixed), beyond it back on K1.
   CHECK(normal_force(0.9e-5, dmax, law) == doctest::Approx(law.k2() * (0.9e-5 - d0)));
   CHECK(normal_force(1.2e-5, dmax, law) == doctest::Approx(k1 * 1.2e-5));
