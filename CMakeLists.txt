@@ -19,7 +19,6 @@ if(MILLSIM_SANITIZE)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(Boost REQUIRED)
 find_package(GSL REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
@@ -61,7 +60,7 @@ target_link_libraries(millsim_soft PUBLIC millsim_core)
 add_library(millsim_event event_driven/predict.cpp event_driven/event_engine.cpp event_driven/cell_grid.cpp
   event_driven/neighbour_scan.cpp)
 millsim_folder(millsim_event event_driven)
-target_link_libraries(millsim_event PUBLIC millsim_core Boost::boost GSL::gsl)
+target_link_libraries(millsim_event PUBLIC millsim_core GSL::gsl)
 
 # The factory beside the engines: the only place that knows every engine.
 add_library(millsim_engines engines/make_engine.cpp)
@@ -128,6 +127,7 @@ if(MILLSIM_TESTS)
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_integrator.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/event_driven/test_neighbour_scan.cpp tests/event_driven/test_cell_grid.cpp
+    tests/event_driven/test_scheduler.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
     tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp)
   # The suites test the engines' insides too: they see every folder.

@@ -237,12 +237,17 @@ double cell_exit_time(const Vec3& x, const Vec3& v, const Vec3& g, const Vec3& l
   };
   for (int k = 0; k < 3; ++k) {
     const double a = 0.5 * g[k], b = v[k];
+    if (a == 0) {
+      // A straight path leaves only through the face it moves towards: the other face's time
+      // is never positive with an outward velocity, so it is not computed (one division).
+      if (b != 0) {
+        const int side = b > 0 ? 1 : -1;
+        consider(-(x[k] - (side > 0 ? hi[k] : lo[k])) / b, k, side);
+      }
+      continue;
+    }
     for (int side : {-1, 1}) {
       const double c = x[k] - (side > 0 ? hi[k] : lo[k]);
-      if (a == 0) {
-        if (b != 0) consider(-c / b, k, side);
-        continue;
-      }
       const double disc = b * b - 4 * a * c;
       if (disc < 0) continue;
       const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));

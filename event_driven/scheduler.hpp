@@ -1,11 +1,17 @@
 #pragma once
-// The event engine's scheduler (docs/model.md §5.4): one pending event per ball in a Boost.Heap
-// (4-ary, mutable), earliest first. An event is replaced, never removed: a ball that collides
-// gets a new prediction, and an event whose partner moved on in the meantime is dropped when
-// it reaches the top (lazy invalidation, by the partner's event counter, as in DynamO).
+// The event engine's scheduler (docs/model.md §5.4): one pending event per ball, earliest first.
+// An event is replaced, never removed: a ball that collides gets a new prediction, and an event
+// whose partner moved on in the meantime is dropped when it reaches the top (lazy invalidation,
+// by the partner's event counter, as in DynamO).
+//
+// The queue is an indexed 4-ary heap in one flat array of (time, ball) keys, with each ball's
+// place in it and its event kept per ball (DynamO's "sorter" part). It was a Boost.Heap
+// d_ary_heap (mutable): that one keeps its values in a std::list and its heap of list
+// iterators, so every comparison of a sift loaded a list node; its sifts were a tenth of an
+// event run (docs/performance.md, "2026-12-18, session 14"). Each ball has one entry, so the
+// keys (t, ball) are distinct, the order is total and the pops are those of any correct heap:
+// the same events in the same order as the Boost.Heap gave, bit for bit.
 #include "event_driven/predict.hpp"
-
-#include <boost/heap/d_ary_heap.hpp>
 
 #include <cstdint>
 #include <stdexcept>
@@ -23,54 +29,87 @@ struct Event {
   std::uint64_t partner_count = 0;    ///< partner's event counter when predicted (lazy invalidation)
 };
 
-/// Earliest first; exact ties broken by ball id, then type (deterministic, docs/model.md §5.4).
-struct EventLater {
-  bool operator()(const Event& a, const Event& b) const {
-    if (a.t != b.t) return a.t > b.t;
-    if (a.ball != b.ball) return a.ball > b.ball;
-    return a.type > b.type;
-  }
-};
-
 class Scheduler {
  public:
   /// n balls, each with no event yet.
   void reset(std::uint32_t n) {
-    heap_.clear();
-    handle_.resize(n);
-    for (std::uint32_t i = 0; i < n; ++i) handle_[i] = heap_.push(Event{kNever, i, EventType::none, -1, 0});
+    event_.assign(n, Event{});
+    heap_.resize(n);
+    place_.resize(n);
+    for (std::uint32_t i = 0; i < n; ++i) event_[i].ball = i, heap_[i] = {kNever, i}, place_[i] = i;
   }
   /// Replaces ball e.ball's pending event with e.
-  void push(const Event& e) { heap_.update(handle_[e.ball], e); }
+  void push(const Event& e) {
+    const std::uint32_t i = e.ball;
+    const double before = event_[i].t;
+    event_[i] = e;
+    const std::uint32_t k = place_[i];
+    heap_[k].t = e.t;
+    if (e.t < before) sift_up(k);
+    else if (e.t > before) sift_down(k);
+  }
   /// Lazy invalidation: a ball-ball event is stale when its partner's event counter moved on
   /// since the prediction (the partner collided with someone else first).
   static bool stale(const Event& e, std::uint64_t partner_count_now) { return partner_count_now != e.partner_count; }
-  /// The earliest pending event.
-  const Event& top() const { return heap_.top(); }
+  /// The earliest pending event (the first ball of equal times).
+  const Event& top() const { return event_[heap_[0].ball]; }
   bool empty() const { return heap_.empty(); }
-  /// Checkpoint: each ball's pending event. The order (time, ball, type) is total, so pushing
-  /// them into a new heap gives the same pops as the old heap.
-  std::vector<Event> events() const {
-    std::vector<Event> e(handle_.size());
-    for (std::size_t i = 0; i < handle_.size(); ++i) e[i] = *handle_[i];
-    return e;
-  }
+  /// Checkpoint: each ball's pending event. The order (time, ball) is total, so a heap built
+  /// from them gives the same pops as the old one.
+  const std::vector<Event>& events() const { return event_; }
   void restore(const std::vector<Event>& events, std::uint32_t balls) {
-    if (events.size() != handle_.size()) throw std::runtime_error("checkpoint state: the event queue has the wrong size (damaged file)");
-    heap_.clear();
+    if (events.size() != event_.size()) throw std::runtime_error("checkpoint state: the event queue has the wrong size (damaged file)");
     for (std::uint32_t i = 0; i < events.size(); ++i) {
       const Event& e = events[i];
       if (e.ball != i || e.type > EventType::none ||
           (e.type == EventType::ball_ball && (e.partner < 0 || e.partner >= static_cast<std::int32_t>(balls))))
         throw std::runtime_error("checkpoint state: an event in the queue is out of range (damaged file)");
-      handle_[i] = heap_.push(e);
     }
+    reset(static_cast<std::uint32_t>(events.size()));
+    for (const Event& e : events) push(e);
   }
 
  private:
-  using Heap = boost::heap::d_ary_heap<Event, boost::heap::arity<4>, boost::heap::mutable_<true>, boost::heap::compare<EventLater>>;
-  Heap heap_;
-  std::vector<Heap::handle_type> handle_;
+  struct Key {
+    double t;
+    std::uint32_t ball;
+  };
+  /// a pops before b: the earlier time, then the lower ball (docs/model.md §5.4's tie rule).
+  static bool before(const Key& a, const Key& b) { return a.t < b.t || (a.t == b.t && a.ball < b.ball); }
+  void sift_up(std::uint32_t k) {
+    const Key x = heap_[k];
+    while (k > 0) {
+      const std::uint32_t parent = (k - 1) / 4;
+      if (!before(x, heap_[parent])) break;
+      heap_[k] = heap_[parent];
+      place_[heap_[k].ball] = k;
+      k = parent;
+    }
+    heap_[k] = x;
+    place_[x.ball] = k;
+  }
+  void sift_down(std::uint32_t k) {
+    const Key x = heap_[k];
+    const auto n = static_cast<std::uint32_t>(heap_.size());
+    for (;;) {
+      const std::uint32_t first = 4 * k + 1;
+      if (first >= n) break;
+      const std::uint32_t end = first + 4 < n ? first + 4 : n;
+      std::uint32_t best = first;
+      for (std::uint32_t c = first + 1; c < end; ++c)
+        if (before(heap_[c], heap_[best])) best = c;
+      if (!before(heap_[best], x)) break;
+      heap_[k] = heap_[best];
+      place_[heap_[k].ball] = k;
+      k = best;
+    }
+    heap_[k] = x;
+    place_[x.ball] = k;
+  }
+
+  std::vector<Event> event_;          ///< per ball: its pending event
+  std::vector<Key> heap_;             ///< the 4-ary heap of (time, ball), earliest at 0
+  std::vector<std::uint32_t> place_;  ///< per ball: its key's index in heap_
 };
 
 }  // namespace millsim::event
