@@ -13,8 +13,10 @@
 // the same events in the same order as the Boost.Heap gave, bit for bit.
 #include "event_driven/predict.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace millsim::event {
@@ -38,8 +40,10 @@ class Scheduler {
     place_.resize(n);
     for (std::uint32_t i = 0; i < n; ++i) event_[i].ball = i, heap_[i] = {kNever, i}, place_[i] = i;
   }
-  /// Replaces ball e.ball's pending event with e.
+  /// Replaces ball e.ball's pending event with e. A NaN time (a defect upstream) would break the
+  /// heap's order without a trace, so it is refused.
   void push(const Event& e) {
+    if (std::isnan(e.t)) throw std::logic_error("event engine: a prediction gave ball " + std::to_string(e.ball) + " an event at time NaN");
     const std::uint32_t i = e.ball;
     const double before = event_[i].t;
     event_[i] = e;

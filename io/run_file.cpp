@@ -22,6 +22,20 @@ struct H5RunWriter::Handles {
 };
 
 namespace {
+/// The run file's creation properties: the root group's object header is made with room for
+/// every link the run will add (/impacts and /frames while streaming; /summary, /series,
+/// /spectra and /failure after it), and the root attributes (the scene text among them) go to
+/// dense storage outside it. Without this, the links written after streaming overflowed the
+/// header into continuation chunks at the file's end, and a SIGKILL in that instant left a root
+/// group pointing past the file's end: a file that no longer opened, not even its impacts, and
+/// a run that could not be resumed (the frames kill test met it once in about 20 runs).
+H5Plist run_file_creation() {
+  H5Plist fcpl(H5Pcreate(H5P_FILE_CREATE));
+  H5Pset_est_link_info(fcpl, 8, 16);
+  H5Pset_attr_phase_change(fcpl, 0, 0);
+  return fcpl;
+}
+
 
 constexpr const char* kFrameSets[] = {"time_s",        "position_m",    "velocity_m_s",      "spin_rad_s",
                                       "vial_centre_m", "vial_rotation", "vial_mesh_points_m"};
@@ -77,7 +91,7 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
     : H5RunWriter(path, chunk_impacts) {
   if (deflate_level < 0 || deflate_level > 9)
     throw std::invalid_argument("the impact table's deflate level must be 0 (none) to 9, not " + std::to_string(deflate_level));
-  h_->file.reset(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, run_file_access(false)));
+  h_->file.reset(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, run_file_creation(), run_file_access(false)));
   if (!h_->file.valid())
     throw std::runtime_error(path + ": cannot create the output file (does the folder exist and is it writable?)");
   const hid_t f = h_->file;

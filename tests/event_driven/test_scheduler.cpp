@@ -5,6 +5,7 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -93,6 +94,16 @@ TEST_CASE("a damaged checkpoint queue is refused with a message") {
   e = s.events();
   e[0].type = EventType::ball_ball, e[0].partner = 3;
   CHECK_THROWS_WITH(s.restore(e, 3), doctest::Contains("out of range"));
+}
+
+TEST_CASE("an event at time NaN is refused, and the queue keeps its order") {
+  Scheduler s;
+  s.reset(4);
+  s.push(Event{2e-6, 1, EventType::wall, 0, 0});
+  s.push(Event{1e-6, 3, EventType::wall, 0, 0});
+  CHECK_THROWS_WITH(s.push(Event{std::nan(""), 3, EventType::wall, 0, 0}), doctest::Contains("ball 3 an event at time NaN"));
+  CHECK(s.top().ball == 3);
+  CHECK(s.top().t == 1e-6);
 }
 
 TEST_SUITE_END();

@@ -148,6 +148,37 @@ TEST_CASE("a writer that never closes (a killed run) leaves every flushed impact
   delete w;
 }
 
+TEST_CASE("the links written after streaming fit the root group's header, so a kill then leaves the file readable") {
+  // A SIGKILL while the summary was written once left a root group whose header continued in a
+  // chunk past the file's end: the file opened no more, not even /impacts, and the run could
+  // not be resumed. The root header is made with room for every link the run adds, so those
+  // links change it in place and it never grows a chunk (HDF5's count of its chunks: one).
+  const std::string path = (std::filesystem::temp_directory_path() / "millsim_test_root_header.h5").string();
+  const auto v = sample(300);
+  {
+    H5RunWriter w(path, RunAttributes{{"test", "event", std::string(2000, '#') + "\n"}, "now", 3}, 64);
+    w.begin_streaming();
+    w.consume(v);
+    ValueList s;
+    s.set("E_d_W", 2.5);
+    w.write_values(s, "summary");
+    w.write_columns("series", Columns{{{"t_s", {0.0, 1.0}}}});
+    w.write_columns("spectra/energy", Columns{{{"count", {1.0, 2.0, 3.0}}}});
+    w.write_values(s, "failure");
+    w.write_columns("failure/balls", Columns{{{"x_m", {0.1}}}});
+    w.close();
+  }
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  H5O_info_t info;
+  REQUIRE(H5Oget_info_by_name2(f, "/", &info, H5O_INFO_HDR | H5O_INFO_NUM_ATTRS, H5P_DEFAULT) >= 0);
+  CHECK(info.hdr.nchunks == 1);
+  CHECK(info.num_attrs >= 3);  // the root attributes are there (in dense storage)
+  H5Fclose(f);
+  CHECK(read_scalar(path, "summary/E_d_W") == 2.5);
+  CHECK(read_impacts(path).size() == 300);
+}
+
 TEST_CASE("an unwritable output path fails with the path and a reason") {
   bool threw = false;
   try {
