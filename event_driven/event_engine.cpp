@@ -495,6 +495,7 @@ EngineCounters EventDrivenEngine::counters() const {
              {"wall_root_searches", static_cast<double>(root_searches_)},
              {"wall_free_proofs", static_cast<double>(wall_proofs_)},
              {"event_list_overflows", static_cast<double>(list_overflows_)},
+             // evaluations of the vial per search: the conservative steps and the contact's polish
              {"root_iterations_per_search",
               root_searches_ ? static_cast<double>(root_iterations_) / static_cast<double>(root_searches_) : 0.0},
              // per wall prediction of a moving vial, a proof or a search: the vial evaluations the proof saves

@@ -71,6 +71,29 @@ double first_up_crossing(const std::array<double, 5>& c, Eval&& eval, double s_m
   return kNever;
 }
 
+/// The contact on a bracket [lo, hi] where a gap surely closes (predict_wall_moving): f(lo) =
+/// f_lo > 0 with rate_lo < 0, f(hi) <= 0 by the curvature bound (not evaluated), and f falling
+/// throughout, so the root is unique. Newton's steps from the last point evaluated, with the
+/// gap's exact rate, kept inside the bracket (a step that leaves it bisects instead), until
+/// |f| <= eps, or the bracket is down to adjacent doubles (then its inside end). A point
+/// past the root by at most eps may be returned: eps is a thousandth of the contact tolerance.
+/// `eval(t, f, rate)` writes the gap and its rate at t; `evaluations` counts its calls.
+template <class Eval>
+double polish_contact(const Eval& eval, double lo, double hi, double f_lo, double rate_lo, double eps, int& evaluations) {
+  double a = lo, b = hi, x = lo, f = f_lo, rate = rate_lo;
+  for (int it = 0; it < 200; ++it) {
+    if (std::fabs(f) <= eps) return x;
+    double next = rate < 0 ? x + f / -rate : a + 0.5 * (b - a);
+    if (!(next > a && next < b)) next = a + 0.5 * (b - a);
+    if (!(next > a && next < b)) return a;  // no double strictly inside: a is the inside end
+    x = next;
+    eval(x, f, rate);
+    ++evaluations;
+    (f > 0 ? a : b) = x;
+  }
+  return a;
+}
+
 /// Conservative step: the first root of f + r s - M s^2/2 (f >= 0), computed without
 /// cancellation.
 double safe_step(double f, double r, double M) {
@@ -160,7 +183,7 @@ WallHit predict_wall_moving(const VialMotion& motion, const GapCurvature& bounds
   WallHit hit;
   double t = t_from;
   for (int it = 0; it < kMaxIterations && t <= t_to; ++it) {
-    hit.iterations = it + 1;
+    ++hit.iterations;  // one evaluation of the vial per step (and the polish adds its own)
     const VialMotion::AxisFrame f = motion.axis_frame(t);
     const Vec3 x = arc.position(t, g), v = arc.velocity(t, g);
     double gap[3], rate[3];
@@ -168,9 +191,9 @@ WallHit predict_wall_moving(const VialMotion& motion, const GapCurvature& bounds
     // No contact can occur before the conservative step below; compute the bounds first.
     double M[3];
     bounds.curvature(v.norm(), std::max(0.0, t_to - t), M);
-    // A gap within tolerance that surely closes: f + f' s + M s^2/2 (an upper bound) reaches 0
-    // at s* while f' + M s < 0 on [0, s*], so f falls monotonically and has exactly one root in
-    // [t, t + s*]: the contact, polished by Brent on that bracket. A gap within tolerance that
+    // A gap that surely closes: f + f' s + M s^2/2 (an upper bound) reaches 0 at s* while
+    // f' + M s < 0 on [0, s*], so f falls monotonically and has exactly one root in [t, t + s*]:
+    // the contact, polished on that bracket (polish_contact). A gap within tolerance that
     // does not surely close is a graze: the step below moves past it (it cannot sink deeper
     // than a few tolerances).
     // Every wall's safe step: its own conservative step, or, for a wall within tolerance that
@@ -183,22 +206,26 @@ WallHit predict_wall_moving(const VialMotion& motion, const GapCurvature& bounds
     }
     double best = kNever;
     int best_wall = -1;
-    bool candidate[3] = {false, false, false};  // within tolerance and surely closing: root found
+    bool candidate[3] = {false, false, false};  // surely closing: root found
     for (int k = 0; k < 3; ++k) {
-      if (!(gap[k] <= tol[k] && rate[k] < 0)) continue;
+      // A gap that surely closes, however far it is still open: its root is bracketed by the
+      // two parabolas (docs/model.md §5.3) and polished at once, instead of stepping up to the
+      // wall first (7 conservative steps a contact on average in the dense bed, then GSL's Brent,
+      // about ten evaluations on a wide bracket: docs/performance.md, "2026-12-18, session 14").
+      if (!(rate[k] < 0)) continue;
       const double f0 = std::max(gap[k], 0.0);
       const double disc = rate[k] * rate[k] - 2 * M[k] * f0;
       if (disc <= 0) continue;
       double root = t;
       if (f0 > 0) {
         const double s_star = 2 * f0 / (-rate[k] + std::sqrt(disc));  // smaller root, no cancellation
-        auto fk = [&, k](double tt) {
+        auto gap_k = [&, k](double tt, double& f, double& r) {
           const VialMotion::AxisFrame ff = motion.axis_frame(tt);
           double gg[3], rr[3];
           wall_gaps(ff, lim, arc.position(tt, g), arc.velocity(tt, g), gg, rr);
-          return -gg[k];  // > 0 outside
+          f = gg[k], r = rr[k];
         };
-        root = fk(t + s_star) > 0 ? brent(fk, t, t + s_star) : t + s_star;
+        root = polish_contact(gap_k, t, t + s_star, f0, rate[k], 1e-3 * tol[k], hit.iterations);
       }
       candidate[k] = true;
       if (root < best) best = root, best_wall = k;

@@ -57,7 +57,7 @@ struct CavityLimits {
 struct WallHit {
   double t = kNever;   ///< absolute time of contact; kNever if none before `t_to`
   int wall = -1;       ///< 0 side, 1 cap -a, 2 cap +a
-  int iterations = 0;  ///< root-finder iterations spent
+  int iterations = 0;  ///< root-finder iterations spent: the moving finder's evaluations of the vial (steps and polish)
 };
 
 /// Earliest first contact with a still vial (centre c, axis a) after t_from, in closed form:
@@ -73,7 +73,8 @@ WallHit predict_wall_still(const Vec3& centre, const Vec3& axis, const CavityLim
 /// |f_k''| <= M_k (bounds from the vial's speed, acceleration and axis rates, the ball's speed
 /// and the cavity size), so f_k(t + s) >= f_k + f_k' s - M_k s^2 / 2 and no contact can occur
 /// before the first root of that parabola; the finder steps there, never past a contact. When
-/// a gap is within tolerance and closing, the root is polished with GSL's Brent solver.
+/// a gap surely closes (the bound's upper parabola reaches zero while the gap still falls), its
+/// root, unique on that bracket, is polished by bracketed Newton steps to tol_m / 1000.
 /// tol_m is the contact tolerance [m] (root_tolerance x r).
 WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, const BallArc& arc, const Vec3& g,
                             double t_from, double t_to, double tol_m);

@@ -30,6 +30,11 @@
 // dependency chain), and sums the translation one harmonic at a time (sin_part sin(w t) +
 // cos_part cos(w t)). The wall moves by round-off; the soft logs diverge from there, the event
 // logs keep their impact counts. E_d within its error (docs/performance.md, "2026-12-18").
+// 2026-12-18 (session 14), event engine: the moving-wall finder polishes a contact by Newton's
+// steps on its bracket as soon as the gap surely closes, instead of stepping up to the wall
+// and calling Brent; the contact times move within the finder's tolerance (a thousandth of
+// it), and the literal scene's dense log diverges from there (2148 -> 2177 impacts in 0.05 s).
+// E_d within its error (docs/performance.md, "2026-12-18, session 14").
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"
@@ -68,9 +73,9 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
   };
   const Case cases[] = {
       {EngineKind::soft, "configs/spex8000.toml", 0.05, 1485, "c7e7208fea0eaf60"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "9b7dd487fa700d9f"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "8607a151e5a00c25"},
       {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3472, "69b65d240840dbe4"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2148, "a9080c429bf1a981"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2177, "68cd9c9ef4bf500b"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));
