@@ -19,6 +19,10 @@ struct H5RunWriter::Handles {
   H5Dataset impacts;
   H5Type type;
   std::vector<H5Dataset> frame_sets;  ///< kFrameSets, in that order
+  /// /impacts's chunk length when it has no filters, else 0: a whole chunk at a chunk boundary
+  /// is then written as it is (H5Dwrite_chunk; the memory layout is the file's, impact_type()),
+  /// without HDF5's fill of a new chunk and copy into its cache (2.5 % of an event run).
+  hsize_t direct_chunk = 0;
 };
 
 namespace {
@@ -112,6 +116,7 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
     H5Pset_deflate(dcpl, static_cast<unsigned>(deflate_level));
   }
   h_->impacts.reset(checked(H5Dcreate2(f, "impacts", h_->type, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT), "creating /impacts", path_));
+  h_->direct_chunk = deflate_level > 0 ? 0 : chunk;
   string_attribute(h_->impacts, "kind_codes", "0 ball_ball, 1 ball_side, 2 ball_cap", path_);
   std::vector<std::string> units;  // one per field, in the compound's order ("1": a count, id or code)
   for (const ImpactFieldInfo& fi : kImpactFields) units.emplace_back(*fi.unit ? fi.unit : "1");
@@ -300,6 +305,10 @@ void H5RunWriter::open_existing(const std::string& what, std::uint64_t frames) {
     throw std::runtime_error(path_ + ": " + what + " has no /impacts table (not a millsim run file)");
   }
   h_->type = impact_type();
+  // a file written before (or with another chunk length): direct writes only of its own chunks
+  H5Plist dcpl(H5Dget_create_plist(h_->impacts));
+  hsize_t chunk = 0;
+  h_->direct_chunk = H5Pget_nfilters(dcpl) == 0 && H5Pget_chunk(dcpl, 1, &chunk) == 1 ? chunk : 0;
   open_frames(frames);
 }
 
@@ -372,7 +381,9 @@ void H5RunWriter::append(const Impact* data, std::size_t n) {
   hsize_t newsize = written_ + n, offset = written_, count = n;
   check(H5Dset_extent(h_->impacts, &newsize), "extending /impacts", path_);
   herr_t st;
-  {
+  if (h_->direct_chunk != 0 && count == h_->direct_chunk && offset % count == 0) {
+    st = H5Dwrite_chunk(h_->impacts, H5P_DEFAULT, 0, &offset, n * sizeof(Impact), data);
+  } else {
     H5Space fs(H5Dget_space(h_->impacts));
     H5Sselect_hyperslab(fs, H5S_SELECT_SET, &offset, nullptr, &count, nullptr);
     H5Space ms(H5Screate_simple(1, &count, nullptr));
