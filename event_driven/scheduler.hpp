@@ -43,7 +43,7 @@ class Scheduler {
   /// Replaces ball e.ball's pending event with e. A NaN time (a defect upstream) would break the
   /// heap's order without a trace, so it is refused.
   void push(const Event& e) {
-    if (std::isnan(e.t)) throw std::logic_error("event engine: a prediction gave ball " + std::to_string(e.ball) + " an event at time NaN");
+    if (std::isnan(e.t)) refuse_nan(e.ball);
     const std::uint32_t i = e.ball;
     const double before = event_[i].t;
     event_[i] = e;
@@ -78,6 +78,9 @@ class Scheduler {
     double t;
     std::uint32_t ball;
   };
+  [[noreturn, gnu::cold, gnu::noinline]] static void refuse_nan(std::uint32_t ball) {
+    throw std::logic_error("event engine: a prediction gave ball " + std::to_string(ball) + " an event at time NaN");
+  }
   /// a pops before b: the earlier time, then the lower ball (docs/model.md §5.4's tie rule).
   static bool before(const Key& a, const Key& b) { return a.t < b.t || (a.t == b.t && a.ball < b.ball); }
   void sift_up(std::uint32_t k) {
@@ -98,10 +101,16 @@ class Scheduler {
     for (;;) {
       const std::uint32_t first = 4 * k + 1;
       if (first >= n) break;
-      const std::uint32_t end = first + 4 < n ? first + 4 : n;
       std::uint32_t best = first;
-      for (std::uint32_t c = first + 1; c < end; ++c)
-        if (before(heap_[c], heap_[best])) best = c;
+      if (first + 4 <= n) {
+        // the earliest of four as two pairs, then their winners: a shorter chain than a scan
+        const Key* c = heap_.data() + first;
+        const std::uint32_t a = before(c[1], c[0]) ? 1 : 0, b = before(c[3], c[2]) ? 3 : 2;
+        best += before(c[b], c[a]) ? b : a;
+      } else {
+        for (std::uint32_t c = first + 1; c < n; ++c)
+          if (before(heap_[c], heap_[best])) best = c;
+      }
       if (!before(heap_[best], x)) break;
       heap_[k] = heap_[best];
       place_[heap_[k].ball] = k;
