@@ -49,7 +49,7 @@ TEST_CASE("tradeoff settings parse from engine:key=value lists and bad ones are 
   const NumericalSetting b = parse_setting("event:tc=0.1,tol=1e-12");
   CHECK(b.engine == EngineKind::event);
   CHECK(b.tc_scale == doctest::Approx(0.1));
-  CHECK(b.root_tolerance == doctest::Approx(1e-12));
+  CHECK(b.root_tolerance == test::rel(1e-12, 1e-12));
   CHECK(parse_setting("soft:n=40,k_scale=0.01").overrides() ==
         std::vector<std::string>{"soft_sphere.steps_per_contact=40", "soft_sphere.stiffness_scale=0.01"});
   CHECK(parse_setting("event:tc=0").overrides().front() == "event_driven.tc_model=false");

@@ -45,7 +45,7 @@ TEST_CASE("the shipped SPEX scene loads with the paper's numbers in SI") {
   const Scene& s = l.scene;
   CHECK(l.warnings.empty());
   CHECK(s.balls.count == 56);  // 25 g / 0.4439 g, rounded (docs/model.md §9)
-  CHECK(s.balls.ball_mass_kg() == doctest::Approx(0.4439e-3).epsilon(1e-3));
+  CHECK(s.balls.ball_mass_kg() == test::rel(0.4439e-3, 1e-3));
   CHECK(s.vial.radius_m == doctest::Approx(0.019));
   CHECK(s.vial.length_m == doctest::Approx(0.057));
   CHECK(s.frequency_hz == 17.6);

@@ -1,6 +1,8 @@
 // Tallies on synthetic impacts with known sums.
 #include "core/tallies.hpp"
 
+#include "test_util.hpp"
+
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -24,9 +26,9 @@ TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and no
   t.consume(im);
   CHECK(t.total.count == 3);
   CHECK(t.before_window == 1);
-  CHECK(t.rate_W(t.total) == doctest::Approx((2e-3 + 6e-3 + 4e-6) / 2.0));
+  CHECK(t.rate_W(t.total) == test::rel((2e-3 + 6e-3 + 4e-6) / 2.0, 1e-12));
   CHECK(t.head_on.count == 1);
-  CHECK(t.rate_W(t.head_on) == doctest::Approx(1e-3));
+  CHECK(t.rate_W(t.head_on) == test::rel(1e-3, 1e-12));
   CHECK(t.glancing.count == 2);
   CHECK(t.ball_ball.count == 1);
   CHECK(t.ball_wall.count == 2);
@@ -108,14 +110,14 @@ TEST_CASE("TC-elastic collisions and soft reloads count in E_d but not as impact
   t.consume(im);
   CHECK(t.total.count == 3);  // real impacts only
   CHECK(t.real.count == 3);
-  CHECK(t.real.energy_J == doctest::Approx(1.2e-3));
-  CHECK(t.total.energy_J == doctest::Approx(1.2e-3 + 5e-4 + 1e-6 + 3e-5));  // E_d: all of it
+  CHECK(t.real.energy_J == test::rel(1.2e-3, 1e-12));
+  CHECK(t.total.energy_J == test::rel(1.2e-3 + 5e-4 + 1e-6 + 3e-5, 1e-12));  // E_d: all of it
   CHECK(t.flagged_tc_elastic.count == 1);
   CHECK(t.flagged_tc_elastic.energy_J == 5e-4);
   CHECK(t.flagged_reload.count == 2);
-  CHECK(t.flagged_reload.energy_J == doctest::Approx(3.1e-5));
+  CHECK(t.flagged_reload.energy_J == test::rel(3.1e-5, 1e-12));
   CHECK(t.head_on.count == 1);  // the real head-on one; the TC-elastic head-on energy is in E_d_head_on all the same
-  CHECK(t.head_on.energy_J == doctest::Approx(1e-3 + 5e-4 + 1e-6));
+  CHECK(t.head_on.energy_J == test::rel(1e-3 + 5e-4 + 1e-6, 1e-12));
   CHECK(t.frequency_per_s(t.total) == doctest::Approx(1.5));
   const auto ef = t.energy_fraction();
   const auto edges = t.energy_edges_J();

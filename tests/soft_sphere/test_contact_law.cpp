@@ -29,7 +29,7 @@ TEST_CASE("normal law: loading on K1, unloading on K2 to zero at delta0, loop ar
   CHECK(dmax == 1e-5);
   CHECK(prev_f == doctest::Approx(k1 * 1e-5));
   const double d0 = law.delta0(dmax);
-  CHECK(d0 == doctest::Approx(1e-5 * (1 - e * e)));
+  CHECK(d0 == test::rel(1e-5 * (1 - e * e), 1e-12));
   for (int k = n - 1; k >= 0; --k) {
     const double d = 1e-5 * k / n, f = normal_force(d, dmax, law);
     w_out += 0.5 * (f + prev_f) * (prev_d - d);
