@@ -33,6 +33,15 @@ namespace {
 /// header into continuation chunks at the file's end, and a SIGKILL in that instant left a root
 /// group pointing past the file's end: a file that no longer opened, not even its impacts, and
 /// a run that could not be resumed (the frames kill test met it once in 16 runs on 2026-12-18).
+/// A table's chunk length if it is stored without filters (its whole chunks can be written
+/// directly, Handles::direct_chunk), else 0. Read from the dataset, so a new file and one written
+/// before (with its own chunk length or compression) are treated alike.
+hsize_t direct_chunk_of(hid_t dataset) {
+  H5Plist dcpl(H5Dget_create_plist(dataset));
+  hsize_t chunk = 0;
+  return H5Pget_nfilters(dcpl) == 0 && H5Pget_chunk(dcpl, 1, &chunk) == 1 ? chunk : 0;
+}
+
 H5Plist run_file_creation() {
   H5Plist fcpl(H5Pcreate(H5P_FILE_CREATE));
   H5Pset_est_link_info(fcpl, 8, 16);
@@ -116,7 +125,7 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
     H5Pset_deflate(dcpl, static_cast<unsigned>(deflate_level));
   }
   h_->impacts.reset(checked(H5Dcreate2(f, "impacts", h_->type, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT), "creating /impacts", path_));
-  h_->direct_chunk = deflate_level > 0 ? 0 : chunk;
+  h_->direct_chunk = direct_chunk_of(h_->impacts);
   string_attribute(h_->impacts, "kind_codes", "0 ball_ball, 1 ball_side, 2 ball_cap", path_);
   std::vector<std::string> units;  // one per field, in the compound's order ("1": a count, id or code)
   for (const ImpactFieldInfo& fi : kImpactFields) units.emplace_back(*fi.unit ? fi.unit : "1");
@@ -305,10 +314,7 @@ void H5RunWriter::open_existing(const std::string& what, std::uint64_t frames) {
     throw std::runtime_error(path_ + ": " + what + " has no /impacts table (not a millsim run file)");
   }
   h_->type = impact_type();
-  // a file written before (or with another chunk length): direct writes only of its own chunks
-  H5Plist dcpl(H5Dget_create_plist(h_->impacts));
-  hsize_t chunk = 0;
-  h_->direct_chunk = H5Pget_nfilters(dcpl) == 0 && H5Pget_chunk(dcpl, 1, &chunk) == 1 ? chunk : 0;
+  h_->direct_chunk = direct_chunk_of(h_->impacts);
   open_frames(frames);
 }
 

@@ -1,9 +1,10 @@
 #pragma once
-#include <doctest/doctest.h>
 // Helpers shared by the suites: scenes from TOML text (through the real loader), impact
-// collectors.
+// collectors, a relative tolerance.
 #include "core/impact.hpp"
 #include "core/scene_loader.hpp"
+
+#include <doctest/doctest.h>
 
 #include <cstdint>
 #include <cstdio>
