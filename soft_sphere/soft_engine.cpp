@@ -244,19 +244,17 @@ Impact SoftSphereEngine::impact_of(const ContactState& c, double t_close, Impact
   return im;
 }
 
-// One contact for one step: normal force, tangential spring, the impact's record. Walton-Braun
-// normal law (docs/model.md §4.1), Walton's friction (§4.4), contact-point velocity g (§4.5).
-// Dissipation per impact is the work of the contact force on g (docs/model.md §3): exact
-// hysteresis-loop area for the normal part, trapezoid sum for the tangential part.
-template <bool kFriction, bool kWallWork>
-Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g,
-                                       const Vec3& g_centres, const Vec3& wall_u, const Vec3& anchor, double along_n, double t,
-                                       ImpactKind kind, std::int32_t i, std::int32_t j, StageLog& log) {
+// One contact for one step, in two halves around the springs' update: normal force, tangential
+// spring, the impact's record. Walton-Braun normal law (docs/model.md §4.1), Walton's friction
+// (§4.4, update_springs), contact-point velocity g (§4.5). Dissipation per impact is the work
+// of the contact force on g (docs/model.md §3): exact hysteresis-loop area for the normal part,
+// trapezoid sum for the tangential part.
+double SoftSphereEngine::open_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, double gn,
+                                      const Vec3& g_centres, const Vec3& anchor, double along_n, double t) {
   const double dissipated_before = normal_dissipated(c.delta_max, normal_);
   const double delta0_before = normal_.delta0(c.delta_max);
   const double N = normal_force(delta, c.delta_max, normal_);
   c.delta = delta;
-  const double gn = g.dot(n);
   if (N > 0 && !c.open) {  // the impact opens: record first-touch quantities (docs/model.md §3)
     c.open = true;
     c.approach = approach_of(n, g_centres, g);
@@ -270,25 +268,32 @@ Vec3 SoftSphereEngine::resolve_contact(ContactState& c, double delta, const Vec3
     c.flags = dissipated_before > 0 ? kImpactReload : 0u;
     c.contact_body = motion_.at(t).to_body(anchor + along_n * n);  // once per impact, not per step
   }
-  Vec3 F = N * n;
+  return N;
+}
+
+template <bool kFriction, bool kWallWork>
+Vec3 SoftSphereEngine::close_contact(const StageLog::Touch& touch, double t, ImpactKind kind, std::int32_t i, std::int32_t j,
+                                     StageLog& log) {
+  ContactState& c = *touch.c;
+  Vec3 F = touch.N * touch.n;
   if constexpr (kFriction) {
-    if (N > 0 || c.spring.force.squaredNorm() > 0) {
-      c.tangential_work += tangential_update(c.spring, n, (g - gn * n) * dt_, N, tangential_);
+    if (touch.spring >= 0) {
+      c.tangential_work += log.springs.work(static_cast<std::size_t>(touch.spring));
       F -= c.spring.force;
     }
   }
   if constexpr (kWallWork) {
     // Work of the moving wall on the ball, trapezoid in time (docs/model.md §3 ledger).
-    const double dw = 0.5 * (c.force_prev + F).dot(wall_u) * dt_;
+    const double dw = 0.5 * (c.force_prev + F).dot(touch.wall_u) * dt_;
     c.wall_work += dw;
     log.wall_work.push_back(dw);
     c.force_prev = F;
   }
   if (c.open) {
-    if (delta > c.max_overlap) c.max_overlap = delta;
-    if (N == 0) {  // the impact closes where the force returns to zero, interpolated in the step
-      const double vs = gn > 0 ? gn : 0.0;
-      const double over = normal_.delta0(c.delta_max) - delta;
+    if (touch.delta > c.max_overlap) c.max_overlap = touch.delta;
+    if (touch.N == 0) {  // the impact closes where the force returns to zero, interpolated in the step
+      const double vs = touch.gn > 0 ? touch.gn : 0.0;
+      const double over = normal_.delta0(c.delta_max) - touch.delta;
       log.closed.push_back(impact_of(c, t - (vs > 0 ? std::fmin(dt_, over / vs) : 0.0), kind, i, j, 0));
       c.open = false;
     }
@@ -382,6 +387,10 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
       if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = Vec3::Zero();
     }
   }
+  // Pass 1: each touching pair's geometry, slot changes and normal force, its spring queued.
+  // The fresh states are addressed until the stage ends: room for all is made first.
+  log.fresh.reserve(log.fresh.size() + count);
+  log.springs.reserve(count);
   for (std::size_t e = 0; e < count; ++e) {
     const auto k = static_cast<std::size_t>(member.touching[e]);
     const Pair& p = pairs_[k];
@@ -397,10 +406,24 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     Vec3 g = g_centres;
     if constexpr (kFriction) g -= r_ * (w[p.i] + w[p.j]).cross(n);
     const double delta = contact - dist;
-    const Vec3 F = resolve_contact<kFriction, false>(c, delta, n, g, g_centres, no_wall, x[p.j], 0.5 * dist, t,
-                                                     ImpactKind::ball_ball, first_id(p), second_id(p), log);
+    const double gn = g.dot(n);
+    const double N = open_contact(c, delta, n, g, gn, g_centres, x[p.j], 0.5 * dist, t);
+    std::int32_t spring = -1;
+    if constexpr (kFriction)
+      if (N > 0 || c.spring.force.squaredNorm() > 0)
+        spring = static_cast<std::int32_t>(log.springs.add(c.spring, n, (g - gn * n) * dt_, N));
+    log.touches.push_back({&c, n, no_wall, N, delta, gn, spring, static_cast<std::int32_t>(k), 0});
+    if (delta <= 0) log.changes.push_back({static_cast<std::int32_t>(k), -1});  // a fresh contact has delta > 0
+  }
+  // Pass 2: the springs, together.
+  if constexpr (kFriction) update_springs(log.springs, tangential_);
+  // Pass 3: forces, torques, impacts closed, in pair order.
+  for (const StageLog::Touch& touch : log.touches) {
+    const auto k = static_cast<std::size_t>(touch.a);
+    const Pair& p = pairs_[k];
+    const Vec3 F = close_contact<kFriction, false>(touch, t, ImpactKind::ball_ball, first_id(p), second_id(p), log);
     Vec3 torque = Vec3::Zero();
-    if constexpr (kFriction) torque = r_ * n.cross(c.spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
+    if constexpr (kFriction) torque = r_ * touch.n.cross(touch.c->spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
     if constexpr (kSplit) {
       contrib_force_[contrib_at_[2 * k]] = F;
       contrib_force_[contrib_at_[2 * k + 1]] = -F;  // f - F is f + (-F), bit for bit
@@ -413,7 +436,6 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
         tq[p.j] += torque;
       }
     }
-    if (delta <= 0) log.changes.push_back({static_cast<std::int32_t>(k), -1});  // a fresh contact has delta > 0
   }
 }
 
@@ -443,6 +465,9 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span
   } else {
     (void)begin, (void)end;
   }
+  // The passes of pair_forces: normal forces and slot changes, the springs, the forces.
+  log.fresh.reserve(log.fresh.size() + 3 * near_wall.size());
+  log.springs.reserve(3 * near_wall.size());
   for (const std::int32_t i : near_wall) {
     std::int32_t* slot = &wall_state_[3 * static_cast<std::size_t>(i)];
     const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[i]);
@@ -459,13 +484,23 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span
       const Vec3 g_centres = v[i] - u;
       Vec3 g = g_centres;
       if constexpr (kFriction) g -= r_ * w[i].cross(n);
-      const Vec3 F = resolve_contact<kFriction, kMovingVial>(c, delta, n, g, g_centres, u, x[i], along_n, t,
-                                                             wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                                             id_[i], wall, log);
-      f[i] += F;
-      if constexpr (kFriction) tq[i] += r_ * n.cross(c.spring.force);
+      const double gn = g.dot(n);
+      const double N = open_contact(c, delta, n, g, gn, g_centres, x[i], along_n, t);
+      std::int32_t spring = -1;
+      if constexpr (kFriction)
+        if (N > 0 || c.spring.force.squaredNorm() > 0)
+          spring = static_cast<std::int32_t>(log.springs.add(c.spring, n, (g - gn * n) * dt_, N));
+      log.touches.push_back({&c, n, u, N, delta, gn, spring, i, wall});
       if (delta <= 0) log.changes.push_back({where, -1});
     }
+  }
+  if constexpr (kFriction) update_springs(log.springs, tangential_);
+  for (const StageLog::Touch& touch : log.touches) {
+    const std::int32_t i = touch.a, wall = touch.b;
+    const Vec3 F = close_contact<kFriction, kMovingVial>(touch, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
+                                                         id_[i], wall, log);
+    f[i] += F;
+    if constexpr (kFriction) tq[i] += r_ * touch.n.cross(touch.c->spring.force);
   }
 }
 

@@ -4,6 +4,7 @@
 #include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"
 #include "soft_sphere/contact_law.hpp"
+#include "soft_sphere/integrator.hpp"
 #include "soft_sphere/neighbor_list.hpp"
 #include "soft_sphere/worker_team.hpp"
 
@@ -83,8 +84,21 @@ class SoftSphereEngine final : public Engine {
     std::vector<ContactState> fresh;  ///< new contacts' states, given pool slots afterwards
     std::vector<Impact> closed;
     std::vector<double> wall_work;  ///< dW of every wall contact this step [J], ball order
+    /// The stage's contacts this step, in order, between its passes: the normal force and
+    /// the opening (open_contact), the springs (update_springs on `springs`), the forces and
+    /// the closing (close_contact).
+    struct Touch {
+      ContactState* c;
+      Vec3 n;                  ///< unit normal, from ball j (or the wall) to ball i
+      Vec3 wall_u;             ///< the wall's velocity at the contact point [m/s] (zero for a pair)
+      double N, delta, gn;     ///< normal force [N], overlap [m], normal relative speed g.n [m/s]
+      std::int32_t spring;     ///< the contact's entry in `springs`, -1 if its spring is not updated
+      std::int32_t a, b;       ///< the pair's index k (b unused), or ball slot i and wall
+    };
+    std::vector<Touch> touches;
+    TangentialBatch springs;
     void clear() {
-      changes.clear(), fresh.clear(), closed.clear(), wall_work.clear();
+      changes.clear(), fresh.clear(), closed.clear(), wall_work.clear(), touches.clear(), springs.clear();
     }
   };
   struct MemberLog {
@@ -132,13 +146,17 @@ class SoftSphereEngine final : public Engine {
                    double t, StageLog& log);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
+  /// A contact's first half in a step: the normal force (returned) and, where the impact
+  /// opens, its first-touch record. g: the contact points' relative velocity (the force law's);
+  /// g_centres: the centres' (the impact record's); gn = g.n. The contact point is anchor +
+  /// along_n * n, formed only when an impact opens.
+  double open_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, double gn, const Vec3& g_centres,
+                      const Vec3& anchor, double along_n, double t);
+  /// Its second half, after the springs: the contact force on ball i (returned), the spring's
+  /// work (touch.spring >= 0), the wall's work term into log.wall_work (kWallWork), and the
+  /// impact into log.closed where it closes.
   template <bool kFriction, bool kWallWork>
-  /// g: the contact points' relative velocity (the force law's); g_centres: the centres' (the
-  /// impact record's). The contact point is anchor + along_n * n, formed only when an impact opens.
-  /// An impact that closes goes into log.closed, the wall's work term into log.wall_work.
-  Vec3 resolve_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, const Vec3& g_centres, const Vec3& wall_u,
-                       const Vec3& anchor, double along_n, double t, ImpactKind kind, std::int32_t i,
-                       std::int32_t j, StageLog& log);
+  Vec3 close_contact(const StageLog::Touch& touch, double t, ImpactKind kind, std::int32_t i, std::int32_t j, StageLog& log);
   Impact impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
                    std::uint32_t extra_flags) const;
   void rebuild_neighbors();

@@ -242,3 +242,83 @@ TEST_CASE("pairs_touching: the AVX2 copy gives the baseline's list") {
 }
 
 TEST_SUITE_END();
+
+namespace {
+/// Springs in every state Walton's step meets, driven through `steps` steps of a batch: fresh
+/// (zero), normal force rising and falling and gone, the slip reversing, sliding at the cap, no
+/// slip at all (every 7th entry at some steps), and as many entries as `count` (the AVX2 copy's
+/// last entries take the baseline).
+struct SpringScene {
+  std::vector<TangentialSpring> springs;
+  std::vector<double> work_sum;
+  explicit SpringScene(std::size_t count) : springs(count), work_sum(count, 0.0) {}
+  /// direct: tangential_update itself, entry by entry, instead of the batch.
+  void run(int steps, const TangentialLaw& law, LoopCopy copy, unsigned seed, bool direct = false) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1);
+    TangentialBatch batch;
+    for (int step = 0; step < steps; ++step) {
+      batch.clear();
+      batch.reserve(springs.size());
+      std::vector<std::size_t> entry(springs.size());
+      for (std::size_t e = 0; e < springs.size(); ++e) {
+        const Vec3 n = Vec3(u(rng), u(rng), u(rng) + 0.1).normalized();
+        // slip of 1e-9 to 1e-6 m: small ones stick, large ones slide (mu N / kt0 ~ 1e-7 m)
+        const double size = std::pow(10.0, -9.0 + 3.0 * (0.5 + 0.5 * u(rng)));
+        Vec3 ds = size * Vec3(u(rng), u(rng), u(rng));
+        if ((e + static_cast<std::size_t>(step)) % 7 == 0) ds = 0.3 * ds.dot(n) * n;  // along n only: no slip
+        double N = 0.2 * (1.0 + std::sin(0.05 * step + static_cast<double>(e)));  // rises and falls, touches 0
+        if ((e + static_cast<std::size_t>(step)) % 11 == 0) N = 0;
+        if (direct) work_sum[e] += tangential_update(springs[e], n, ds, N, law);
+        else entry[e] = batch.add(springs[e], n, ds, N);
+      }
+      if (direct) continue;
+      update_springs(batch, law, copy);
+      for (std::size_t e = 0; e < springs.size(); ++e) work_sum[e] += batch.work(entry[e]);
+    }
+  }
+  bool same_bits(const SpringScene& o) const {
+    return springs.size() == o.springs.size() &&
+           std::memcmp(springs.data(), o.springs.data(), springs.size() * sizeof(TangentialSpring)) == 0 &&
+           std::memcmp(work_sum.data(), o.work_sum.data(), work_sum.size() * sizeof(double)) == 0;
+  }
+};
+}  // namespace
+
+TEST_CASE("update_springs: tangential_update for every entry; the AVX2 copy gives its bits") {
+  const TangentialLaw walton{2.1e6, 0.4, true};
+  {  // the baseline is tangential_update itself, entry by entry
+    SpringScene batch(6), direct(6), untouched(6);
+    batch.run(30, walton, LoopCopy::baseline, 3);
+    direct.run(30, walton, LoopCopy::baseline, 3, true);
+    CHECK(batch.same_bits(direct));
+    CHECK_FALSE(batch.same_bits(untouched));  // and the springs were written
+  }
+  if (!avx2_copy_available()) {
+    MESSAGE("no AVX2 copy in this build or on this CPU: only the refusal is checked");
+    TangentialBatch empty;
+    CHECK_THROWS_WITH_AS(update_springs(empty, walton, LoopCopy::avx2), doctest::Contains("AVX2"), std::invalid_argument);
+    return;
+  }
+  std::size_t slid = 0, reversed_or_softened = 0;
+  for (const std::size_t count : {1u, 3u, 4u, 5u, 8u, 131u}) {
+    SpringScene a(count), b(count);
+    a.run(400, walton, LoopCopy::baseline, 11 + static_cast<unsigned>(count));
+    b.run(400, walton, LoopCopy::avx2, 11 + static_cast<unsigned>(count));
+    CAPTURE(count);
+    CHECK(a.same_bits(b));
+    for (const TangentialSpring& s : a.springs) {
+      slid += std::abs(s.force.norm() - 0.4 * s.normal_prev) < 1e-12 * (1 + s.normal_prev);
+      reversed_or_softened += s.reversal.squaredNorm() > 0;
+    }
+  }
+  CHECK(slid > 0);                  // the scene reaches the cap
+  CHECK(reversed_or_softened > 0);  // and keeps reversal points
+  // Other laws go to the baseline in either copy.
+  for (const TangentialLaw law : {TangentialLaw{2.1e6, 0.4, false}, TangentialLaw{2.1e6, 0.4, true, 0.5}}) {
+    SpringScene a(9), b(9);
+    a.run(50, law, LoopCopy::baseline, 5);
+    b.run(50, law, LoopCopy::avx2, 5);
+    CHECK(a.same_bits(b));
+  }
+}
