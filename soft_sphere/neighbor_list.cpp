@@ -34,7 +34,11 @@ void NeighborList::bin(std::span<const Vec3> x, double cutoff) {
   for (int c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   // counting sort of ball ids by cell (stable, so deterministic)
   cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::int32_t i = 0; i < n; ++i) cell_items_[cursor_[cell_of_[i]]++] = i;
+  place_.resize(static_cast<std::size_t>(n));
+  for (std::int32_t i = 0; i < n; ++i) {
+    place_[i] = cursor_[cell_of_[i]]++;
+    cell_items_[place_[i]] = i;
+  }
 }
 
 std::span<const std::int32_t> NeighborList::order_in_space(std::span<const Vec3> x, double cutoff) {
@@ -58,27 +62,53 @@ void NeighborList::build(std::span<const Vec3> x, double cutoff) {
     return;
   }
   bin(x, cutoff);
+  // Each pair once: ball i against the balls after it in its own cell and all balls of the 13
+  // cells after its cell (of the 26 around it, those later in x-fastest order). The other 13
+  // see i from their side. Half the distance checks of visiting all 27 cells.
+  found_.clear();
   for (std::int32_t i = 0; i < n; ++i) {
-    const int cx = coord(x[i], 0), cy = coord(x[i], 1), cz = coord(x[i], 2);
-    for (int dz = -1; dz <= 1; ++dz) {
+    const Vec3& xi = x[i];
+    const int cx = coord(xi, 0), cy = coord(xi, 1), cz = coord(xi, 2);
+    auto visit = [&](int from, int to) {
+      for (int k = from; k < to; ++k) {
+        const std::int32_t j = cell_items_[k];
+        if ((xi - x[j]).squaredNorm() < c2) found_.push_back(i < j ? BallPair{i, j} : BallPair{j, i});
+      }
+    };
+    const int own = cell_of_[i];
+    visit(place_[i] + 1, cell_start_[own + 1]);
+    for (int dz = 0; dz <= 1; ++dz) {
       const int z = cz + dz;
-      if (z < 0 || z >= dims_[2]) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
+      if (z >= dims_[2]) continue;
+      for (int dy = dz == 0 ? 0 : -1; dy <= 1; ++dy) {
         const int y = cy + dy;
         if (y < 0 || y >= dims_[1]) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
+        for (int dx = (dz == 0 && dy == 0) ? 1 : -1; dx <= 1; ++dx) {
           const int xx = cx + dx;
           if (xx < 0 || xx >= dims_[0]) continue;
           const int c = (z * dims_[1] + y) * dims_[0] + xx;
-          for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-            const std::int32_t j = cell_items_[k];
-            if (j > i && (x[i] - x[j]).squaredNorm() < c2) pairs_.push_back({i, j});
-          }
+          visit(cell_start_[c], cell_start_[c + 1]);
         }
       }
     }
   }
-  std::sort(pairs_.begin(), pairs_.end(), in_pair_order<BallPair>);
+  // Sorted by (i, j): a counting sort by i, then each ball's few partners by j (the pairs are
+  // distinct, so the order is the one std::sort gives, in O(pairs + balls)).
+  cursor_.assign(static_cast<std::size_t>(n) + 1, 0);
+  for (const BallPair& p : found_) ++cursor_[p.i + 1];
+  for (std::int32_t i = 0; i < n; ++i) cursor_[i + 1] += cursor_[i];
+  pairs_.resize(found_.size());
+  place_.assign(cursor_.begin(), cursor_.end() - 1);  // reused as each ball's next free entry
+  for (const BallPair& p : found_) pairs_[place_[p.i]++] = p;
+  for (std::int32_t i = 0; i < n; ++i) {
+    // insertion sort: a ball has a handful of partners
+    for (int a = cursor_[i] + 1; a < cursor_[i + 1]; ++a) {
+      const BallPair p = pairs_[a];
+      int b = a;
+      for (; b > cursor_[i] && pairs_[b - 1].j > p.j; --b) pairs_[b] = pairs_[b - 1];
+      pairs_[b] = p;
+    }
+  }
 }
 
 }  // namespace millsim::soft

@@ -42,8 +42,9 @@ class NeighborList {
   /// sorted by cell (cell_items_, stable).
   void bin(std::span<const Vec3> x, double cutoff);
   int coord(const Vec3& p, int k) const { return std::min(dims_[k] - 1, static_cast<int>((p[k] - lo_[k]) / cell_)); }
-  std::vector<BallPair> pairs_;
-  std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, cursor_;
+  std::vector<BallPair> pairs_, found_;  ///< the list; the pairs as the cell search finds them
+  /// Per ball its cell and its place in cell_items_; per cell its first place; the balls by cell.
+  std::vector<std::int32_t> cell_of_, place_, cell_start_, cell_items_, cursor_;
   Vec3 lo_ = Vec3::Zero();
   double cell_ = 1;
   int dims_[3] = {1, 1, 1};
