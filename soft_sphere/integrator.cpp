@@ -2,6 +2,8 @@
 
 #include "core/cavity.hpp"
 
+#include <array>
+#include <bit>
 #include <cstddef>
 
 #if MILLSIM_HAS_AVX2_COPY
@@ -128,6 +130,29 @@ template <bool kPendingKick, bool kFriction>
   kick_loop<kPendingKick, kFriction>(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
 }
 
+// The lanes of `values` whose bit is set in `listed` (4 bits), in lane order, stored from `out`
+// on; returns how many. Four int32 are written whatever the count: the callers' lists have room
+// for an entry per item, and the items so far fill at least as many as are listed.
+[[gnu::target("avx2")]] inline std::size_t store_listed(std::int32_t* out, __m128i values, int listed) {
+  // For each 4-bit mask, the bytes of its set lanes moved to the front (PSHUFB's control).
+  static constexpr auto kControl = [] {
+    std::array<std::array<std::int8_t, 16>, 16> c{};
+    for (int m = 0; m < 16; ++m) {
+      int at = 0;
+      for (int lane = 0; lane < 4; ++lane)
+        if ((m >> lane) & 1) {
+          for (int byte = 0; byte < 4; ++byte) c[m][4 * at + byte] = static_cast<std::int8_t>(4 * lane + byte);
+          ++at;
+        }
+      for (int rest = 4 * at; rest < 16; ++rest) c[m][rest] = -128;  // zero
+    }
+    return c;
+  }();
+  const __m128i control = _mm_loadu_si128(reinterpret_cast<const __m128i*>(kControl[listed].data()));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_shuffle_epi8(values, control));
+  return static_cast<std::size_t>(std::popcount(static_cast<unsigned>(listed)));
+}
+
 // Four balls at a time, lane by lane the operations of scan_one in its order (GCC does not
 // vectorise the scalar loop: three coordinates per ball, interleaved). MAXPD(a, b) is
 // a > b ? a : b, scan_one's compare; a maximum does not depend on the order it is taken in
@@ -159,12 +184,12 @@ template <bool kPendingKick, bool kFriction>
     const __m256d clear = _mm256_and_pd(_mm256_cmp_pd(_mm256_andnot_pd(sign, xi), cap, _CMP_LE_OQ),
                                         _mm256_cmp_pd(_mm256_sub_pd(d2, _mm256_mul_pd(xi, xi)), side2, _CMP_LE_OQ));
     const int clear_bits = _mm256_movemask_pd(clear);
-    for (int j = 0; j < 4; ++j) {
-      const std::int32_t* s = slot + 3 * (b + static_cast<std::size_t>(j));
-      const bool contact = (s[0] & s[1] & s[2]) >= 0;
-      near[out.near] = first + static_cast<std::int32_t>(b) + j;
-      out.near += contact | !((clear_bits >> j) & 1);
-    }
+    const std::int32_t* s = slot + 3 * b;
+    const int contact_bits = ((s[0] & s[1] & s[2]) >= 0) | (((s[3] & s[4] & s[5]) >= 0) << 1) |
+                             (((s[6] & s[7] & s[8]) >= 0) << 2) | (((s[9] & s[10] & s[11]) >= 0) << 3);
+    const int listed = contact_bits | (~clear_bits & 0xf);
+    const __m128i balls = _mm_add_epi32(_mm_set1_epi32(first + static_cast<std::int32_t>(b)), _mm_setr_epi32(0, 1, 2, 3));
+    out.near += store_listed(near + out.near, balls, listed);
   }
   alignas(32) double lanes[4];
   _mm256_store_pd(lanes, m);
@@ -194,11 +219,10 @@ template <bool kPendingKick, bool kFriction>
     const __m256d d2 = _mm256_sub_pd(_mm256_set_pd(p3[2], p2[2], p1[2], p0[2]), _mm256_set_pd(q3[2], q2[2], q1[2], q0[2]));
     const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)), _mm256_mul_pd(d2, d2));
     const int near_bits = _mm256_movemask_pd(_mm256_cmp_pd(r2, c2, _CMP_NGE_UQ));
-    for (int j = 0; j < 4; ++j) {
-      const std::int32_t k = pr[3 * j + 2];
-      touching[n] = k;
-      n += ((near_bits >> j) & 1) | (states[3 * static_cast<std::ptrdiff_t>(k)] >= 0);
-    }
+    const std::int32_t k0 = pr[2], k1 = pr[5], k2 = pr[8], k3 = pr[11];
+    auto held = [states](std::int32_t k) { return states[3 * static_cast<std::ptrdiff_t>(k)] >= 0; };
+    const int listed = near_bits | held(k0) | (held(k1) << 1) | (held(k2) << 2) | (held(k3) << 3);
+    n += store_listed(touching + n, _mm_setr_epi32(k0, k1, k2, k3), listed);
   }
   return touching_rest(e, count, reach, states, x, contact2, touching, n);
 }

@@ -92,23 +92,7 @@ void NeighborList::build(std::span<const Vec3> x, double cutoff) {
       }
     }
   }
-  // Sorted by (i, j): a counting sort by i, then each ball's few partners by j (the pairs are
-  // distinct, so the order is the one std::sort gives, in O(pairs + balls)).
-  cursor_.assign(static_cast<std::size_t>(n) + 1, 0);
-  for (const BallPair& p : found_) ++cursor_[p.i + 1];
-  for (std::int32_t i = 0; i < n; ++i) cursor_[i + 1] += cursor_[i];
-  pairs_.resize(found_.size());
-  place_.assign(cursor_.begin(), cursor_.end() - 1);  // reused as each ball's next free entry
-  for (const BallPair& p : found_) pairs_[place_[p.i]++] = p;
-  for (std::int32_t i = 0; i < n; ++i) {
-    // insertion sort: a ball has a handful of partners
-    for (int a = cursor_[i] + 1; a < cursor_[i + 1]; ++a) {
-      const BallPair p = pairs_[a];
-      int b = a;
-      for (; b > cursor_[i] && pairs_[b - 1].j > p.j; --b) pairs_[b] = pairs_[b - 1];
-      pairs_[b] = p;
-    }
-  }
+  sort_pairs(found_, pairs_, x.size(), cursor_);
 }
 
 }  // namespace millsim::soft

@@ -16,11 +16,29 @@ struct BallPair {
   std::int32_t i, j;  ///< i < j
 };
 
-/// The pair lists' order, (i, j) lexicographic: the neighbour list's and the soft engine's
-/// (whose merge of contact states and force sums rely on it).
+/// The pair lists' order is (i, j) lexicographic: the neighbour list's and the soft engine's
+/// (whose merge of contact states and force sums rely on it). sort_pairs puts `in` (distinct
+/// pairs, i < j < n) into `out` in that order: a counting sort on i, then
+/// each ball's partners by insertion on j (a ball has a handful), in O(pairs + n) where
+/// std::sort takes O(pairs log pairs); with distinct keys the order is the same. `count` is a
+/// buffer the caller keeps (n + 1 entries).
 template <class P>
-bool in_pair_order(const P& a, const P& b) {
-  return a.i != b.i ? a.i < b.i : a.j < b.j;
+void sort_pairs(const std::vector<P>& in, std::vector<P>& out, std::size_t n, std::vector<std::int32_t>& count) {
+  count.assign(n + 1, 0);
+  for (const P& p : in) ++count[p.i + 1];
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  out.resize(in.size());
+  for (const P& p : in) out[count[p.i]++] = p;  // count[i] ends as where ball i + 1's pairs start
+  std::int32_t begin = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t a = begin + 1; a < count[i]; ++a) {
+      const P p = out[a];
+      std::int32_t b = a;
+      for (; b > begin && out[b - 1].j > p.j; --b) out[b] = out[b - 1];
+      out[b] = p;
+    }
+    begin = count[i];
+  }
 }
 
 class NeighborList {

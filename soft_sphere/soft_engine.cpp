@@ -142,7 +142,8 @@ void SoftSphereEngine::number_in_space() {
     const std::int32_t a = new_slot_[p.i], b = new_slot_[p.j];
     p.i = std::min(a, b), p.j = std::max(a, b);
   }
-  std::sort(pairs_.begin(), pairs_.end(), in_pair_order<Pair>);
+  sort_pairs(pairs_, pairs_scratch_, n_, sort_count_);
+  std::swap(pairs_, pairs_scratch_);
 }
 
 void SoftSphereEngine::rebuild_neighbors() {

@@ -211,6 +211,7 @@ class SoftSphereEngine final : public Engine {
   std::int32_t second_id(const Pair& p) const { return std::max(id_[p.i], id_[p.j]); }
   NeighborList neighbors_;
   std::vector<Pair> pairs_, pairs_scratch_;
+  std::vector<std::int32_t> sort_count_;  ///< sort_pairs' buffer
   // The pairs within reach: the Verlet pairs whose gap at the list's build, gap_at_build_[k] =
   // |x_i - x_j| - 2r, is at most reach_m_ (in pair order, with their index k). While twice the
   // largest displacement of any ball since the build stays within reach_m_, no other pair can

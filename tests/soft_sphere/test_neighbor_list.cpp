@@ -58,3 +58,29 @@ TEST_CASE("neighbour list: the cell search gives the all-pairs list in (i, j) or
       CHECK(same(list.pairs(), expected));
     }
 }
+
+TEST_CASE("sort_pairs: distinct pairs in (i, j) order, their other members carried along") {
+  struct Tagged {
+    std::int32_t i, j, tag;
+  };
+  std::mt19937_64 rng(9);
+  for (const std::size_t n : {1u, 2u, 7u, 300u}) {
+    std::vector<Tagged> pairs;
+    for (std::int32_t i = 0; i < static_cast<std::int32_t>(n); ++i)
+      for (std::int32_t j = i + 1; j < static_cast<std::int32_t>(n); ++j)
+        if (rng() % 5 == 0 || n < 10) pairs.push_back({i, j, 1000 * i + j});
+    std::shuffle(pairs.begin(), pairs.end(), rng);
+    std::vector<Tagged> sorted;
+    std::vector<std::int32_t> count;
+    sort_pairs(pairs, sorted, n, count);
+    std::vector<Tagged> expected = pairs;
+    std::sort(expected.begin(), expected.end(), [](const Tagged& a, const Tagged& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+    CAPTURE(n);
+    REQUIRE(sorted.size() == expected.size());
+    for (std::size_t k = 0; k < sorted.size(); ++k) {
+      CHECK(sorted[k].i == expected[k].i);
+      CHECK(sorted[k].j == expected[k].j);
+      CHECK(sorted[k].tag == 1000 * sorted[k].i + sorted[k].j);
+    }
+  }
+}
