@@ -130,6 +130,18 @@ template <bool kPendingKick, bool kFriction>
   kick_loop<kPendingKick, kFriction>(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
 }
 
+// Four balls' coordinates (12 doubles, x y z x y z ...) as the vectors of their x, y and z:
+// three loads and six shuffles where lane-by-lane sets take twelve loads and nine inserts.
+[[gnu::target("avx2")]] inline void coordinates_of_four(const double* a, __m256d& x, __m256d& y, __m256d& z) {
+  const __m256d v0 = _mm256_loadu_pd(a), v1 = _mm256_loadu_pd(a + 4), v2 = _mm256_loadu_pd(a + 8);
+  const __m256d t0 = _mm256_permute2f128_pd(v0, v1, 0x30);  // a0 a1 | a6 a7
+  const __m256d t1 = _mm256_permute2f128_pd(v0, v2, 0x21);  // a2 a3 | a8 a9
+  const __m256d t2 = _mm256_permute2f128_pd(v1, v2, 0x30);  // a4 a5 | a10 a11
+  x = _mm256_blend_pd(t0, t1, 0b1010);                      // a0 a3 a6 a9
+  y = _mm256_shuffle_pd(t0, t2, 0b0101);                    // a1 a4 a7 a10
+  z = _mm256_blend_pd(t1, t2, 0b1010);                      // a2 a5 a8 a11
+}
+
 // The lanes of `values` whose bit is set in `listed` (4 bits), in lane order, stored from `out`
 // on; returns how many. Four int32 are written whatever the count: the callers' lists have room
 // for an entry per item, and the items so far fill at least as many as are listed.
@@ -170,11 +182,10 @@ template <bool kPendingKick, bool kFriction>
   for (; b + 4 <= count; b += 4) {
     const double* p = x + 3 * b;
     const double* q = x_build + 3 * b;
-    const __m256d X = _mm256_set_pd(p[9], p[6], p[3], p[0]), Y = _mm256_set_pd(p[10], p[7], p[4], p[1]),
-                  Z = _mm256_set_pd(p[11], p[8], p[5], p[2]);
-    const __m256d e0 = _mm256_sub_pd(X, _mm256_set_pd(q[9], q[6], q[3], q[0])),
-                  e1 = _mm256_sub_pd(Y, _mm256_set_pd(q[10], q[7], q[4], q[1])),
-                  e2 = _mm256_sub_pd(Z, _mm256_set_pd(q[11], q[8], q[5], q[2]));
+    __m256d X, Y, Z, QX, QY, QZ;
+    coordinates_of_four(p, X, Y, Z);
+    coordinates_of_four(q, QX, QY, QZ);
+    const __m256d e0 = _mm256_sub_pd(X, QX), e1 = _mm256_sub_pd(Y, QY), e2 = _mm256_sub_pd(Z, QZ);
     const __m256d disp2 =
         _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(e0, e0), _mm256_mul_pd(e1, e1)), _mm256_mul_pd(e2, e2));
     m = _mm256_max_pd(disp2, m);
