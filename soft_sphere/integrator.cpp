@@ -225,8 +225,11 @@ template <bool kPendingKick, bool kFriction>
     const double* q1 = x + 3 * static_cast<std::ptrdiff_t>(pr[4]);
     const double* q2 = x + 3 * static_cast<std::ptrdiff_t>(pr[7]);
     const double* q3 = x + 3 * static_cast<std::ptrdiff_t>(pr[10]);
-    const __m256d d0 = _mm256_sub_pd(_mm256_set_pd(p3[0], p2[0], p1[0], p0[0]), _mm256_set_pd(q3[0], q2[0], q1[0], q0[0]));
-    const __m256d d1 = _mm256_sub_pd(_mm256_set_pd(p3[1], p2[1], p1[1], p0[1]), _mm256_set_pd(q3[1], q2[1], q1[1], q0[1]));
+    // x and y of each pair's offset by 128-bit loads (two pairs per 256-bit register, then
+    // unpacked), z by scalar loads: fewer loads and inserts than twelve lane-by-lane sets.
+    auto xy = [](const double* a, const double* b) { return _mm_sub_pd(_mm_loadu_pd(a), _mm_loadu_pd(b)); };
+    const __m256d even = _mm256_set_m128d(xy(p2, q2), xy(p0, q0)), odd = _mm256_set_m128d(xy(p3, q3), xy(p1, q1));
+    const __m256d d0 = _mm256_unpacklo_pd(even, odd), d1 = _mm256_unpackhi_pd(even, odd);
     const __m256d d2 = _mm256_sub_pd(_mm256_set_pd(p3[2], p2[2], p1[2], p0[2]), _mm256_set_pd(q3[2], q2[2], q1[2], q0[2]));
     const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)), _mm256_mul_pd(d2, d2));
     const int near_bits = _mm256_movemask_pd(_mm256_cmp_pd(r2, c2, _CMP_NGE_UQ));
