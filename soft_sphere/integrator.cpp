@@ -110,6 +110,22 @@ using TouchFn = std::size_t (*)(std::size_t, const std::int32_t*, const std::int
 using ScanFn = DriftScan (*)(std::size_t, const double*, const double*, const std::int32_t*, const ScanFrame&, std::int32_t,
                              std::int32_t*);
 
+// Pairs [begin, count) of pair_normals (the baseline, and the AVX2 copy's last pairs).
+void normals_rest(std::size_t begin, std::size_t count, const std::int32_t* touching, const std::int32_t* pairs,
+                  const double* x, double* dist, double* const* n) {
+  for (std::size_t e = begin; e < count; ++e) {
+    const std::int32_t* p = pairs + 3 * static_cast<std::ptrdiff_t>(touching[e]);
+    const double* a = x + 3 * static_cast<std::ptrdiff_t>(p[0]);
+    const double* b = x + 3 * static_cast<std::ptrdiff_t>(p[1]);
+    const Vec3 d = Vec3(a[0], a[1], a[2]) - Vec3(b[0], b[1], b[2]);
+    const double r = std::sqrt(d.squaredNorm());
+    const Vec3 u = d / r;
+    dist[e] = r, n[0][e] = u[0], n[1][e] = u[1], n[2][e] = u[2];
+  }
+}
+
+using NormalsFn = void (*)(std::size_t, const std::int32_t*, const std::int32_t*, const double*, double*, double* const*);
+
 // Entries [begin, count) of a batch by tangential_update itself (the baseline, other laws,
 // and the AVX2 copy's last entries).
 void springs_rest(std::size_t begin, std::size_t count, TangentialSpring* const* spring, const double* const* n,
@@ -390,6 +406,30 @@ using V = __m256d;
 }
 }  // namespace v4
 
+[[gnu::target("avx2")]] void normals_avx2(std::size_t count, const std::int32_t* touching, const std::int32_t* pairs,
+                                          const double* x, double* dist, double* const* n) {
+  std::size_t e = 0;
+  for (; e + 4 <= count; e += 4) {
+    const double* a[4];
+    const double* b[4];
+    for (int l = 0; l < 4; ++l) {
+      const std::int32_t* p = pairs + 3 * static_cast<std::ptrdiff_t>(touching[e + static_cast<std::size_t>(l)]);
+      a[l] = x + 3 * static_cast<std::ptrdiff_t>(p[0]);
+      b[l] = x + 3 * static_cast<std::ptrdiff_t>(p[1]);
+    }
+    auto xy = [&](int l) { return _mm_sub_pd(_mm_loadu_pd(a[l]), _mm_loadu_pd(b[l])); };
+    const __m256d even = _mm256_set_m128d(xy(2), xy(0)), odd = _mm256_set_m128d(xy(3), xy(1));
+    const __m256d dx = _mm256_unpacklo_pd(even, odd), dy = _mm256_unpackhi_pd(even, odd);
+    const __m256d dz = _mm256_sub_pd(_mm256_set_pd(a[3][2], a[2][2], a[1][2], a[0][2]), _mm256_set_pd(b[3][2], b[2][2], b[1][2], b[0][2]));
+    const __m256d r = _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz)));
+    _mm256_storeu_pd(dist + e, r);
+    _mm256_storeu_pd(n[0] + e, _mm256_div_pd(dx, r));
+    _mm256_storeu_pd(n[1] + e, _mm256_div_pd(dy, r));
+    _mm256_storeu_pd(n[2] + e, _mm256_div_pd(dz, r));
+  }
+  normals_rest(e, count, touching, pairs, x, dist, n);
+}
+
 [[gnu::target("avx2")]] void springs_avx2(std::size_t count, TangentialSpring* const* spring, const double* const* n,
                                           const double* const* ds, const double* normal, const TangentialLaw& law,
                                           double* work) {
@@ -436,6 +476,16 @@ TouchFn pick_touching(bool avx2) {
   return touching_baseline;
 }
 
+NormalsFn pick_normals(bool avx2) {
+#if MILLSIM_HAS_AVX2_COPY
+  if (avx2) return normals_avx2;
+#else
+  (void)avx2;
+#endif
+  return [](std::size_t count, const std::int32_t* touching, const std::int32_t* pairs, const double* x, double* dist,
+            double* const* n) { normals_rest(0, count, touching, pairs, x, dist, n); };
+}
+
 SpringsFn pick_springs(bool avx2, const TangentialLaw& law) {
 #if MILLSIM_HAS_AVX2_COPY
   if (avx2 && law.walton && law.gamma == 1.0 / 3.0) return springs_avx2;
@@ -466,6 +516,11 @@ DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build
 std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,
                            double contact, std::int32_t* touching, LoopCopy copy) {
   return pick_touching(use_avx2(copy))(count, reach, states, x, contact * contact, touching);
+}
+
+void pair_normals(std::size_t count, const std::int32_t* touching, const std::int32_t* pairs, const double* x, double* dist,
+                  double* const* n, LoopCopy copy) {
+  pick_normals(use_avx2(copy))(count, touching, pairs, x, dist, n);
 }
 
 void update_springs(TangentialBatch& batch, const TangentialLaw& law, LoopCopy copy) {

@@ -51,6 +51,15 @@ DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build
 std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,
                            double contact, std::int32_t* touching, LoopCopy copy = LoopCopy::automatic);
 
+/// The pair stage's geometry for `count` touching pairs (pairs: the Verlet list as 3 int32 per
+/// pair, ball i, ball j and the state; touching: the pairs' indices k; x: 3 coordinates per ball
+/// [m]): dist[e] = |x_i - x_j| [m] and the unit normal n = (x_i - x_j) / dist into n[0][e],
+/// n[1][e], n[2][e], with the operations of the Vec3 forms (d.squaredNorm(), std::sqrt, d /
+/// dist) in their order. The AVX2 copy takes four pairs at a time: their roots and divisions
+/// overlap where one pair's wait for the next. Throws as kick_and_drift.
+void pair_normals(std::size_t count, const std::int32_t* touching, const std::int32_t* pairs, const double* x, double* dist,
+                  double* const* n, LoopCopy copy = LoopCopy::automatic);
+
 /// The tangential springs a stage updates in one step, gathered while it walks its contacts
 /// and updated together by update_springs: Walton's step is a long chain of divisions and
 /// roots per contact, and four contacts side by side in AVX2 lanes run it about as fast as one.

@@ -378,7 +378,10 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   static_assert(sizeof(ReachEntry) == 3 * sizeof(std::int32_t) && offsetof(ReachEntry, k) == 8,
                 "pairs_touching reads the pairs within reach as 3 int32 per entry");
   if (begin == end) return;  // no pair within reach (nor, then, any pair's state to point at)
-  if (member.touching.size() < end - begin) member.touching.resize(end - begin);  // after a rebuild, if at all
+  if (member.touching.size() < end - begin) {  // after a rebuild, if at all
+    member.touching.resize(end - begin);
+    for (auto* a : {&member.touch_dist, &member.touch_n[0], &member.touch_n[1], &member.touch_n[2]}) a->resize(end - begin);
+  }
   const std::size_t count = pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(reach_.data() + begin),
                                            &pairs_.data()->state, x_[0].data(), contact, member.touching.data());
   if constexpr (kSplit) {  // zeros for the pairs within reach without contact; the others are written below
@@ -388,19 +391,19 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
       if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = Vec3::Zero();
     }
   }
-  // Pass 1: each touching pair's geometry, slot changes and normal force, its spring queued.
-  // The fresh states are addressed until the stage ends: room for all is made first.
+  // The first pass's distance again, for the touching pairs only (a fraction of the list):
+  // cheaper than keeping every pair's offset from the first pass.
+  double* const normal[3] = {member.touch_n[0].data(), member.touch_n[1].data(), member.touch_n[2].data()};
+  pair_normals(count, member.touching.data(), &pairs_.data()->i, x_[0].data(), member.touch_dist.data(), normal);
+  // Pass 1: each touching pair's slot changes and normal force, its spring queued. The fresh
+  // states are addressed until the stage ends: room for all is made first.
   log.fresh.reserve(log.fresh.size() + count);
   log.springs.reserve(count);
   for (std::size_t e = 0; e < count; ++e) {
     const auto k = static_cast<std::size_t>(member.touching[e]);
     const Pair& p = pairs_[k];
-    // The first pass's distance again, for the touching pairs only (a fraction of the list):
-    // cheaper than keeping every pair's offset from the first pass.
-    const Vec3 d = x[p.i] - x[p.j];
-    const double d2 = d.squaredNorm();
-    const double dist = std::sqrt(d2);
-    const Vec3 n = d / dist;
+    const double dist = member.touch_dist[e];
+    const Vec3 n(normal[0][e], normal[1][e], normal[2][e]);
     if (p.state < 0) log.changes.push_back({static_cast<std::int32_t>(k), static_cast<std::int32_t>(log.fresh.size())});
     ContactState& c = p.state >= 0 ? pool_[p.state] : log.fresh.emplace_back();
     const Vec3 g_centres = v[p.i] - v[p.j];

@@ -109,8 +109,10 @@ class SoftSphereEngine final : public Engine {
     /// and again after a rebuild renumbers the slots), read by ball_forces.
     std::vector<std::int32_t> near_wall;
     std::size_t near_wall_count = 0;
-    /// pair_forces' list of the member's pairs that touch or hold a contact state this step.
+    /// pair_forces' list of the member's pairs that touch or hold a contact state this step,
+    /// and their distances [m] and unit normals (pair_normals), entry by entry.
     std::vector<std::int32_t> touching;
+    std::vector<double> touch_dist, touch_n[3];
   };
   /// One time step: vial_frame, kick_drift (the previous step's second half kick, this step's
   /// first, the drift, the balls near a wall), the neighbour list (number_in_space at a

@@ -322,3 +322,43 @@ TEST_CASE("update_springs: tangential_update for every entry; the AVX2 copy give
     CHECK(a.same_bits(b));
   }
 }
+
+TEST_CASE("pair_normals: the distance and unit normal of the Vec3 forms; the AVX2 copy gives their bits") {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-0.01, 0.01);
+  const std::size_t balls = 40;
+  std::vector<double> x(3 * balls);
+  for (double& c : x) c = u(rng);
+  std::vector<std::int32_t> pairs, touching;  // every pair (i < j) of the first 12 balls, in a shuffled selection
+  for (std::int32_t i = 0; i < 12; ++i)
+    for (std::int32_t j = i + 1; j < 12; ++j) pairs.insert(pairs.end(), {i, j, -1});
+  for (std::int32_t k = 0; k < static_cast<std::int32_t>(pairs.size() / 3); k += 2) touching.push_back(k);
+  std::shuffle(touching.begin(), touching.end(), rng);
+  auto run = [&](std::size_t count, LoopCopy copy, std::vector<double>& out) {
+    out.assign(4 * count, -1.0);
+    double* const n[3] = {out.data() + count, out.data() + 2 * count, out.data() + 3 * count};
+    pair_normals(count, touching.data(), pairs.data(), x.data(), out.data(), n, copy);
+  };
+  std::vector<double> base, fast;
+  run(touching.size(), LoopCopy::baseline, base);
+  const std::size_t m = touching.size();
+  for (std::size_t e = 0; e < m; ++e) {
+    const std::int32_t* p = &pairs[3 * static_cast<std::size_t>(touching[e])];
+    const Vec3 d = Vec3(x[3 * p[0]], x[3 * p[0] + 1], x[3 * p[0] + 2]) - Vec3(x[3 * p[1]], x[3 * p[1] + 1], x[3 * p[1] + 2]);
+    CHECK(base[e] == d.norm());
+    CHECK(base[m + e] == d.x() / d.norm());
+    CHECK(base[2 * m + e] == d.y() / d.norm());
+    CHECK(base[3 * m + e] == d.z() / d.norm());
+  }
+  if (!avx2_copy_available()) {
+    MESSAGE("no AVX2 copy in this build or on this CPU: only the refusal is checked");
+    CHECK_THROWS_WITH_AS(run(1, LoopCopy::avx2, fast), doctest::Contains("AVX2"), std::invalid_argument);
+    return;
+  }
+  for (const std::size_t count : {0u, 1u, 4u, 7u, 33u}) {
+    run(count, LoopCopy::baseline, base);
+    run(count, LoopCopy::avx2, fast);
+    CAPTURE(count);
+    CHECK((count == 0 || std::memcmp(base.data(), fast.data(), base.size() * sizeof(double)) == 0));
+  }
+}
