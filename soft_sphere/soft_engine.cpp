@@ -272,6 +272,19 @@ double SoftSphereEngine::open_contact(ContactState& c, double delta, const Vec3&
   return N;
 }
 
+template <bool kFriction>
+std::int32_t SoftSphereEngine::queue_spring(ContactState& c, const Vec3& n, const Vec3& g, double gn, double N, StageLog& log) {
+  if constexpr (kFriction) {
+    // Updated while the contact presses (N > 0), and once more at N = 0, where the cap mu N
+    // zeroes it (docs/model.md §4.4); its slip this step is the tangential part of g dt.
+    if (N > 0 || c.spring.force.squaredNorm() > 0)
+      return static_cast<std::int32_t>(log.springs.add(c.spring, n, (g - gn * n) * dt_, N));
+  } else {
+    (void)c, (void)n, (void)g, (void)gn, (void)N, (void)log;
+  }
+  return -1;
+}
+
 template <bool kFriction, bool kWallWork>
 Vec3 SoftSphereEngine::close_contact(const StageLog::Touch& touch, double t, ImpactKind kind, std::int32_t i, std::int32_t j,
                                      StageLog& log) {
@@ -412,10 +425,7 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     const double delta = contact - dist;
     const double gn = g.dot(n);
     const double N = open_contact(c, delta, n, g, gn, g_centres, x[p.j], 0.5 * dist, t);
-    std::int32_t spring = -1;
-    if constexpr (kFriction)
-      if (N > 0 || c.spring.force.squaredNorm() > 0)
-        spring = static_cast<std::int32_t>(log.springs.add(c.spring, n, (g - gn * n) * dt_, N));
+    const std::int32_t spring = queue_spring<kFriction>(c, n, g, gn, N, log);
     log.touches.push_back({&c, n, no_wall, N, delta, gn, spring, static_cast<std::int32_t>(k), 0});
     if (delta <= 0) log.changes.push_back({static_cast<std::int32_t>(k), -1});  // a fresh contact has delta > 0
   }
@@ -490,10 +500,7 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span
       if constexpr (kFriction) g -= r_ * w[i].cross(n);
       const double gn = g.dot(n);
       const double N = open_contact(c, delta, n, g, gn, g_centres, x[i], along_n, t);
-      std::int32_t spring = -1;
-      if constexpr (kFriction)
-        if (N > 0 || c.spring.force.squaredNorm() > 0)
-          spring = static_cast<std::int32_t>(log.springs.add(c.spring, n, (g - gn * n) * dt_, N));
+      const std::int32_t spring = queue_spring<kFriction>(c, n, g, gn, N, log);
       log.touches.push_back({&c, n, u, N, delta, gn, spring, i, wall});
       if (delta <= 0) log.changes.push_back({where, -1});
     }

@@ -154,6 +154,10 @@ class SoftSphereEngine final : public Engine {
   /// along_n * n, formed only when an impact opens.
   double open_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, double gn, const Vec3& g_centres,
                       const Vec3& anchor, double along_n, double t);
+  /// The contact's spring into log.springs if it is to be updated this step (friction, and a
+  /// normal force or a spring force left): its entry, else -1.
+  template <bool kFriction>
+  std::int32_t queue_spring(ContactState& c, const Vec3& n, const Vec3& g, double gn, double N, StageLog& log);
   /// Its second half, after the springs: the contact force on ball i (returned), the spring's
   /// work (touch.spring >= 0), the wall's work term into log.wall_work (kWallWork), and the
   /// impact into log.closed where it closes.
