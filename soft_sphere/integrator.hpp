@@ -1,9 +1,9 @@
 #pragma once
 // The soft engine's sweeps over all balls and all pairs in a step (docs/model.md §4.6), as pure
 // functions a test can call with numbers: velocity Verlet's kicks and drift, the scan after the
-// drift (the displacement since the neighbour list was built, the balls near a wall), and the
-// pairs that touch (the pair stage's first pass). Each in a
-// baseline copy and, on x86-64 with GCC, an AVX2 copy (4 doubles per instruction instead of
+// drift (the displacement since the neighbour list was built, the balls near a wall), the
+// pairs that touch (the pair stage's first pass), their distances and normals, and the
+// tangential springs of a stage (update_springs). Each in a baseline copy and, on x86-64 with GCC, an AVX2 copy (4 doubles per instruction instead of
 // SSE2's 2). AVX2 without FMA performs each operation of the baseline with the same rounding, so
 // the two give the same bits; a unit test holds them to it.
 #include "core/loop_copy.hpp"

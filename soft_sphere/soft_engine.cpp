@@ -250,26 +250,33 @@ Impact SoftSphereEngine::impact_of(const ContactState& c, double t_close, Impact
 // (§4.4, update_springs), contact-point velocity g (§4.5). Dissipation per impact is the work
 // of the contact force on g (docs/model.md §3): exact hysteresis-loop area for the normal part,
 // trapezoid sum for the tangential part.
-double SoftSphereEngine::open_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, double gn,
-                                      const Vec3& g_centres, const Vec3& anchor, double along_n, double t) {
-  const double dissipated_before = normal_dissipated(c.delta_max, normal_);
-  const double delta0_before = normal_.delta0(c.delta_max);
+// The step's common part inline; the opening, once per impact, out of line.
+[[gnu::always_inline]] inline double SoftSphereEngine::open_contact(ContactState& c, double delta, const Vec3& n,
+                                                                    const Vec3& g, double gn, const Vec3& g_centres,
+                                                                    const Vec3& anchor, double along_n, double t) {
+  const double delta_max_before = c.delta_max;
   const double N = normal_force(delta, c.delta_max, normal_);
   c.delta = delta;
-  if (N > 0 && !c.open) {  // the impact opens: record first-touch quantities (docs/model.md §3)
-    c.open = true;
-    c.approach = approach_of(n, g_centres, g);
-    // First touch interpolated inside the step from the approach speed.
-    const double v_n = gn < 0 ? -gn : 0.0;
-    c.t_open = t - (v_n > 0 ? std::fmin(dt_, (delta - delta0_before) / v_n) : 0.0);
-    c.normal_dissipated_at_open = dissipated_before;
-    c.tangential_work = 0;
-    c.wall_work = 0;
-    c.max_overlap = delta;
-    c.flags = dissipated_before > 0 ? kImpactReload : 0u;
-    c.contact_body = motion_.at(t).to_body(anchor + along_n * n);  // once per impact, not per step
-  }
+  if (N > 0 && !c.open) record_opening(c, delta, delta_max_before, n, g, gn, g_centres, anchor, along_n, t);
   return N;
+}
+
+// The impact opens: its first-touch quantities (docs/model.md §3), from the contact's largest
+// overlap before this step.
+void SoftSphereEngine::record_opening(ContactState& c, double delta, double delta_max_before, const Vec3& n, const Vec3& g,
+                                      double gn, const Vec3& g_centres, const Vec3& anchor, double along_n, double t) {
+  const double dissipated_before = normal_dissipated(delta_max_before, normal_);
+  c.open = true;
+  c.approach = approach_of(n, g_centres, g);
+  // First touch interpolated inside the step from the approach speed.
+  const double v_n = gn < 0 ? -gn : 0.0;
+  c.t_open = t - (v_n > 0 ? std::fmin(dt_, (delta - normal_.delta0(delta_max_before)) / v_n) : 0.0);
+  c.normal_dissipated_at_open = dissipated_before;
+  c.tangential_work = 0;
+  c.wall_work = 0;
+  c.max_overlap = delta;
+  c.flags = dissipated_before > 0 ? kImpactReload : 0u;
+  c.contact_body = motion_.at(t).to_body(anchor + along_n * n);  // once per impact, not per step
 }
 
 template <bool kFriction>
@@ -286,8 +293,8 @@ std::int32_t SoftSphereEngine::queue_spring(ContactState& c, const Vec3& n, cons
 }
 
 template <bool kFriction, bool kWallWork>
-Vec3 SoftSphereEngine::close_contact(const StageLog::Touch& touch, double t, ImpactKind kind, std::int32_t i, std::int32_t j,
-                                     StageLog& log) {
+[[gnu::always_inline]] inline Vec3 SoftSphereEngine::close_contact(const StageLog::Touch& touch, double t, ImpactKind kind,
+                                                                   std::int32_t i, std::int32_t j, StageLog& log) {
   ContactState& c = *touch.c;
   Vec3 F = touch.N * touch.n;
   if constexpr (kFriction) {

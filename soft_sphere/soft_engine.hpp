@@ -154,6 +154,9 @@ class SoftSphereEngine final : public Engine {
   /// along_n * n, formed only when an impact opens.
   double open_contact(ContactState& c, double delta, const Vec3& n, const Vec3& g, double gn, const Vec3& g_centres,
                       const Vec3& anchor, double along_n, double t);
+  /// open_contact's rare part: the first-touch record of an impact that opens this step.
+  [[gnu::noinline]] void record_opening(ContactState& c, double delta, double delta_max_before, const Vec3& n, const Vec3& g,
+                                        double gn, const Vec3& g_centres, const Vec3& anchor, double along_n, double t);
   /// The contact's spring into log.springs if it is to be updated this step (friction, and a
   /// normal force or a spring force left): its entry, else -1.
   template <bool kFriction>
