@@ -158,6 +158,19 @@ template <bool kPendingKick, bool kFriction>
   z = _mm256_blend_pd(t1, t2, 0b1010);                      // a2 a5 a8 a11
 }
 
+// The offsets a[l] - b[l] of four pairs of balls (3 coordinates each, anywhere in memory) as the
+// vectors of their x, y and z: x and y by 128-bit loads (two pairs per 256-bit register, then
+// unpacked), z lane by lane; fewer loads and inserts than twelve lane-by-lane sets.
+[[gnu::target("avx2")]] inline void offsets_of_four(const double* const* a, const double* const* b, __m256d& x,
+                                                    __m256d& y, __m256d& z) {
+  __m128d xy[4];
+  for (int l = 0; l < 4; ++l) xy[l] = _mm_sub_pd(_mm_loadu_pd(a[l]), _mm_loadu_pd(b[l]));
+  const __m256d even = _mm256_set_m128d(xy[2], xy[0]), odd = _mm256_set_m128d(xy[3], xy[1]);
+  x = _mm256_unpacklo_pd(even, odd);
+  y = _mm256_unpackhi_pd(even, odd);
+  z = _mm256_sub_pd(_mm256_set_pd(a[3][2], a[2][2], a[1][2], a[0][2]), _mm256_set_pd(b[3][2], b[2][2], b[1][2], b[0][2]));
+}
+
 // The lanes of `values` whose bit is set in `listed` (4 bits), in lane order, stored from `out`
 // on; returns how many. Four int32 are written whatever the count: the callers' lists have room
 // for an entry per item, and the items so far fill at least as many as are listed.
@@ -233,20 +246,14 @@ template <bool kPendingKick, bool kFriction>
   std::size_t n = 0, e = 0;
   for (; e + 4 <= count; e += 4) {
     const std::int32_t* pr = reach + 3 * e;
-    const double* p0 = x + 3 * static_cast<std::ptrdiff_t>(pr[0]);
-    const double* p1 = x + 3 * static_cast<std::ptrdiff_t>(pr[3]);
-    const double* p2 = x + 3 * static_cast<std::ptrdiff_t>(pr[6]);
-    const double* p3 = x + 3 * static_cast<std::ptrdiff_t>(pr[9]);
-    const double* q0 = x + 3 * static_cast<std::ptrdiff_t>(pr[1]);
-    const double* q1 = x + 3 * static_cast<std::ptrdiff_t>(pr[4]);
-    const double* q2 = x + 3 * static_cast<std::ptrdiff_t>(pr[7]);
-    const double* q3 = x + 3 * static_cast<std::ptrdiff_t>(pr[10]);
-    // x and y of each pair's offset by 128-bit loads (two pairs per 256-bit register, then
-    // unpacked), z by scalar loads: fewer loads and inserts than twelve lane-by-lane sets.
-    auto xy = [](const double* a, const double* b) { return _mm_sub_pd(_mm_loadu_pd(a), _mm_loadu_pd(b)); };
-    const __m256d even = _mm256_set_m128d(xy(p2, q2), xy(p0, q0)), odd = _mm256_set_m128d(xy(p3, q3), xy(p1, q1));
-    const __m256d d0 = _mm256_unpacklo_pd(even, odd), d1 = _mm256_unpackhi_pd(even, odd);
-    const __m256d d2 = _mm256_sub_pd(_mm256_set_pd(p3[2], p2[2], p1[2], p0[2]), _mm256_set_pd(q3[2], q2[2], q1[2], q0[2]));
+    const double* p[4];
+    const double* q[4];
+    for (int l = 0; l < 4; ++l) {
+      p[l] = x + 3 * static_cast<std::ptrdiff_t>(pr[3 * l]);
+      q[l] = x + 3 * static_cast<std::ptrdiff_t>(pr[3 * l + 1]);
+    }
+    __m256d d0, d1, d2;
+    offsets_of_four(p, q, d0, d1, d2);
     const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)), _mm256_mul_pd(d2, d2));
     const int near_bits = _mm256_movemask_pd(_mm256_cmp_pd(r2, c2, _CMP_NGE_UQ));
     const std::int32_t k0 = pr[2], k1 = pr[5], k2 = pr[8], k3 = pr[11];
@@ -417,10 +424,8 @@ using V = __m256d;
       a[l] = x + 3 * static_cast<std::ptrdiff_t>(p[0]);
       b[l] = x + 3 * static_cast<std::ptrdiff_t>(p[1]);
     }
-    auto xy = [&](int l) { return _mm_sub_pd(_mm_loadu_pd(a[l]), _mm_loadu_pd(b[l])); };
-    const __m256d even = _mm256_set_m128d(xy(2), xy(0)), odd = _mm256_set_m128d(xy(3), xy(1));
-    const __m256d dx = _mm256_unpacklo_pd(even, odd), dy = _mm256_unpackhi_pd(even, odd);
-    const __m256d dz = _mm256_sub_pd(_mm256_set_pd(a[3][2], a[2][2], a[1][2], a[0][2]), _mm256_set_pd(b[3][2], b[2][2], b[1][2], b[0][2]));
+    __m256d dx, dy, dz;
+    offsets_of_four(a, b, dx, dy, dz);
     const __m256d r = _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz)));
     _mm256_storeu_pd(dist + e, r);
     _mm256_storeu_pd(n[0] + e, _mm256_div_pd(dx, r));
