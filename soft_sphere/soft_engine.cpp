@@ -100,6 +100,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   mass_.assign(n_, m_);
   wall_state_.assign(3 * n_, -1);
   logs_[0].near_wall.resize(n_);
+  ball_split_ = {0, n_};
   id_.resize(n_);
   for (std::size_t b = 0; b < n_; ++b) id_[b] = static_cast<std::int32_t>(b);
   pool_.reserve(4 * n_ + 16);
@@ -209,25 +210,49 @@ void SoftSphereEngine::list_within_reach(double reach) {
 
 void SoftSphereEngine::index_pairs_by_ball() {
   const std::size_t np = pairs_.size();
-  contrib_begin_.assign(n_ + 1, 0);
-  for (const Pair& p : pairs_) ++contrib_begin_[p.i + 1], ++contrib_begin_[p.j + 1];
-  for (std::size_t b = 0; b < n_; ++b) contrib_begin_[b + 1] += contrib_begin_[b];
+  const auto members = static_cast<unsigned>(logs_.size());
+  // Member m owns balls [n m / M, n (m + 1) / M) and the pairs whose ball i it owns. A pair's
+  // ball j may be a later member's: such a ball is shared, and all its pair terms (its own
+  // member's too) go through contrib_, so that its sum keeps the one-thread pair order. A
+  // ball that is not shared gets terms from its own member only, added straight into f_.
+  auto owner = [&](std::int32_t b) {
+    return static_cast<unsigned>(std::upper_bound(ball_split_.begin() + 1, ball_split_.end() - 1, static_cast<std::size_t>(b)) -
+                                 (ball_split_.begin() + 1));
+  };
+  shared_index_.assign(n_, -1);
+  for (const Pair& p : pairs_)
+    if (owner(p.i) != owner(p.j)) shared_index_[p.j] = 0;
+  shared_balls_.clear();
+  shared_split_.assign(members + 1, 0);
+  for (std::size_t b = 0; b < n_; ++b)
+    if (shared_index_[b] == 0) {
+      shared_index_[b] = static_cast<std::int32_t>(shared_balls_.size());
+      shared_balls_.push_back(static_cast<std::int32_t>(b));
+      ++shared_split_[owner(static_cast<std::int32_t>(b)) + 1];
+    }
+  for (unsigned m = 0; m < members; ++m) shared_split_[m + 1] += shared_split_[m];
+  contrib_begin_.assign(shared_balls_.size() + 1, 0);
+  for (const Pair& p : pairs_)
+    for (const std::int32_t b : {p.i, p.j})
+      if (shared_index_[b] >= 0) ++contrib_begin_[shared_index_[b] + 1];
+  for (std::size_t s = 0; s < shared_balls_.size(); ++s) contrib_begin_[s + 1] += contrib_begin_[s];
   contrib_cursor_.assign(contrib_begin_.begin(), contrib_begin_.end() - 1);
   contrib_at_.resize(2 * np);
   for (std::size_t k = 0; k < np; ++k) {  // in pair order, so each ball's entries are in pair order
-    contrib_at_[2 * k] = contrib_cursor_[pairs_[k].i]++;
-    contrib_at_[2 * k + 1] = contrib_cursor_[pairs_[k].j]++;
+    const std::int32_t si = shared_index_[pairs_[k].i], sj = shared_index_[pairs_[k].j];
+    contrib_at_[2 * k] = si >= 0 ? contrib_cursor_[si]++ : -1;
+    contrib_at_[2 * k + 1] = sj >= 0 ? contrib_cursor_[sj]++ : -1;
   }
-  // Zeros: a pair outside the reach is never written (pair_forces writes the pairs within it),
-  // and its zeros add nothing to its balls' sums.
-  contrib_force_.assign(2 * np, Vec3::Zero());
-  contrib_torque_.assign(2 * np, Vec3::Zero());
+  // Zeros: an entry whose pair has no contact in a step is not written, and its zeros add
+  // nothing to the ball's sum; ball_forces puts the zeros back after summing.
+  const auto entries = static_cast<std::size_t>(contrib_begin_.back());
+  contrib_force_.assign(entries, Vec3::Zero());
+  contrib_torque_.assign(entries, Vec3::Zero());
   // Each member's pairs are those whose ball i is in its range of balls: a pair's terms then
   // mostly land in the member's own blocks (balls are numbered in space).
-  const auto members = static_cast<unsigned>(logs_.size());
   pair_split_.resize(members + 1);
   for (unsigned k = 0; k <= members; ++k) {
-    const auto first_ball = static_cast<std::int32_t>(n_ * k / members);
+    const auto first_ball = static_cast<std::int32_t>(ball_split_[k]);
     pair_split_[k] = static_cast<std::size_t>(
         std::lower_bound(pairs_.begin(), pairs_.end(), first_ball, [](const Pair& p, std::int32_t b) { return p.i < b; }) -
         pairs_.begin());
@@ -404,13 +429,6 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   }
   const std::size_t count = pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(reach_.data() + begin),
                                            &pairs_.data()->state, x_[0].data(), contact, member.touching.data());
-  if constexpr (kSplit) {  // zeros for the pairs within reach without contact; the others are written below
-    for (std::size_t e = begin; e < end; ++e) {
-      const auto k = static_cast<std::size_t>(reach_[e].k);
-      contrib_force_[contrib_at_[2 * k]] = contrib_force_[contrib_at_[2 * k + 1]] = Vec3::Zero();
-      if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = Vec3::Zero();
-    }
-  }
   // The first pass's distance again, for the touching pairs only (a fraction of the list):
   // cheaper than keeping every pair's offset from the first pass.
   double* const normal[3] = {member.touch_n[0].data(), member.touch_n[1].data(), member.touch_n[2].data()};
@@ -446,9 +464,21 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     Vec3 torque = Vec3::Zero();
     if constexpr (kFriction) torque = r_ * touch.n.cross(touch.c->spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
     if constexpr (kSplit) {
-      contrib_force_[contrib_at_[2 * k]] = F;
-      contrib_force_[contrib_at_[2 * k + 1]] = -F;  // f - F is f + (-F), bit for bit
-      if constexpr (kFriction) contrib_torque_[contrib_at_[2 * k]] = contrib_torque_[contrib_at_[2 * k + 1]] = torque;
+      const std::int32_t at_i = contrib_at_[2 * k], at_j = contrib_at_[2 * k + 1];
+      if (at_i >= 0) {
+        contrib_force_[at_i] = F;
+        if constexpr (kFriction) contrib_torque_[at_i] = torque;
+      } else {
+        f[p.i] += F;
+        if constexpr (kFriction) tq[p.i] += torque;
+      }
+      if (at_j >= 0) {
+        contrib_force_[at_j] = -F;  // f - F is f + (-F), bit for bit
+        if constexpr (kFriction) contrib_torque_[at_j] = torque;
+      } else {
+        f[p.j] -= F;
+        if constexpr (kFriction) tq[p.j] += torque;
+      }
     } else {
       f[p.i] += F;
       f[p.j] -= F;
@@ -460,8 +490,9 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   }
 }
 
-// Stage 4b for balls [begin, end): with threads, the ball's pair terms summed in pair order
-// (the order the one-thread pair stage adds them in); the wall contacts (side, cap -a, cap +a)
+// Stage 4b: with threads, the pair terms of the member's shared balls [begin, end) of
+// shared_balls_ summed in pair order (the order the one-thread pair stage adds them in; the
+// other balls' pair forces are in f_ already); the wall contacts (side, cap -a, cap +a)
 // of the balls kick_drift found near a wall. The second half kick waits for the next
 // kick_drift (or finish_half_kick).
 template <bool kFriction, bool kMovingVial, bool kSplit>
@@ -473,13 +504,18 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span
   Vec3* __restrict f = f_.data();
   const Vec3* __restrict w = w_.data();
   Vec3* __restrict tq = tq_.data();
-  if constexpr (kSplit) {
-    for (std::size_t i = begin; i < end; ++i) {
+  if constexpr (kSplit) {  // the shared balls' pair sums, their entries zero again for the next step
+    for (std::size_t s = begin; s < end; ++s) {
       Vec3 f_sum = Vec3::Zero(), tq_sum = Vec3::Zero();
-      for (std::int32_t e = contrib_begin_[i]; e < contrib_begin_[i + 1]; ++e) {
+      for (std::int32_t e = contrib_begin_[s]; e < contrib_begin_[s + 1]; ++e) {
         f_sum += contrib_force_[e];
-        if constexpr (kFriction) tq_sum += contrib_torque_[e];
+        contrib_force_[e] = Vec3::Zero();
+        if constexpr (kFriction) {
+          tq_sum += contrib_torque_[e];
+          contrib_torque_[e] = Vec3::Zero();
+        }
       }
+      const auto i = static_cast<std::size_t>(shared_balls_[s]);
       f[i] = f_sum;
       if constexpr (kFriction) tq[i] = tq_sum;
     }
@@ -550,12 +586,11 @@ template <bool kFriction, bool kMovingVial>
 void SoftSphereEngine::step() {
   const unsigned members = static_cast<unsigned>(logs_.size());
   const bool split = members > 1;
-  auto share = [members](std::size_t count, unsigned k) { return count * k / members; };
   const double t = static_cast<double>(step_ + 1) * dt_;  // the step's end, time() after it
   const VialFrame vial = vial_frame<kMovingVial>(t);
   const bool pending = half_kick_pending_;
   auto drift = [&](unsigned k) {
-    const std::size_t b = share(n_, k), e = share(n_, k + 1);
+    const std::size_t b = ball_split_[k], e = ball_split_[k + 1];
     logs_[k].max_disp2 = pending ? kick_drift<kFriction, true>(b, e, vial.centre, vial.axis, logs_[k])
                                  : kick_drift<kFriction, false>(b, e, vial.centre, vial.axis, logs_[k]);
   };
@@ -567,7 +602,7 @@ void SoftSphereEngine::step() {
   if (max_disp2 > 0.25 * skin_ * skin_) {  // Stage 3: the neighbour list
     rebuild_neighbors();
     for (unsigned k = 0; k < members; ++k)  // the lists hold slots, which the rebuild renumbered
-      list_near_wall(share(n_, k), share(n_, k + 1), vial.centre, vial.axis, logs_[k]);
+      list_near_wall(ball_split_[k], ball_split_[k + 1], vial.centre, vial.axis, logs_[k]);
   } else {  // the pairs within reach, for the displacements so far
     if (max_disp2 > max_disp2_since_build_) max_disp2_since_build_ = max_disp2;
     if (4 * max_disp2_since_build_ > reach_m_ * reach_m_) list_within_reach(reach_for(max_disp2_since_build_));
@@ -582,7 +617,7 @@ void SoftSphereEngine::step() {
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
-      ball_forces<kFriction, kMovingVial, true>(share(n_, k), share(n_, k + 1), near_wall(k), vial, t, logs_[k].walls);
+      ball_forces<kFriction, kMovingVial, true>(shared_split_[k], shared_split_[k + 1], near_wall(k), vial, t, logs_[k].walls);
     };
     team_->run(balls);
   } else {
@@ -601,6 +636,8 @@ void SoftSphereEngine::set_threads(unsigned threads) {
     for (StageLog* l : {&m.pairs, &m.walls}) {
       l->changes.reserve(64), l->fresh.reserve(64), l->closed.reserve(64), l->wall_work.reserve(n_ / threads + 16);
     }
+  ball_split_.resize(threads + 1);
+  for (unsigned k = 0; k <= threads; ++k) ball_split_[k] = n_ * k / threads;
   if (threads > 1) index_pairs_by_ball();
   list_within_reach(reach_m_);  // each member's share
 }

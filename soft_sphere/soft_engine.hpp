@@ -135,12 +135,12 @@ class SoftSphereEngine final : public Engine {
   double list_near_wall(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis, MemberLog& log);
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
-  /// kSplit (threads): each pair's force and torque into its two entries of the per-ball terms
-  /// (contrib_), summed per ball later in pair order; else straight into f_ and tq_ (the same
-  /// sums in the same order).
+  /// kSplit (threads): a pair's force and torque on a shared ball into its entry of the per-ball
+  /// terms (contrib_), summed per ball later in pair order; on any other ball straight into f_
+  /// and tq_ (the same sums in the same order).
   template <bool kFriction, bool kSplit>
   void pair_forces(std::size_t begin, std::size_t end, double t, MemberLog& member);
-  /// Balls [begin, end): their pair sums (kSplit); the wall contacts of the balls in
+  /// Shared balls [begin, end) of shared_balls_: their pair sums (kSplit); the wall contacts of the balls in
   /// near_wall. The vial by value: each member reads its own copy, not a line of the caller's
   /// stack that the caller keeps writing (the loop reloads it for every ball).
   template <bool kFriction, bool kMovingVial, bool kSplit>
@@ -172,8 +172,8 @@ class SoftSphereEngine final : public Engine {
   /// Renumbers the slots in the neighbour grid's cell order and carries the pair list over
   /// (docs/performance.md, "Balls numbered in space").
   void number_in_space();
-  /// With threads: each ball's block of pair terms (contrib_begin_) and each pair's two
-  /// entries in them (contrib_at_).
+  /// With threads: the shared balls, each one's block of pair terms (contrib_begin_) and each
+  /// pair's entries in them (contrib_at_).
   void index_pairs_by_ball();
   std::int32_t acquire_state();
   void release_state(std::int32_t idx) {
@@ -246,15 +246,21 @@ class SoftSphereEngine final : public Engine {
   std::vector<std::int32_t> free_states_;
 
   // Threads (set_threads): the team and one log per member (each member takes a contiguous
-  // range of balls and of pairs), and the pair terms summed per ball: ball b's terms are the
-  // entries [contrib_begin_[b], contrib_begin_[b + 1]), one per pair of b in pair order (the
-  // order the one-thread pair stage adds them in); pair k writes its force and torque at
-  // contrib_at_[2k] (ball i: F) and contrib_at_[2k + 1] (ball j: -F), zeros when the pair has
-  // no contact (adding +0 to a sum that starts at +0 changes no bit).
+  // range of balls and the pairs whose ball i is in it). A ball is shared when a pair of an
+  // earlier member reaches it (index_pairs_by_ball); its pair terms are summed in pair order (the
+  // order the one-thread pair stage adds them in) from entries [contrib_begin_[s],
+  // contrib_begin_[s + 1]), s = shared_index_[b]: pair k writes its force and torque at
+  // contrib_at_[2k] (ball i: F) and contrib_at_[2k + 1] (ball j: -F) where that ball is shared
+  // (else -1: added straight into f_ and tq_). The entries are zero when the pair has no contact
+  // (adding +0 to a sum that starts at +0 changes no bit).
   std::unique_ptr<WorkerTeam> team_;
   std::vector<MemberLog> logs_{1};
   std::vector<Vec3> contrib_force_, contrib_torque_;
   std::vector<std::int32_t> contrib_begin_, contrib_at_, contrib_cursor_;
+  std::vector<std::int32_t> shared_index_;  ///< per ball: its index in shared_balls_, or -1
+  std::vector<std::int32_t> shared_balls_;  ///< ascending; member m's: [shared_split_[m], shared_split_[m + 1])
+  std::vector<std::size_t> shared_split_;
+  std::vector<std::size_t> ball_split_{0, 0};  ///< member m's balls: [ball_split_[m], ball_split_[m + 1])
   std::vector<std::size_t> pair_split_;  ///< member k's pairs: [pair_split_[k], pair_split_[k + 1])
 
   // Time and bookkeeping.

@@ -351,14 +351,18 @@ TEST_CASE("balls renumbered in space keep their numbers: the view and the log na
 }
 
 TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit for bit, and a checkpoint moves between counts") {
-  // The literal reading's bed (friction, a precessing vial, contacts opening and closing every
-  // step), with springs 100 times softer so that 0.02 s is cheap and contacts last long (about
-  // 1800 impacts): with threads the pairs' forces are summed per ball and the contact slots
-  // change after the stages, in the one-thread order (soft_engine.hpp, StageLog). Three
-  // threads on two cores is the odd split and the oversubscribed team.
+  // The literal reading's motion (friction, a precessing vial, contacts opening and closing
+  // every step) with 231 balls packed into a vial of 16 x 20 mm (40 % of its volume), springs
+  // 100 times softer so that 0.02 s is cheap and contacts last long (about 8000 impacts). With
+  // threads, a ball that pairs of two members reach (about 27 of the 231 at 2 threads, more at
+  // 3 and 8) has its pair forces summed in the one-thread order from its terms, and the contact
+  // slots change after the stages in the one-thread order (soft_engine.hpp, StageLog). Summing
+  // such a ball's terms in another order fails this test. Three threads on two cores is the
+  // odd split and the oversubscribed team; eight leave some members few balls.
   const Scene s = load_scene_file(test::source_path("configs/spex8000_literal.toml"),
-                                  {"balls.diameter_mm=2.36", "balls.total_mass_g=12.5", "soft_sphere.stiffness_scale=0.01",
-                                   "run.duration_s=0.02", "run.warmup_s=0"})
+                                  {"balls.diameter_mm=2.36", "balls.total_mass_g=12.5", "vial.diameter_mm=16",
+                                   "vial.length_mm=20", "soft_sphere.stiffness_scale=0.01", "run.duration_s=0.02",
+                                   "run.warmup_s=0"})
                       .scene;
   struct Run {
     std::vector<Impact> impacts;
@@ -383,8 +387,8 @@ TEST_CASE("threads: 1, 2 and 3 give the same impact log, balls and ledger bit fo
                {b.spin.begin(), b.spin.end()}, f.ledger()};
   };
   const Run one = run(1, 1);
-  REQUIRE(one.impacts.size() > 1500);
-  for (const auto& [threads, resume] : {std::pair{2u, 1u}, std::pair{3u, 2u}}) {
+  REQUIRE(one.impacts.size() > 6000);
+  for (const auto& [threads, resume] : {std::pair{2u, 1u}, std::pair{3u, 2u}, std::pair{8u, 5u}}) {
     CAPTURE(threads);
     CAPTURE(resume);
     const Run r = run(threads, resume);
