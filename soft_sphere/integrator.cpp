@@ -48,36 +48,40 @@ void kick_baseline(std::size_t count3, double* __restrict x, double* __restrict 
   kick_loop<kPendingKick, kFriction>(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
 }
 
-/// The scan's constants: the vial at the step's end and the free room.
+/// The scan's constants: the vial at the step's end, the free room, the bound on the squared
+/// displacement since the pairs within reach were listed.
 struct ScanFrame {
-  double c[3], a[3], side_free, cap_free;
+  double c[3], a[3], side_free, cap_free, list_bound2;
 };
 
 // One ball of the scan (the baseline, and the AVX2 copy's last balls): its squared displacement
 // into max_disp2 (a plain compare: std::fmax is a libm call), and whether it needs the wall stage.
 // A free slot is -1 (sign bit set): the three ANDed are >= 0 when any holds a contact.
-inline bool scan_one(const double* p, const double* q, const std::int32_t* slot, const ScanFrame& fr, double& max_disp2) {
+inline bool scan_one(const double* p, const double* q, const double* l, const std::int32_t* slot, const ScanFrame& fr,
+                     DriftScan& out) {
   const double e0 = p[0] - q[0], e1 = p[1] - q[1], e2 = p[2] - q[2];
   const double disp2 = (e0 * e0 + e1 * e1) + e2 * e2;
-  max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;
+  out.max_disp2 = disp2 > out.max_disp2 ? disp2 : out.max_disp2;
+  const double l0 = p[0] - l[0], l1 = p[1] - l[1], l2 = p[2] - l[2];
+  out.beyond |= !((l0 * l0 + l1 * l1) + l2 * l2 <= fr.list_bound2);
   const bool contact = (slot[0] & slot[1] & slot[2]) >= 0;
   return contact | !clear_of_walls(p[0] - fr.c[0], p[1] - fr.c[1], p[2] - fr.c[2], fr.a[0], fr.a[1], fr.a[2], fr.side_free,
                                    fr.cap_free);
 }
 
 /// Balls [from, count) one by one, continuing `out` (the list appended without a branch).
-inline void scan_rest(std::size_t from, std::size_t count, const double* x, const double* x_build, const std::int32_t* slot,
-                      const ScanFrame& fr, std::int32_t first, std::int32_t* near, DriftScan& out) {
+inline void scan_rest(std::size_t from, std::size_t count, const double* x, const double* x_build, const double* x_list,
+                      const std::int32_t* slot, const ScanFrame& fr, std::int32_t first, std::int32_t* near, DriftScan& out) {
   for (std::size_t b = from; b < count; ++b) {
     near[out.near] = first + static_cast<std::int32_t>(b);
-    out.near += scan_one(x + 3 * b, x_build + 3 * b, slot + 3 * b, fr, out.max_disp2);
+    out.near += scan_one(x + 3 * b, x_build + 3 * b, x_list + 3 * b, slot + 3 * b, fr, out);
   }
 }
 
-DriftScan scan_baseline(std::size_t count, const double* x, const double* x_build, const std::int32_t* slot,
-                        const ScanFrame& fr, std::int32_t first, std::int32_t* near) {
+DriftScan scan_baseline(std::size_t count, const double* x, const double* x_build, const double* x_list,
+                        const std::int32_t* slot, const ScanFrame& fr, std::int32_t first, std::int32_t* near) {
   DriftScan out;
-  scan_rest(0, count, x, x_build, slot, fr, first, near, out);
+  scan_rest(0, count, x, x_build, x_list, slot, fr, first, near, out);
   return out;
 }
 
@@ -107,8 +111,8 @@ std::size_t touching_baseline(std::size_t count, const std::int32_t* reach, cons
 
 using TouchFn = std::size_t (*)(std::size_t, const std::int32_t*, const std::int32_t*, const double*, double, std::int32_t*);
 
-using ScanFn = DriftScan (*)(std::size_t, const double*, const double*, const std::int32_t*, const ScanFrame&, std::int32_t,
-                             std::int32_t*);
+using ScanFn = DriftScan (*)(std::size_t, const double*, const double*, const double*, const std::int32_t*, const ScanFrame&,
+                             std::int32_t, std::int32_t*);
 
 // Pairs [begin, count) of pair_normals (the baseline, and the AVX2 copy's last pairs).
 void normals_rest(std::size_t begin, std::size_t count, const std::int32_t* touching, const std::int32_t* pairs,
@@ -199,13 +203,14 @@ template <bool kPendingKick, bool kFriction>
 // a > b ? a : b, scan_one's compare; a maximum does not depend on the order it is taken in
 // (NaNs are passed over by both), so the lanes' maxima combined at the end give scan_one's.
 [[gnu::target("avx2")]] DriftScan scan_avx2(std::size_t count, const double* x, const double* x_build,
-                                            const std::int32_t* slot, const ScanFrame& fr, std::int32_t first,
-                                            std::int32_t* near) {
+                                            const double* x_list, const std::int32_t* slot, const ScanFrame& fr,
+                                            std::int32_t first, std::int32_t* near) {
   const __m256d c0 = _mm256_set1_pd(fr.c[0]), c1 = _mm256_set1_pd(fr.c[1]), c2 = _mm256_set1_pd(fr.c[2]);
   const __m256d a0 = _mm256_set1_pd(fr.a[0]), a1 = _mm256_set1_pd(fr.a[1]), a2 = _mm256_set1_pd(fr.a[2]);
   const __m256d cap = _mm256_set1_pd(fr.cap_free), side2 = _mm256_set1_pd(fr.side_free * fr.side_free);
   const __m256d sign = _mm256_set1_pd(-0.0);
-  __m256d m = _mm256_setzero_pd();
+  const __m256d list_bound2 = _mm256_set1_pd(fr.list_bound2);
+  __m256d m = _mm256_setzero_pd(), beyond = _mm256_setzero_pd();
   DriftScan out;
   std::size_t b = 0;
   for (; b + 4 <= count; b += 4) {
@@ -218,6 +223,12 @@ template <bool kPendingKick, bool kFriction>
     const __m256d disp2 =
         _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(e0, e0), _mm256_mul_pd(e1, e1)), _mm256_mul_pd(e2, e2));
     m = _mm256_max_pd(disp2, m);
+    __m256d LX, LY, LZ;
+    coordinates_of_four(x_list + 3 * b, LX, LY, LZ);
+    const __m256d l0 = _mm256_sub_pd(X, LX), l1 = _mm256_sub_pd(Y, LY), l2 = _mm256_sub_pd(Z, LZ);
+    const __m256d moved2 =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(l0, l0), _mm256_mul_pd(l1, l1)), _mm256_mul_pd(l2, l2));
+    beyond = _mm256_or_pd(beyond, _mm256_cmp_pd(moved2, list_bound2, _CMP_NLE_UQ));  // !(moved2 <= bound), NaN too
     const __m256d dx = _mm256_sub_pd(X, c0), dy = _mm256_sub_pd(Y, c1), dz = _mm256_sub_pd(Z, c2);
     const __m256d xi = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, a0), _mm256_mul_pd(dy, a1)), _mm256_mul_pd(dz, a2));
     const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
@@ -234,7 +245,8 @@ template <bool kPendingKick, bool kFriction>
   alignas(32) double lanes[4];
   _mm256_store_pd(lanes, m);
   for (const double l : lanes) out.max_disp2 = l > out.max_disp2 ? l : out.max_disp2;
-  scan_rest(b, count, x, x_build, slot, fr, first, near, out);
+  out.beyond = _mm256_movemask_pd(beyond) != 0;
+  scan_rest(b, count, x, x_build, x_list, slot, fr, first, near, out);
   return out;
 }
 
@@ -511,11 +523,11 @@ void kick_and_drift(std::size_t count3, double* x, double* v, double* f, double*
   pick_kick(use_avx2(copy), pending_kick, friction)(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
 }
 
-DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build, const std::int32_t* wall_slots,
-                       const Vec3& centre, const Vec3& axis, double side_free, double cap_free, std::int32_t first,
-                       std::int32_t* near_wall, LoopCopy copy) {
-  const ScanFrame fr{{centre.x(), centre.y(), centre.z()}, {axis.x(), axis.y(), axis.z()}, side_free, cap_free};
-  return pick_scan(use_avx2(copy))(count, x, x_build, wall_slots, fr, first, near_wall);
+DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build, const double* x_list, double list_bound2,
+                       const std::int32_t* wall_slots, const Vec3& centre, const Vec3& axis, double side_free,
+                       double cap_free, std::int32_t first, std::int32_t* near_wall, LoopCopy copy) {
+  const ScanFrame fr{{centre.x(), centre.y(), centre.z()}, {axis.x(), axis.y(), axis.z()}, side_free, cap_free, list_bound2};
+  return pick_scan(use_avx2(copy))(count, x, x_build, x_list, wall_slots, fr, first, near_wall);
 }
 
 std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,

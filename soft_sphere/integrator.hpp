@@ -31,16 +31,18 @@ void kick_and_drift(std::size_t count3, double* x, double* v, double* f, double*
 struct DriftScan {
   double max_disp2 = 0;   ///< largest |x - x_build|^2 over the balls [m^2] (0 for none)
   std::size_t near = 0;   ///< balls listed in near_wall
+  bool beyond = false;    ///< some ball has |x - x_list|^2 > list_bound2 (a NaN too)
 };
 
-/// The scan after the drift, over `count` balls numbered first, first + 1, ... (x and x_build:
-/// 3 coordinates per ball [m]; wall_slots: 3 per ball, side, cap -a, cap +a, -1 where free):
-/// lists in near_wall (room for `count`), in ascending order, the balls with a wall contact or
-/// not clear_of_walls (core/cavity.hpp) of the vial at (centre, unit axis), and finds the
-/// largest squared displacement. Throws as kick_and_drift.
-DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build, const std::int32_t* wall_slots,
-                       const Vec3& centre, const Vec3& axis, double side_free, double cap_free, std::int32_t first,
-                       std::int32_t* near_wall, LoopCopy copy = LoopCopy::automatic);
+/// The scan after the drift, over `count` balls numbered first, first + 1, ... (x, x_build and
+/// x_list: 3 coordinates per ball [m]; wall_slots: 3 per ball, side, cap -a, cap +a, -1 where
+/// free): lists in near_wall (room for `count`), in ascending order, the balls with a wall
+/// contact or not clear_of_walls (core/cavity.hpp) of the vial at (centre, unit axis), finds
+/// the largest squared displacement from x_build, and whether any ball moved from x_list by
+/// more than sqrt(list_bound2). Throws as kick_and_drift.
+DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build, const double* x_list, double list_bound2,
+                       const std::int32_t* wall_slots, const Vec3& centre, const Vec3& axis, double side_free,
+                       double cap_free, std::int32_t first, std::int32_t* near_wall, LoopCopy copy = LoopCopy::automatic);
 
 /// The pair stage's first pass over `count` entries of the pairs within reach (reach: 3 int32
 /// per entry, ball i, ball j and the pair's index k in the Verlet list; states: the Verlet

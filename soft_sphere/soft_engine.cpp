@@ -85,6 +85,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
                  scene.soft.tangential_model == TangentialModel::walton};
   friction_ = scene.material.friction > 0;
   skin_ = scene.soft.skin_over_diameter * 2 * r_;
+  reach_slack_ = skin_ / 64;  // docs/performance.md, "2026-12-20, session 16"
   cutoff_ = 2 * r_ + skin_;
 
   const VialState v0 = motion_.at(0.0);
@@ -170,33 +171,33 @@ void SoftSphereEngine::rebuild_neighbors() {
   x_at_build_ = x_;
   ++rebuilds_;
   if (team_) index_pairs_by_ball();
-  measure_gaps();
-  max_disp2_since_build_ = 0;
-  list_within_reach(reach_for(0));
+  enter_pairs();
+  list_within_reach();
 }
 
-double SoftSphereEngine::reach_for(double disp2) const {
-  const double eighth = 0.125 * skin_;
-  double reach = std::max(1.0, std::ceil(2 * std::sqrt(disp2) / eighth)) * eighth;
-  if (reach * reach < 4 * disp2) reach += eighth;  // the quotient rounded down to a whole number of eighths
-  return reach;
+void SoftSphereEngine::enter_pairs() {
+  pair_entries_.resize(pairs_.size());
+  for (std::size_t k = 0; k < pairs_.size(); ++k) pair_entries_[k] = {pairs_[k].i, pairs_[k].j, static_cast<std::int32_t>(k)};
+  reach_.reserve(pairs_.size());  // the listings until the next build take no allocation
+  listed_.resize(pairs_.size());
 }
 
-void SoftSphereEngine::measure_gaps() {
-  gap_at_build_.resize(pairs_.size());
-  reach_.reserve(pairs_.size());  // the lists until the next build take no allocation
-  for (std::size_t k = 0; k < pairs_.size(); ++k)
-    gap_at_build_[k] = (x_at_build_[pairs_[k].i] - x_at_build_[pairs_[k].j]).norm() - 2 * r_;
-}
-
-void SoftSphereEngine::list_within_reach(double reach) {
-  reach_m_ = reach;
-  // A margin of a millionth of the skin over the reach: the gaps and displacements are rounded
-  // (by ~1e-19 m), and a pair listed in excess is only checked, never changes a result.
-  const double listed = reach + 1e-6 * skin_;
+void SoftSphereEngine::list_within_reach() {
+  x_at_list_ = x_;
+  // The pair stage's first pass with the contact distance widened by twice the slack: the
+  // pairs closer than that, and those with a contact state (a NaN distance too). A margin of a
+  // millionth of the skin: the distances and displacements are rounded (by ~1e-19 m), and a
+  // pair listed in excess is only checked, never changes a result.
+  const double within = 2 * r_ + 2 * reach_slack_ + 1e-6 * skin_;
   reach_.clear();
-  for (std::size_t k = 0; k < pairs_.size(); ++k)
-    if (!(gap_at_build_[k] > listed)) reach_.push_back({pairs_[k].i, pairs_[k].j, static_cast<std::int32_t>(k)});
+  const std::size_t count =
+      pairs_.empty() ? 0
+                     : pairs_touching(pair_entries_.size(), reinterpret_cast<const std::int32_t*>(pair_entries_.data()),
+                                      &pairs_.data()->state, x_[0].data(), within, listed_.data());
+  for (std::size_t e = 0; e < count; ++e) {
+    const Pair& p = pairs_[static_cast<std::size_t>(listed_[e])];
+    reach_.push_back({p.i, p.j, listed_[e]});
+  }
   // Member m's entries: those of its pairs [pair_split_[m], pair_split_[m + 1]) (reach_ is in pair order).
   const auto members = static_cast<unsigned>(logs_.size());
   reach_split_.assign(members + 1, reach_.size());
@@ -369,10 +370,12 @@ double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Ve
 // contact or closer to a wall than their radius, the only ones the wall stage visits.
 double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis,
                                         MemberLog& log) {
-  const DriftScan scan =
-      scan_drifted(end - begin, x_[0].data() + 3 * begin, x_at_build_[0].data() + 3 * begin, &wall_state_[3 * begin], centre,
-                   axis, R_ - r_, half_L_ - r_, static_cast<std::int32_t>(begin), log.near_wall.data());
+  const DriftScan scan = scan_drifted(end - begin, x_[0].data() + 3 * begin, x_at_build_[0].data() + 3 * begin,
+                                      x_at_list_[0].data() + 3 * begin, reach_slack_ * reach_slack_, &wall_state_[3 * begin],
+                                      centre, axis, R_ - r_, half_L_ - r_, static_cast<std::int32_t>(begin),
+                                      log.near_wall.data());
   log.near_wall_count = scan.near;
+  log.beyond_reach = scan.beyond;
   return scan.max_disp2;
 }
 
@@ -598,14 +601,17 @@ void SoftSphereEngine::step() {
   half_kick_pending_ = true;
   ++step_;
   double max_disp2 = 0;
-  for (const MemberLog& m : logs_) max_disp2 = m.max_disp2 > max_disp2 ? m.max_disp2 : max_disp2;
+  bool beyond_reach = false;
+  for (const MemberLog& m : logs_) {
+    max_disp2 = m.max_disp2 > max_disp2 ? m.max_disp2 : max_disp2;
+    beyond_reach |= m.beyond_reach;
+  }
   if (max_disp2 > 0.25 * skin_ * skin_) {  // Stage 3: the neighbour list
     rebuild_neighbors();
     for (unsigned k = 0; k < members; ++k)  // the lists hold slots, which the rebuild renumbered
       list_near_wall(ball_split_[k], ball_split_[k + 1], vial.centre, vial.axis, logs_[k]);
-  } else {  // the pairs within reach, for the displacements so far
-    if (max_disp2 > max_disp2_since_build_) max_disp2_since_build_ = max_disp2;
-    if (4 * max_disp2_since_build_ > reach_m_ * reach_m_) list_within_reach(reach_for(max_disp2_since_build_));
+  } else if (beyond_reach) {  // a ball left its slack: the pairs within reach listed again
+    list_within_reach();
   }
   auto near_wall = [&](unsigned k) {
     const MemberLog& m = logs_[k];
@@ -639,7 +645,7 @@ void SoftSphereEngine::set_threads(unsigned threads) {
   ball_split_.resize(threads + 1);
   for (unsigned k = 0; k <= threads; ++k) ball_split_[k] = n_ * k / threads;
   if (threads > 1) index_pairs_by_ball();
-  list_within_reach(reach_m_);  // each member's share
+  list_within_reach();  // each member's share
 }
 
 void SoftSphereEngine::check_state(double t) const {
@@ -734,12 +740,10 @@ void SoftSphereEngine::load_state(StateReader& in) {
   for (std::int32_t s : free_states_)
     if (s < 0 || s >= slots) throw std::runtime_error("checkpoint state: the contact free list is out of range (damaged file)");
   if (team_) index_pairs_by_ball();  // the loaded pair list's blocks of terms
-  // The largest displacement since the build at the earlier steps is not in the checkpoint:
-  // the whole list is within reach until the next build (the same touching pairs, a little
-  // more checking).
-  measure_gaps();
-  max_disp2_since_build_ = 0.25 * skin_ * skin_;
-  list_within_reach(skin_);
+  // The pairs within reach are not in the checkpoint: listed for the positions now, they give
+  // the same touching pairs as the run without a break did.
+  enter_pairs();
+  list_within_reach();
 }
 
 BallsView SoftSphereEngine::balls() const {

@@ -104,6 +104,7 @@ class SoftSphereEngine final : public Engine {
   struct MemberLog {
     StageLog pairs, walls;
     double max_disp2 = 0;
+    bool beyond_reach = false;  ///< a ball of the member moved more than reach_slack_ since the listing
     /// The member's balls that need the wall stage this step (a wall contact, or closer to a
     /// wall than their radius), in ascending order: written by list_near_wall (after the drift,
     /// and again after a rebuild renumbers the slots), read by ball_forces.
@@ -221,26 +222,28 @@ class SoftSphereEngine final : public Engine {
   NeighborList neighbors_;
   std::vector<Pair> pairs_, pairs_scratch_;
   std::vector<std::int32_t> sort_count_;  ///< sort_pairs' buffer
-  // The pairs within reach: the Verlet pairs whose gap at the list's build, gap_at_build_[k] =
-  // |x_i - x_j| - 2r, is at most reach_m_ (in pair order, with their index k). While twice the
-  // largest displacement of any ball since the build stays within reach_m_, no other pair can
-  // touch (its distance shrank by at most that), so the pair stage's first pass reads these
-  // only, and its touching list, with all that follows, is the one the whole list gives. The
-  // reach grows in eighths of the skin as the balls move (reach_for).
+  // The pairs within reach: the Verlet pairs whose gap |x_i - x_j| - 2r was at most twice
+  // reach_slack_ when they were listed (at x_at_list_; in pair order, with their index k). While
+  // no ball has moved more than reach_slack_ since (the scan after the drift checks), no other
+  // pair can touch: its distance shrank by at most twice that. So the pair stage's first pass
+  // reads these only, and its touching list, with all that follows, is the one the whole list
+  // gives. A contact state is held only by a pair that touched at the last step, so it is
+  // listed. They are listed again when a ball moves beyond the slack: a small slack keeps the
+  // list short (in a bed most Verlet pairs are a few um apart, not touching) at the cost of
+  // listing more often.
   struct ReachEntry {
     std::int32_t i, j, k;
   };
-  std::vector<double> gap_at_build_;
+  std::vector<ReachEntry> pair_entries_;  ///< every Verlet pair as (i, j, k), for the listing
   std::vector<ReachEntry> reach_;
+  std::vector<std::int32_t> listed_;      ///< the listing's pairs k
+  std::vector<Vec3> x_at_list_;
   std::vector<std::size_t> reach_split_;  ///< member m's entries: [reach_split_[m], reach_split_[m + 1])
-  double reach_m_ = 0;                    ///< [m]
-  double max_disp2_since_build_ = 0;      ///< the largest squared displacement at any step since the build [m^2]
-  /// The reach that covers twice the displacement sqrt(disp2): the next eighth of the skin.
-  double reach_for(double disp2) const;
-  /// gap_at_build_ from the positions at the build (x_at_build_).
-  void measure_gaps();
-  /// reach_ for reach_m_ = reach, and each member's share of it.
-  void list_within_reach(double reach);
+  double reach_slack_ = 0;                ///< a 64th of the skin [m]
+  /// pair_entries_ for pairs_ (after a build or a load).
+  void enter_pairs();
+  /// reach_ for the positions now, and each member's share of it.
+  void list_within_reach();
   std::vector<std::int32_t> wall_state_;
   std::vector<ContactState> pool_;
   std::vector<std::int32_t> free_states_;

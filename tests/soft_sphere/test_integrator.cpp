@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -101,22 +102,26 @@ namespace {
 Vec3 ball_at(const std::vector<double>& a, std::size_t b) { return {a[3 * b], a[3 * b + 1], a[3 * b + 2]}; }
 
 /// Balls scattered through and around a vial of radius 10 mm and length 30 mm (centre c, a
-/// tilted unit axis a; the balls' radius 1 mm), every fifth with a wall slot taken.
+/// tilted unit axis a; the balls' radius 1 mm), every fifth with a wall slot taken; x_list
+/// within 50 um of x on each axis, and the bound on the displacement since the list 100 um.
 struct ScanScene {
   std::size_t n;
-  std::vector<double> x, x_build;
+  std::vector<double> x, x_build, x_list;
+  double list_bound2 = 1e-8;
   std::vector<std::int32_t> slots;
   Vec3 c{0.001, -0.002, 0.0005}, a = Vec3(0.2, 0.3, 0.9).normalized();
   double side_free = 0.009, cap_free = 0.014;
-  ScanScene(std::size_t balls, unsigned seed) : n(balls), x(3 * balls), x_build(3 * balls), slots(3 * balls, -1) {
+  ScanScene(std::size_t balls, unsigned seed)
+      : n(balls), x(3 * balls), x_build(3 * balls), x_list(3 * balls), slots(3 * balls, -1) {
     std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(-0.016, 0.016), small(-2e-4, 2e-4);
-    for (std::size_t k = 0; k < 3 * n; ++k) x[k] = u(rng), x_build[k] = x[k] + small(rng);
+    std::uniform_real_distribution<double> u(-0.016, 0.016), small(-2e-4, 2e-4), smaller(-5e-5, 5e-5);
+    for (std::size_t k = 0; k < 3 * n; ++k) x[k] = u(rng), x_build[k] = x[k] + small(rng), x_list[k] = x[k] + smaller(rng);
     for (std::size_t b = 0; b < n; b += 5) slots[3 * b + b % 3] = static_cast<std::int32_t>(b);
   }
   DriftScan scan(std::vector<std::int32_t>& near, LoopCopy copy) const {
     near.assign(n + 1, -7);
-    const DriftScan s = scan_drifted(n, x.data(), x_build.data(), slots.data(), c, a, side_free, cap_free, 100, near.data(), copy);
+    const DriftScan s = scan_drifted(n, x.data(), x_build.data(), x_list.data(), list_bound2, slots.data(), c, a, side_free,
+                                     cap_free, 100, near.data(), copy);
     near.resize(s.near);
     return s;
   }
@@ -142,6 +147,7 @@ TEST_CASE("scan_drifted: the balls with a wall slot taken or not clear_of_walls,
     CAPTURE(balls);
     CHECK(got.max_disp2 == want_max);
     CHECK(near == want);
+    CHECK(!got.beyond);  // every ball within 87 um of its listed place
     if (balls == 300) {  // the scene has balls of every kind
       CHECK(want.size() > 30);
       CHECK(want.size() < 270);
@@ -165,7 +171,35 @@ TEST_CASE("scan_drifted: the AVX2 copy gives the baseline's list and maximum") {
     CAPTURE(balls);
     CHECK(std::memcmp(&s_base.max_disp2, &s_avx2.max_disp2, sizeof(double)) == 0);
     CHECK(base == avx2);
+    CHECK(!s_avx2.beyond);
   }
+}
+
+TEST_CASE("scan_drifted: a ball moved beyond the bound since the listing, or at a NaN position, is found by both copies") {
+  std::vector<LoopCopy> copies{LoopCopy::baseline};
+  if (avx2_copy_available()) copies.push_back(LoopCopy::avx2);
+  for (const LoopCopy copy : copies)
+    for (const std::size_t balls : {1u, 6u, 17u})
+      for (std::size_t b = 0; b < balls; ++b) {  // in a block of four and among the last balls
+        CAPTURE(static_cast<int>(copy));
+        CAPTURE(balls);
+        CAPTURE(b);
+        std::vector<std::int32_t> near;
+        ScanScene at(balls, 5), beyond(balls, 5), nan(balls, 5);
+        auto moved2 = [&](const ScanScene& sc) {
+          const double l0 = sc.x[3 * b] - sc.x_list[3 * b], l1 = sc.x[3 * b + 1] - sc.x_list[3 * b + 1],
+                       l2 = sc.x[3 * b + 2] - sc.x_list[3 * b + 2];
+          return (l0 * l0 + l1 * l1) + l2 * l2;
+        };
+        at.x_list[3 * b] = at.x[3 * b] + 3e-4;  // ball b 0.3 mm from its listed place, the bound exactly that
+        at.list_bound2 = moved2(at);
+        CHECK(!at.scan(near, copy).beyond);
+        beyond.x_list[3 * b] = beyond.x[3 * b] + 3e-4;  // the bound the least amount short
+        beyond.list_bound2 = std::nextafter(moved2(beyond), 0.0);
+        CHECK(beyond.scan(near, copy).beyond);
+        nan.x[3 * b + 1] = std::numeric_limits<double>::quiet_NaN();
+        CHECK(nan.scan(near, copy).beyond);
+      }
 }
 
 namespace {
