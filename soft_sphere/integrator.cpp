@@ -57,11 +57,14 @@ struct ScanFrame {
 // One ball of the scan (the baseline, and the AVX2 copy's last balls): its squared displacement
 // into max_disp2 (a plain compare: std::fmax is a libm call), and whether it needs the wall stage.
 // A free slot is -1 (sign bit set): the three ANDed are >= 0 when any holds a contact.
+template <bool kBuild>
 inline bool scan_one(const double* p, const double* q, const double* l, const std::int32_t* slot, const ScanFrame& fr,
                      DriftScan& out) {
-  const double e0 = p[0] - q[0], e1 = p[1] - q[1], e2 = p[2] - q[2];
-  const double disp2 = (e0 * e0 + e1 * e1) + e2 * e2;
-  out.max_disp2 = disp2 > out.max_disp2 ? disp2 : out.max_disp2;
+  if constexpr (kBuild) {
+    const double e0 = p[0] - q[0], e1 = p[1] - q[1], e2 = p[2] - q[2];
+    const double disp2 = (e0 * e0 + e1 * e1) + e2 * e2;
+    out.max_disp2 = disp2 > out.max_disp2 ? disp2 : out.max_disp2;
+  }
   const double l0 = p[0] - l[0], l1 = p[1] - l[1], l2 = p[2] - l[2];
   out.beyond |= !((l0 * l0 + l1 * l1) + l2 * l2 <= fr.list_bound2);
   const bool contact = (slot[0] & slot[1] & slot[2]) >= 0;
@@ -70,18 +73,20 @@ inline bool scan_one(const double* p, const double* q, const double* l, const st
 }
 
 /// Balls [from, count) one by one, continuing `out` (the list appended without a branch).
+template <bool kBuild>
 inline void scan_rest(std::size_t from, std::size_t count, const double* x, const double* x_build, const double* x_list,
                       const std::int32_t* slot, const ScanFrame& fr, std::int32_t first, std::int32_t* near, DriftScan& out) {
   for (std::size_t b = from; b < count; ++b) {
     near[out.near] = first + static_cast<std::int32_t>(b);
-    out.near += scan_one(x + 3 * b, x_build + 3 * b, x_list + 3 * b, slot + 3 * b, fr, out);
+    out.near += scan_one<kBuild>(x + 3 * b, kBuild ? x_build + 3 * b : nullptr, x_list + 3 * b, slot + 3 * b, fr, out);
   }
 }
 
+template <bool kBuild>
 DriftScan scan_baseline(std::size_t count, const double* x, const double* x_build, const double* x_list,
                         const std::int32_t* slot, const ScanFrame& fr, std::int32_t first, std::int32_t* near) {
   DriftScan out;
-  scan_rest(0, count, x, x_build, x_list, slot, fr, first, near, out);
+  scan_rest<kBuild>(0, count, x, x_build, x_list, slot, fr, first, near, out);
   return out;
 }
 
@@ -202,6 +207,7 @@ template <bool kPendingKick, bool kFriction>
 // vectorise the scalar loop: three coordinates per ball, interleaved). MAXPD(a, b) is
 // a > b ? a : b, scan_one's compare; a maximum does not depend on the order it is taken in
 // (NaNs are passed over by both), so the lanes' maxima combined at the end give scan_one's.
+template <bool kBuild>
 [[gnu::target("avx2")]] DriftScan scan_avx2(std::size_t count, const double* x, const double* x_build,
                                             const double* x_list, const std::int32_t* slot, const ScanFrame& fr,
                                             std::int32_t first, std::int32_t* near) {
@@ -214,15 +220,16 @@ template <bool kPendingKick, bool kFriction>
   DriftScan out;
   std::size_t b = 0;
   for (; b + 4 <= count; b += 4) {
-    const double* p = x + 3 * b;
-    const double* q = x_build + 3 * b;
-    __m256d X, Y, Z, QX, QY, QZ;
-    coordinates_of_four(p, X, Y, Z);
-    coordinates_of_four(q, QX, QY, QZ);
-    const __m256d e0 = _mm256_sub_pd(X, QX), e1 = _mm256_sub_pd(Y, QY), e2 = _mm256_sub_pd(Z, QZ);
-    const __m256d disp2 =
-        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(e0, e0), _mm256_mul_pd(e1, e1)), _mm256_mul_pd(e2, e2));
-    m = _mm256_max_pd(disp2, m);
+    __m256d X, Y, Z;
+    coordinates_of_four(x + 3 * b, X, Y, Z);
+    if constexpr (kBuild) {
+      __m256d QX, QY, QZ;
+      coordinates_of_four(x_build + 3 * b, QX, QY, QZ);
+      const __m256d e0 = _mm256_sub_pd(X, QX), e1 = _mm256_sub_pd(Y, QY), e2 = _mm256_sub_pd(Z, QZ);
+      const __m256d disp2 =
+          _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(e0, e0), _mm256_mul_pd(e1, e1)), _mm256_mul_pd(e2, e2));
+      m = _mm256_max_pd(disp2, m);
+    }
     __m256d LX, LY, LZ;
     coordinates_of_four(x_list + 3 * b, LX, LY, LZ);
     const __m256d l0 = _mm256_sub_pd(X, LX), l1 = _mm256_sub_pd(Y, LY), l2 = _mm256_sub_pd(Z, LZ);
@@ -246,7 +253,7 @@ template <bool kPendingKick, bool kFriction>
   _mm256_store_pd(lanes, m);
   for (const double l : lanes) out.max_disp2 = l > out.max_disp2 ? l : out.max_disp2;
   out.beyond = _mm256_movemask_pd(beyond) != 0;
-  scan_rest(b, count, x, x_build, x_list, slot, fr, first, near, out);
+  scan_rest<kBuild>(b, count, x, x_build, x_list, slot, fr, first, near, out);
   return out;
 }
 
@@ -475,13 +482,13 @@ KickFn pick_kick(bool avx2, bool pending_kick, bool friction) {
   return friction ? kick_baseline<false, true> : kick_baseline<false, false>;
 }
 
-ScanFn pick_scan(bool avx2) {
+ScanFn pick_scan(bool avx2, bool build) {
 #if MILLSIM_HAS_AVX2_COPY
-  if (avx2) return scan_avx2;
+  if (avx2) return build ? scan_avx2<true> : scan_avx2<false>;
 #else
   (void)avx2;
 #endif
-  return scan_baseline;
+  return build ? scan_baseline<true> : scan_baseline<false>;
 }
 
 TouchFn pick_touching(bool avx2) {
@@ -527,7 +534,7 @@ DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build
                        const std::int32_t* wall_slots, const Vec3& centre, const Vec3& axis, double side_free,
                        double cap_free, std::int32_t first, std::int32_t* near_wall, LoopCopy copy) {
   const ScanFrame fr{{centre.x(), centre.y(), centre.z()}, {axis.x(), axis.y(), axis.z()}, side_free, cap_free, list_bound2};
-  return pick_scan(use_avx2(copy))(count, x, x_build, x_list, wall_slots, fr, first, near_wall);
+  return pick_scan(use_avx2(copy), x_build != nullptr)(count, x, x_build, x_list, wall_slots, fr, first, near_wall);
 }
 
 std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,

@@ -38,8 +38,8 @@ struct DriftScan {
 /// x_list: 3 coordinates per ball [m]; wall_slots: 3 per ball, side, cap -a, cap +a, -1 where
 /// free): lists in near_wall (room for `count`), in ascending order, the balls with a wall
 /// contact or not clear_of_walls (core/cavity.hpp) of the vial at (centre, unit axis), finds
-/// the largest squared displacement from x_build, and whether any ball moved from x_list by
-/// more than sqrt(list_bound2). Throws as kick_and_drift.
+/// the largest squared displacement from x_build (none: x_build null, max_disp2 0), and whether
+/// any ball moved from x_list by more than sqrt(list_bound2). Throws as kick_and_drift.
 DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build, const double* x_list, double list_bound2,
                        const std::int32_t* wall_slots, const Vec3& centre, const Vec3& axis, double side_free,
                        double cap_free, std::int32_t first, std::int32_t* near_wall, LoopCopy copy = LoopCopy::automatic);

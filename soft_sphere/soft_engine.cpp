@@ -172,7 +172,17 @@ void SoftSphereEngine::rebuild_neighbors() {
   ++rebuilds_;
   if (team_) index_pairs_by_ball();
   enter_pairs();
-  list_within_reach();
+  list_within_reach(0);
+}
+
+double SoftSphereEngine::max_disp2_from_build() const {
+  double max_disp2 = 0;
+  for (std::size_t b = 0; b < n_; ++b) {  // scan_drifted's expression and compare
+    const double e0 = x_[b].x() - x_at_build_[b].x(), e1 = x_[b].y() - x_at_build_[b].y(), e2 = x_[b].z() - x_at_build_[b].z();
+    const double disp2 = (e0 * e0 + e1 * e1) + e2 * e2;
+    max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;
+  }
+  return max_disp2;
 }
 
 void SoftSphereEngine::enter_pairs() {
@@ -182,8 +192,10 @@ void SoftSphereEngine::enter_pairs() {
   listed_.resize(pairs_.size());
 }
 
-void SoftSphereEngine::list_within_reach() {
+void SoftSphereEngine::list_within_reach(double max_disp2) {
   x_at_list_ = x_;
+  // A millionth of the skin for the roundings, as below.
+  watch_build_ = !(std::sqrt(max_disp2) + reach_slack_ <= 0.5 * skin_ - 1e-6 * skin_);
   // The pair stage's first pass with the contact distance widened by twice the slack: the
   // pairs closer than that, and those with a contact state (a NaN distance too). A margin of a
   // millionth of the skin: the distances and displacements are rounded (by ~1e-19 m), and a
@@ -370,7 +382,8 @@ double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Ve
 // contact or closer to a wall than their radius, the only ones the wall stage visits.
 double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis,
                                         MemberLog& log) {
-  const DriftScan scan = scan_drifted(end - begin, x_[0].data() + 3 * begin, x_at_build_[0].data() + 3 * begin,
+  const DriftScan scan = scan_drifted(end - begin, x_[0].data() + 3 * begin,
+                                      watch_build_ ? x_at_build_[0].data() + 3 * begin : nullptr,
                                       x_at_list_[0].data() + 3 * begin, reach_slack_ * reach_slack_, &wall_state_[3 * begin],
                                       centre, axis, R_ - r_, half_L_ - r_, static_cast<std::int32_t>(begin),
                                       log.near_wall.data());
@@ -606,12 +619,15 @@ void SoftSphereEngine::step() {
     max_disp2 = m.max_disp2 > max_disp2 ? m.max_disp2 : max_disp2;
     beyond_reach |= m.beyond_reach;
   }
+  // A ball beyond its slack may have moved half the skin since the build: measured now, as a
+  // scan watching the build would have.
+  if (beyond_reach && !watch_build_) max_disp2 = max_disp2_from_build();
   if (max_disp2 > 0.25 * skin_ * skin_) {  // Stage 3: the neighbour list
     rebuild_neighbors();
     for (unsigned k = 0; k < members; ++k)  // the lists hold slots, which the rebuild renumbered
       list_near_wall(ball_split_[k], ball_split_[k + 1], vial.centre, vial.axis, logs_[k]);
   } else if (beyond_reach) {  // a ball left its slack: the pairs within reach listed again
-    list_within_reach();
+    list_within_reach(max_disp2);
   }
   auto near_wall = [&](unsigned k) {
     const MemberLog& m = logs_[k];
@@ -645,7 +661,7 @@ void SoftSphereEngine::set_threads(unsigned threads) {
   ball_split_.resize(threads + 1);
   for (unsigned k = 0; k <= threads; ++k) ball_split_[k] = n_ * k / threads;
   if (threads > 1) index_pairs_by_ball();
-  list_within_reach();  // each member's share
+  list_within_reach(max_disp2_from_build());  // each member's share
 }
 
 void SoftSphereEngine::check_state(double t) const {
@@ -743,7 +759,7 @@ void SoftSphereEngine::load_state(StateReader& in) {
   // The pairs within reach are not in the checkpoint: listed for the positions now, they give
   // the same touching pairs as the run without a break did.
   enter_pairs();
-  list_within_reach();
+  list_within_reach(max_disp2_from_build());
 }
 
 BallsView SoftSphereEngine::balls() const {

@@ -240,10 +240,18 @@ class SoftSphereEngine final : public Engine {
   std::vector<Vec3> x_at_list_;
   std::vector<std::size_t> reach_split_;  ///< member m's entries: [reach_split_[m], reach_split_[m + 1])
   double reach_slack_ = 0;                ///< a 64th of the skin [m]
+  // Whether the scan follows the displacements since the build (for the rebuild at half the
+  // skin). Not while every ball is within the slack of its place at the listing and those
+  // places are within half the skin less the slack of the build's: then none has moved half
+  // the skin, and the scan's third set of coordinates is saved.
+  bool watch_build_ = true;
   /// pair_entries_ for pairs_ (after a build or a load).
   void enter_pairs();
-  /// reach_ for the positions now, and each member's share of it.
-  void list_within_reach();
+  /// The largest squared displacement since the build, as the scan computes it [m^2].
+  double max_disp2_from_build() const;
+  /// reach_ for the positions now (max_disp2: their largest squared displacement since the
+  /// build), and each member's share of it.
+  void list_within_reach(double max_disp2);
   std::vector<std::int32_t> wall_state_;
   std::vector<ContactState> pool_;
   std::vector<std::int32_t> free_states_;

@@ -118,10 +118,10 @@ struct ScanScene {
     for (std::size_t k = 0; k < 3 * n; ++k) x[k] = u(rng), x_build[k] = x[k] + small(rng), x_list[k] = x[k] + smaller(rng);
     for (std::size_t b = 0; b < n; b += 5) slots[3 * b + b % 3] = static_cast<std::int32_t>(b);
   }
-  DriftScan scan(std::vector<std::int32_t>& near, LoopCopy copy) const {
+  DriftScan scan(std::vector<std::int32_t>& near, LoopCopy copy, bool build = true) const {
     near.assign(n + 1, -7);
-    const DriftScan s = scan_drifted(n, x.data(), x_build.data(), x_list.data(), list_bound2, slots.data(), c, a, side_free,
-                                     cap_free, 100, near.data(), copy);
+    const DriftScan s = scan_drifted(n, x.data(), build ? x_build.data() : nullptr, x_list.data(), list_bound2, slots.data(), c,
+                                     a, side_free, cap_free, 100, near.data(), copy);
     near.resize(s.near);
     return s;
   }
@@ -172,6 +172,13 @@ TEST_CASE("scan_drifted: the AVX2 copy gives the baseline's list and maximum") {
     CHECK(std::memcmp(&s_base.max_disp2, &s_avx2.max_disp2, sizeof(double)) == 0);
     CHECK(base == avx2);
     CHECK(!s_avx2.beyond);
+    // Without the build's positions: the same list, no displacement.
+    std::vector<std::int32_t> base_free, avx2_free;
+    const DriftScan f_base = sc.scan(base_free, LoopCopy::baseline, false), f_avx2 = sc.scan(avx2_free, LoopCopy::avx2, false);
+    CHECK(f_base.max_disp2 == 0);
+    CHECK(f_avx2.max_disp2 == 0);
+    CHECK(base_free == base);
+    CHECK(avx2_free == base);
   }
 }
 
@@ -199,6 +206,9 @@ TEST_CASE("scan_drifted: a ball moved beyond the bound since the listing, or at 
         CHECK(beyond.scan(near, copy).beyond);
         nan.x[3 * b + 1] = std::numeric_limits<double>::quiet_NaN();
         CHECK(nan.scan(near, copy).beyond);
+        CHECK(!at.scan(near, copy, false).beyond);  // the same without the build's positions
+        CHECK(beyond.scan(near, copy, false).beyond);
+        CHECK(nan.scan(near, copy, false).beyond);
       }
 }
 
