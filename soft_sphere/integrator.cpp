@@ -54,17 +54,21 @@ struct ScanFrame {
   double c[3], a[3], side_free, cap_free, list_bound2;
 };
 
+// One ball's squared displacement into max_disp2 (a plain compare: std::fmax is a libm call),
+// for scan_one and max_displacement2.
+inline void displacement_one(const double* p, const double* q, double& max_disp2) {
+  const double e0 = p[0] - q[0], e1 = p[1] - q[1], e2 = p[2] - q[2];
+  const double disp2 = (e0 * e0 + e1 * e1) + e2 * e2;
+  max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;
+}
+
 // One ball of the scan (the baseline, and the AVX2 copy's last balls): its squared displacement
-// into max_disp2 (a plain compare: std::fmax is a libm call), and whether it needs the wall stage.
-// A free slot is -1 (sign bit set): the three ANDed are >= 0 when any holds a contact.
+// since the build (kBuild) and since the listing, and whether it needs the wall stage. A free
+// slot is -1 (sign bit set): the three ANDed are >= 0 when any holds a contact.
 template <bool kBuild>
 inline bool scan_one(const double* p, const double* q, const double* l, const std::int32_t* slot, const ScanFrame& fr,
                      DriftScan& out) {
-  if constexpr (kBuild) {
-    const double e0 = p[0] - q[0], e1 = p[1] - q[1], e2 = p[2] - q[2];
-    const double disp2 = (e0 * e0 + e1 * e1) + e2 * e2;
-    out.max_disp2 = disp2 > out.max_disp2 ? disp2 : out.max_disp2;
-  }
+  if constexpr (kBuild) displacement_one(p, q, out.max_disp2);
   const double l0 = p[0] - l[0], l1 = p[1] - l[1], l2 = p[2] - l[2];
   out.beyond |= !((l0 * l0 + l1 * l1) + l2 * l2 <= fr.list_bound2);
   const bool contact = (slot[0] & slot[1] & slot[2]) >= 0;
@@ -535,6 +539,12 @@ DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build
                        double cap_free, std::int32_t first, std::int32_t* near_wall, LoopCopy copy) {
   const ScanFrame fr{{centre.x(), centre.y(), centre.z()}, {axis.x(), axis.y(), axis.z()}, side_free, cap_free, list_bound2};
   return pick_scan(use_avx2(copy), x_build != nullptr)(count, x, x_build, x_list, wall_slots, fr, first, near_wall);
+}
+
+double max_displacement2(std::size_t count, const double* x, const double* x_build) {
+  double max_disp2 = 0;
+  for (std::size_t b = 0; b < count; ++b) displacement_one(x + 3 * b, x_build + 3 * b, max_disp2);
+  return max_disp2;
 }
 
 std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,

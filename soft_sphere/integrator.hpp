@@ -44,6 +44,11 @@ DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build
                        const std::int32_t* wall_slots, const Vec3& centre, const Vec3& axis, double side_free,
                        double cap_free, std::int32_t first, std::int32_t* near_wall, LoopCopy copy = LoopCopy::automatic);
 
+/// The largest |x - x_build|^2 over `count` balls [m^2] (0 for none; NaNs passed over), as
+/// scan_drifted finds it (once per listing of the pairs within reach: no AVX2 copy, which
+/// measured no faster).
+double max_displacement2(std::size_t count, const double* x, const double* x_build);
+
 /// The pair stage's first pass over `count` entries of the pairs within reach (reach: 3 int32
 /// per entry, ball i, ball j and the pair's index k in the Verlet list; states: the Verlet
 /// list's contact states, pair k's at states[3 k] (-1 for none); x: 3 coordinates per ball

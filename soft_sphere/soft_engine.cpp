@@ -176,13 +176,7 @@ void SoftSphereEngine::rebuild_neighbors() {
 }
 
 double SoftSphereEngine::max_disp2_from_build() const {
-  double max_disp2 = 0;
-  for (std::size_t b = 0; b < n_; ++b) {  // scan_drifted's expression and compare
-    const double e0 = x_[b].x() - x_at_build_[b].x(), e1 = x_[b].y() - x_at_build_[b].y(), e2 = x_[b].z() - x_at_build_[b].z();
-    const double disp2 = (e0 * e0 + e1 * e1) + e2 * e2;
-    max_disp2 = disp2 > max_disp2 ? disp2 : max_disp2;
-  }
-  return max_disp2;
+  return n_ == 0 ? 0.0 : max_displacement2(n_, x_[0].data(), x_at_build_[0].data());
 }
 
 void SoftSphereEngine::enter_pairs() {

@@ -118,6 +118,11 @@ struct ScanScene {
     for (std::size_t k = 0; k < 3 * n; ++k) x[k] = u(rng), x_build[k] = x[k] + small(rng), x_list[k] = x[k] + smaller(rng);
     for (std::size_t b = 0; b < n; b += 5) slots[3 * b + b % 3] = static_cast<std::int32_t>(b);
   }
+  /// Ball b's squared displacement since the build, in the scan's order.
+  double disp2(std::size_t b) const {
+    const double e0 = x[3 * b] - x_build[3 * b], e1 = x[3 * b + 1] - x_build[3 * b + 1], e2 = x[3 * b + 2] - x_build[3 * b + 2];
+    return (e0 * e0 + e1 * e1) + e2 * e2;
+  }
   DriftScan scan(std::vector<std::int32_t>& near, LoopCopy copy, bool build = true) const {
     near.assign(n + 1, -7);
     const DriftScan s = scan_drifted(n, x.data(), build ? x_build.data() : nullptr, x_list.data(), list_bound2, slots.data(), c,
@@ -179,6 +184,23 @@ TEST_CASE("scan_drifted: the AVX2 copy gives the baseline's list and maximum") {
     CHECK(f_avx2.max_disp2 == 0);
     CHECK(base_free == base);
     CHECK(avx2_free == base);
+  }
+}
+
+TEST_CASE("max_displacement2: the scan's largest displacement since the build, NaNs passed over") {
+  for (const std::size_t balls : {0u, 1u, 5u, 17u, 924u}) {
+    CAPTURE(balls);
+    ScanScene sc(balls, 9);
+    std::vector<std::int32_t> near;
+    const double got = max_displacement2(balls, sc.x.data(), sc.x_build.data());
+    CHECK(got == sc.scan(near, LoopCopy::automatic).max_disp2);
+    if (balls > 0) {
+      CHECK(got > 0);
+      sc.x[3 * (balls - 1)] = std::numeric_limits<double>::quiet_NaN();  // the last ball, a NaN: the others' maximum
+      double others = 0;
+      for (std::size_t b = 0; b + 1 < balls; ++b) others = std::max(others, sc.disp2(b));
+      CHECK(max_displacement2(balls, sc.x.data(), sc.x_build.data()) == others);
+    }
   }
 }
 
