@@ -194,6 +194,14 @@ int cmd_run(const RunArgs& a) {
   if (const unsigned cores = std::thread::hardware_concurrency(); !a.quiet && cores > 0 && a.threads > cores)
     std::cerr << "warning: --threads " << a.threads << " is more than the " << cores
               << " cores here: the threads take turns on them, and the run is slower than on " << cores << "\n";
+  // A soft step of fewer balls than this is a few microseconds of work, and the threads hand
+  // over three times per step (~1 us each): docs/performance.md, "2026-12-20, session 16".
+  constexpr std::size_t kThreadsPayFromBalls = 2000;
+  if (const std::size_t balls = engine->balls().position.size();
+      !a.quiet && a.threads > 1 && kind == EngineKind::soft && balls < kThreadsPayFromBalls)
+    std::cerr << "warning: --threads " << a.threads << " with " << balls << " balls: a step of so few balls is shorter than the "
+              << "threads' hand-overs, and the run is likely slower than with one thread (0.45x at 924 balls on 2 cores, "
+              << "docs/performance.md); threads pay from a few thousand balls\n";
   if (!a.quiet)
     for (const auto& w : cost_warnings(kind, *engine, scene, resume ? resume->checkpoint.time_s : 0.0,
                                        resume ? resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0)))
