@@ -8,6 +8,7 @@ ball size with the fit f = k N; Figs. 5, 8, 9 one colour per C_R and one marker 
 E_d against m_b with the fit through the origin. Error bars are one standard error (block
 averages). Needs Debian's python3-h5py and python3-matplotlib; run it with /usr/bin/python3.
 """
+import multiprocessing
 import os
 import sys
 
@@ -236,30 +237,44 @@ def fig6_ed(c, rd, sel, engines, sizes, colors, save):
     save(fig, "fig6_Ed_vs_mb")
 
 
+def draw_reading(c, d, rd):
+    """One reading's figures; returns the files written, in drawing order."""
+    written = []
+    sel = c["reading"] == rd
+    engines = list(dict.fromkeys(c["engine"][sel]))
+    sizes = sorted(set(c["diameter_mm"][sel]))
+    colors = {s: col for s, col in zip(sizes, plt.cm.plasma(np.linspace(0, 0.8, len(sizes))))}
+
+    def save(fig, name):
+        fig.tight_layout()
+        for ext in ("png", "pdf"):
+            p = os.path.join(d, f"{rd}_{name}.{ext}")
+            fig.savefig(p)
+            written.append(p)
+        plt.close(fig)
+
+    fig2_energy(c, rd, sel, engines, sizes, save)
+    fig3_angle(c, rd, sel, engines, sizes, save)
+    fig4_frequency(c, rd, sel, engines, sizes, colors, save)
+    dose_figures(c, rd, sel, engines, save)
+    fig6_ed(c, rd, sel, engines, sizes, colors, save)
+    return written
+
+
 def main(d):
     c = load(d)
-    written = []
-    for rd in dict.fromkeys(c["reading"]):
-        sel = c["reading"] == rd
-        engines = list(dict.fromkeys(c["engine"][sel]))
-        sizes = sorted(set(c["diameter_mm"][sel]))
-        colors = {s: col for s, col in zip(sizes, plt.cm.plasma(np.linspace(0, 0.8, len(sizes))))}
-
-        def save(fig, name):
-            fig.tight_layout()
-            for ext in ("png", "pdf"):
-                p = os.path.join(d, f"{rd}_{name}.{ext}")
-                fig.savefig(p)
-                written.append(p)
-            plt.close(fig)
-
-        fig2_energy(c, rd, sel, engines, sizes, save)
-        fig3_angle(c, rd, sel, engines, sizes, save)
-        fig4_frequency(c, rd, sel, engines, sizes, colors, save)
-        dose_figures(c, rd, sel, engines, save)
-        fig6_ed(c, rd, sel, engines, sizes, colors, save)
-    for p in written:
-        print("figure:", p)
+    readings = list(dict.fromkeys(c["reading"]))
+    # The readings' figures are independent: drawn on all cores (forked workers; matplotlib's
+    # Agg and PDF output take ~4 s of one core per reading), listed in the readings' order.
+    jobs = min(len(readings), len(os.sched_getaffinity(0)))
+    if jobs > 1:
+        with multiprocessing.get_context("fork").Pool(jobs) as pool:
+            per_reading = pool.starmap(draw_reading, [(c, d, rd) for rd in readings])
+    else:
+        per_reading = [draw_reading(c, d, rd) for rd in readings]
+    for written in per_reading:
+        for p in written:
+            print("figure:", p)
 
 
 if __name__ == "__main__":
