@@ -62,36 +62,42 @@ void NeighborList::build(std::span<const Vec3> x, double cutoff) {
     return;
   }
   bin(x, cutoff);
-  // Each pair once: ball i against the balls after it in its own cell and all balls of the 13
-  // cells after its cell (of the 26 around it, those later in x-fastest order). The other 13
-  // see i from their side. Half the distance checks of visiting all 27 cells.
+  // The balls' positions in cell order, so that a row of three neighbouring cells (x - 1 to
+  // x + 1) is one run of xs_. A ball numbered in space (SoftSphereEngine::number_in_space) has
+  // cell_items_ = 0, 1, 2, ...: the copy is x itself.
+  xs_.resize(x.size());
+  for (std::size_t k = 0; k < x.size(); ++k) xs_[k] = x[cell_items_[k]];
+  // Each pair once: the ball at place k against the balls after it in its own cell and those of
+  // the 13 cells after its cell (of the 26 around it, those later in x-fastest order): the rest
+  // of its row (own cell, x + 1), the row y + 1, and the three rows y - 1 to y + 1 at z + 1. The
+  // other 13 see it from their side. Half the distance checks of visiting all 27 cells. The
+  // order the pairs are found in does not matter: sort_pairs orders them.
   found_.clear();
-  for (std::int32_t i = 0; i < n; ++i) {
-    const Vec3& xi = x[i];
-    const int cx = coord(xi, 0), cy = coord(xi, 1), cz = coord(xi, 2);
-    auto visit = [&](int from, int to) {
-      for (int k = from; k < to; ++k) {
-        const std::int32_t j = cell_items_[k];
-        if ((xi - x[j]).squaredNorm() < c2) found_.push_back(i < j ? BallPair{i, j} : BallPair{j, i});
-      }
-    };
-    const int own = cell_of_[i];
-    visit(place_[i] + 1, cell_start_[own + 1]);
-    for (int dz = 0; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z >= dims_[2]) continue;
-      for (int dy = dz == 0 ? 0 : -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= dims_[1]) continue;
-        for (int dx = (dz == 0 && dy == 0) ? 1 : -1; dx <= 1; ++dx) {
-          const int xx = cx + dx;
-          if (xx < 0 || xx >= dims_[0]) continue;
-          const int c = (z * dims_[1] + y) * dims_[0] + xx;
-          visit(cell_start_[c], cell_start_[c + 1]);
+  auto row_end = [&](int y, int z, int xx) {  // past the row's last cell, x + 1 (clipped)
+    return cell_start_[(z * dims_[1] + y) * dims_[0] + std::min(xx + 1, dims_[0] - 1) + 1];
+  };
+  auto row_begin = [&](int y, int z, int xx) { return cell_start_[(z * dims_[1] + y) * dims_[0] + std::max(xx - 1, 0)]; };
+  for (int z = 0; z < dims_[2]; ++z)
+    for (int y = 0; y < dims_[1]; ++y)
+      for (int xx = 0; xx < dims_[0]; ++xx) {
+        const int c = (z * dims_[1] + y) * dims_[0] + xx;
+        for (std::int32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
+          const Vec3 xi = xs_[k];
+          const std::int32_t i = cell_items_[k];
+          auto visit = [&](std::int32_t from, std::int32_t to) {
+            for (std::int32_t m = from; m < to; ++m)
+              if ((xi - xs_[m]).squaredNorm() < c2) {
+                const std::int32_t j = cell_items_[m];
+                found_.push_back(i < j ? BallPair{i, j} : BallPair{j, i});
+              }
+          };
+          visit(k + 1, row_end(y, z, xx));
+          if (y + 1 < dims_[1]) visit(row_begin(y + 1, z, xx), row_end(y + 1, z, xx));
+          if (z + 1 < dims_[2])
+            for (int yy = std::max(y - 1, 0); yy <= std::min(y + 1, dims_[1] - 1); ++yy)
+              visit(row_begin(yy, z + 1, xx), row_end(yy, z + 1, xx));
         }
       }
-    }
-  }
   sort_pairs(found_, pairs_, x.size(), cursor_);
 }
 

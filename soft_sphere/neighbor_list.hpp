@@ -61,6 +61,7 @@ class NeighborList {
   void bin(std::span<const Vec3> x, double cutoff);
   int coord(const Vec3& p, int k) const { return std::min(dims_[k] - 1, static_cast<int>((p[k] - lo_[k]) / cell_)); }
   std::vector<BallPair> pairs_, found_;  ///< the list; the pairs as the cell search finds them
+  std::vector<Vec3> xs_;                 ///< the positions in cell order (cell_items_)
   /// Per ball its cell and its place in cell_items_; per cell its first place; the balls by cell.
   std::vector<std::int32_t> cell_of_, place_, cell_start_, cell_items_, cursor_;
   Vec3 lo_ = Vec3::Zero();
