@@ -101,6 +101,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   mass_.assign(n_, m_);
   wall_state_.assign(3 * n_, -1);
   logs_[0].near_wall.resize(n_);
+  logs_[0].near_frames.resize(n_);
   ball_split_ = {0, n_};
   id_.resize(n_);
   for (std::size_t b = 0; b < n_; ++b) id_[b] = static_cast<std::int32_t>(b);
@@ -507,7 +508,7 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
 // kick_drift (or finish_half_kick).
 template <bool kFriction, bool kMovingVial, bool kSplit>
 void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span<const std::int32_t> near_wall,
-                                   const VialFrame vial, double t, StageLog& log) {
+                                   const VialFrame vial, double t, MemberLog& member) {
   // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
   const Vec3* __restrict x = x_.data();
   const Vec3* __restrict v = v_.data();
@@ -532,16 +533,26 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span
   } else {
     (void)begin, (void)end;
   }
+  // Each ball's place in the vial and side normal first, in a short loop of their own: the
+  // square root and divisions of one ball then overlap with the next ball's, where inside the
+  // contact loop below they would wait on each other.
+  NearBall* const frames = member.near_frames.data();
+  for (std::size_t e = 0; e < near_wall.size(); ++e) {
+    const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[near_wall[e]]);
+    frames[e] = {cc, wall_normal(cc, vial.axis, kWallSide)};
+  }
   // The passes of pair_forces: normal forces and slot changes, the springs, the forces.
+  StageLog& log = member.walls;
   log.fresh.reserve(log.fresh.size() + 3 * near_wall.size());
   log.springs.reserve(3 * near_wall.size());
-  for (const std::int32_t i : near_wall) {
+  for (std::size_t e = 0; e < near_wall.size(); ++e) {
+    const std::int32_t i = near_wall[e];
     std::int32_t* slot = &wall_state_[3 * static_cast<std::size_t>(i)];
-    const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[i]);
+    const CavityCoords& cc = frames[e].cc;
     for (int wall = 0; wall < 3; ++wall) {
       const double delta = wall_depth(cc, r_, R_, half_L_, wall);
       if (delta <= 0 && slot[wall] < 0) continue;
-      const Vec3 n = wall_normal(cc, vial.axis, wall);
+      const Vec3 n = wall == kWallSide ? frames[e].side_normal : wall_normal(cc, vial.axis, wall);
       const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + wall));
       if (slot[wall] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
       ContactState& c = slot[wall] >= 0 ? pool_[slot[wall]] : log.fresh.emplace_back();
@@ -633,12 +644,12 @@ void SoftSphereEngine::step() {
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
-      ball_forces<kFriction, kMovingVial, true>(shared_split_[k], shared_split_[k + 1], near_wall(k), vial, t, logs_[k].walls);
+      ball_forces<kFriction, kMovingVial, true>(shared_split_[k], shared_split_[k + 1], near_wall(k), vial, t, logs_[k]);
     };
     team_->run(balls);
   } else {
     pair_forces<kFriction, false>(0, reach_.size(), t, logs_[0]);
-    ball_forces<kFriction, kMovingVial, false>(0, n_, near_wall(0), vial, t, logs_[0].walls);
+    ball_forces<kFriction, kMovingVial, false>(0, n_, near_wall(0), vial, t, logs_[0]);
   }
   apply_logs();
 }
@@ -647,7 +658,7 @@ void SoftSphereEngine::set_threads(unsigned threads) {
   if (threads < 1) throw std::invalid_argument("soft engine: threads must be at least 1 (got 0)");
   team_ = threads > 1 ? std::make_unique<WorkerTeam>(threads) : nullptr;
   logs_.assign(threads, MemberLog{});
-  for (MemberLog& m : logs_) m.near_wall.resize(n_ / threads + 1);
+  for (MemberLog& m : logs_) m.near_wall.resize(n_ / threads + 1), m.near_frames.resize(n_ / threads + 1);
   for (MemberLog& m : logs_)
     for (StageLog* l : {&m.pairs, &m.walls}) {
       l->changes.reserve(64), l->fresh.reserve(64), l->closed.reserve(64), l->wall_work.reserve(n_ / threads + 16);

@@ -1,5 +1,6 @@
 #pragma once
 // Time-stepped soft-sphere DEM engine with the Walton-Braun contact law (docs/model.md §4).
+#include "core/cavity.hpp"
 #include "core/engine.hpp"
 #include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"
@@ -101,6 +102,10 @@ class SoftSphereEngine final : public Engine {
       changes.clear(), fresh.clear(), closed.clear(), wall_work.clear(), touches.clear(), springs.clear();
     }
   };
+  struct NearBall {
+    CavityCoords cc;
+    Vec3 side_normal;  ///< wall_normal(cc, axis, kWallSide)
+  };
   struct MemberLog {
     StageLog pairs, walls;
     double max_disp2 = 0;
@@ -110,6 +115,9 @@ class SoftSphereEngine final : public Engine {
     /// and again after a rebuild renumbers the slots), read by ball_forces.
     std::vector<std::int32_t> near_wall;
     std::size_t near_wall_count = 0;
+    /// ball_forces' first pass: each near-wall ball's place in the vial and its side wall's
+    /// normal, entry by entry of near_wall.
+    std::vector<NearBall> near_frames;
     /// pair_forces' list of the member's pairs that touch or hold a contact state this step,
     /// and their distances [m] and unit normals (pair_normals), entry by entry.
     std::vector<std::int32_t> touching;
@@ -146,7 +154,7 @@ class SoftSphereEngine final : public Engine {
   /// stack that the caller keeps writing (the loop reloads it for every ball).
   template <bool kFriction, bool kMovingVial, bool kSplit>
   void ball_forces(std::size_t begin, std::size_t end, std::span<const std::int32_t> near_wall, const VialFrame vial,
-                   double t, StageLog& log);
+                   double t, MemberLog& member);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   /// A contact's first half in a step: the normal force (returned) and, where the impact
