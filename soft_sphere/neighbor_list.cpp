@@ -34,11 +34,7 @@ void NeighborList::bin(std::span<const Vec3> x, double cutoff) {
   for (int c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   // counting sort of ball ids by cell (stable, so deterministic)
   cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  place_.resize(static_cast<std::size_t>(n));
-  for (std::int32_t i = 0; i < n; ++i) {
-    place_[i] = cursor_[cell_of_[i]]++;
-    cell_items_[place_[i]] = i;
-  }
+  for (std::int32_t i = 0; i < n; ++i) cell_items_[cursor_[cell_of_[i]]++] = i;
 }
 
 std::span<const std::int32_t> NeighborList::order_in_space(std::span<const Vec3> x, double cutoff) {

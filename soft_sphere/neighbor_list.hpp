@@ -62,8 +62,8 @@ class NeighborList {
   int coord(const Vec3& p, int k) const { return std::min(dims_[k] - 1, static_cast<int>((p[k] - lo_[k]) / cell_)); }
   std::vector<BallPair> pairs_, found_;  ///< the list; the pairs as the cell search finds them
   std::vector<Vec3> xs_;                 ///< the positions in cell order (cell_items_)
-  /// Per ball its cell and its place in cell_items_; per cell its first place; the balls by cell.
-  std::vector<std::int32_t> cell_of_, place_, cell_start_, cell_items_, cursor_;
+  /// Per ball its cell; per cell its first place in cell_items_; the balls by cell.
+  std::vector<std::int32_t> cell_of_, cell_start_, cell_items_, cursor_;
   Vec3 lo_ = Vec3::Zero();
   double cell_ = 1;
   int dims_[3] = {1, 1, 1};
