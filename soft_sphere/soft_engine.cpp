@@ -507,8 +507,9 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
 // of the balls kick_drift found near a wall. The second half kick waits for the next
 // kick_drift (or finish_half_kick).
 template <bool kFriction, bool kMovingVial, bool kSplit>
-void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, std::span<const std::int32_t> near_wall,
-                                   const VialFrame vial, double t, MemberLog& member) {
+void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t,
+                                   MemberLog& member) {
+  const std::span<const std::int32_t> near_wall(member.near_wall.data(), member.near_wall_count);
   // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
   const Vec3* __restrict x = x_.data();
   const Vec3* __restrict v = v_.data();
@@ -634,22 +635,18 @@ void SoftSphereEngine::step() {
   } else if (beyond_reach) {  // a ball left its slack: the pairs within reach listed again
     list_within_reach(max_disp2);
   }
-  auto near_wall = [&](unsigned k) {
-    const MemberLog& m = logs_[k];
-    return std::span<const std::int32_t>(m.near_wall.data(), m.near_wall_count);
-  };
   if (split) {
     auto pairs = [&](unsigned k) {
       pair_forces<kFriction, true>(reach_split_[k], reach_split_[k + 1], t, logs_[k]);
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
-      ball_forces<kFriction, kMovingVial, true>(shared_split_[k], shared_split_[k + 1], near_wall(k), vial, t, logs_[k]);
+      ball_forces<kFriction, kMovingVial, true>(shared_split_[k], shared_split_[k + 1], vial, t, logs_[k]);
     };
     team_->run(balls);
   } else {
     pair_forces<kFriction, false>(0, reach_.size(), t, logs_[0]);
-    ball_forces<kFriction, kMovingVial, false>(0, n_, near_wall(0), vial, t, logs_[0]);
+    ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, logs_[0]);
   }
   apply_logs();
 }

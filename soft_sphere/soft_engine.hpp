@@ -149,12 +149,11 @@ class SoftSphereEngine final : public Engine {
   /// and tq_ (the same sums in the same order).
   template <bool kFriction, bool kSplit>
   void pair_forces(std::size_t begin, std::size_t end, double t, MemberLog& member);
-  /// Shared balls [begin, end) of shared_balls_: their pair sums (kSplit); the wall contacts of the balls in
-  /// near_wall. The vial by value: each member reads its own copy, not a line of the caller's
+  /// Shared balls [begin, end) of shared_balls_: their pair sums (kSplit); the wall contacts of the
+  /// member's near-wall balls (MemberLog::near_wall). The vial by value: each member reads its own copy, not a line of the caller's
   /// stack that the caller keeps writing (the loop reloads it for every ball).
   template <bool kFriction, bool kMovingVial, bool kSplit>
-  void ball_forces(std::size_t begin, std::size_t end, std::span<const std::int32_t> near_wall, const VialFrame vial,
-                   double t, MemberLog& member);
+  void ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, MemberLog& member);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   /// A contact's first half in a step: the normal force (returned) and, where the impact

@@ -35,7 +35,7 @@ for fig in fig2_energy_spectra fig3_angle fig4_collision_frequency fig5_dose_tot
 done
 # The figures listed once each, the first reading's first.
 test "$(grep -c '^figure: ' "$out/log.txt")" -eq 28 || { cat "$out/log.txt"; exit 1; }
-grep '^figure: ' "$out/log.txt" | head -14 | grep -q -v "/horizontal_" && { cat "$out/log.txt"; exit 1; }
+awk '/^figure: / && ++n <= 14 && !/\/horizontal_/ { bad = 1 } END { exit bad }' "$out/log.txt" || { cat "$out/log.txt"; exit 1; }
 if grep -q -i "warning" "$out/log.txt"; then cat "$out/log.txt"; exit 1; fi
 grep -q "## Cost" "$out/run/report.md"
 echo "study figures ok"
