@@ -85,8 +85,10 @@ void print_headline(const ValueList& s) {
             << num(100 * v("head_on_dissipation_share_stderr")) << " % of E_d), glancing " << num(v("E_d_glancing_W"))
             << " W; ball-ball " << num(v("E_d_ball_ball_W")) << " W, ball-wall " << num(v("E_d_ball_wall_W")) << " W\n"
             << "  collision rate = " << num(v("collision_rate_per_s")) << " ± " << num(v("collision_rate_stderr_per_s"))
-            << " 1/s of real impacts (" << num(v("impacts")) << " in the window; " << num(v("impacts_flagged_tc_elastic"))
-            << " TC-elastic and " << num(v("impacts_flagged_reload")) << " reloads flagged, not counted)\n"
+            << " 1/s of real impacts (normal approach >= " << num(1e3 * v("real_impact_speed_m_s")) << " mm/s; "
+            << num(v("impacts")) << " in the window, " << num(v("impacts_below_real_speed"))
+            << " slower contacts not counted; flagged at any speed: " << num(v("impacts_flagged_tc_elastic")) << " TC-elastic, "
+            << num(v("impacts_flagged_reload")) << " reloads)\n"
             << "  mean energy per impact = " << num(v("mean_impact_energy_J")) << " ± " << num(v("mean_impact_energy_stderr_J"))
             << " J\n"
             << "  ledger over the window: wall work " << num(v("ledger_wall_work_J")) << " J = Δkinetic "

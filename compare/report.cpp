@@ -120,7 +120,7 @@ void write_cells_csv(const std::string& dir, const std::vector<Cell>& cells, con
   std::ofstream csv(fs::path(dir) / "cells.csv");
   const char* cols[] = {"n_balls", "E_d_W", "E_d_stderr_W", "E_d_head_on_W", "E_d_glancing_W", "E_d_ball_ball_W",
                         "E_d_ball_wall_W", "E_d_long_contacts_W", "collision_rate_per_s", "collision_rate_stderr_per_s",
-                        "impacts", "impacts_flagged_tc_elastic", "impacts_flagged_reload", "E_d_flagged_tc_elastic_W",
+                        "impacts", "impacts_below_real_speed", "impacts_flagged_tc_elastic", "impacts_flagged_reload", "E_d_flagged_tc_elastic_W",
                         "E_d_flagged_reload_W", "mean_impact_energy_J", "mean_impact_energy_stderr_J",
                         "head_on_dissipation_share", "head_on_dissipation_share_stderr", "impacts_fraction_above_1e-5_J",
                         "impacts_fraction_above_1e-2_J", "mb_over_E_d_kg_per_W", "mb_over_E_d_head_on_kg_per_W",

@@ -35,13 +35,15 @@ inline constexpr ImpactFieldInfo kImpactFields[] = {
 #undef MILLSIM_IMPACT_FIELD
 };
 
-/// A real impact (docs/model.md §3): a new approach of two surfaces. A soft contact re-loading without
-/// having separated (kImpactReload) and a collision the TC model made elastic
-/// (kImpactTcElastic) are the same contact going on, not a new impact: their energy counts in
-/// E_d, but not in the collision frequency, the spectra or the per-impact averages. The one
-/// definition both engines' statistics use.
-inline constexpr std::uint32_t kImpactNotReal = kImpactReload | kImpactTcElastic;
-inline bool is_real_impact(const Impact& im) { return (im.flags & kImpactNotReal) == 0; }
+/// A real impact (docs/model.md §3, docs/impact_statistics.md): two surfaces approaching at a normal
+/// speed of at least `real_speed_m_s` (real_impact_speed_m_s of the scene, core/scene.hpp). Slower
+/// touches are the contacts of balls that ride together: a soft contact breathing under its load,
+/// the hard-sphere chatter that stands for it. Their energy counts in E_d, but not in the collision
+/// frequency, the spectra or the per-impact averages. One definition for both engines, by the
+/// approach alone, so that neither engine's numerical window (the soft step, the event engine's
+/// t_c) decides what is counted. The flags (kImpactReload, kImpactTcElastic) say how each engine
+/// treated the contact; they are reported, not used here.
+inline bool is_real_impact(const Impact& im, double real_speed_m_s) { return im.v_n_m_s >= real_speed_m_s; }
 
 /// Head-on: impact angle below 30 degrees (the paper, docs/model.md §3).
 inline constexpr double kHeadOnMaxAngleDeg = 30.0;

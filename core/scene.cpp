@@ -27,6 +27,25 @@ std::string vec(const Vec3& v) {
 constexpr double kDeg = 180.0 / std::numbers::pi;
 }  // namespace
 
+double wall_speed_bound_m_s(const Scene& s) {
+  const double omega = 2 * std::numbers::pi * s.frequency_hz;
+  double v = 0;
+  for (const auto& t : s.translation) v += std::fabs(t.amplitude_m) * t.harmonic * omega;
+  const Precession& p = s.precession;
+  const double rate = std::fabs(p.rate_rad_s) * (p.spin ? 1.0 : std::fabs(std::sin(p.tilt_rad)));
+  return v + rate * std::hypot(s.vial.radius_m, 0.5 * s.vial.length_m);
+}
+
+double impact_speed_scale_m_s(const Scene& s) {
+  const double wall = wall_speed_bound_m_s(s);
+  if (wall > 0) return wall;
+  return std::sqrt(2 * s.gravity_m_s2.norm() * std::max(s.vial.length_m, 1e-3));
+}
+
+double real_impact_speed_m_s(const Scene& s) {
+  return s.real_impact_speed_set_m_s > 0 ? s.real_impact_speed_set_m_s : kRealImpactSpeedFraction * impact_speed_scale_m_s(s);
+}
+
 std::string scene_to_toml(const Scene& s) {
   std::ostringstream o;
   o << "[vial]\ndiameter_mm = " << num(2e3 * s.vial.radius_m) << "\nlength_mm = " << num(1e3 * s.vial.length_m)
@@ -49,6 +68,7 @@ std::string scene_to_toml(const Scene& s) {
   o << "\n[gravity]\nvector_m_s2 = " << vec(s.gravity_m_s2) << "\n";
   o << "\n[run]\nduration_s = " << num(s.run.duration_s) << "\nwarmup_s = " << num(s.run.warmup_s)
     << "\nseed = " << s.run.seed << "\n";
+  o << "\n[statistics]\nreal_impact_speed_mm_s = " << num(1e3 * s.real_impact_speed_set_m_s) << "\n";
   o << "\n[soft_sphere]\nsteps_per_contact = " << num(s.soft.steps_per_contact) << "\nstiffness_scale = " << num(s.soft.stiffness_scale) << "\ntangential_model = \""
     << (s.soft.tangential_model == TangentialModel::walton ? "walton" : "coulomb_spring")
     << "\"\nkt0_over_k1 = " << num(s.soft.kt0_over_k1) << "\nskin_over_diameter = " << num(s.soft.skin_over_diameter)

@@ -104,9 +104,9 @@ struct EventDrivenSettings {
   /// t_c = tc_scale x Walton-Braun contact duration of the pair [-]; default_tc_scale(tc_rule).
   double tc_scale = default_tc_scale(TcRule::pair);
   TcRule tc_rule = TcRule::pair;  ///< which collisions TC makes elastic
-  /// Pair rule: a collision within this fraction of t_c of either ball's last collision (with
-  /// anyone) is elastic and smooth, the per-ball rule at a short window: the guard against
-  /// collapse in packed clusters [-], in [0, 1].
+  /// Pair rule: a collision within this fraction of the pair's contact duration (not of t_c: the
+  /// guard does not grow with tc_scale) of either ball's last collision with anyone is elastic
+  /// and smooth: the guard against collapse in packed clusters [-], in [0, 1].
   double tc_smooth_fraction = 0.03;
   double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]
 };
@@ -130,9 +130,26 @@ struct Scene {
   double powder_mass_kg = 0.0;               ///< m_p [kg]; 0 = no powder given
   Vec3 gravity_m_s2{0, 0, -9.81};
   RunSettings run;
+  /// [statistics] real_impact_speed_mm_s: the normal approach speed from which a contact is a real
+  /// impact (docs/impact_statistics.md) [m/s]; 0 (the default): real_impact_speed_m_s derives it.
+  double real_impact_speed_set_m_s = 0.0;
   SoftSphereSettings soft;
   EventDrivenSettings event;
 };
+
+/// A bound on the speed of any point of the vial's wall [m/s]: the translation terms' peak
+/// speeds A h omega summed, plus the largest angular rate (the precession rate with spin, its
+/// rate x sin(tilt) for the wobble) times the wall's farthest point from the centre.
+double wall_speed_bound_m_s(const Scene& s);
+/// The speed scale of the scene's impacts [m/s]: the wall's speed bound, or for a still vial the
+/// speed of a fall along the vial's length, sqrt(2 |g| L) (at least that of a 1 mm fall).
+double impact_speed_scale_m_s(const Scene& s);
+/// Share of impact_speed_scale_m_s from which a contact is a real impact (docs/impact_statistics.md).
+inline constexpr double kRealImpactSpeedFraction = 0.01;
+/// The normal approach speed from which a contact is a real impact, the same for both engines
+/// (docs/impact_statistics.md) [m/s]: the scene's own [statistics] value, else
+/// kRealImpactSpeedFraction x impact_speed_scale_m_s.
+double real_impact_speed_m_s(const Scene& s);
 
 /// The scene as TOML text in the config's units, every key written out (defaults resolved).
 /// Stored in every HDF5 file so a run can be repeated; also a stable key for caching.

@@ -125,7 +125,7 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
   Scene& s = out.scene;
   s.source_name = file;
   TableReader top(&root, "", ctx,
-                  {"vial", "motion", "balls", "material", "powder", "gravity", "run", "soft_sphere", "event_driven"});
+                  {"vial", "motion", "balls", "material", "powder", "gravity", "run", "soft_sphere", "event_driven", "statistics"});
 
   {  // [vial]
     TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm"});
@@ -281,6 +281,12 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     // The engine's own limits (time-step stability, softness) are checked by the engine:
     // SoftSphereEngine::validate.
   }
+  {  // [statistics]
+    TableReader r(subtable(root, "statistics", file), "statistics", ctx, {"real_impact_speed_mm_s"});
+    s.real_impact_speed_set_m_s = 1e-3 * r.number("real_impact_speed_mm_s", 0.0);
+    if (!(s.real_impact_speed_set_m_s >= 0) || !std::isfinite(s.real_impact_speed_set_m_s))
+      r.fail("real_impact_speed_mm_s", "must be >= 0 (0: derived from the scene; got " + fmt(1e3 * s.real_impact_speed_set_m_s) + ")");
+  }
   {  // [event_driven]
     TableReader r(subtable(root, "event_driven", file), "event_driven", ctx,
                   {"tangential_restitution", "tc_model", "tc_scale", "tc_rule", "tc_smooth_fraction", "root_tolerance"});
@@ -294,7 +300,7 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
     s.event.tc_smooth_fraction = r.number("tc_smooth_fraction", s.event.tc_smooth_fraction);
     if (!(s.event.tc_smooth_fraction >= 0 && s.event.tc_smooth_fraction <= 1))
-      r.fail("tc_smooth_fraction", "must be in [0, 1] (a fraction of t_c; got " + fmt(s.event.tc_smooth_fraction) + ")");
+      r.fail("tc_smooth_fraction", "must be in [0, 1] (a fraction of the contact duration; got " + fmt(s.event.tc_smooth_fraction) + ")");
     s.event.root_tolerance = r.number("root_tolerance", 1e-9);
     if (!(s.event.root_tolerance >= 1e-14 && s.event.root_tolerance <= 1e-3))
       r.fail("root_tolerance", "must be in [1e-14, 1e-3] (relative to the ball radius; got " +

@@ -23,10 +23,12 @@ double bin_width(double window_s, double period_s) {
 }
 }  // namespace
 
-Tallies::Tallies(double t_start, double t_end, double short_contact_s, double motion_period_s, SpectrumSettings spectra)
+Tallies::Tallies(double t_start, double t_end, double short_contact_s, double motion_period_s, SpectrumSettings spectra,
+                 double real_impact_speed_m_s)
     : t_start_(t_start),
       t_end_(t_end),
       short_s_(short_contact_s),
+      real_speed_(real_impact_speed_m_s),
       spec_(spectra),
       bin_s_(bin_width(t_end - t_start, motion_period_s)),
       bin_J_(bin_s_ > 0 ? static_cast<std::size_t>(std::ceil((t_end - t_start) / bin_s_)) + 1 : 1, 0.0),
@@ -44,7 +46,7 @@ void Tallies::consume(std::span<const Impact> impacts) {
       continue;
     }
     const double e = im.dissipated_J;
-    const bool counts = is_real_impact(im), head = is_head_on(im);
+    const bool counts = is_real_impact(im, real_speed_), head = is_head_on(im);
     total.add(e, counts);
     (head ? head_on : glancing).add(e, counts);
     if (im.kind == ImpactKind::ball_ball) {
@@ -60,8 +62,10 @@ void Tallies::consume(std::span<const Impact> impacts) {
     const std::size_t bin = bin_s_ > 0 ? std::min(static_cast<std::size_t>((im.t - t_start_) / bin_s_), bin_J_.size() - 1) : 0;
     bin_J_[bin] += e;
     if (head) bin_head_on_J_[bin] += e;
+    if (im.flags & kImpactTcElastic) flagged_tc_elastic.add(e);
+    if (im.flags & kImpactReload) flagged_reload.add(e);
     if (!counts) {
-      ((im.flags & kImpactTcElastic) ? flagged_tc_elastic : flagged_reload).add(e);
+      below_real_speed.add(e);
       continue;
     }
     real.add(e);
@@ -85,7 +89,7 @@ void Tallies::consume(std::span<const Impact> impacts) {
 void Tallies::save_state(StateWriter& out) const {
   out.tag("tallies");
   for (const EnergyCount* c : {&total, &head_on, &glancing, &ball_ball, &ball_wall, &ball_side, &ball_cap, &short_contacts,
-                               &long_contacts, &real, &flagged_tc_elastic, &flagged_reload})
+                               &long_contacts, &real, &below_real_speed, &flagged_tc_elastic, &flagged_reload})
     out.put(*c);
   for (double x : {normal_J, tangential_J, t_start_, t_end_}) out.put(x);
   for (std::uint64_t x : {open_at_end, before_window, energy_over_}) out.put(x);
@@ -98,7 +102,7 @@ void Tallies::save_state(StateWriter& out) const {
 void Tallies::load_state(StateReader& in) {
   in.tag("tallies");
   for (EnergyCount* c : {&total, &head_on, &glancing, &ball_ball, &ball_wall, &ball_side, &ball_cap, &short_contacts,
-                         &long_contacts, &real, &flagged_tc_elastic, &flagged_reload})
+                         &long_contacts, &real, &below_real_speed, &flagged_tc_elastic, &flagged_reload})
     in.get(*c);
   for (double* x : {&normal_J, &tangential_J, &t_start_, &t_end_}) in.get(*x);
   for (std::uint64_t* x : {&open_at_end, &before_window, &energy_over_}) in.get(*x);

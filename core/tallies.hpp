@@ -49,8 +49,10 @@ class Tallies final : public ImpactSink {
   /// motion_period_s: the vial motion's period, for the error blocks (block_plan); 0: none.
   /// Dissipation is binned by period (or by a thousandth of the window) and grouped into
   /// blocks at the end, so a window cut short (end_window_at) still gets whole-period blocks.
+  /// real_impact_speed_m_s: the normal approach speed from which a contact counts as a real
+  /// impact (is_real_impact, core/impact.hpp); 0 counts every contact.
   Tallies(double t_start, double t_end, double short_contact_s, double motion_period_s = 0,
-          SpectrumSettings spectra = {});
+          SpectrumSettings spectra = {}, double real_impact_speed_m_s = 0);
   /// The error blocks over the current window.
   BlockPlan blocks() const { return block_plan(window_s(), bin_s_); }
   void consume(std::span<const Impact> impacts) override;
@@ -66,7 +68,9 @@ class Tallies final : public ImpactSink {
   /// Energy of every impact in the window; count of the real ones.
   EnergyCount total, head_on, glancing, ball_ball, ball_wall, ball_side, ball_cap, short_contacts, long_contacts;
   EnergyCount real;  ///< real impacts only: energy and count (the per-impact averages)
-  EnergyCount flagged_tc_elastic, flagged_reload;  ///< the contacts that are not real impacts
+  EnergyCount below_real_speed;  ///< the contacts that are not real impacts (slower than the real-impact speed)
+  /// The contacts each engine flagged as the same contact going on (TC-elastic, soft reload), at any speed
+  EnergyCount flagged_tc_elastic, flagged_reload;
   double normal_J = 0, tangential_J = 0;
   std::uint64_t open_at_end = 0;     ///< impacts still open at the end (partial dissipation)
   std::uint64_t before_window = 0;   ///< impacts that started during the warm-up (not counted)
@@ -100,7 +104,7 @@ class Tallies final : public ImpactSink {
   std::vector<double> angle_count_fraction() const;
 
  private:
-  double t_start_, t_end_, short_s_;
+  double t_start_, t_end_, short_s_, real_speed_;
   SpectrumSettings spec_;
   double bin_s_;
   /// Per time bin (grouped into error blocks): energy of all impacts, of the head-on ones, of

@@ -65,6 +65,8 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   const double wall_contact_s = contact_duration(m_, k1, e);
   // TC model (docs/model.md §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
   contact_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
+  contact_ball_wall_ = wall_contact_s;
+  real_speed_ = real_impact_speed_m_s(scene);
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
   tc_ball_ball_ = tc * contact_ball_ball_;
   tc_ball_wall_ = tc * wall_contact_s;
@@ -229,16 +231,19 @@ Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
   return moving_ ? motion_.to_body(p, t) : still_.to_body(p);
 }
 
-TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t, double tc, double other_last) {
-  const double since_any = std::min(t - t_last_collision_[i], t - other_last);
-  if (tc_rule_ == TcRule::ball) return since_any < tc ? TcChange::elastic_smooth : TcChange::none;
-  // Pair rule (docs/model.md §5.6): the same pair met within t_c, so this is the contact going on, not
-  // a new impact: elastic, friction acting. Within tc_smooth_fraction x t_c of either ball's
-  // last collision with anyone, the per-ball rule at that short window: elastic and smooth, the
-  // guard against collapse (friction and new partners would drain a packed cluster otherwise).
-  const double since = t - pair_memory_[i].meet(partner, t);
-  if (since_any < tc_smooth_fraction_ * tc) return TcChange::elastic_smooth;
-  return since < tc ? TcChange::elastic : TcChange::none;
+TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t, double approach_m_s) {
+  const bool ball = partner >= 0;
+  const double other_last = ball ? t_last_collision_[static_cast<std::size_t>(partner)] : -kNever;
+  const double contact_s = ball ? contact_ball_ball_ : contact_ball_wall_;
+  TcInputs in{kNever, std::min(t - t_last_collision_[i], t - other_last), approach_m_s,
+              ball ? tc_ball_ball_ : tc_ball_wall_, tc_smooth_fraction_ * contact_s, real_speed_};
+  if (tc_rule_ == TcRule::ball) return ball_rule(in);
+  // The pair's last meeting from both balls' memories: each remembers it, and either may have
+  // forgotten it first, so the later of the two is the pair's.
+  double met = pair_memory_[i].meet(partner, t);
+  if (ball) met = std::max(met, pair_memory_[static_cast<std::size_t>(partner)].meet(static_cast<std::int32_t>(i), t));
+  in.since_pair = t - met;
+  return pair_rule(in);
 }
 
 CollisionResult EventDrivenEngine::tc_collide(CollisionInput in, TcChange tc) {
@@ -248,6 +253,7 @@ CollisionResult EventDrivenEngine::tc_collide(CollisionInput in, TcChange tc) {
   // friction acts, so a sliding ball comes to roll (docs/model.md §5.6).
   const CollisionResult would = collide(in);
   in.restitution = 1.0;
+  in.beta0 = 1.0;  // the tangential spring of a contact going on gives back what it stored; sliding still dissipates
   if (tc == TcChange::elastic_smooth) in.friction = 0.0;
   const CollisionResult c = collide(in);
   tc_undissipated_ += (would.dissipated_normal_J + would.dissipated_tangential_J) -
@@ -266,8 +272,7 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   const Approach approach = approach_of(n, g_centres, g);
   CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
-  const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t, tc_ball_ball_, t_last_collision_[j]);
-  if (tc_rule_ == TcRule::pair) pair_memory_[j].meet(static_cast<std::int32_t>(i), t);
+  const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t, std::max(-approach.g_n, 0.0));
   count_rapid(i, t, static_cast<std::int32_t>(j));
   count_rapid(j, t, static_cast<std::int32_t>(i));
   const CollisionResult c = tc_collide(in, tc);
@@ -304,7 +309,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   const Approach approach = approach_of(n, g_centres, g);
   CollisionInput in{n, g, inv_m_, 0.0, r_, 0.0, inv_inertia_, 0.0, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
-  const TcChange tc = tc_change(i, -1 - wall, t, tc_ball_wall_, -kNever);
+  const TcChange tc = tc_change(i, -1 - wall, t, std::max(-approach.g_n, 0.0));
   count_rapid(i, t, -1 - wall);
   const CollisionResult c = tc_collide(in, tc);
   hot_[i].v0 += c.dv_i;

@@ -14,6 +14,7 @@
 #include "event_driven/neighbour_scan.hpp"
 #include "event_driven/predict.hpp"
 #include "event_driven/scheduler.hpp"
+#include "event_driven/tc_rule.hpp"
 
 #include <array>
 #include <cstdint>
@@ -21,34 +22,6 @@
 #include <vector>
 
 namespace millsim::event {
-
-/// What the TC model does to a collision: nothing, elastic in the normal part (friction acts),
-/// or elastic and smooth.
-enum class TcChange : std::uint8_t { none, elastic, elastic_smooth };
-
-/// The pair-wise TC rule's memory (docs/model.md §5.6): the last kPairMemory partners a ball met (ball
-/// j >= 0, wall w as -1 - w) and when, in a ring. A bed ball touches up to 12 neighbours and a
-/// wall or two, so 16 keep every partner of an enduring cluster.
-inline constexpr int kPairMemory = 16;
-struct PairMemory {
-  std::array<std::int32_t, kPairMemory> partner;
-  std::array<double, kPairMemory> t;
-  std::uint32_t next = 0;  ///< ring slot written next
-  PairMemory() { partner.fill(INT32_MIN), t.fill(-kNever); }
-  /// Remember meeting `who` at time `when` (its own slot if it has one, else the oldest slot)
-  /// and return when this ball last met it before, or -inf.
-  double meet(std::int32_t who, double when) {
-    for (int k = 0; k < kPairMemory; ++k)
-      if (partner[k] == who) {
-        const double before = t[k];
-        t[k] = when;
-        return before;
-      }
-    partner[next] = who, t[next] = when;
-    next = (next + 1) % kPairMemory;
-    return -kNever;
-  }
-};
 
 class EventDrivenEngine final : public Engine {
  public:
@@ -89,9 +62,11 @@ class EventDrivenEngine final : public Engine {
   /// Collapse guard: counts ball i's collisions in a row within collapse_gap_s_ of the last
   /// one (before t_last_collision_ is updated) and throws with the ball and partner at the limit.
   void count_rapid(std::uint32_t i, double t, std::int32_t partner);
-  /// What the TC model does to ball i meeting `partner` (j, or -1 - wall) at t with window tc
-  /// (docs/model.md §5.5, §5.6); updates the pair memory. `other_last` is j's last collision time.
-  TcChange tc_change(std::uint32_t i, std::int32_t partner, double t, double tc, double other_last);
+  /// What the TC model does to ball i meeting `partner` (j, or -1 - wall) at t, approaching at
+  /// approach_m_s (docs/model.md §5.5, §5.6, tc_rule.hpp); updates the pair memory of both
+  /// balls (of i alone for a wall), so the rule reads the pair's last meeting whichever ball owns
+  /// the event.
+  TcChange tc_change(std::uint32_t i, std::int32_t partner, double t, double approach_m_s);
   /// The collision operator with the TC model's change applied, and its tallies.
   CollisionResult tc_collide(CollisionInput in, TcChange tc);
 
@@ -102,7 +77,8 @@ class EventDrivenEngine final : public Engine {
   Vec3 g_;
   CavityLimits lim_;
   double tol_m_, horizon_s_;
-  double contact_ball_ball_;           ///< Walton-Braun contact duration of a ball pair [s]
+  double contact_ball_ball_, contact_ball_wall_;  ///< Walton-Braun contact durations of a ball pair, a ball and a wall [s]
+  double real_speed_;                  ///< real_impact_speed_m_s of the scene: a faster return is a new impact [m/s]
   double tc_ball_ball_, tc_ball_wall_;  ///< TC windows: tc_scale x contact duration, 0 with TC off
   bool friction_, moving_, use_cells_;
   VialState still_;  ///< the vial when it does not move

@@ -8,7 +8,7 @@ TallyObserver::TallyObserver(const Scene& scene, const Engine& engine) {
                               ? scene.frequency_hz
                               : std::fabs(scene.precession.rate_rad_s) / (2 * M_PI);
   tallies_ = std::make_unique<Tallies>(scene.run.warmup_s, scene.run.duration_s, engine.short_contact_s(),
-                                       f_motion > 0 ? 1 / f_motion : 0.0);
+                                       f_motion > 0 ? 1 / f_motion : 0.0, SpectrumSettings{}, real_impact_speed_m_s(scene));
 }
 
 void TallyObserver::finish(const RunContext& ctx, RunOutcome& out) {
@@ -35,6 +35,9 @@ void TallyObserver::finish(const RunContext& ctx, RunOutcome& out) {
   s.impacts_ball_ball = static_cast<long long>(T.ball_ball.count);
   s.impacts_ball_wall = static_cast<long long>(T.ball_wall.count);
   s.impacts_open_at_end = static_cast<long long>(T.open_at_end);
+  s.real_impact_speed_m_s = real_impact_speed_m_s(ctx.scene);
+  s.impacts_below_real_speed = static_cast<long long>(T.below_real_speed.count);
+  s.E_d_below_real_speed_W = T.rate_W(T.below_real_speed);
   s.impacts_flagged_tc_elastic = static_cast<long long>(T.flagged_tc_elastic.count);
   s.impacts_flagged_reload = static_cast<long long>(T.flagged_reload.count);
   s.E_d_flagged_tc_elastic_W = T.rate_W(T.flagged_tc_elastic);

@@ -23,8 +23,10 @@ __all__ = ["open", "Run", "Quantity", "Count", "KIND_NAMES", "NOT_REAL_FLAGS", "
 
 #: /impacts' `kind` codes.
 KIND_NAMES = {0: "ball_ball", 1: "ball_side", 2: "ball_cap"}
-#: `flags` bits of contacts that are recorded but are not real impacts: 2 a soft contact's reload
-#: without separating, 4 a collision the event engine's TC rule made elastic.
+#: `flags` bits of the contacts each engine treated as the same contact going on: 2 a soft contact's
+#: reload without separating, 4 a collision the event engine's TC rule made elastic. Real impacts
+#: are told by their approach speed (the summary's `real_impact_speed_m_s`); files written before
+#: that key existed told them by these flags, and are read so.
 NOT_REAL_FLAGS = 2 | 4
 #: Fields renamed in millsim 0.2.0 (old name -> new): files of 0.1.0 read with the new names.
 RENAMED_FIELDS = {"v_n": "v_n_m_s", "v_t": "v_t_m_s"}
@@ -117,8 +119,9 @@ class Run:
     def impacts(self, start=None, stop=None, real=False, as_frame=None):
         """The impacts with start time t in [start, stop) (default: the measuring window).
 
-        real=True keeps real impacts only (no TC-elastic or reload contacts), as the collision
-        frequency, the spectra and the per-impact averages count them. Returns a pandas
+        real=True keeps real impacts only (normal approach speed `v_n_m_s` at least the summary's
+        `real_impact_speed_m_s`), as the collision frequency, the spectra and the per-impact
+        averages count them. Returns a pandas
         DataFrame when pandas is installed (as_frame=None) or asked for (True), else a numpy
         structured array (with `kind` as its int code; KIND_NAMES has the names).
         """
@@ -133,7 +136,12 @@ class Run:
             a = a.astype(np.dtype([(n, a.dtype[k]) for k, n in enumerate(names)]))
         keep = (a["t"] >= start) & (a["t"] < stop)
         if real:
-            keep &= (a["flags"] & NOT_REAL_FLAGS) == 0
+            if self.summary and "real_impact_speed_m_s" in self.summary:
+                keep &= a["v_n_m_s"] >= float(self.summary["real_impact_speed_m_s"])
+            elif self.summary or "v_n_m_s" not in a.dtype.names:
+                keep &= (a["flags"] & NOT_REAL_FLAGS) == 0  # a file from before the speed
+            else:
+                raise ValueError(f"{self.path}: the run has no summary (it did not finish), so no real-impact speed")
         a = a[keep]
         if as_frame is None or as_frame:
             try:

@@ -38,7 +38,7 @@ with h5py.File(sys.argv[1], "r") as f:
     assert s["E_d_W"] > 0 and math.isfinite(s["E_d_stderr_W"]), s["E_d_W"]
     imp = f["impacts"][:]
     assert imp["t"].max() <= t
-    real = (imp["flags"] & 6) == 0  # the summary counts real impacts: not TC-elastic (4), not reloads (2)
+    real = imp["v_n_m_s"] >= s["real_impact_speed_m_s"]  # the summary counts real impacts: approaching that fast or faster
     assert ((imp["t"] >= 0.1) & real).sum() == s["impacts"], (((imp["t"] >= 0.1) & real).sum(), s["impacts"])
 print("interrupted cleanly at", t, "s")
 PY

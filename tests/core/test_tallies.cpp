@@ -98,39 +98,42 @@ TEST_CASE("error blocks are whole motion periods, so a rate that swings with the
   CHECK(cut.rate_stderr_W() < 1e-6 * cut.rate_W(cut.total));
 }
 
-TEST_CASE("TC-elastic collisions and soft reloads count in E_d but not as impacts, and the spectra sum to 1 over real impacts") {
-  Tallies t(0.0, 2.0, 1e-5, 0.5);
-  std::vector<Impact> im(6);
-  im[0] = {.t = 0.1, .dissipated_J = 1e-3, .impact_angle_deg = 10};
-  im[1] = {.t = 0.6, .dissipated_J = 0.0, .impact_angle_deg = 45};  // a real impact that dissipates nothing
-  im[2] = {.t = 0.7, .dissipated_J = 2e-4, .impact_angle_deg = 60};
-  im[3] = {.t = 1.1, .dissipated_J = 5e-4, .impact_angle_deg = 5, .flags = kImpactTcElastic};  // elastic, friction acted
-  im[4] = {.t = 1.2, .dissipated_J = 1e-6, .impact_angle_deg = 0, .flags = kImpactReload};
-  im[5] = {.t = 1.3, .dissipated_J = 3e-5, .impact_angle_deg = 80, .flags = kImpactReload | kImpactOpenAtEnd};
+TEST_CASE("contacts slower than the real-impact speed count in E_d but not as impacts, flags or not, and the spectra sum to 1 over real impacts") {
+  Tallies t(0.0, 2.0, 1e-5, 0.5, SpectrumSettings{}, 0.01);  // real from 10 mm/s
+  std::vector<Impact> im(7);
+  im[0] = {.t = 0.1, .dissipated_J = 1e-3, .impact_angle_deg = 10, .v_n_m_s = 0.5};
+  im[1] = {.t = 0.6, .dissipated_J = 0.0, .impact_angle_deg = 45, .v_n_m_s = 0.01};  // real (at the speed), dissipates nothing
+  im[2] = {.t = 0.7, .dissipated_J = 2e-4, .impact_angle_deg = 60, .v_n_m_s = 0.2};
+  im[3] = {.t = 1.1, .dissipated_J = 5e-4, .impact_angle_deg = 5, .v_n_m_s = 0.002, .flags = kImpactTcElastic};  // chatter, friction acted
+  im[4] = {.t = 1.2, .dissipated_J = 1e-6, .impact_angle_deg = 0, .v_n_m_s = 0.001, .flags = kImpactReload};
+  im[5] = {.t = 1.3, .dissipated_J = 3e-5, .impact_angle_deg = 80, .v_n_m_s = 0.0099, .flags = kImpactOpenAtEnd};  // slow, unflagged
+  im[6] = {.t = 1.4, .dissipated_J = 0.0, .impact_angle_deg = 40, .v_n_m_s = 0.3, .flags = kImpactReload};  // flagged but fast: real
   t.consume(im);
-  CHECK(t.total.count == 3);  // real impacts only
-  CHECK(t.real.count == 3);
+  CHECK(t.total.count == 4);  // real impacts only
+  CHECK(t.real.count == 4);
   CHECK(t.real.energy_J == test::rel(1.2e-3, 1e-12));
   CHECK(t.total.energy_J == test::rel(1.2e-3 + 5e-4 + 1e-6 + 3e-5, 1e-12));  // E_d: all of it
-  CHECK(t.flagged_tc_elastic.count == 1);
+  CHECK(t.below_real_speed.count == 3);
+  CHECK(t.below_real_speed.energy_J == test::rel(5e-4 + 1e-6 + 3e-5, 1e-12));
+  CHECK(t.flagged_tc_elastic.count == 1);  // the flags are counted at any speed
   CHECK(t.flagged_tc_elastic.energy_J == 5e-4);
   CHECK(t.flagged_reload.count == 2);
-  CHECK(t.flagged_reload.energy_J == test::rel(3.1e-5, 1e-12));
-  CHECK(t.head_on.count == 1);  // the real head-on one; the TC-elastic head-on energy is in E_d_head_on all the same
+  CHECK(t.flagged_reload.energy_J == test::rel(1e-6, 1e-12));
+  CHECK(t.head_on.count == 1);  // the real head-on one; the slow head-on energy is in E_d_head_on all the same
   CHECK(t.head_on.energy_J == test::rel(1e-3 + 5e-4 + 1e-6, 1e-12));
-  CHECK(t.frequency_per_s(t.total) == doctest::Approx(1.5));
+  CHECK(t.frequency_per_s(t.total) == doctest::Approx(2.0));
   const auto ef = t.energy_fraction();
   const auto edges = t.energy_edges_J();
   REQUIRE(edges.size() == ef.size() + 1);
   CHECK(edges[0] == 0.0);
-  CHECK(ef[0] == doctest::Approx(1.0 / 3.0));  // the 0 J impact: a first bin of its own, [0, 1e-12)
+  CHECK(ef[0] == doctest::Approx(2.0 / 4.0));  // the 0 J impacts: a first bin of its own, [0, 1e-12)
   CHECK(std::accumulate(ef.begin(), ef.end(), 0.0) == doctest::Approx(1.0));
   const auto af = t.angle_energy_fraction(), ac = t.angle_count_fraction();
   CHECK(std::accumulate(af.begin(), af.end(), 0.0) == doctest::Approx(1.0));
   CHECK(std::accumulate(ac.begin(), ac.end(), 0.0) == doctest::Approx(1.0));
   CHECK(af[2] == doctest::Approx(1e-3 / 1.2e-3));  // 10 deg, real
-  CHECK(af[1] == 0.0);                             // 5 deg: TC-elastic, not in the spectrum
-  CHECK(t.fraction_at_or_above(1e-5) == doctest::Approx(2.0 / 3.0));
+  CHECK(af[1] == 0.0);                             // 5 deg: too slow, not in the spectrum
+  CHECK(t.fraction_at_or_above(1e-5) == doctest::Approx(2.0 / 4.0));
 }
 
 TEST_CASE("block errors of the collision frequency, the mean energy per impact and the head-on share") {

@@ -144,7 +144,7 @@ TEST_CASE("a run resumed from its last checkpoint gives the uninterrupted run's 
       o.resume = &c;
       resumed = run_engine(*e, s, o, w.get());
       const Tallies& T = *full.tallies;  // every impact: real and flagged, in and before the window
-      CHECK(w->impacts_written() == T.real.count + T.flagged_tc_elastic.count + T.flagged_reload.count + T.before_window);
+      CHECK(w->impacts_written() == T.real.count + T.below_real_speed.count + T.before_window);
     }
     const ValueList resumed_values = resumed.summary.to_values();
     for (const auto& [key, value] : full.summary.to_values().items) {

@@ -118,9 +118,12 @@ TEST_CASE("a ball spinning at 300 rad/s moving straight onto a cap is recorded h
 }
 
 TEST_CASE("a ball dropped on a still floor makes real impacts while it bounces, and none once it rests") {
-  // Dropped from 1 mm, e = 0.7: the bounces end after about 0.08 s. What follows is the contact
-  // going on (soft: reloads of a contact that never separates; event: TC-elastic chatter),
-  // flagged and not counted as impacts.
+  // Dropped from 1 mm, e = 0.7: it lands at sqrt(2 g h) = 0.14 m/s, and each bounce keeps 0.7 of
+  // the speed. A still vial's real-impact speed is 1 % of a fall along the vial, sqrt(2 g L) =
+  // 1.06 m/s, so 10.6 mm/s: the landings at 0.14 x 0.7^k for k = 0 ... 7 (7.2 ... 11.5 mm/s
+  // below and above it) are real, 8 of them in both engines. What follows is the contact going
+  // on (soft: reloads of a contact that never separates; event: TC-elastic chatter), slower
+  // than that and not counted.
   const Scene s = test::scene_from("[vial]\ndiameter_mm = 38\nlength_mm = 57\n[motion.precession]\naxis = \"z\"\n"
                                    "[balls]\ndiameter_mm = 4.76\n[[balls.at]]\nposition_mm = [0, 0, -25.12]\n"
                                    "velocity_m_s = [0, 0, 0]\n[material]\nfriction = 0.4\nrestitution = 0.7\n"
@@ -128,15 +131,18 @@ TEST_CASE("a ball dropped on a still floor makes real impacts while it bounces, 
   for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
     CAPTURE(engine_name(kind));
     const Result r = run(kind, s);
+    const double v_real = real_impact_speed_m_s(s);
+    CHECK(v_real == doctest::Approx(0.01 * std::sqrt(2 * 9.81 * 0.057)));
     std::size_t bouncing = 0, resting = 0, flagged_resting = 0;
     for (const Impact& im : r.impacts) {
-      if (im.t < 0.2) bouncing += is_real_impact(im);
-      else resting += is_real_impact(im), flagged_resting += !is_real_impact(im);
+      if (im.t < 0.2) bouncing += is_real_impact(im, v_real);
+      else resting += is_real_impact(im, v_real), flagged_resting += !is_real_impact(im, v_real);
     }
     MESSAGE(std::string(engine_name(kind)) << ": " << bouncing << " real impacts while bouncing, " << resting << " real and "
                               << flagged_resting << " flagged contacts after 0.2 s");
-    CHECK(bouncing >= 5);
+    CHECK(bouncing == 8);
     CHECK(resting == 0);
+    CHECK(flagged_resting > 100);
   }
 }
 

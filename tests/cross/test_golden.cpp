@@ -73,9 +73,9 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
   };
   const Case cases[] = {
       {EngineKind::soft, "configs/spex8000.toml", 0.05, 1485, "c7e7208fea0eaf60"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1320, "8607a151e5a00c25"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1454, "ef3a47c608d217ab"},
       {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3472, "69b65d240840dbe4"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2177, "68cd9c9ef4bf500b"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2242, "98e421ef361cfd4a"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));

@@ -28,7 +28,7 @@ assert run.finished
 t0, t1 = run.window
 real = run.impacts(real=True, as_frame=False)
 assert len(real) == real_in_window, (len(real), real_in_window)
-assert ((real["flags"] & millsim.NOT_REAL_FLAGS) == 0).all()
+assert (real["v_n_m_s"] >= float(run.summary["real_impact_speed_m_s"])).all()
 every = run.impacts(as_frame=False)
 assert abs(every["dissipated_J"].sum() / measured - e_d) <= 1e-9 * e_d
 assert every["t"].min() >= t0 and every["t"].max() <= t1

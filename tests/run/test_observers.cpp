@@ -71,7 +71,7 @@ TEST_CASE("an added observer sees the same impacts as the tallies, and a resumed
     auto engine = make_engine(kind, s);
     const RunOutcome full = run_engine(*engine, s, opts, nullptr);
     std::uint64_t in_window = 0;
-    for (const Impact& im : all.log) in_window += im.t >= s.run.warmup_s && is_real_impact(im);  // the summary counts real impacts
+    for (const Impact& im : all.log) in_window += im.t >= s.run.warmup_s && is_real_impact(im, real_impact_speed_m_s(s));  // the summary counts real impacts
     CHECK(static_cast<long long>(in_window) == full.summary.impacts);
     // Resume from the checkpoint at 0.03 s, with a fresh observer: its state comes back.
     const RunCheckpoint c = read_checkpoint_file(ckpt);

@@ -1,0 +1,83 @@
+#pragma once
+// The TC model's rule for enduring contacts (docs/model.md §5.5, §5.6; docs/enduring_contacts.md):
+// the pair memory and the decision, pure, so that a unit test can call them with numbers. The
+// engine only gathers the times and the approach speed and applies what the rule returns.
+#include <array>
+#include <cstdint>
+#include <limits>
+
+namespace millsim::event {
+
+/// What the TC model does to a collision: nothing (an impact: e, mu, beta0 as given); elastic
+/// (the same contact going on: e = 1, and Walton's tangential spring gives back what it stored,
+/// so a sticking contact is tangentially elastic too, beta = +1, while sliding still dissipates
+/// mu |J_n| of slip); or elastic and smooth (the collapse guard: e = 1, mu = 0).
+enum class TcChange : std::uint8_t { none, elastic, elastic_smooth };
+
+/// The last kPairMemory partners a ball met (ball j >= 0, wall w as -1 - w) and when. Least
+/// recently used out: a partner met again keeps its slot with the new time, and a new partner
+/// takes the slot met longest ago, so a wall a ball rides is never forgotten while it keeps
+/// meeting it, however many balls pass by. A bed ball touches up to 12 neighbours and a wall or
+/// two, so 16 keep every partner of an enduring cluster.
+inline constexpr int kPairMemory = 16;
+struct PairMemory {
+  static constexpr double kNeverMet = -std::numeric_limits<double>::infinity();
+  std::array<std::int32_t, kPairMemory> partner;
+  std::array<double, kPairMemory> t;
+  PairMemory() { partner.fill(std::numeric_limits<std::int32_t>::min()), t.fill(kNeverMet); }
+  /// When this ball last met `who`, or -inf; nothing changes.
+  double last(std::int32_t who) const {
+    for (int k = 0; k < kPairMemory; ++k)
+      if (partner[k] == who) return t[k];
+    return kNeverMet;
+  }
+  /// Remember meeting `who` at `when` (its own slot, else the least recently used one, the first
+  /// of equal times), and return when this ball last met it before, or -inf.
+  double meet(std::int32_t who, double when) {
+    int oldest = 0;
+    for (int k = 0; k < kPairMemory; ++k) {
+      if (partner[k] == who) {
+        const double before = t[k];
+        t[k] = when;
+        return before;
+      }
+      if (t[k] < t[oldest]) oldest = k;
+    }
+    partner[oldest] = who, t[oldest] = when;
+    return kNeverMet;
+  }
+};
+
+/// What the rule is given about one collision, in seconds and m/s.
+struct TcInputs {
+  double since_pair;      ///< since this pair (or ball and wall) last met; +inf if never (or forgotten)
+  double since_any;       ///< since either ball's last collision with anyone
+  double approach_m_s;    ///< normal approach speed of the centres, >= 0
+  double window_s;        ///< t_c = tc_scale x the pair's contact duration; 0: TC off
+  double guard_s;         ///< tc_smooth_fraction x the pair's contact duration
+  double enduring_speed_m_s;  ///< the real-impact speed: a return this fast or faster is a new impact
+};
+
+/// The pair rule (docs/model.md §5.6). Symmetric in the pair: it reads only the pair's own last
+/// meeting and both balls' last collisions, whichever ball owns the event.
+/// 1. Guard: within guard_s of either ball's last collision: elastic and smooth. A cluster whose
+///    collisions come that fast cannot lose energy through them, so it cannot collapse.
+/// 2. Enduring contact: the same pair met within the window and comes back slower than the
+///    real-impact speed: the contact going on, elastic. A return at that speed or faster is a new
+///    impact however soon it comes (a ball struck back by a third), so the window cannot turn real
+///    impacts elastic, and the chatter it leaves elastic is slower than any counted impact.
+/// 3. Else an impact.
+inline TcChange pair_rule(const TcInputs& in) {
+  if (!(in.window_s > 0)) return TcChange::none;
+  if (in.since_any < in.guard_s) return TcChange::elastic_smooth;
+  if (in.since_pair < in.window_s && in.approach_m_s < in.enduring_speed_m_s) return TcChange::elastic;
+  return TcChange::none;
+}
+
+/// The first rule shipped (tc_rule = "ball"): elastic and smooth if either ball collided with
+/// anyone within the window.
+inline TcChange ball_rule(const TcInputs& in) {
+  return in.window_s > 0 && in.since_any < in.window_s ? TcChange::elastic_smooth : TcChange::none;
+}
+
+}  // namespace millsim::event

@@ -1,0 +1,54 @@
+// The TC model's pair memory and rule (event_driven/tc_rule.hpp, docs/enduring_contacts.md) as units.
+#include "event_driven/tc_rule.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+TEST_SUITE_BEGIN("unit/event_driven/tc_rule");
+
+using namespace millsim::event;
+
+TEST_CASE("the pair memory forgets the least recently met partner, not the first met") {
+  PairMemory m;
+  const std::int32_t wall = -1;  // the side wall, met at every step below
+  CHECK(m.meet(wall, 0.5) == PairMemory::kNeverMet);
+  // 40 balls pass by, one at a time, while the ball keeps meeting the wall in between: the wall
+  // stays remembered (first in, first out would have dropped it after 16 new partners).
+  for (int k = 0; k < 40; ++k) {
+    const double t = 1.0 + k;
+    CHECK(m.meet(k, t) == PairMemory::kNeverMet);
+    CHECK(m.meet(wall, t + 0.5) == doctest::Approx(t - 0.5));
+  }
+  // The 15 balls met last are all still there; the one before them is gone.
+  for (int k = 25; k < 40; ++k) CHECK(m.last(k) == doctest::Approx(1.0 + k));
+  CHECK(m.last(24) == PairMemory::kNeverMet);
+  // A partner met again keeps its slot and its new time makes it the most recent.
+  CHECK(m.meet(25, 100.0) == doctest::Approx(26.0));
+  CHECK(m.meet(-2, 101.0) == PairMemory::kNeverMet);  // evicts the oldest: ball 26 (t = 27)
+  CHECK(m.last(26) == PairMemory::kNeverMet);
+  CHECK(m.last(25) == doctest::Approx(100.0));
+  CHECK(m.last(wall) == doctest::Approx(40.5));
+}
+
+TEST_CASE("the pair rule: guard, enduring contact, a fast return, and TC off") {
+  const double t_contact = 1e-5, window = 10 * t_contact, guard = 0.03 * t_contact, v_real = 0.03;
+  auto rule = [&](double since_pair, double since_any, double v) {
+    return pair_rule({since_pair, since_any, v, window, guard, v_real});
+  };
+  CHECK(rule(INFINITY, INFINITY, 1.0) == TcChange::none);               // first meeting: an impact
+  CHECK(rule(5 * t_contact, 5 * t_contact, 0.001) == TcChange::elastic);  // chatter within the window
+  CHECK(rule(11 * t_contact, 11 * t_contact, 0.001) == TcChange::none);   // after the window: an impact
+  CHECK(rule(5 * t_contact, 5 * t_contact, v_real) == TcChange::none);     // a fast return: a new impact
+  CHECK(rule(5 * t_contact, 5 * t_contact, 0.99 * v_real) == TcChange::elastic);
+  CHECK(rule(5 * t_contact, 0.02 * t_contact, 1.0) == TcChange::elastic_smooth);  // the guard, at any speed
+  CHECK(rule(5 * t_contact, 0.04 * t_contact, 0.001) == TcChange::elastic);
+  // The guard is a fraction of the contact duration, not of the window: a ten times longer
+  // window leaves it where it is.
+  CHECK(pair_rule({5 * t_contact, 0.04 * t_contact, 0.001, 100 * t_contact, guard, v_real}) == TcChange::elastic);
+  CHECK(pair_rule({0, 0, 0, 0.0, guard, v_real}) == TcChange::none);  // TC off
+  CHECK(ball_rule({INFINITY, 0.5 * window, 1.0, window, guard, v_real}) == TcChange::elastic_smooth);
+  CHECK(ball_rule({INFINITY, 1.5 * window, 1.0, window, guard, v_real}) == TcChange::none);
+}
+
+TEST_SUITE_END();
