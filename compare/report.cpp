@@ -242,7 +242,7 @@ std::string cross_engine_section(const std::vector<Point>& pts) {
   std::ostringstream md;
   md << "\n## How far do the engines agree?\n\n"
      << "Per cell, soft and event side by side with 1-sigma uncertainties: E_d, the collision frequency f and the mean "
-        "energy per impact (real impacts only: no TC-elastic collisions, no soft reloads) as event/soft ratios, the head-on "
+        "energy per impact (real impacts only: approaching at the real-impact speed, 1 % of the wall's peak speed, or faster) as event/soft ratios, the head-on "
         "share of E_d as the difference event - soft. **≠** marks a value more than 2 sigma from agreement; a cell agrees "
         "when none is marked. Where E_d differs, the impact class whose dissipation differs most is named.\n\n";
   md << "| reading | d (mm) | m_b (g) | m_p (g) | E_d soft (W) | E_d event (W) | ratio | f soft (1/s) | f event (1/s) | ratio | "
@@ -421,7 +421,7 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
                                                             : "coverage model on [" + f("%.2f", study.e_min) + ", " +
                                                                   f("%.2f", study.e_max) + "]")
      << ". Errors are block-average standard errors over the window (replica errors where seeds repeat). Collision "
-        "frequencies, spectra and per-impact averages count real impacts only (no TC-elastic collisions, no soft reloads); "
+        "frequencies, spectra and per-impact averages count real impacts only (a normal approach of at least 1 % of the wall's peak speed, the same in both engines); "
         "E_d counts all dissipation.\n\n";
   // The paper's findings, docs/model.md §9.1-9.4, first as a summary table.
   std::ostringstream fd;
