@@ -70,7 +70,8 @@ for engine in soft event; do
     ckpt=${f%.h5}.checkpoint.h5
     if [ ! -f "$ckpt" ]; then  # killed before the first checkpoint: nothing to resume, and it says so
       if "$millsim" run --resume "$f" --quiet 2> "$out/err"; then echo "resume without a checkpoint succeeded"; exit 1; fi
-      grep -q "no checkpoint" "$out/err"
+      # killed before the run file existed (a slow start on a loaded machine): the file is named as missing
+      if [ -f "$f" ]; then grep -q "no checkpoint" "$out/err"; else grep -q "does not exist" "$out/err"; fi || { cat "$out/err"; exit 1; }
       continue
     fi
     t_ckpt=$("$py" -c "import h5py, sys; print(h5py.File(sys.argv[1], 'r').attrs['time_s'])" "$ckpt")
