@@ -238,10 +238,9 @@ TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, dou
   TcInputs in{kNever, std::min(t - t_last_collision_[i], t - other_last), approach_m_s,
               ball ? tc_ball_ball_ : tc_ball_wall_, tc_smooth_fraction_ * contact_s, real_speed_};
   if (tc_rule_ == TcRule::ball) return ball_rule(in);
-  // The pair's last meeting from both balls' memories: each remembers it, and either may have
-  // forgotten it first, so the later of the two is the pair's.
-  double met = pair_memory_[i].meet(partner, t);
-  if (ball) met = std::max(met, pair_memory_[static_cast<std::size_t>(partner)].meet(static_cast<std::int32_t>(i), t));
+  const double met = ball ? meet_pair(pair_memory_[i], static_cast<std::int32_t>(i), pair_memory_[static_cast<std::size_t>(partner)],
+                                      partner, t)
+                         : pair_memory_[i].meet(partner, t);
   in.since_pair = t - met;
   return pair_rule(in);
 }

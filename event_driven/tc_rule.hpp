@@ -48,6 +48,14 @@ struct PairMemory {
   }
 };
 
+/// Balls a and b meet at `when`: both memories remember it, and the pair's last meeting before is
+/// the later of the two (either ball may have forgotten it first, the one with more partners).
+/// The same whichever ball is named first, so the rule does not depend on which owns the event.
+inline double meet_pair(PairMemory& a, std::int32_t a_id, PairMemory& b, std::int32_t b_id, double when) {
+  const double from_a = a.meet(b_id, when), from_b = b.meet(a_id, when);
+  return from_a > from_b ? from_a : from_b;
+}
+
 /// What the rule is given about one collision, in seconds and m/s.
 struct TcInputs {
   double since_pair;      ///< since this pair (or ball and wall) last met; +inf if never (or forgotten)

@@ -31,6 +31,19 @@ TEST_CASE("the pair memory forgets the least recently met partner, not the first
   CHECK(m.last(wall) == doctest::Approx(40.5));
 }
 
+TEST_CASE("a pair's last meeting is the later of both balls' memories, whichever ball is named first") {
+  PairMemory a, b;  // balls 0 and 1
+  CHECK(meet_pair(a, 0, b, 1, 1.0) == PairMemory::kNeverMet);
+  for (int k = 0; k < 20; ++k) a.meet(100 + k, 2.0 + k);  // ball 0 meets 20 others and forgets ball 1
+  CHECK(a.last(1) == PairMemory::kNeverMet);
+  CHECK(b.last(0) == doctest::Approx(1.0));
+  PairMemory a2 = a, b2 = b;
+  CHECK(meet_pair(a, 0, b, 1, 30.0) == doctest::Approx(1.0));    // ball 1 still knows: the pair met at t = 1
+  CHECK(meet_pair(b2, 1, a2, 0, 30.0) == doctest::Approx(1.0));  // named the other way round: the same
+  CHECK(a.last(1) == doctest::Approx(30.0));
+  CHECK(b.last(0) == doctest::Approx(30.0));
+}
+
 TEST_CASE("the pair rule: guard, enduring contact, a fast return, and TC off") {
   const double t_contact = 1e-5, window = 10 * t_contact, guard = 0.03 * t_contact, v_real = 0.03;
   auto rule = [&](double since_pair, double since_any, double v) {
