@@ -66,7 +66,6 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   // TC model (docs/model.md §5.5): t_c = the Walton-Braun contact duration of the pair (§4.3).
   contact_ball_ball_ = contact_duration(reduced_mass(m_, m_), k1, e);
   contact_ball_wall_ = wall_contact_s;
-  real_speed_ = real_impact_speed_m_s(scene);
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
   tc_ball_ball_ = tc * contact_ball_ball_;
   tc_ball_wall_ = tc * wall_contact_s;
@@ -231,12 +230,12 @@ Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
   return moving_ ? motion_.to_body(p, t) : still_.to_body(p);
 }
 
-TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t, double approach_m_s) {
+TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t) {
   const bool ball = partner >= 0;
   const double other_last = ball ? t_last_collision_[static_cast<std::size_t>(partner)] : -kNever;
   const double contact_s = ball ? contact_ball_ball_ : contact_ball_wall_;
-  TcInputs in{kNever, std::min(t - t_last_collision_[i], t - other_last), approach_m_s,
-              ball ? tc_ball_ball_ : tc_ball_wall_, tc_smooth_fraction_ * contact_s, real_speed_};
+  TcInputs in{kNever, std::min(t - t_last_collision_[i], t - other_last), ball ? tc_ball_ball_ : tc_ball_wall_,
+              tc_smooth_fraction_ * contact_s};
   if (tc_rule_ == TcRule::ball) return ball_rule(in);
   const double met = ball ? meet_pair(pair_memory_[i], static_cast<std::int32_t>(i), pair_memory_[static_cast<std::size_t>(partner)],
                                       partner, t)
@@ -271,7 +270,7 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   const Approach approach = approach_of(n, g_centres, g);
   CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
-  const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t, std::max(-approach.g_n, 0.0));
+  const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t);
   count_rapid(i, t, static_cast<std::int32_t>(j));
   count_rapid(j, t, static_cast<std::int32_t>(i));
   const CollisionResult c = tc_collide(in, tc);
@@ -308,7 +307,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   const Approach approach = approach_of(n, g_centres, g);
   CollisionInput in{n, g, inv_m_, 0.0, r_, 0.0, inv_inertia_, 0.0, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
-  const TcChange tc = tc_change(i, -1 - wall, t, std::max(-approach.g_n, 0.0));
+  const TcChange tc = tc_change(i, -1 - wall, t);
   count_rapid(i, t, -1 - wall);
   const CollisionResult c = tc_collide(in, tc);
   hot_[i].v0 += c.dv_i;

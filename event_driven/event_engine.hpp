@@ -62,11 +62,10 @@ class EventDrivenEngine final : public Engine {
   /// Collapse guard: counts ball i's collisions in a row within collapse_gap_s_ of the last
   /// one (before t_last_collision_ is updated) and throws with the ball and partner at the limit.
   void count_rapid(std::uint32_t i, double t, std::int32_t partner);
-  /// What the TC model does to ball i meeting `partner` (j, or -1 - wall) at t, approaching at
-  /// approach_m_s (docs/model.md §5.5, §5.6, tc_rule.hpp); updates the pair memory of both
-  /// balls (of i alone for a wall), so the rule reads the pair's last meeting whichever ball owns
-  /// the event.
-  TcChange tc_change(std::uint32_t i, std::int32_t partner, double t, double approach_m_s);
+  /// What the TC model does to ball i meeting `partner` (j, or -1 - wall) at t (docs/model.md
+  /// §5.5, §5.6, tc_rule.hpp); updates the pair memory of both balls (of i alone for a wall), so
+  /// the rule reads the pair's last meeting whichever ball owns the event.
+  TcChange tc_change(std::uint32_t i, std::int32_t partner, double t);
   /// The collision operator with the TC model's change applied, and its tallies.
   CollisionResult tc_collide(CollisionInput in, TcChange tc);
 
@@ -78,7 +77,6 @@ class EventDrivenEngine final : public Engine {
   CavityLimits lim_;
   double tol_m_, horizon_s_;
   double contact_ball_ball_, contact_ball_wall_;  ///< Walton-Braun contact durations of a ball pair, a ball and a wall [s]
-  double real_speed_;                  ///< real_impact_speed_m_s of the scene: a faster return is a new impact [m/s]
   double tc_ball_ball_, tc_ball_wall_;  ///< TC windows: tc_scale x contact duration, 0 with TC off
   bool friction_, moving_, use_cells_;
   VialState still_;  ///< the vial when it does not move

@@ -56,30 +56,28 @@ inline double meet_pair(PairMemory& a, std::int32_t a_id, PairMemory& b, std::in
   return from_a > from_b ? from_a : from_b;
 }
 
-/// What the rule is given about one collision, in seconds and m/s.
+/// What the rule is given about one collision, in seconds.
 struct TcInputs {
-  double since_pair;      ///< since this pair (or ball and wall) last met; +inf if never (or forgotten)
-  double since_any;       ///< since either ball's last collision with anyone
-  double approach_m_s;    ///< normal approach speed of the centres, >= 0
-  double window_s;        ///< t_c = tc_scale x the pair's contact duration; 0: TC off
-  double guard_s;         ///< tc_smooth_fraction x the pair's contact duration
-  double enduring_speed_m_s;  ///< the real-impact speed: a return this fast or faster is a new impact
+  double since_pair;  ///< since this pair (or ball and wall) last met; +inf if never (or forgotten)
+  double since_any;   ///< since either ball's last collision with anyone
+  double window_s;    ///< t_c = tc_scale x the pair's contact duration; 0: TC off
+  double guard_s;     ///< tc_smooth_fraction x the pair's contact duration
 };
 
 /// The pair rule (docs/model.md §5.6). Symmetric in the pair: it reads only the pair's own last
-/// meeting and both balls' last collisions, whichever ball owns the event.
+/// meeting (meet_pair) and both balls' last collisions, whichever ball owns the event.
 /// 1. Guard: within guard_s of either ball's last collision: elastic and smooth. A cluster whose
-///    collisions come that fast cannot lose energy through them, so it cannot collapse.
-/// 2. Enduring contact: the same pair met within the window and comes back slower than the
-///    real-impact speed: the contact going on, elastic. A return at that speed or faster is a new
-///    impact however soon it comes (a ball struck back by a third), so the window cannot turn real
-///    impacts elastic, and the chatter it leaves elastic is slower than any counted impact.
+///    collisions come that fast cannot lose energy through them, so it cannot collapse. The guard
+///    is a fraction of the contact duration, so a longer window does not widen it.
+/// 2. Enduring contact: the same pair met within the window: the contact going on, elastic.
 /// 3. Else an impact.
+/// A rule that also made a fast return within the window a new impact (inelastic) was tried: it
+/// drained a ball skimming along the side wall into chatter too fine to follow, which stopped
+/// two literal 2.36 mm cells of the full study on the collapse guard (docs/enduring_contacts.md).
 inline TcChange pair_rule(const TcInputs& in) {
   if (!(in.window_s > 0)) return TcChange::none;
   if (in.since_any < in.guard_s) return TcChange::elastic_smooth;
-  if (in.since_pair < in.window_s && in.approach_m_s < in.enduring_speed_m_s) return TcChange::elastic;
-  return TcChange::none;
+  return in.since_pair < in.window_s ? TcChange::elastic : TcChange::none;
 }
 
 /// The first rule shipped (tc_rule = "ball"): elastic and smooth if either ball collided with

@@ -73,9 +73,9 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
   };
   const Case cases[] = {
       {EngineKind::soft, "configs/spex8000.toml", 0.05, 1485, "c7e7208fea0eaf60"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1454, "ef3a47c608d217ab"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 2095, "056b13dad37b9a6c"},
       {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3472, "69b65d240840dbe4"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2242, "98e421ef361cfd4a"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2003, "00ded3d7b051bf8a"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));

@@ -44,24 +44,22 @@ TEST_CASE("a pair's last meeting is the later of both balls' memories, whichever
   CHECK(b.last(0) == doctest::Approx(30.0));
 }
 
-TEST_CASE("the pair rule: guard, enduring contact, a fast return, and TC off") {
-  const double t_contact = 1e-5, window = 10 * t_contact, guard = 0.03 * t_contact, v_real = 0.03;
-  auto rule = [&](double since_pair, double since_any, double v) {
-    return pair_rule({since_pair, since_any, v, window, guard, v_real});
-  };
-  CHECK(rule(INFINITY, INFINITY, 1.0) == TcChange::none);               // first meeting: an impact
-  CHECK(rule(5 * t_contact, 5 * t_contact, 0.001) == TcChange::elastic);  // chatter within the window
-  CHECK(rule(11 * t_contact, 11 * t_contact, 0.001) == TcChange::none);   // after the window: an impact
-  CHECK(rule(5 * t_contact, 5 * t_contact, v_real) == TcChange::none);     // a fast return: a new impact
-  CHECK(rule(5 * t_contact, 5 * t_contact, 0.99 * v_real) == TcChange::elastic);
-  CHECK(rule(5 * t_contact, 0.02 * t_contact, 1.0) == TcChange::elastic_smooth);  // the guard, at any speed
-  CHECK(rule(5 * t_contact, 0.04 * t_contact, 0.001) == TcChange::elastic);
+TEST_CASE("the pair rule: guard, enduring contact, and TC off") {
+  const double t_contact = 1e-5, window = 10 * t_contact, guard = 0.03 * t_contact;
+  auto rule = [&](double since_pair, double since_any) { return pair_rule({since_pair, since_any, window, guard}); };
+  CHECK(rule(INFINITY, INFINITY) == TcChange::none);                   // first meeting: an impact
+  CHECK(rule(5 * t_contact, 5 * t_contact) == TcChange::elastic);      // chatter within the window
+  CHECK(rule(11 * t_contact, 11 * t_contact) == TcChange::none);       // after the window: an impact
+  CHECK(rule(11 * t_contact, 0.5 * t_contact) == TcChange::none);      // a new pair, however busy the balls
+  CHECK(rule(5 * t_contact, 0.02 * t_contact) == TcChange::elastic_smooth);  // the guard
+  CHECK(rule(INFINITY, 0.02 * t_contact) == TcChange::elastic_smooth);       // the guard, for a new pair too
+  CHECK(rule(5 * t_contact, 0.04 * t_contact) == TcChange::elastic);
   // The guard is a fraction of the contact duration, not of the window: a ten times longer
-  // window leaves it where it is.
-  CHECK(pair_rule({5 * t_contact, 0.04 * t_contact, 0.001, 100 * t_contact, guard, v_real}) == TcChange::elastic);
-  CHECK(pair_rule({0, 0, 0, 0.0, guard, v_real}) == TcChange::none);  // TC off
-  CHECK(ball_rule({INFINITY, 0.5 * window, 1.0, window, guard, v_real}) == TcChange::elastic_smooth);
-  CHECK(ball_rule({INFINITY, 1.5 * window, 1.0, window, guard, v_real}) == TcChange::none);
+  // window leaves it where it is (before, it was 0.03 x the window: 0.3 contact durations at tc 10).
+  CHECK(pair_rule({5 * t_contact, 0.04 * t_contact, 100 * t_contact, guard}) == TcChange::elastic);
+  CHECK(pair_rule({0, 0, 0.0, guard}) == TcChange::none);  // TC off
+  CHECK(ball_rule({INFINITY, 0.5 * window, window, guard}) == TcChange::elastic_smooth);
+  CHECK(ball_rule({INFINITY, 1.5 * window, window, guard}) == TcChange::none);
 }
 
 TEST_SUITE_END();
