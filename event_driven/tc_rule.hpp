@@ -1,7 +1,7 @@
 #pragma once
 // The TC model's rule for enduring contacts (docs/model.md §5.5, §5.6; docs/enduring_contacts.md):
 // the pair memory and the decision, pure, so that a unit test can call them with numbers. The
-// engine only gathers the times and the approach speed and applies what the rule returns.
+// engine only gathers the times and applies what the rule returns.
 #include <array>
 #include <cstdint>
 #include <limits>
