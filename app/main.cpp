@@ -195,7 +195,7 @@ int cmd_run(const RunArgs& a) {
     std::cerr << "warning: --threads " << a.threads << " is more than the " << cores
               << " cores here: the threads take turns on them, and the run is slower than on " << cores << "\n";
   // A soft step of fewer balls than this is a few microseconds of work, and the threads hand
-  // over three times per step (~1 us each): docs/performance.md, "2026-12-20, session 16".
+  // over three times per step (~1 us each between these cores; docs/performance.md, "Threads").
   constexpr std::size_t kThreadsPayFromBalls = 2000;
   if (const std::size_t balls = engine->balls().position.size();
       !a.quiet && a.threads > 1 && kind == EngineKind::soft && balls < kThreadsPayFromBalls)

@@ -4,7 +4,7 @@
 // angles per event. In a loop over angles this takes about 100 instructions and 15 ns for the
 // pair where glibc's sin and cos take 155 and 26 ns, and 22 ns where each angle waits for the
 // last result (glibc 26): a wall search waits for each frame. Within one unit in the last
-// place, as glibc's (a test checks it against long double); docs/performance.md, "2026-12-18".
+// place, as glibc's (a test checks it against long double).
 #include <cmath>
 #include <cstdint>
 

@@ -151,7 +151,7 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now, Rescan scan, int 
     std::uint32_t* const near = near_.data();
     std::uint32_t count = n_;
     if (use_cells_) count = scan == Rescan::all ? grid_.gather_near(i, near) : grid_.gather_newly_near(i, cell_code, near);
-    // Two passes (docs/performance.md, "2026-12-17, night"): whether a neighbour approaches on a
+    // Two passes: whether a neighbour approaches on a
     // path that reaches contact is a coin toss, so the first pass keeps those that do by
     // counting, without a branch; the second times only them, in the same order.
     const HotBall* __restrict const hot = hot_.data();

@@ -211,7 +211,7 @@ WallHit predict_wall_moving(const VialMotion& motion, const GapCurvature& bounds
       // A gap that surely closes, however far it is still open: its root is bracketed by the
       // two parabolas (docs/model.md §5.3) and polished at once, instead of stepping up to the
       // wall first (7 conservative steps a contact on average in the dense bed, then GSL's Brent,
-      // about ten evaluations on a wide bracket: docs/performance.md, "2026-12-18, session 14").
+      // about ten evaluations on a wide bracket, as measured in the dense bed).
       if (!(rate[k] < 0)) continue;
       const double f0 = std::max(gap[k], 0.0);
       const double disc = rate[k] * rate[k] - 2 * M[k] * f0;

@@ -8,7 +8,7 @@
 // place in it and its event kept per ball (DynamO's "sorter" part). It was a Boost.Heap
 // d_ary_heap (mutable): that one keeps its values in a std::list and its heap of list
 // iterators, so every comparison of a sift loaded a list node; its sifts were a tenth of an
-// event run (docs/performance.md, "2026-12-18, session 14"). Each ball has one entry, so the
+// event run, measured with perf on the 924-ball cell. Each ball has one entry, so the
 // keys (t, ball) are distinct, the order is total and the pops are those of any correct heap:
 // the same events in the same order as the Boost.Heap gave, bit for bit.
 #include "event_driven/predict.hpp"

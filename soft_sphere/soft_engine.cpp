@@ -85,7 +85,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
                  scene.soft.tangential_model == TangentialModel::walton};
   friction_ = scene.material.friction > 0;
   skin_ = scene.soft.skin_over_diameter * 2 * r_;
-  reach_slack_ = skin_ / 64;  // docs/performance.md, "2026-12-20, session 16"
+  reach_slack_ = skin_ / 64;  // a small slack: few pairs listed as within reach, rescanned only when a ball moves beyond it
   cutoff_ = 2 * r_ + skin_;
 
   const VialState v0 = motion_.at(0.0);

@@ -178,7 +178,7 @@ class SoftSphereEngine final : public Engine {
                    std::uint32_t extra_flags) const;
   void rebuild_neighbors();
   /// Renumbers the slots in the neighbour grid's cell order and carries the pair list over
-  /// (docs/performance.md, "Balls numbered in space").
+  /// (neighbours then sit near each other in memory, so the pair loops read the positions in order).
   void number_in_space();
   /// With threads: the shared balls, each one's block of pair terms (contrib_begin_) and each
   /// pair's entries in them (contrib_at_).

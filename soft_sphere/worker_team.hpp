@@ -1,5 +1,5 @@
 #pragma once
-// A fixed team of threads for the soft engine's step stages (docs/performance.md, "Threads").
+// A fixed team of threads for the soft engine's step stages (when threads pay: docs/performance.md, "Threads").
 // The caller is member 0, the team's own threads are members 1..n-1; run(f) calls f(k) on every
 // member k and returns when all are done. A stage lasts microseconds and a wake-up through the
 // kernel costs tens of them, so members spin between stages (with the CPU's pause hint) and only

@@ -22,19 +22,18 @@
 // wall's position by round-off; the soft engine's Walton stiffness takes its cube root from
 // soft::cube_root (within 1 ulp, where glibc's cbrt is off by up to 3.3 ulp) and x =
 // (S - S*).ds_t / (mu N |ds_t| - S*.ds_t) with one division. The event logs keep their impact
-// counts; E_d of both engines moved within its error (docs/performance.md, "2026-12-17, late
-// night").
+// counts; E_d of both engines moved within its error.
 //
 // 2026-12-18, both engines: the vial's motion takes its sines and cosines from sin_cos
 // (core/sin_cos.hpp, within 1 ulp like glibc's, about a third fewer instructions and a shorter
 // dependency chain), and sums the translation one harmonic at a time (sin_part sin(w t) +
 // cos_part cos(w t)). The wall moves by round-off; the soft logs diverge from there, the event
-// logs keep their impact counts. E_d within its error (docs/performance.md, "2026-12-18").
-// 2026-12-18 (session 14), event engine: the moving-wall finder polishes a contact by Newton's
+// logs keep their impact counts. E_d within its error.
+// 2026-12-18, event engine: the moving-wall finder polishes a contact by Newton's
 // steps on its bracket as soon as the gap surely closes, instead of stepping up to the wall
 // and calling Brent; the contact times move within the finder's tolerance (a thousandth of
 // it), and the literal scene's dense log diverges from there (2148 -> 2177 impacts in 0.05 s).
-// E_d within its error (docs/performance.md, "2026-12-18, session 14").
+// E_d within its error.
 #include "core/engine.hpp"
 #include "engines/make_engine.hpp"
 #include "core/scene_loader.hpp"

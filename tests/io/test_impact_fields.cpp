@@ -1,5 +1,5 @@
 // The impact record's fields are declared once (core/impact_fields.inl): the struct, the HDF5
-// compound type and the README's table must all follow that list.
+// compound type and the manual's table (docs/usage.md) must all follow that list.
 #include "core/impact.hpp"
 #include "io/run_file.hpp"
 #include "test_util.hpp"
@@ -16,8 +16,8 @@ TEST_SUITE_BEGIN("unit/io/impact_fields");
 
 using namespace millsim;
 
-TEST_CASE("the README's table of /impacts is the one generated from core/impact_fields.inl") {
-  std::ifstream in(test::source_path("README.md"));
+TEST_CASE("the manual's table of /impacts is the one generated from core/impact_fields.inl") {
+  std::ifstream in(test::source_path("docs/usage.md"));
   std::stringstream text;
   text << in.rdbuf();
   const std::string readme = text.str();
@@ -27,7 +27,7 @@ TEST_CASE("the README's table of /impacts is the one generated from core/impact_
   REQUIRE(b != std::string::npos);
   const std::string table = readme.substr(a + begin.size(), b - a - begin.size());
   const std::string generated = impact_fields_markdown();
-  if (table != generated) MESSAGE("paste this between the markers in README.md:\n" << generated);
+  if (table != generated) MESSAGE("paste this between the markers in docs/usage.md:\n" << generated);
   CHECK(table == generated);
 }
 
