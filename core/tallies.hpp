@@ -65,6 +65,8 @@ class Tallies final : public ImpactSink {
   void load_state(StateReader& in);
 
   double window_s() const { return t_end_ - t_start_; }
+  /// The normal approach speed from which a contact counts as a real impact [m/s].
+  double real_impact_speed_m_s() const { return real_speed_; }
   /// Energy of every impact in the window; count of the real ones.
   EnergyCount total, head_on, glancing, ball_ball, ball_wall, ball_side, ball_cap, short_contacts, long_contacts;
   EnergyCount real;  ///< real impacts only: energy and count (the per-impact averages)

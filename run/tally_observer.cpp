@@ -35,7 +35,7 @@ void TallyObserver::finish(const RunContext& ctx, RunOutcome& out) {
   s.impacts_ball_ball = static_cast<long long>(T.ball_ball.count);
   s.impacts_ball_wall = static_cast<long long>(T.ball_wall.count);
   s.impacts_open_at_end = static_cast<long long>(T.open_at_end);
-  s.real_impact_speed_m_s = real_impact_speed_m_s(ctx.scene);
+  s.real_impact_speed_m_s = T.real_impact_speed_m_s();
   s.impacts_below_real_speed = static_cast<long long>(T.below_real_speed.count);
   s.E_d_below_real_speed_W = T.rate_W(T.below_real_speed);
   s.impacts_flagged_tc_elastic = static_cast<long long>(T.flagged_tc_elastic.count);
