@@ -163,7 +163,9 @@ if(MILLSIM_TESTS)
     set_tests_properties(cli.sigkill_during_frames_resumes_bit_identical PROPERTIES ENVIRONMENT "MILLSIM_FRAME_KILLS=4")
   endif()
   add_test(NAME cli.compare_killed_resumes_cells_bit_identical
-    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/compare_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/compare_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out keep)
+  add_test(NAME cli.compare_without_impact_tables_resumes_bit_identical
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/compare_resume.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out drop)
   add_test(NAME cli.full_disk_refused_early_or_stops_cleanly
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/disk_full.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   set_tests_properties(cli.full_disk_refused_early_or_stops_cleanly PROPERTIES SKIP_RETURN_CODE 77)

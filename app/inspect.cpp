@@ -128,7 +128,11 @@ int cmd_info(const std::string& path) {
               << num(value(s, "total_ball_mass_g")) << " g), powder " << num(value(s, "powder_mass_g")) << " g (C_R "
               << num(value(s, "charge_ratio")) << "), restitution " << num(value(s, "restitution")) << ", friction "
               << num(value(s, "friction")) << "\n";
-  std::cout << "  the file holds " << f.impacts << " impacts (real and flagged, warm-up included) and " << f.frames << " frames\n";
+  if (f.attrs.impacts_kept)
+    std::cout << "  the file holds " << f.impacts << " impacts (real and flagged, warm-up included) and " << f.frames << " frames\n";
+  else
+    std::cout << "  the impacts were tallied but not stored (a study cell run without --keep-impacts); the file holds " << f.frames
+              << " frames\n";
   if (!f.failure.items.empty()) {
     std::cout << "  the run FAILED:";
     for (const auto& [key, x] : f.failure.items)

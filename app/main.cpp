@@ -206,7 +206,7 @@ int cmd_run(const RunArgs& a) {
     for (const auto& w : cost_warnings(kind, *engine, scene, resume ? resume->checkpoint.time_s : 0.0,
                                        resume ? resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0)))
       std::cerr << "warning: " << w << "\n";
-  Session session(*engine, scene, out, resume ? &resume->checkpoint : nullptr, SessionOptions{kMinFreeBytes, a.compress});
+  Session session(*engine, scene, out, resume ? &resume->checkpoint : nullptr, SessionOptions{kMinFreeBytes, a.compress, std::nullopt});
   RunOptions opts;
   if (!a.quiet && isatty(STDERR_FILENO)) opts.progress = print_progress;
   opts.frames_every_s = a.frames_every.value_or(0.0);  // a resumed run keeps its own (the session sets it)
@@ -359,6 +359,8 @@ int main(int argc, char** argv) {
   compare->add_option("--engines", ca.engines, "comma-separated engines, replacing the study's (soft,event)");
   compare->add_option("--shard", ca.shard, "run only shard K of N (K/N), for job-array schedulers");
   compare->add_option("--merge", ca.merge, "build the report from the finished cells in these folders")->expected(1, -1);
+  compare->add_flag("--keep-impacts", ca.keep_impacts,
+                    "store every cell's impact table in its run file (default: summaries, spectra and series only)");
   compare->add_flag("--no-plots", ca.no_plots, "skip the figures");
   compare->add_flag("--quiet", ca.quiet, "no progress lines");
 

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   compare->add_option("--jobs", ca.jobs, "threads per rank (default 1)")->default_val(1);
   compare->add_flag("--quick", ca.quick, "apply the study's [study.quick] settings");
   compare->add_option("--engines", ca.engines, "comma-separated engines, replacing the study's");
+  compare->add_flag("--keep-impacts", ca.keep_impacts,
+                    "store every cell's impact table in its run file (default: summaries, spectra and series only)");
   compare->add_flag("--no-plots", ca.no_plots, "skip the figures");
   compare->add_flag("--quiet", ca.quiet, "no progress lines");
   try {

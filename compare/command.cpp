@@ -43,6 +43,7 @@ int run_compare(const CompareCommand& a, const std::function<void()>& barrier, i
   ro.jobs = a.jobs;
   ro.progress = !a.quiet;
   ro.checkpoint_every_s = study.checkpoint_every_s;
+  ro.keep_impacts = a.keep_impacts;
   if (size > 1) {  // MPI: one shard per rank, all writing records into the same folder
     if (!a.shard.empty() || !a.merge.empty()) throw ConfigError("--shard and --merge do not combine with MPI ranks");
     ro.shard_k = rank + 1, ro.shard_n = size;

@@ -13,6 +13,7 @@ struct CompareCommand {
   std::vector<std::string> merge;
   int jobs = 0;
   bool quick = false, no_plots = false, quiet = false;
+  bool keep_impacts = false;  ///< store each cell's impact table (RunnerOptions::keep_impacts)
 };
 
 /// Returns the process exit code; throws ConfigError / std::runtime_error on bad input or

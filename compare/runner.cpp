@@ -60,6 +60,7 @@ void write_record(const std::string& path, const Cell& c, const CellResult& r) {
   std::ostringstream o;
   o << "# millsim study cell record: written when the cell finished; reused while the key matches\n";
   o << "key = " << quoted(c.key) << "\nlabel = " << quoted(c.label) << "\nmillsim_version = " << quoted(kVersion) << "\n";
+  o << "impacts_kept = " << (r.impacts_kept ? "true" : "false") << "\n";
   o << "\n[summary]\n";
   for (const auto& [k, v] : r.summary.to_values().items) {
     o << quoted(k) << " = ";
@@ -87,20 +88,23 @@ std::vector<double> read_array(const toml::table& t, const char* key) {
   return v;
 }
 
-CellResult run_one(const Cell& c, const std::string& dir, double checkpoint_every_s) {
+CellResult run_one(const Cell& c, const std::string& dir, double checkpoint_every_s, bool keep_impacts) {
   CellResult r;
   r.h5_path = cell_h5_path(dir, c);
+  r.impacts_kept = keep_impacts;
+  SessionOptions so;
+  so.keep_impacts = keep_impacts;
   auto engine = make_engine(c.engine, c.scene);
   std::optional<RunCheckpoint> resume = fitting_checkpoint(r.h5_path, identity_of(*engine, c.scene));
   std::unique_ptr<Session> session;
   if (resume) {
     try {
-      session = std::make_unique<Session>(*engine, c.scene, r.h5_path, &*resume);
-    } catch (const std::exception&) {  // the cell's file does not fit its checkpoint: start afresh
+      session = std::make_unique<Session>(*engine, c.scene, r.h5_path, &*resume, so);
+    } catch (const std::exception&) {  // the cell's file does not fit its checkpoint (or the impact table kept): start afresh
       resume.reset();
     }
   }
-  if (!session) session = std::make_unique<Session>(*engine, c.scene, r.h5_path, nullptr);
+  if (!session) session = std::make_unique<Session>(*engine, c.scene, r.h5_path, nullptr, so);
   RunOptions opts;
   opts.checkpoint_every_s = checkpoint_every_s;
   r.resumed_from_s = resume ? resume->time_s : NAN;
@@ -135,6 +139,7 @@ std::optional<CellResult> load_cell_result(const std::string& dir, const Cell& c
   if (t["key"].value<std::string>().value_or("") != c.key) return std::nullopt;
   CellResult r;
   r.reused = true;
+  r.impacts_kept = t["impacts_kept"].value<bool>().value_or(true);  // records before the key kept them
   r.h5_path = cell_h5_path(dir, c);
   ValueList values;
   if (const toml::table* s = t["summary"].as_table())
@@ -178,7 +183,9 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
   for (const Cell& c : cells) {
     if (static_cast<int>(c.index % static_cast<std::size_t>(opts.shard_n)) != opts.shard_k - 1) continue;
     ++mine;
-    if (auto r = load_cell_result(opts.out_dir, c)) {
+    auto r = load_cell_result(opts.out_dir, c);
+    if (r && opts.keep_impacts && !r->impacts_kept) r.reset();  // asked for the impact table it does not have: run again
+    if (r) {
       // A study killed between a cell's end and its record leaves a checkpoint behind.
       std::error_code ignored;
       fs::remove(checkpoint_path_for(r->h5_path), ignored);
@@ -208,7 +215,7 @@ std::vector<std::optional<CellResult>> run_cells(const std::vector<Cell>& cells,
       const Cell& c = cells[todo[k]];
       const auto t0 = std::chrono::steady_clock::now();
       try {
-        CellResult r = run_one(c, opts.out_dir, opts.checkpoint_every_s);
+        CellResult r = run_one(c, opts.out_dir, opts.checkpoint_every_s, opts.keep_impacts);
         write_record(cell_record_path(opts.out_dir, c), c, r);
         std::lock_guard<std::mutex> lock(mu);
         ++done;

@@ -17,6 +17,7 @@ struct CellResult {
   RunSummary summary;
   std::vector<double> energy_edges_J, energy_fraction, angle_edges_deg, angle_dissipation_fraction;
   bool reused = false;
+  bool impacts_kept = false;  ///< the cell's run file holds its impact table
   std::string h5_path;
   double resumed_from_s = NAN;  ///< the checkpoint time this run of the cell resumed from [s]; NaN: from t = 0
 };
@@ -29,6 +30,11 @@ struct RunnerOptions {
   /// Each cell checkpoints this often (simulated s) next to its HDF5 file; a cell whose record
   /// is missing but whose checkpoint fits resumes from it, bit for bit. 0 = no checkpoints.
   double checkpoint_every_s = 0.1;
+  /// Store each cell's impact table in its run file. Off, a cell's file keeps its summary,
+  /// series and spectra (what the report reads) and /impacts stays empty: the full study's
+  /// impact tables take tens of GB. A record of a cell run without them is not reused when
+  /// they are asked for, nor is its checkpoint.
+  bool keep_impacts = false;
 };
 
 /// Where a cell's record and HDF5 file live under `dir`.

@@ -114,6 +114,8 @@ H5RunWriter::H5RunWriter(const std::string& path, const RunAttributes& attrs, st
   string_attribute(f, "millsim_commit", attrs.commit, path_);
   string_attribute(f, "compiler", attrs.compiler, path_);
   number_attribute<std::uint64_t>(f, "seed", attrs.seed, path_);
+  number_attribute<std::uint64_t>(f, "impacts_kept", attrs.impacts_kept ? 1 : 0, path_);
+  impacts_kept_ = attrs.impacts_kept;
 
   h_->type = impact_type();
   hsize_t dims = 0, maxdims = H5S_UNLIMITED, chunk = chunk_;
@@ -185,7 +187,8 @@ RunAttributes read_run_attributes(hid_t f, const std::string& path) {
           read_string_attribute(f, "start_time_utc"),
           read_number_attribute<std::uint64_t>(f, "seed", path, "not a millsim run file"),
           read_string_attribute(f, "millsim_commit"),
-          read_string_attribute(f, "compiler")};
+          read_string_attribute(f, "compiler"),
+          H5Aexists(f, "impacts_kept") <= 0 || read_number_attribute<std::uint64_t>(f, "impacts_kept", path, "not a millsim run file") != 0};
 }
 }  // namespace
 
@@ -315,6 +318,7 @@ void H5RunWriter::open_existing(const std::string& what, std::uint64_t frames) {
   }
   h_->type = impact_type();
   h_->direct_chunk = direct_chunk_of(h_->impacts);
+  impacts_kept_ = read_run_attributes(h_->file, path_).impacts_kept;
   open_frames(frames);
 }
 
@@ -376,6 +380,7 @@ H5RunWriter::~H5RunWriter() {
 }
 
 void H5RunWriter::consume(std::span<const Impact> impacts) {
+  if (!impacts_kept_) return;  // tallied by the run, not stored (RunAttributes::impacts_kept)
   for (const Impact& im : impacts) {
     buffer_.push_back(im);
     if (buffer_.size() >= chunk_) flush();

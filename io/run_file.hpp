@@ -20,6 +20,10 @@ struct RunAttributes {
   std::uint64_t seed = 0;
   std::string commit = "";    ///< git commit of the source that built the writer ("+dirty": with changes)
   std::string compiler = "";  ///< compiler and build type
+  /// false: the impacts are tallied but not stored, /impacts stays empty (a study cell without
+  /// --keep-impacts: its summary, spectra and series are the cell's record). Root attribute
+  /// "impacts_kept" (1/0); a file without it kept them.
+  bool impacts_kept = true;
 };
 
 /// Named columns written as one group of 1-D datasets (e.g. /series, /spectra/energy).
@@ -112,6 +116,7 @@ class H5RunWriter final : public ImpactSink {
   std::size_t vial_mesh_triangles() const { return mesh_triangles_; }
   void close();
   std::uint64_t impacts_written() const { return written_; }
+  bool impacts_kept() const { return impacts_kept_; }
   /// Impacts received but not yet written (less than a chunk).
   const std::vector<Impact>& buffered() const { return buffer_; }
   const std::string& path() const { return path_; }
@@ -138,6 +143,7 @@ class H5RunWriter final : public ImpactSink {
   std::size_t chunk_;
   std::vector<Impact> buffer_;
   std::uint64_t written_ = 0;
+  bool impacts_kept_ = true;  ///< RunAttributes::impacts_kept
   // /frames datasets, created at the first frame.
   std::size_t frame_balls_ = 0;
   std::uint64_t frame_capacity_ = 0;

@@ -48,10 +48,15 @@ Session::Session(Engine& engine, const Scene& scene, const std::string& run_file
       throw std::runtime_error(run_file + ": cannot resume into this file: " + *why);
     ResumePoint at = resume->resume_point();
     at.frame_capacity = frames_in_run(scene.run.duration_s, resume->frames_every_s);
+    const bool kept = read_run_file_info(run_file).attrs.impacts_kept;
+    if (options.keep_impacts && *options.keep_impacts != kept)
+      throw std::runtime_error(run_file + ": cannot resume into this file: it was run " + (kept ? "with" : "without") +
+                               " its impact table, this run " + (*options.keep_impacts ? "keeps" : "drops") + " it");
     writer_ = H5RunWriter::resume(run_file, at, 4096, options.impact_deflate_level);
   } else {
-    writer_ = std::make_unique<H5RunWriter>(run_file, RunAttributes{run, utc_timestamp(), scene.run.seed, kCommit, kCompiler}, 4096,
-                                            options.impact_deflate_level);
+    writer_ = std::make_unique<H5RunWriter>(
+        run_file, RunAttributes{run, utc_timestamp(), scene.run.seed, kCommit, kCompiler, options.keep_impacts.value_or(true)}, 4096,
+        options.impact_deflate_level);
   }
   if (options.min_free_bytes > 0) {  // the file could be created; is there room for it to grow?
     std::error_code ec;

@@ -29,6 +29,9 @@ struct SessionOptions {
   std::uintmax_t min_free_bytes = 0;
   /// Compress /impacts at this deflate level (1-9; 0: none). The data are the same either way.
   int impact_deflate_level = 0;
+  /// Store the impact table (RunAttributes::impacts_kept). Unset: a new file keeps it, a resumed
+  /// one does as it did. Set, a resumed file must have done the same (else std::runtime_error).
+  std::optional<bool> keep_impacts;
 };
 
 class Session {
