@@ -54,8 +54,10 @@ std::string scene_to_toml(const Scene& s) {
     o << "\n[[motion.translation]]\naxis = " << vec(t.axis) << "\namplitude_mm = " << num(1e3 * t.amplitude_m)
       << "\nphase_deg = " << num(t.phase_rad * kDeg) << "\nharmonic = " << t.harmonic << "\n";
   o << "\n[motion.precession]\naxis = " << vec(s.precession.cone_axis) << "\ntilt_deg = " << num(s.precession.tilt_rad * kDeg)
-    << "\nrate_rpm = " << num(s.precession.rate_rad_s * 60.0 / (2 * std::numbers::pi))
-    << "\nspin = " << (s.precession.spin ? "true" : "false") << "\n";
+    << (s.precession.rate_locked ? "\n# rate_rpm not given: locked to the vibration, frequency_hz x 60 = " +
+                                        num(60 * s.frequency_hz) + " rpm"
+                                  : "\nrate_rpm = " + num(s.precession.rate_rad_s * 60.0 / (2 * std::numbers::pi)))
+    << "\nphase_deg = " << num(s.precession.phase_rad * kDeg) << "\nspin = " << (s.precession.spin ? "true" : "false") << "\n";
   o << "\n[balls]\ndiameter_mm = " << num(2e3 * s.balls.radius_m);
   if (s.balls.explicit_init.empty()) o << "\ncount = " << s.balls.count;  // else the count is that of [[balls.at]]
   o << "\ndensity_kg_m3 = " << num(s.balls.density_kg_m3) << "\n";

@@ -25,6 +25,10 @@ struct Precession {
   Vec3 cone_axis{0, 0, 1};   ///< unit vector k in the lab frame; the vial axis when tilt = 0
   double tilt_rad = 0.0;     ///< cone half-angle alpha [rad]
   double rate_rad_s = 0.0;   ///< phi-dot [rad/s]
+  /// phi-dot set by the vibration, 2 pi f (the scene gives no rate_rpm): the paper's one
+  /// frequency for the shaking and the rotation. phi = phi-dot t + phase.
+  bool rate_locked = false;
+  double phase_rad = 0.0;    ///< phi at t = 0 [rad] (scene key phase_deg, default 0)
   bool spin = false;         ///< true: rigid rotation about k; false: wobble without own spin
 };
 

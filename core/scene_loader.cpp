@@ -149,7 +149,7 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
             read_translation(*arr->get(k)->as_table(), "motion.translation[" + std::to_string(k) + "]", ctx));
     }
     const toml::table* pt = mt ? subtable(*mt, "precession", file) : nullptr;
-    TableReader p(pt, "motion.precession", ctx, {"axis", "tilt_deg", "rate_rpm", "spin"});
+    TableReader p(pt, "motion.precession", ctx, {"axis", "tilt_deg", "rate_rpm", "phase_deg", "spin"});
     if (auto axis = p.vector3("axis", true)) {
       if (axis->norm() == 0) p.fail("axis", "must not be the zero vector");
       s.precession.cone_axis = axis->normalized();
@@ -157,7 +157,12 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
     double tilt = p.number("tilt_deg", 0.0);
     if (tilt < 0 || tilt > 90) p.fail("tilt_deg", "must be in [0, 90] degrees (got " + fmt(tilt) + ")");
     s.precession.tilt_rad = tilt * kDegToRad;
-    s.precession.rate_rad_s = p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
+    // No rate_rpm: the rotation runs at the vibration's frequency, as the paper's mill does (one
+    // motor drives both); 2 pi f is the translation's own angular frequency to the bit, so the
+    // two stay in phase however long the run (docs/model.md §2).
+    s.precession.rate_locked = !p.node("rate_rpm");
+    s.precession.rate_rad_s = s.precession.rate_locked ? 2 * M_PI * s.frequency_hz : p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
+    s.precession.phase_rad = p.number("phase_deg", 0.0) * kDegToRad;
     s.precession.spin = p.boolean("spin").value_or(false);
     if (s.frequency_hz == 0)
       for (const auto& t : s.translation)

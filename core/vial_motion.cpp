@@ -20,6 +20,7 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
       k_(p.cone_axis.normalized()),
       tilt_(p.tilt_rad),
       rate_(p.rate_rad_s),
+      phase_(p.phase_rad),
       cos_tilt_(sin_cos(p.tilt_rad).cos),
       spin_(p.spin) {
   translates_ = false;
@@ -67,7 +68,7 @@ void VialMotion::translation(double t, Vec3& centre, Vec3& velocity, Vec3* accel
 VialState VialMotion::at(double t) const {
   VialState s;
   translation(t, s.centre, s.velocity, &s.acceleration);
-  const double phi = rate_ * t;
+  const double phi = this->phi(t);
   if (spin_) {
     // Rigid rotation about k: Q = Rot(k, phi) Q_tilt, Omega = phi' k.
     s.rotation = rotation_about(k_, phi) * q_tilt_;
@@ -99,7 +100,7 @@ Vec3 VialMotion::to_body(const Vec3& p, double t) const {
     const SinCos wt = sin_cos(h.w * t);
     d -= centre_part(h, wt.sin, wt.cos);
   }
-  const double phi = rate_ * t;
+  const double phi = this->phi(t);
   const SinCos cone = sin_cos(phi);
   d = q_tilt_.transpose() * rotated(k_, cone.cos, -cone.sin, d);
   if (!spin_) {
@@ -114,7 +115,7 @@ void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega)
   if (spin_) {
     omega = rate_ * k_;
   } else if (rate_ != 0.0 && tilt_ != 0.0) {
-    const SinCos p = sin_cos(rate_ * t);
+    const SinCos p = sin_cos(phi(t));
     const Vec3 a = axis_par_ + p.cos * axis_perp_ + p.sin * axis_kxp_;
     omega = rate_ * (k_ - k_.dot(a) * a);
   } else {
@@ -127,7 +128,7 @@ VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
   translation(t, f.centre, f.velocity, nullptr);
   // a(t) = Rot(k, phi) a0 = (k.a0) k + cos(phi) a0_perp + sin(phi) k x a0_perp: the same for
   // spin true and false (the spin convention changes Omega, not the axis).
-  const SinCos p = sin_cos(rate_ * t);
+  const SinCos p = sin_cos(phi(t));
   const double sp = p.sin, cp = p.cos;
   f.axis = axis_par_ + cp * axis_perp_ + sp * axis_kxp_;
   f.axis_rate = rate_ * (-sp * axis_perp_ + cp * axis_kxp_);

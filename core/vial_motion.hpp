@@ -75,7 +75,10 @@ class VialMotion {
   std::vector<Harmonic> harmonics_;  ///< in the order of their first term
   double max_speed_ = 0, max_acceleration_ = 0;  ///< sums over the terms of A w and A w^2
   Vec3 k_;
-  double tilt_, rate_;
+  double tilt_, rate_, phase_;
+  /// The precession angle phi(t) = phi-dot t + phase (docs/model.md §2); with phase 0 it is
+  /// phi-dot t to the bit.
+  double phi(double t) const { return rate_ * t + phase_; }
   double cos_tilt_;  ///< cos(tilt_), once: the wobble's spin-back rate factor, needed at every impact (to_body)
   bool spin_;
   bool translates_;

@@ -51,7 +51,9 @@ TEST_CASE("the shipped SPEX scene loads with the paper's numbers in SI") {
   CHECK(s.frequency_hz == 17.6);
   REQUIRE(s.translation.size() == 2);
   CHECK(s.translation[1].phase_rad == doctest::Approx(M_PI / 2));
-  CHECK(s.precession.rate_rad_s == doctest::Approx(1054.0 * 2 * M_PI / 60));
+  CHECK(s.precession.rate_locked);  // no rate_rpm: the paper's one frequency
+  CHECK(s.precession.rate_rad_s == 2 * M_PI * 17.6);
+  CHECK(s.precession.phase_rad == 0.0);
   CHECK(s.material.youngs_modulus_pa == 200e9);
   CHECK(s.powder_mass_kg == doctest::Approx(5e-3));
 }

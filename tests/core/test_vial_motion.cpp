@@ -73,7 +73,7 @@ TEST_CASE("vial motion matches finite differences of the pose (both readings, sp
 TEST_CASE("the vial axis stays on the cone, and without spin Omega has no component along the axis") {
   Scene s = load_scene_file(test::source_path("configs/spex8000.toml")).scene;
   const VialMotion vm(s);
-  const double rate = 1054.0 * 2 * M_PI / 60;
+  const double rate = 2 * M_PI * 17.6;  // locked to the vibration
   for (double t = 0; t < 0.06; t += 0.0037) {
     const VialState st = vm.at(t);
     CHECK(std::acos(st.axis.dot(Vec3::UnitX())) * 180 / M_PI == doctest::Approx(15.0).epsilon(1e-12));
@@ -113,6 +113,46 @@ TEST_CASE("translation: each term is A sin(h w t + phase), also where consecutiv
     CHECK((s.acceleration - a_ref).norm() <= 1e-9); // [m/s^2], of 310 m/s^2
     CHECK((m.axis_frame(t).centre - s.centre).norm() == 0.0);  // one formula serves both
   }
+}
+
+namespace {
+/// The largest difference of the walls' place and velocities between t and t + periods / f,
+/// relative to their scales: the axis, Omega, the centre and its velocity. (Not Q itself: a
+/// wobble without spin turns the vial by 2 pi (1 - cos alpha) about its own axis per turn, which
+/// moves no wall of an axisymmetric vial.)
+double periodic_mismatch(const VialMotion& vm, double f, double t, int periods) {
+  const VialState a = vm.at(t), b = vm.at(t + periods / f);
+  return std::max({(a.axis - b.axis).norm(), (a.omega - b.omega).norm() / 30.0, (a.omega_dot - b.omega_dot).norm() / 900.0,
+                   (a.centre - b.centre).norm() / 0.025, (a.velocity - b.velocity).norm() / 2.8});
+}
+}  // namespace
+
+TEST_CASE("the precession is locked to the vibration unless a scene sets its own rate; phase_deg shifts it") {
+  // The paper: 17.6 Hz and 1054 rpm are the same frequency. Locked, the whole motion repeats
+  // every 1/f; at 1054 rpm the rotation slips 0.68 deg a period against the shaking.
+  for (const char* file : {"configs/spex8000.toml", "configs/spex8000_literal.toml"}) {
+    CAPTURE(file);
+    const Scene locked = load_scene_file(test::source_path(file)).scene;
+    REQUIRE(locked.precession.rate_locked);
+    const VialMotion vm(locked);
+    for (double t : {0.0, 0.0123, 0.4}) {
+      CHECK(periodic_mismatch(vm, 17.6, t, 1) < 1e-9);
+      CHECK(periodic_mismatch(vm, 17.6, t, 50) < 1e-9);
+    }
+    const Scene own = load_scene_file(test::source_path(file), {"motion.precession.rate_rpm=1054"}).scene;
+    CHECK_FALSE(own.precession.rate_locked);
+    CHECK(own.precession.rate_rad_s == doctest::Approx(1054 * 2 * M_PI / 60).epsilon(1e-15));
+    CHECK(periodic_mismatch(VialMotion(own), 17.6, 0.0123, 50) > 0.05);  // 34 deg of slip after 50 periods
+  }
+  // phase_deg = 90: at t = 0 the axis stands where the unshifted motion's stands a quarter
+  // turn later.
+  const Scene s0 = load_scene_file(test::source_path("configs/spex8000.toml")).scene;
+  const Scene s90 = load_scene_file(test::source_path("configs/spex8000.toml"), {"motion.precession.phase_deg=90"}).scene;
+  CHECK(s90.precession.phase_rad == doctest::Approx(M_PI / 2));
+  const VialState quarter = VialMotion(s0).at(0.25 / 17.6), shifted = VialMotion(s90).at(0.0);
+  CHECK((quarter.axis - shifted.axis).norm() < 1e-12);
+  CHECK((quarter.omega - shifted.omega).norm() < 1e-9);
+  CHECK((VialMotion(s0).at(0.0).axis - shifted.axis).norm() > 0.1);
 }
 
 TEST_CASE("a vial with no amplitude and no rate is still") {

@@ -71,10 +71,10 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
     const char* digest;
   };
   const Case cases[] = {
-      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1485, "c7e7208fea0eaf60"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 2095, "056b13dad37b9a6c"},
-      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3472, "69b65d240840dbe4"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2003, "00ded3d7b051bf8a"},
+      {EngineKind::soft, "configs/spex8000.toml", 0.05, 1644, "e9e9c4e5d6c37b5e"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1334, "5fac2e7fe6579847"},
+      {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3325, "78ff78231ae666d1"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 1852, "0e36d510c0dbb4f3"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));
