@@ -101,11 +101,7 @@ int run_compare(const CompareCommand& a, const std::function<void()>& barrier, i
   const std::string report = write_report(study, cells, results, dir, wall_s);
   if (!a.no_plots) draw_figures("plot_study.py", dir);
   if (!a.quiet) {
-    for (const auto& rd : study.readings)
-      for (auto e : study.engines)
-        std::cout << rd.name << ", " << engine_name(e) << ": "
-                  << proportionality_verdict(slope_of(average_over_seeds(cells, results), rd.name, e), study.tolerance).text
-                  << "\n";
+    for (const std::string& line : verdict_lines(study, average_over_seeds(cells, results))) std::cout << line << "\n";
     if (std::isfinite(wall_s)) std::cout << "The cells took " << wall_s << " s of wall time.\n";
     std::cout << "Report: " << dir << "/report.md, table: " << dir << "/cells.csv, data: " << dir << "/study.h5\n";
   }

@@ -67,19 +67,59 @@ LogLogFit fit_log_log(std::span<const double> x, std::span<const double> y, std:
   return f;
 }
 
-Verdict proportionality_verdict(const LogLogFit& fit, double tolerance) {
+const char* outcome_word(Outcome o) {
+  switch (o) {
+    case Outcome::holds: return "holds";
+    case Outcome::fails: return "fails";
+    case Outcome::cannot_tell: return "cannot tell";
+    case Outcome::not_testable: break;
+  }
+  return "not testable";
+}
+
+Outcome interval_outcome(double lo, double hi, double band_lo, double band_hi) {
+  if (!(lo <= hi)) return Outcome::not_testable;  // NaN: no interval
+  if (band_lo <= lo && hi <= band_hi) return Outcome::holds;
+  if (hi < band_lo || lo > band_hi) return Outcome::fails;
+  return Outcome::cannot_tell;
+}
+
+Outcome combined(const std::vector<Outcome>& parts) {
+  bool untested = parts.empty(), all_hold = true;
+  for (Outcome o : parts) {
+    if (o == Outcome::fails) return Outcome::fails;
+    untested |= o == Outcome::not_testable;
+    all_hold &= o == Outcome::holds;
+  }
+  return untested ? Outcome::not_testable : all_hold ? Outcome::holds : Outcome::cannot_tell;
+}
+Outcome combined(std::initializer_list<Outcome> parts) { return combined(std::vector<Outcome>(parts)); }
+
+std::string interval_reason(Outcome o, double lo, double hi, double band_lo, double band_hi, const char* what) {
+  char band[96], b[256];
+  if (std::isinf(band_lo)) std::snprintf(band, sizeof band, "the band below %.3g", band_hi);
+  else if (std::isinf(band_hi)) std::snprintf(band, sizeof band, "the band above %.3g", band_lo);
+  else std::snprintf(band, sizeof band, "the band [%.3g, %.3g]", band_lo, band_hi);
+  const char* rel = o == Outcome::holds ? "lies inside" : o == Outcome::fails ? "lies outside" : "reaches both inside and outside";
+  if (o == Outcome::not_testable) return "no interval";
+  std::snprintf(b, sizeof b, "the %s [%.3g, %.3g] %s %s", what, lo, hi, rel, band);
+  return b;
+}
+
+Verdict proportionality_verdict(const LogLogFit& fit, double tolerance, const char* what) {
   Verdict v;
-  char buf[256];
-  v.testable = fit.n >= 3 && std::isfinite(fit.p_lo);
-  if (!v.testable) {
-    std::snprintf(buf, sizeof buf, "E_d ∝ m_b: not testable (%d load(s) with a positive E_d; a slope's interval needs 3)", fit.n);
+  char buf[400];
+  if (fit.n < 3 || !std::isfinite(fit.p_lo)) {
+    v.reason = std::to_string(fit.n) + " load(s) with a positive E_d; a slope's interval needs 3";
+    std::snprintf(buf, sizeof buf, "%s: not testable (%s)", what, v.reason.c_str());
     v.text = buf;
     return v;
   }
-  const bool interval_ok = fit.p_lo <= 1.0 && 1.0 <= fit.p_hi;
-  v.proportional = interval_ok && std::fabs(fit.p - 1.0) <= tolerance;
-  std::snprintf(buf, sizeof buf, "E_d ∝ m_b: %s (p = %.3f%s, 95 %% interval [%.3f, %.3f], unweighted p = %.3f, tolerance %.2f, %d points)",
-                v.word(), fit.p, fit.weighted ? " weighted by the errors" : "", fit.p_lo, fit.p_hi, fit.p_unweighted, tolerance, fit.n);
+  v.outcome = interval_outcome(fit.p_lo, fit.p_hi, 1.0 - tolerance, 1.0 + tolerance);
+  v.reason = interval_reason(v.outcome, fit.p_lo, fit.p_hi, 1.0 - tolerance, 1.0 + tolerance, "slope's 95 % interval");
+  std::snprintf(buf, sizeof buf, "%s: %s (p = %.3f%s, 95 %% interval [%.3f, %.3f], unweighted p = %.3f, %d points: %s)", what,
+                v.word(), fit.p, fit.weighted ? " weighted by the errors" : "", fit.p_lo, fit.p_hi, fit.p_unweighted, fit.n,
+                v.reason.c_str());
   v.text = buf;
   return v;
 }

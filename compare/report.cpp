@@ -1,4 +1,6 @@
 #include "compare/report.hpp"
+
+#include <gsl/gsl_cdf.h>
 #include "engines/make_engine.hpp"
 
 #include "io/run_file.hpp"
@@ -87,6 +89,10 @@ std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std:
              [](const RunSummary& s) { return s.head_on_dissipation_share_stderr; });
     for (const RunSummary* s : group) {
       p.n_balls += static_cast<double>(s->n_balls) / n;
+      p.m_b_g += s->total_ball_mass_g / n;
+      const double onsets = static_cast<double>(s->impacts + s->impacts_below_real_speed);
+      p.onset_rate += (s->measured_s > 0 ? onsets / s->measured_s : NAN) / n;
+      p.share_80_90 += (s->impacts > 0 ? static_cast<double>(s->impacts_80_90_deg) / static_cast<double>(s->impacts) : NAN) / n;
       p.head_on += s->E_d_head_on_W / n;
       p.glancing += s->E_d_glancing_W / n;
       p.ball_ball += s->E_d_ball_ball_W / n;
@@ -97,6 +103,7 @@ std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std:
       const double imp = static_cast<double>(s->impacts);
       p.glancing_impact_share += (imp > 0 ? 1.0 - static_cast<double>(s->impacts_head_on) / imp : NAN) / n;
     }
+    p.onset_rate_err = p.collision_rate > 0 ? p.collision_rate_err * p.onset_rate / p.collision_rate : NAN;
     pts.push_back(p);
   }
   return pts;
@@ -105,9 +112,22 @@ std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std:
 LogLogFit slope_of(const std::vector<Point>& pts, const std::string& reading, EngineKind engine, double d) {
   std::vector<double> x, y, err;
   for (const Point& p : pts)
-    if (p.reading == reading && p.engine == engine && (d <= 0 || p.diameter_mm == d) && p.E_d > 0)
-      x.push_back(p.ball_mass_g), y.push_back(p.E_d), err.push_back(p.E_d_err);
+    if (p.reading == reading && p.engine == engine && (d <= 0 || p.diameter_mm == d) && p.E_d > 0 && p.m_b_g > 0)
+      x.push_back(p.m_b_g), y.push_back(p.E_d), err.push_back(p.E_d_err);
   if (x.size() < 2) return LogLogFit{NAN, NAN, NAN, NAN, static_cast<int>(x.size()), NAN, false};
+  return fit_log_log(x, y, err);
+}
+
+LogLogFit rate_slope(const std::vector<Point>& pts, const std::string& reading, EngineKind engine, double d, bool onsets) {
+  std::vector<double> x, y, err;
+  for (const Point& p : pts) {
+    const double f = onsets ? p.onset_rate : p.collision_rate;
+    if (p.reading == reading && p.engine == engine && p.diameter_mm == d && f > 0 && p.n_balls > 0)
+      x.push_back(p.n_balls), y.push_back(f), err.push_back(onsets ? p.onset_rate_err : p.collision_rate_err);
+  }
+  // The same ball count twice (two loads rounding to one count) is two points; three distinct
+  // counts are needed for an interval.
+  if (std::set<double>(x.begin(), x.end()).size() < 3) return LogLogFit{NAN, NAN, NAN, NAN, static_cast<int>(x.size()), NAN, false};
   return fit_log_log(x, y, err);
 }
 
@@ -120,17 +140,20 @@ void write_cells_csv(const std::string& dir, const std::vector<Cell>& cells, con
   std::ofstream csv(fs::path(dir) / "cells.csv");
   const char* cols[] = {"n_balls", "E_d_W", "E_d_stderr_W", "E_d_head_on_W", "E_d_glancing_W", "E_d_ball_ball_W",
                         "E_d_ball_wall_W", "E_d_long_contacts_W", "collision_rate_per_s", "collision_rate_stderr_per_s",
-                        "impacts", "impacts_below_real_speed", "impacts_flagged_tc_elastic", "impacts_flagged_reload", "E_d_flagged_tc_elastic_W",
+                        "impacts", "impacts_80_90_deg", "impacts_below_real_speed", "impacts_flagged_tc_elastic", "impacts_flagged_reload", "E_d_flagged_tc_elastic_W",
                         "E_d_flagged_reload_W", "mean_impact_energy_J", "mean_impact_energy_stderr_J",
                         "head_on_dissipation_share", "head_on_dissipation_share_stderr", "impacts_fraction_above_1e-5_J",
                         "impacts_fraction_above_1e-2_J", "mb_over_E_d_kg_per_W", "mb_over_E_d_head_on_kg_per_W",
                         "mb_over_E_d_glancing_kg_per_W", "ledger_residual_rel"};  // no wall time: the table is the same wherever a cell ran
-  csv << "reading,engine,diameter_mm,ball_mass_g,powder_mass_g,charge_ratio,restitution,seed";
+  // ball_mass_g is the balls placed (what the fits use), nominal_ball_mass_g the study's load
+  // (C_R m_p, what names the cell); charge_ratio is the study's, nominal.
+  csv << "reading,engine,diameter_mm,nominal_ball_mass_g,ball_mass_g,powder_mass_g,charge_ratio,restitution,seed";
   for (const char* c : cols) csv << "," << c;
   csv << ",key\n";
   for (std::size_t k = 0; k < cells.size(); ++k) {
     const Cell& c = cells[k];
-    csv << c.reading << "," << engine_name(c.engine) << "," << c.diameter_mm << "," << c.ball_mass_g << "," << c.powder_mass_g
+    csv << c.reading << "," << engine_name(c.engine) << "," << c.diameter_mm << "," << c.ball_mass_g << ","
+        << f("%.10g", results[k].summary.total_ball_mass_g) << "," << c.powder_mass_g
         << "," << (c.powder_mass_g > 0 ? c.ball_mass_g / c.powder_mass_g : NAN) << "," << c.restitution << "," << c.seed;
     for (const char* col : cols) csv << "," << f("%.10g", results[k].summary.number(col));
     csv << "," << c.key << "\n";
@@ -142,14 +165,15 @@ void write_study_h5(const Study& study, const std::vector<Cell>& cells, const st
                     const std::string& dir, const std::string& report) {
   H5Table t;
   std::vector<std::string> reading, engine, key;
-  std::vector<double> d, mb, mp, e, seed;
+  std::vector<double> d, mb, nominal, mp, e, seed;
   std::vector<std::vector<double>> ef, af;
   for (std::size_t k = 0; k < cells.size(); ++k) {
     reading.push_back(cells[k].reading);
     engine.push_back(engine_name(cells[k].engine));
     key.push_back(cells[k].key);
     d.push_back(cells[k].diameter_mm);
-    mb.push_back(cells[k].ball_mass_g);
+    mb.push_back(results[k].summary.total_ball_mass_g);
+    nominal.push_back(cells[k].ball_mass_g);
     mp.push_back(cells[k].powder_mass_g);
     e.push_back(cells[k].restitution);
     seed.push_back(static_cast<double>(cells[k].seed));
@@ -157,11 +181,12 @@ void write_study_h5(const Study& study, const std::vector<Cell>& cells, const st
     af.push_back(results[k].angle_dissipation_fraction);
   }
   t.text = {{"reading", reading}, {"engine", engine}, {"key", key}};
-  t.numbers = {{"diameter_mm", d}, {"ball_mass_g", mb}, {"powder_mass_g", mp}, {"restitution", e}, {"seed", seed}};
+  t.numbers = {{"diameter_mm", d}, {"ball_mass_g", mb}, {"nominal_ball_mass_g", nominal}, {"powder_mass_g", mp}, {"restitution", e}, {"seed", seed}};
   for (const char* col : {"n_balls", "E_d_W", "E_d_stderr_W", "E_d_head_on_W", "E_d_glancing_W", "E_d_ball_ball_W",
                           "E_d_ball_wall_W", "collision_rate_per_s", "mb_over_E_d_kg_per_W", "mb_over_E_d_head_on_kg_per_W",
                           "mb_over_E_d_glancing_kg_per_W", "collision_rate_stderr_per_s", "mean_impact_energy_J",
-                          "head_on_dissipation_share", "head_on_dissipation_share_stderr", "impacts", "wall_time_s"}) {
+                          "head_on_dissipation_share", "head_on_dissipation_share_stderr", "impacts", "impacts_80_90_deg",
+                          "impacts_below_real_speed", "measured_s", "wall_time_s"}) {
     std::vector<double> v;
     for (const auto& r : results) v.push_back(r.summary.number(col));
     t.numbers.emplace_back(col, v);
@@ -181,13 +206,15 @@ void write_study_h5(const Study& study, const std::vector<Cell>& cells, const st
                     {"report_md", report}});
 }
 
-/// "E_d ∝ m_b?" per reading and engine, pooled and per size.
+/// "E_d ∝ m_b?" per reading and engine, pooled and per size, on the balls placed.
 std::string proportionality_section(const Study& study, const std::vector<Point>& pts) {
   std::ostringstream md;
   md << "## Is E_d proportional to the total ball mass m_b?\n\n"
-     << "Log-log slope p of E_d against m_b, each point weighted by its error, with its 95 % interval (the unweighted "
-        "slope beside it); the verdict passes when the interval contains 1 and |p - 1| <= "
-     << study.tolerance << ", and is not testable with fewer than 3 loads. k is the fit E_d = k m_b through the origin.\n\n";
+     << "m_b is the mass of the balls placed (number x ball mass), not the nominal load: at 9.52 mm the nominal 5 g "
+        "holds one ball of 3.55 g. Log-log slope p of E_d against m_b, each point weighted by its error, with its 95 % "
+        "interval (the unweighted slope beside it). A verdict **holds** when the interval lies inside 1 ± "
+     << study.tolerance << ", *fails* when it lies outside, and *cannot tell* when it reaches both; it is not "
+        "testable with fewer than 3 loads. k is the fit E_d = k m_b through the origin.\n\n";
   md << "| reading | engine | sizes | p | 95 % interval | p unweighted | k (W/g) | R² | verdict |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const std::string& rd : readings_of(pts))
     for (EngineKind e : study.engines) {
@@ -195,7 +222,7 @@ std::string proportionality_section(const Study& study, const std::vector<Point>
         const LogLogFit lf = slope_of(pts, rd, e, d);
         std::vector<double> x, y;
         for (const Point& p : pts)
-          if (p.reading == rd && p.engine == e && (d <= 0 || p.diameter_mm == d)) x.push_back(p.ball_mass_g), y.push_back(p.E_d);
+          if (p.reading == rd && p.engine == e && (d <= 0 || p.diameter_mm == d)) x.push_back(p.m_b_g), y.push_back(p.E_d);
         const OriginFit of = x.empty() ? OriginFit{} : fit_through_origin(x, y);
         const Verdict v = proportionality_verdict(lf, study.tolerance);
         md << "| " << rd << " | " << engine_name(e) << " | " << (d <= 0 ? std::string("all") : f("%g mm", d)) << " | "
@@ -208,7 +235,7 @@ std::string proportionality_section(const Study& study, const std::vector<Point>
   md << "\n";
   for (const std::string& rd : readings_of(pts))
     for (EngineKind e : study.engines)
-      md << "- " << rd << ", " << engine_name(e) << " engine: " << proportionality_verdict(slope_of(pts, rd, e), study.tolerance).text
+      md << "- " << rd << ", " << engine_name(e) << " engine, all sizes: " << proportionality_verdict(slope_of(pts, rd, e), study.tolerance).text
          << "\n";
   return md.str();
 }
@@ -288,98 +315,200 @@ std::string cross_engine_section(const std::vector<Point>& pts) {
   return md.str();
 }
 
-/// A finding's verdict: "holds", "fails", or "not testable (why)".
-std::string finding(bool testable, bool ok, const std::string& why_not) {
-  return !testable ? "not testable (" + why_not + ")" : ok ? "holds" : "fails";
+/// The mean of `v` with its 95 % interval over the values (Student t; NaN below 2 values).
+struct MeanInterval {
+  double mean = NAN, lo = NAN, hi = NAN;
+  int n = 0;
+};
+MeanInterval mean_interval(const std::vector<double>& v) {
+  MeanInterval m;
+  std::vector<double> ok;
+  for (double x : v)
+    if (std::isfinite(x)) ok.push_back(x);
+  m.n = static_cast<int>(ok.size());
+  if (ok.empty()) return m;
+  m.mean = std::accumulate(ok.begin(), ok.end(), 0.0) / m.n;
+  if (m.n < 2) return m;
+  double var = 0;
+  for (double x : ok) var += (x - m.mean) * (x - m.mean);
+  const double half = gsl_cdf_tdist_Pinv(0.975, m.n - 1) * std::sqrt(var / (m.n - 1) / m.n);
+  m.lo = m.mean - half, m.hi = m.mean + half;
+  return m;
+}
+
+/// A finding's verdict from its parts' outcomes, with the parts' reasons joined.
+Verdict verdict_of(const std::vector<std::pair<Outcome, std::string>>& parts) {
+  Verdict v;
+  std::vector<Outcome> o;
+  for (const auto& [out, why] : parts) {
+    o.push_back(out);
+    if (!why.empty()) v.reason += (v.reason.empty() ? "" : "; ") + why;
+  }
+  v.outcome = combined(o);
+  return v;
+}
+
+/// The values of one size's points.
+template <class F>
+std::vector<double> values_at(const std::vector<Point>& pts, const std::string& rd, EngineKind e, double d, F value) {
+  std::vector<double> v;
+  for (const Point& p : pts)
+    if (p.reading == rd && p.engine == e && p.diameter_mm == d) v.push_back(value(p));
+  return v;
 }
 
 bool has_size(const std::vector<double>& sizes, double d) {
   return std::any_of(sizes.begin(), sizes.end(), [&](double s) { return std::fabs(s - d) < 0.01; });
 }
 
-/// The paper's findings (docs/model.md §9.1-9.4) for one reading and engine: the four verdicts and
-/// the lines giving their numbers.
-std::array<std::string, 4> findings_of(const Study& study, const std::vector<Point>& pts, const std::string& rd, EngineKind e,
-                                       std::ostringstream& fd) {
-  std::array<std::string, 4> v;
+}  // namespace
+
+Findings findings_of(const Study& study, const std::vector<Point>& pts, const std::string& rd, EngineKind e) {
+  Findings F;
   const auto sizes = sizes_of(pts);
-  auto mine = [&](const Point& p) { return p.reading == rd && p.engine == e; };
-  // 9.1: proportional and nearly independent of size: per-size k within a factor 1.3.
-  double kmin = 1e300, kmax = 0;
-  int sizes_with_cells = 0;
-  for (double d : sizes) {
-    std::vector<double> x, y;
-    for (const Point& p : pts)
-      if (mine(p) && p.diameter_mm == d) x.push_back(p.ball_mass_g), y.push_back(p.E_d);
-    if (x.empty()) continue;
-    const double k = fit_through_origin(x, y).k;
-    kmin = std::min(kmin, k), kmax = std::max(kmax, k), ++sizes_with_cells;
+  const double tol = study.tolerance;
+  // 9.1: E_d ∝ m_b pooled and at every size, with one E_d/m_b across sizes (within 1.3x).
+  {
+    std::vector<std::pair<Outcome, std::string>> parts;
+    const Verdict pooled = proportionality_verdict(slope_of(pts, rd, e), tol);
+    parts.emplace_back(pooled.outcome, "pooled slope " + f("%.3f", slope_of(pts, rd, e).p) + " " + pooled.word());
+    std::string per_size;
+    double kmin = INFINITY, kmax = -INFINITY, smin = 0, smax = 0;
+    for (double d : sizes) {
+      const LogLogFit lf = slope_of(pts, rd, e, d);
+      const Verdict v = proportionality_verdict(lf, tol);
+      parts.emplace_back(v.outcome, "");
+      per_size += (per_size.empty() ? "" : ", ") + f("%g mm ", d) + f("p = %.3f ", lf.p) + "[" + f("%.3f", lf.p_lo) + ", " +
+                  f("%.3f", lf.p_hi) + "] " + v.word();
+      std::vector<double> x = values_at(pts, rd, e, d, [](const Point& p) { return p.m_b_g; });
+      std::vector<double> y = values_at(pts, rd, e, d, [](const Point& p) { return p.E_d; });
+      if (x.empty()) continue;
+      const OriginFit of = fit_through_origin(x, y);
+      if (of.k < kmin) kmin = of.k, smin = of.k_stderr;
+      if (of.k > kmax) kmax = of.k, smax = of.k_stderr;
+    }
+    Outcome spread = Outcome::not_testable;
+    std::string spread_text = "one ball size";
+    if (sizes.size() >= 2 && kmin > 0) {
+      // E_d/m_b of the largest over the smallest, each +-2 standard errors.
+      const double r = kmax / kmin, lo = (kmax - 2 * smax) / (kmin + 2 * smin);
+      const double hi = kmin - 2 * smin > 0 ? (kmax + 2 * smax) / (kmin - 2 * smin) : INFINITY;
+      spread = interval_outcome(std::max(lo, 1.0), std::max(hi, 1.0), 1.0, 1.3);
+      spread_text = "E_d/m_b from " + f("%.3g", kmin) + " to " + f("%.3g", kmax) + " W/g across " + std::to_string(sizes.size()) +
+                    " sizes, ratio " + f("%.2f", r) + " (" + interval_reason(spread, std::max(lo, 1.0), std::max(hi, 1.0), 1.0, 1.3, "interval") + ")";
+    }
+    parts.emplace_back(spread, "size spread " + std::string(outcome_word(spread)));
+    F.v91 = verdict_of(parts);
+    F.v91.text = "9.1 E_d ∝ m_b at every size, nearly independent of ball size: **" + std::string(F.v91.word()) + "** (" +
+                 pooled.text + "; per size: " + per_size + "; " + spread_text + ")";
   }
-  const Verdict pooled = proportionality_verdict(slope_of(pts, rd, e), study.tolerance);
-  v[0] = finding(pooled.testable && sizes_with_cells >= 2, pooled.proportional && kmax <= 1.3 * kmin,
-                 !pooled.testable ? "fewer than 3 loads" : "one ball size");
-  fd << "- 9.1 E_d ∝ m_b, nearly independent of ball size: **" << v[0] << "** (" << pooled.text << "; E_d/m_b from "
-     << f("%.3g", kmin) << " to " << f("%.3g", kmax) << " W/g across " << sizes_with_cells << " size(s), allowed spread 1.3x)\n";
-  // 9.2: collision frequency ∝ number of balls.
-  std::vector<double> nb, fr, fe;
-  for (const Point& p : pts)
-    if (mine(p) && p.collision_rate > 0) nb.push_back(p.n_balls), fr.push_back(p.collision_rate), fe.push_back(p.collision_rate_err);
-  const bool distinct = std::set<double>(nb.begin(), nb.end()).size() >= 3;
-  if (distinct) {
-    const LogLogFit lf = fit_log_log(nb, fr, fe);
-    const bool ok = lf.p_lo <= 1 + study.tolerance && lf.p_hi >= 1 - study.tolerance && std::fabs(lf.p - 1) <= study.tolerance;
-    v[1] = finding(true, ok, "");
-    fd << "- 9.2 collision frequency (real impacts) ∝ number of balls: **" << v[1] << "** (log-log slope " << f("%.3f", lf.p)
-       << " weighted, 95 % interval [" << f("%.3f", lf.p_lo) << ", " << f("%.3f", lf.p_hi) << "], unweighted "
-       << f("%.3f", lf.p_unweighted) << ")\n";
-  } else {
-    v[1] = finding(false, false, "fewer than 3 ball counts");
-    fd << "- 9.2 collision frequency ∝ number of balls: **" << v[1] << "**\n";
+  // 9.2: collision frequency ∝ number of balls at each size (Fig. 4), real impacts; every
+  // contact onset beside it.
+  {
+    std::vector<std::pair<Outcome, std::string>> parts;
+    std::string rows;
+    for (double d : sizes) {
+      const LogLogFit real = rate_slope(pts, rd, e, d, false), all = rate_slope(pts, rd, e, d, true);
+      if (!std::isfinite(real.p_lo)) {
+        rows += (rows.empty() ? "" : "; ") + f("%g mm: not testable (fewer than 3 ball counts)", d);
+        continue;
+      }
+      const Outcome o = interval_outcome(real.p_lo, real.p_hi, 1 - tol, 1 + tol);
+      parts.emplace_back(o, f("%g mm ", d) + outcome_word(o));
+      rows += (rows.empty() ? "" : "; ") + f("%g mm: real impacts ", d) + f("f ∝ N^%.3f ", real.p) + "[" + f("%.3f", real.p_lo) + ", " +
+              f("%.3f", real.p_hi) + "] **" + outcome_word(o) + "**, every contact onset " +
+              (std::isfinite(all.p_lo) ? f("N^%.3f ", all.p) + "[" + f("%.3f", all.p_lo) + ", " + f("%.3f", all.p_hi) + "]"
+                                       : std::string("-"));
+    }
+    F.v92 = verdict_of(parts);
+    if (parts.empty()) F.v92.reason = "fewer than 3 ball counts at every size";
+    F.v92.text = "9.2 collision frequency ∝ number of balls at each size (real impacts; the band 1 ± " + f("%g", tol) + "): **" +
+                 F.v92.word() + "** (" + rows + ")";
   }
-  // 9.3: head-on share grows with size, ~10 % at the largest; most impacts glancing.
-  std::vector<double> share, share_sizes;
-  double glancing = 0;
-  int ng = 0;
-  for (double d : sizes) {
-    double s = 0;
-    int n = 0;
-    for (const Point& p : pts)
-      if (mine(p) && p.diameter_mm == d && p.E_d > 0) s += p.head_on_share, ++n;
-    for (const Point& p : pts)
-      if (mine(p) && p.diameter_mm == d && std::isfinite(p.glancing_impact_share)) glancing += p.glancing_impact_share, ++ng;
-    if (n) share.push_back(s / n), share_sizes.push_back(d);
+  // 9.3: head-on share of E_d grows with size, towards ~10 % at the largest; most real impacts
+  // at 80-90 deg.
+  {
+    std::vector<std::pair<Outcome, std::string>> parts;
+    std::string rows;
+    std::vector<MeanInterval> share;
+    std::vector<Outcome> majority;
+    for (double d : sizes) {
+      const MeanInterval h = mean_interval(values_at(pts, rd, e, d, [](const Point& p) { return p.E_d > 0 ? p.head_on_share : NAN; }));
+      const MeanInterval g = mean_interval(values_at(pts, rd, e, d, [](const Point& p) { return p.share_80_90; }));
+      share.push_back(h);
+      const Outcome o = interval_outcome(g.lo, g.hi, 0.5, 1.0);
+      majority.push_back(o);
+      rows += (rows.empty() ? "" : "; ") + f("%g mm: head-on share of E_d ", d) + f("%.1f %%", 100 * h.mean) + ", real impacts at 80–90° " +
+              f("%.1f %%", 100 * g.mean) + " [" + f("%.1f", 100 * g.lo) + ", " + f("%.1f", 100 * g.hi) + "] (a majority: " + outcome_word(o) + ")";
+    }
+    Outcome grows = Outcome::not_testable, largest = Outcome::not_testable;
+    std::string grow_text = "one ball size";
+    if (share.size() >= 2 && std::isfinite(share.front().lo) && std::isfinite(share.back().lo)) {
+      // The largest size's share less the smallest's, their half-widths added in quadrature.
+      const double diff = share.back().mean - share.front().mean;
+      const double half = std::hypot(share.back().hi - share.back().mean, share.front().hi - share.front().mean);
+      grows = interval_outcome(diff - half, diff + half, 0.0, INFINITY);
+      largest = interval_outcome(share.back().lo, share.back().hi, 0.05, 0.2);
+      grow_text = "largest less smallest size " + f("%+.1f", 100 * diff) + " points (" + interval_reason(grows, 100 * (diff - half), 100 * (diff + half), 0, INFINITY, "interval") +
+                  "); at the largest size [" + f("%.1f", 100 * share.back().lo) + ", " + f("%.1f", 100 * share.back().hi) + "] % against 5–20 %: " +
+                  outcome_word(largest);
+    }
+    parts.emplace_back(grows, std::string("growth ") + outcome_word(grows));
+    parts.emplace_back(largest, std::string("~10 % at the largest ") + outcome_word(largest));
+    const Outcome most = combined(majority);
+    parts.emplace_back(most, std::string("80–90° majority at every size ") + outcome_word(most));
+    F.v93 = verdict_of(parts);
+    F.v93.text = "9.3 head-on share of E_d grows with ball size towards ~10 %, most real impacts at 80–90°: **" + std::string(F.v93.word()) +
+                 "** (" + rows + "; " + grow_text + ")";
   }
-  bool grows = true;
-  for (std::size_t k = 1; k < share.size(); ++k) grows &= share[k] >= share[k - 1] - 0.01;
-  v[2] = finding(share.size() >= 2, grows && !share.empty() && share.back() <= 0.2 && glancing / std::max(ng, 1) > 0.5,
-                 "one ball size");
-  fd << "- 9.3 head-on share of E_d grows with ball size towards ~10 %, most impacts glancing: **" << v[2] << "** (head-on share";
-  for (std::size_t k = 0; k < share.size(); ++k) fd << (k ? ", " : " ") << share_sizes[k] << " mm " << f("%.1f %%", 100 * share[k]);
-  fd << "; glancing impacts " << f("%.0f %%", 100 * glancing / std::max(ng, 1)) << " of all real impacts)\n";
-  // 9.4: energy per impact by size; it speaks of the smallest and the largest balls.
-  std::string detail;
-  bool ok94 = true;
-  for (double d : sizes) {
-    double a5 = 0, a2 = 0;
-    int n = 0;
-    for (const Point& p : pts)
-      if (mine(p) && p.diameter_mm == d) a5 += p.frac_above_1e5, a2 += p.frac_above_1e2, ++n;
-    if (!n) continue;
-    a5 /= n, a2 /= n;
-    detail += (detail.empty() ? "" : "; ") + f("%g mm: ", d) + f("%.1f %% above 1e-5 J, ", 100 * a5) + f("%.2f %% above 1e-2 J", 100 * a2);
-    if (std::fabs(d - 2.36) < 0.01) ok94 &= a5 < 0.5;
-    if (std::fabs(d - 3.16) < 0.01 || std::fabs(d - 4.76) < 0.01) ok94 &= a2 < 0.01;
-    if (std::fabs(d - 9.52) < 0.01) ok94 &= a2 > 0;
+  // 9.4: energy per impact: most below 1e-5 J at 2.36 mm, most below 1e-2 J at 3.16 and 4.76
+  // mm, some (>= 0.01 %) above 1e-2 J at 9.52 mm.
+  {
+    std::vector<std::pair<Outcome, std::string>> parts;
+    std::string rows;
+    for (double d : sizes) {
+      const MeanInterval a5 = mean_interval(values_at(pts, rd, e, d, [](const Point& p) { return p.frac_above_1e5; }));
+      const MeanInterval a2 = mean_interval(values_at(pts, rd, e, d, [](const Point& p) { return p.frac_above_1e2; }));
+      Outcome o = Outcome::not_testable;
+      if (std::fabs(d - 2.36) < 0.01) o = interval_outcome(a5.lo, a5.hi, 0.0, 0.5);
+      else if (std::fabs(d - 3.16) < 0.01 || std::fabs(d - 4.76) < 0.01) o = interval_outcome(a2.lo, a2.hi, 0.0, 0.5);
+      else if (std::fabs(d - 9.52) < 0.01) o = interval_outcome(a2.lo, a2.hi, 1e-4, 1.0);
+      parts.emplace_back(o, "");
+      rows += (rows.empty() ? "" : "; ") + f("%g mm: ", d) + f("%.1f %% above 1e-5 J, ", 100 * a5.mean) + f("%.2f %% above 1e-2 J", 100 * a2.mean) +
+              (o == Outcome::not_testable ? std::string("") : std::string(" (") + outcome_word(o) + ")");
+    }
+    F.v94 = verdict_of(parts);
+    if (!(has_size(sizes, 2.36) && has_size(sizes, 9.52))) {
+      F.v94.outcome = Outcome::not_testable;
+      F.v94.reason = std::string("the study has no ") + (has_size(sizes, 2.36) ? "" : "2.36 mm ") +
+                     (!has_size(sizes, 2.36) && !has_size(sizes, 9.52) ? "or " : "") + (has_size(sizes, 9.52) ? "" : "9.52 mm ") + "balls";
+    }
+    F.v94.text = "9.4 energy per impact mostly < 1e-5 J at 2.36 mm, mostly < 1e-2 J at 3.16 and 4.76 mm, some (≥ 0.01 %) > 1e-2 J at "
+                 "9.52 mm (intervals over the size's loads): **" + std::string(F.v94.word()) + "** (" + rows + ")";
   }
-  const bool testable94 = has_size(sizes, 2.36) && has_size(sizes, 9.52);
-  v[3] = finding(testable94, ok94, std::string("the study has no ") + (has_size(sizes, 2.36) ? "" : "2.36 mm ") +
-                                       (!has_size(sizes, 2.36) && !has_size(sizes, 9.52) ? "or " : "") +
-                                       (has_size(sizes, 9.52) ? "" : "9.52 mm ") + "balls");
-  fd << "- 9.4 energy per impact mostly < 1e-5 J at 2.36 mm, < 1e-2 J at 3.16 and 4.76 mm, some > 1e-2 J at 9.52 mm: **" << v[3]
-     << "** (" << detail << ")\n\n";
-  return v;
+  for (Verdict* v : {&F.v91, &F.v92, &F.v93, &F.v94}) {
+    const std::string bold = "**" + std::string(v->word()) + "**";
+    const auto at = v->text.find(bold);
+    if (at != std::string::npos) v->text.replace(at, bold.size(), "**" + std::string(v->word()) + "** (" + v->reason + ")");
+  }
+  return F;
 }
 
+std::vector<std::string> verdict_lines(const Study& study, const std::vector<Point>& pts) {
+  std::vector<std::string> lines;
+  for (const std::string& rd : readings_of(pts))
+    for (EngineKind e : study.engines) {
+      const Findings F = findings_of(study, pts, rd, e);
+      std::string l = rd + ", " + engine_name(e) + ":";
+      const char* names[] = {"9.1 E_d ∝ m_b", "9.2 f ∝ N", "9.3 head-on share", "9.4 energy per impact"};
+      const Verdict* vs[] = {&F.v91, &F.v92, &F.v93, &F.v94};
+      for (int k = 0; k < 4; ++k) l += std::string(k ? ";" : "") + " " + names[k] + " " + vs[k]->word() + " (" + vs[k]->reason + ")";
+      lines.push_back(l);
+    }
+  return lines;
+}
+
+namespace {
 }  // namespace
 
 /// What the study cost: its wall time, and the cells' wall time per reading and engine.
@@ -428,15 +557,21 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
   fd << "\n## The paper's findings (docs/model.md §9.1–9.4), per reading and engine\n\n";
   std::ostringstream sm;
   sm << "## Summary: under which reading do the paper's findings hold?\n\n"
+     << "Each finding holds (every part's 95 % interval inside the band the paper's words allow), fails (a part's "
+        "interval outside it) or cannot tell (neither); the sections below give every part.\n\n"
      << "| reading | engine | p (E_d vs m_b) | 95 % interval | 9.1 E_d ∝ m_b | 9.2 f ∝ N | 9.3 head-on share | 9.4 energy per impact |\n"
      << "|---|---|---|---|---|---|---|---|\n";
   for (const std::string& rd : readings_of(pts))
     for (EngineKind e : study.engines) {
+      const Findings F = findings_of(study, pts, rd, e);
       fd << "### " << rd << ", " << engine_name(e) << " engine\n\n";
-      const auto v = findings_of(study, pts, rd, e, fd);
+      for (const Verdict* v : {&F.v91, &F.v92, &F.v93, &F.v94}) fd << "- " << v->text << "\n";
+      fd << "\n";
       const LogLogFit lf = slope_of(pts, rd, e);
       sm << "| " << rd << " | " << engine_name(e) << " | " << f("%.3f", lf.p) << " | [" << f("%.3f", lf.p_lo) << ", "
-         << f("%.3f", lf.p_hi) << "] | " << v[0] << " | " << v[1] << " | " << v[2] << " | " << v[3] << " |\n";
+         << f("%.3f", lf.p_hi) << "]";
+      for (const Verdict* v : {&F.v91, &F.v92, &F.v93, &F.v94}) sm << " | **" << v->word() << "**: " << v->reason;
+      sm << " |\n";
     }
   sm << "\nThe sections below give the numbers behind each verdict.\n\n";
   md << sm.str() << proportionality_section(study, pts);

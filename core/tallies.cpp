@@ -198,4 +198,15 @@ std::vector<double> Tallies::angle_count_fraction() const {
   return f;
 }
 
+std::uint64_t Tallies::impacts_at_angles(double lo_deg, double hi_deg) const {
+  std::uint64_t n = 0;
+  for (std::size_t k = 0; k < angle_counts_.size(); ++k) {
+    const double a = static_cast<double>(k) * spec_.angle_bin_deg;
+    // The last bin also holds 90 deg exactly (and anything rounded past it).
+    const bool top = k + 1 == angle_counts_.size() && hi_deg >= 90.0 - 1e-9;
+    if (a >= lo_deg - 1e-9 && (a + spec_.angle_bin_deg <= hi_deg + 1e-9 || top)) n += angle_counts_[k];
+  }
+  return n;
+}
+
 }  // namespace millsim

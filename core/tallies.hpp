@@ -104,6 +104,8 @@ class Tallies final : public ImpactSink {
   std::vector<double> angle_edges_deg() const;
   std::vector<double> angle_energy_fraction() const;
   std::vector<double> angle_count_fraction() const;
+  /// Real impacts whose angle lies in [lo_deg, hi_deg] (whole bins; both on bin edges).
+  std::uint64_t impacts_at_angles(double lo_deg, double hi_deg) const;
 
  private:
   double t_start_, t_end_, short_s_, real_speed_;

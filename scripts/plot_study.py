@@ -49,8 +49,11 @@ def load(d):
     for k in list(c):
         if isinstance(c[k], np.ndarray) and c[k].ndim == 1 and len(c[k]) > n and k not in ("eedges", "aedges"):
             c[k] = c[k][:n]
+    # ball_mass_g: the balls placed (the E_d-vs-m_b figure); nominal_ball_mass_g: the study's load,
+    # which names a cell's group (C_R, the legend by load).
+    c["nominal"] = c.get("nominal_ball_mass_g", c["ball_mass_g"])
     mp = c["powder_mass_g"]
-    c["cr"] = np.where(mp > 0, c["ball_mass_g"] / np.where(mp > 0, mp, 1), np.nan)
+    c["cr"] = np.where(mp > 0, c["nominal"] / np.where(mp > 0, mp, 1), np.nan)
     c["n"] = n
     return c
 
@@ -65,9 +68,9 @@ def figure_cell(c, sel):
     if exact.any():
         return exact, f"C_R {PAPER_CR:g}, m_p {PAPER_MP:g} g ({PAPER_CR * PAPER_MP:g} g balls)"
     target = PAPER_CR * PAPER_MP
-    loads = np.unique(c["ball_mass_g"][sel])
+    loads = np.unique(c["nominal"][sel])
     mb = loads[np.argmin(np.abs(loads - target))]
-    return sel & (c["ball_mass_g"] == mb), f"{mb:g} g of balls (the study has no C_R {PAPER_CR:g} / m_p {PAPER_MP:g} g cell)"
+    return sel & (c["nominal"] == mb), f"{mb:g} g of balls (the study has no C_R {PAPER_CR:g} / m_p {PAPER_MP:g} g cell)"
 
 
 def panels(sizes):
@@ -164,7 +167,7 @@ def fig4_frequency(c, rd, sel, engines, sizes, colors, save):
 
 def dose_figures(c, rd, sel, engines, save):
     has_cr = np.isfinite(c["cr"][sel]).any()
-    groups = sorted(set(c["cr"][sel])) if has_cr else sorted(set(c["ball_mass_g"][sel]))
+    groups = sorted(set(c["cr"][sel])) if has_cr else sorted(set(c["nominal"][sel]))
     gcolor = {g: col for g, col in zip(groups, plt.cm.viridis(np.linspace(0, 0.85, max(len(groups), 1))))}
     powders = sorted(set(c["powder_mass_g"][sel])) if has_cr else [None]
     pmark = {p: m for p, m in zip(powders, "o^sDv")}
@@ -187,7 +190,7 @@ def dose_figures(c, rd, sel, engines, save):
         for e in engines:
             for g in groups:
                 for p in powders:
-                    m = sel & (c["engine"] == e) & ((c["cr"] == g) if has_cr else (c["ball_mass_g"] == g))
+                    m = sel & (c["engine"] == e) & ((c["cr"] == g) if has_cr else (c["nominal"] == g))
                     if p is not None:
                         m &= c["powder_mass_g"] == p
                     if not m.any():
@@ -230,7 +233,7 @@ def fig6_ed(c, rd, sel, engines, sizes, colors, save):
     mark = [Line2D([], [], ls="", marker=ENGINE[e]["marker"], color="grey", mfc="none" if e == "event" else "grey",
                    label=e) for e in engines]
     ax.legend(handles=size_handles + mark + ax.get_legend_handles_labels()[0], loc="upper left", frameon=False)
-    ax.set_xlabel("total ball mass m_b (g)")
+    ax.set_xlabel("total mass of the balls placed m_b (g)")
     ax.set_ylabel("energy dissipation rate E_d (W)")
     ax.set_title(f"E_d against the ball mass, by ball size, and the fit E_d ∝ m_b\n{reading_title(rd)} "
                  f"(Fig. 6 of {PAPER})")

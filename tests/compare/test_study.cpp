@@ -143,21 +143,23 @@ TEST_CASE("a study with one size and two loads reports every verdict it cannot t
   for (std::size_t k = 0; k < cells.size(); ++k) {
     RunSummary& s = results[k].summary;
     s.n_balls = static_cast<long long>(cells[k].ball_mass_g / 0.44);
+    s.total_ball_mass_g = 0.44 * static_cast<double>(s.n_balls), s.measured_s = 1.0;
     s.E_d_W = 0.4 * cells[k].ball_mass_g, s.E_d_stderr_W = 0.01 * s.E_d_W;
     s.collision_rate_per_s = 1000.0 * static_cast<double>(s.n_balls), s.collision_rate_stderr_per_s = 0.02 * s.collision_rate_per_s;
     s.mean_impact_energy_J = 1e-3, s.mean_impact_energy_stderr_J = 1e-5;
     s.head_on_dissipation_share = 0.3, s.head_on_dissipation_share_stderr = 0.01;
     s.E_d_head_on_W = 0.3 * s.E_d_W, s.E_d_glancing_W = 0.7 * s.E_d_W;
-    s.impacts = 1000, s.impacts_head_on = 200;
+    s.impacts = 1000, s.impacts_head_on = 200, s.impacts_80_90_deg = 700;
   }
   const std::string report = write_report(st, cells, results, (base / "out").string());
   CHECK(report.find("not testable (2 load(s) with a positive E_d; a slope's interval needs 3)") != std::string::npos);
-  CHECK(report.find("9.1 E_d ∝ m_b, nearly independent of ball size: **not testable (fewer than 3 loads)**") != std::string::npos);
-  CHECK(report.find("9.2 collision frequency ∝ number of balls: **not testable (fewer than 3 ball counts)**") != std::string::npos);
-  CHECK(report.find("**not testable (one ball size)**") != std::string::npos);  // 9.3
-  CHECK(report.find("**not testable (the study has no 2.36 mm or 9.52 mm balls)**") != std::string::npos);  // 9.4
+  CHECK(report.find("nearly independent of ball size: **not testable** (pooled slope 1.000 not testable; size spread not testable)") != std::string::npos);
+  CHECK(report.find("number of balls at each size (real impacts; the band 1 ± 0.1): **not testable** (fewer than 3 ball counts at every size)") != std::string::npos);
+  CHECK(report.find("most real impacts at 80–90°: **not testable** (growth not testable; ~10 % at the largest not testable; 80–90° majority at every size holds)") != std::string::npos);  // 9.3
+  CHECK(report.find("**cannot tell**") == std::string::npos);
+  CHECK(report.find("**not testable** (the study has no 2.36 mm or 9.52 mm balls)") != std::string::npos);  // 9.4
   CHECK(report.find("FAIL") == std::string::npos);
-  CHECK(report.find("fails") == std::string::npos);
+  CHECK(report.find("**fails**") == std::string::npos);
   CHECK(report.find("2 of 2 cells agree on all four") != std::string::npos);
   fs::remove_all(base);
 }

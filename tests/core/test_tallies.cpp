@@ -43,6 +43,9 @@ TEST_CASE("tallies split head-on/glancing at 30 deg, count by start time, and no
   CHECK(af[6] == doctest::Approx(6e-3 / (8e-3 + 4e-6)));  // 30 deg in [30, 35)
   CHECK(t.fraction_at_or_above(1e-5) == doctest::Approx(2.0 / 3.0));  // 2e-3 and 6e-3 J, not 4e-6 J
   CHECK(t.fraction_at_or_above(1e-2) == 0.0);
+  CHECK(t.impacts_at_angles(80, 90) == 1);  // 85 deg
+  CHECK(t.impacts_at_angles(0, 30) == 1);   // 29.9 deg; 30 deg is in the next bin
+  CHECK(t.impacts_at_angles(30, 80) == 1);  // 30 deg
   // energy bins: 2e-3 J falls in the decade bin of [1.78e-3, 3.16e-3)
   const auto edges = t.energy_edges_J();
   for (std::size_t k = 0; k + 1 < edges.size(); ++k)
