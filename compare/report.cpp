@@ -41,6 +41,19 @@ std::vector<std::string> readings_of(const std::vector<Point>& pts) {
     if (std::find(r.begin(), r.end(), p.reading) == r.end()) r.push_back(p.reading);
   return r;
 }
+/// The engines with points in reading `rd`, in the study's order of engine kinds.
+std::vector<EngineKind> engines_in(const std::vector<Point>& pts, const std::string& rd) {
+  std::vector<EngineKind> r;
+  for (EngineKind e : {EngineKind::soft, EngineKind::event})
+    if (std::any_of(pts.begin(), pts.end(), [&](const Point& p) { return p.reading == rd && p.engine == e; })) r.push_back(e);
+  return r;
+}
+/// Whether the paper's findings are tested on reading `rd` (Reading::findings).
+bool tests_findings(const Study& study, const std::string& rd) {
+  for (const Reading& r : study.readings)
+    if (r.name == rd) return r.findings;
+  return true;
+}
 std::vector<double> sizes_of(const std::vector<Point>& pts) {
   std::set<double> s;
   for (const Point& p : pts) s.insert(p.diameter_mm);
@@ -217,7 +230,7 @@ std::string proportionality_section(const Study& study, const std::vector<Point>
         "testable with fewer than 3 loads. k is the fit E_d = k m_b through the origin.\n\n";
   md << "| reading | engine | sizes | p | 95 % interval | p unweighted | k (W/g) | R² | verdict |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const std::string& rd : readings_of(pts))
-    for (EngineKind e : study.engines) {
+    for (EngineKind e : engines_in(pts, rd)) {
       auto row = [&](double d) {
         const LogLogFit lf = slope_of(pts, rd, e, d);
         std::vector<double> x, y;
@@ -234,7 +247,7 @@ std::string proportionality_section(const Study& study, const std::vector<Point>
     }
   md << "\n";
   for (const std::string& rd : readings_of(pts))
-    for (EngineKind e : study.engines)
+    for (EngineKind e : engines_in(pts, rd))
       md << "- " << rd << ", " << engine_name(e) << " engine, all sizes: " << proportionality_verdict(slope_of(pts, rd, e), study.tolerance).text
          << "\n";
   return md.str();
@@ -315,27 +328,6 @@ std::string cross_engine_section(const std::vector<Point>& pts) {
   return md.str();
 }
 
-/// The mean of `v` with its 95 % interval over the values (Student t; NaN below 2 values).
-struct MeanInterval {
-  double mean = NAN, lo = NAN, hi = NAN;
-  int n = 0;
-};
-MeanInterval mean_interval(const std::vector<double>& v) {
-  MeanInterval m;
-  std::vector<double> ok;
-  for (double x : v)
-    if (std::isfinite(x)) ok.push_back(x);
-  m.n = static_cast<int>(ok.size());
-  if (ok.empty()) return m;
-  m.mean = std::accumulate(ok.begin(), ok.end(), 0.0) / m.n;
-  if (m.n < 2) return m;
-  double var = 0;
-  for (double x : ok) var += (x - m.mean) * (x - m.mean);
-  const double half = gsl_cdf_tdist_Pinv(0.975, m.n - 1) * std::sqrt(var / (m.n - 1) / m.n);
-  m.lo = m.mean - half, m.hi = m.mean + half;
-  return m;
-}
-
 /// A finding's verdict from its parts' outcomes, with the parts' reasons joined.
 Verdict verdict_of(const std::vector<std::pair<Outcome, std::string>>& parts) {
   Verdict v;
@@ -372,12 +364,13 @@ Findings findings_of(const Study& study, const std::vector<Point>& pts, const st
     std::vector<std::pair<Outcome, std::string>> parts;
     const Verdict pooled = proportionality_verdict(slope_of(pts, rd, e), tol);
     parts.emplace_back(pooled.outcome, "pooled slope " + f("%.3f", slope_of(pts, rd, e).p) + " " + pooled.word());
-    std::string per_size;
+    std::string per_size, size_words;
     double kmin = INFINITY, kmax = -INFINITY, smin = 0, smax = 0;
     for (double d : sizes) {
       const LogLogFit lf = slope_of(pts, rd, e, d);
       const Verdict v = proportionality_verdict(lf, tol);
       parts.emplace_back(v.outcome, "");
+      size_words += (size_words.empty() ? "" : ", ") + std::string(v.word());
       per_size += (per_size.empty() ? "" : ", ") + f("%g mm ", d) + f("p = %.3f ", lf.p) + "[" + f("%.3f", lf.p_lo) + ", " +
                   f("%.3f", lf.p_hi) + "] " + v.word();
       std::vector<double> x = values_at(pts, rd, e, d, [](const Point& p) { return p.m_b_g; });
@@ -390,14 +383,15 @@ Findings findings_of(const Study& study, const std::vector<Point>& pts, const st
     Outcome spread = Outcome::not_testable;
     std::string spread_text = "one ball size";
     if (sizes.size() >= 2 && kmin > 0) {
-      // E_d/m_b of the largest over the smallest, each +-2 standard errors.
-      const double r = kmax / kmin, lo = (kmax - 2 * smax) / (kmin + 2 * smin);
-      const double hi = kmin - 2 * smin > 0 ? (kmax + 2 * smax) / (kmin - 2 * smin) : INFINITY;
+      // The largest E_d/m_b over the smallest, its 95 % interval from the two relative errors in
+      // quadrature (on the log of the ratio).
+      const double r = kmax / kmin, sl = std::hypot(smax / kmax, smin / kmin);
+      const double lo = r * std::exp(-1.96 * sl), hi = r * std::exp(1.96 * sl);
       spread = interval_outcome(std::max(lo, 1.0), std::max(hi, 1.0), 1.0, 1.3);
       spread_text = "E_d/m_b from " + f("%.3g", kmin) + " to " + f("%.3g", kmax) + " W/g across " + std::to_string(sizes.size()) +
                     " sizes, ratio " + f("%.2f", r) + " (" + interval_reason(spread, std::max(lo, 1.0), std::max(hi, 1.0), 1.0, 1.3, "interval") + ")";
     }
-    parts.emplace_back(spread, "size spread " + std::string(outcome_word(spread)));
+    parts.emplace_back(spread, "per size " + size_words + "; size spread " + std::string(outcome_word(spread)));
     F.v91 = verdict_of(parts);
     F.v91.text = "9.1 E_d ∝ m_b at every size, nearly independent of ball size: **" + std::string(F.v91.word()) + "** (" +
                  pooled.text + "; per size: " + per_size + "; " + spread_text + ")";
@@ -425,57 +419,92 @@ Findings findings_of(const Study& study, const std::vector<Point>& pts, const st
     F.v92.text = "9.2 collision frequency ∝ number of balls at each size (real impacts; the band 1 ± " + f("%g", tol) + "): **" +
                  F.v92.word() + "** (" + rows + ")";
   }
+  // 9.3 and 9.4 are the paper's Figs. 3 and 2, drawn for C_R 5 and m_p 2 g at each size: tested
+  // on that cell (else the load nearest its 10 g of balls), with the cell's own errors.
+  std::vector<const Point*> fig;  // one per size, in the order of `sizes`
+  for (double d : sizes) {
+    const Point* best = nullptr;
+    for (const Point& p : pts) {
+      if (p.reading != rd || p.engine != e || p.diameter_mm != d) continue;
+      auto miss = [](const Point& q) { return std::fabs(q.ball_mass_g - 10.0) + (std::fabs(q.powder_mass_g - 2.0) > 1e-9 ? 1e-3 : 0.0); };
+      if (!best || miss(p) < miss(*best)) best = &p;
+    }
+    fig.push_back(best);
+  }
+  std::string fig_cell = "the C_R 5, m_p 2 g cell of each size (10 g of balls)";
+  for (const Point* p : fig)
+    if (p && (std::fabs(p->ball_mass_g - 10.0) > 1e-9 || std::fabs(p->powder_mass_g - 2.0) > 1e-9))
+      fig_cell = "at each size the load nearest the paper's C_R 5, m_p 2 g (10 g of balls)";
+  // A fraction f of the real impacts, with the binomial error inflated by the impact count's
+  // own overdispersion (its block error over the Poisson one): r sqrt(f (1 - f)), r the
+  // collision rate's relative error.
+  auto fraction_interval = [](const Point& p, double f) {
+    const double r = p.collision_rate > 0 ? p.collision_rate_err / p.collision_rate : NAN;
+    const double half = 1.96 * r * std::sqrt(std::max(f * (1 - f), 0.0));
+    return std::pair<double, double>{f - half, f + half};
+  };
   // 9.3: head-on share of E_d grows with size, towards ~10 % at the largest; most real impacts
   // at 80-90 deg.
   {
     std::vector<std::pair<Outcome, std::string>> parts;
     std::string rows;
-    std::vector<MeanInterval> share;
     std::vector<Outcome> majority;
-    for (double d : sizes) {
-      const MeanInterval h = mean_interval(values_at(pts, rd, e, d, [](const Point& p) { return p.E_d > 0 ? p.head_on_share : NAN; }));
-      const MeanInterval g = mean_interval(values_at(pts, rd, e, d, [](const Point& p) { return p.share_80_90; }));
-      share.push_back(h);
-      const Outcome o = interval_outcome(g.lo, g.hi, 0.5, 1.0);
+    for (std::size_t k = 0; k < sizes.size(); ++k) {
+      if (!fig[k]) continue;
+      const Point& p = *fig[k];
+      const auto [lo, hi] = fraction_interval(p, p.share_80_90);
+      const Outcome o = interval_outcome(lo, hi, 0.5, 1.0);
       majority.push_back(o);
-      rows += (rows.empty() ? "" : "; ") + f("%g mm: head-on share of E_d ", d) + f("%.1f %%", 100 * h.mean) + ", real impacts at 80–90° " +
-              f("%.1f %%", 100 * g.mean) + " [" + f("%.1f", 100 * g.lo) + ", " + f("%.1f", 100 * g.hi) + "] (a majority: " + outcome_word(o) + ")";
+      rows += (rows.empty() ? "" : "; ") + f("%g mm: head-on share of E_d ", sizes[k]) + f("%.1f", 100 * p.head_on_share) + " ± " +
+              f("%.1f %%", 100 * p.head_on_share_err) + ", real impacts at 80–90° " + f("%.1f %%", 100 * p.share_80_90) + " [" +
+              f("%.1f", 100 * lo) + ", " + f("%.1f", 100 * hi) + "] (a majority: " + outcome_word(o) + ")";
     }
     Outcome grows = Outcome::not_testable, largest = Outcome::not_testable;
     std::string grow_text = "one ball size";
-    if (share.size() >= 2 && std::isfinite(share.front().lo) && std::isfinite(share.back().lo)) {
-      // The largest size's share less the smallest's, their half-widths added in quadrature.
-      const double diff = share.back().mean - share.front().mean;
-      const double half = std::hypot(share.back().hi - share.back().mean, share.front().hi - share.front().mean);
+    if (sizes.size() >= 2 && fig.front() && fig.back()) {
+      const Point &small = *fig.front(), &big = *fig.back();
+      const double diff = big.head_on_share - small.head_on_share;
+      const double half = 1.96 * std::hypot(big.head_on_share_err, small.head_on_share_err);
       grows = interval_outcome(diff - half, diff + half, 0.0, INFINITY);
-      largest = interval_outcome(share.back().lo, share.back().hi, 0.05, 0.2);
-      grow_text = "largest less smallest size " + f("%+.1f", 100 * diff) + " points (" + interval_reason(grows, 100 * (diff - half), 100 * (diff + half), 0, INFINITY, "interval") +
-                  "); at the largest size [" + f("%.1f", 100 * share.back().lo) + ", " + f("%.1f", 100 * share.back().hi) + "] % against 5–20 %: " +
-                  outcome_word(largest);
+      const double blo = big.head_on_share - 1.96 * big.head_on_share_err, bhi = big.head_on_share + 1.96 * big.head_on_share_err;
+      largest = interval_outcome(blo, bhi, 0.05, 0.2);
+      grow_text = "largest less smallest size " + f("%+.1f", 100 * diff) + " points (" +
+                  interval_reason(grows, 100 * (diff - half), 100 * (diff + half), 0, INFINITY, "interval") + "); at the largest size [" +
+                  f("%.1f", 100 * blo) + ", " + f("%.1f", 100 * bhi) + "] % against 5–20 %: " + outcome_word(largest);
     }
-    parts.emplace_back(grows, std::string("growth ") + outcome_word(grows));
+    parts.emplace_back(grows, std::string("growth with size ") + outcome_word(grows));
     parts.emplace_back(largest, std::string("~10 % at the largest ") + outcome_word(largest));
     const Outcome most = combined(majority);
     parts.emplace_back(most, std::string("80–90° majority at every size ") + outcome_word(most));
     F.v93 = verdict_of(parts);
-    F.v93.text = "9.3 head-on share of E_d grows with ball size towards ~10 %, most real impacts at 80–90°: **" + std::string(F.v93.word()) +
-                 "** (" + rows + "; " + grow_text + ")";
+    F.v93.text = "9.3 head-on share of E_d grows with ball size towards ~10 %, most real impacts at 80–90° (" + fig_cell + "): **" +
+                 std::string(F.v93.word()) + "** (" + rows + "; " + grow_text + ")";
   }
   // 9.4: energy per impact: most below 1e-5 J at 2.36 mm, most below 1e-2 J at 3.16 and 4.76
   // mm, some (>= 0.01 %) above 1e-2 J at 9.52 mm.
   {
     std::vector<std::pair<Outcome, std::string>> parts;
     std::string rows;
-    for (double d : sizes) {
-      const MeanInterval a5 = mean_interval(values_at(pts, rd, e, d, [](const Point& p) { return p.frac_above_1e5; }));
-      const MeanInterval a2 = mean_interval(values_at(pts, rd, e, d, [](const Point& p) { return p.frac_above_1e2; }));
+    for (std::size_t k = 0; k < sizes.size(); ++k) {
+      if (!fig[k]) continue;
+      const Point& p = *fig[k];
+      const double d = sizes[k];
       Outcome o = Outcome::not_testable;
-      if (std::fabs(d - 2.36) < 0.01) o = interval_outcome(a5.lo, a5.hi, 0.0, 0.5);
-      else if (std::fabs(d - 3.16) < 0.01 || std::fabs(d - 4.76) < 0.01) o = interval_outcome(a2.lo, a2.hi, 0.0, 0.5);
-      else if (std::fabs(d - 9.52) < 0.01) o = interval_outcome(a2.lo, a2.hi, 1e-4, 1.0);
-      parts.emplace_back(o, "");
-      rows += (rows.empty() ? "" : "; ") + f("%g mm: ", d) + f("%.1f %% above 1e-5 J, ", 100 * a5.mean) + f("%.2f %% above 1e-2 J", 100 * a2.mean) +
-              (o == Outcome::not_testable ? std::string("") : std::string(" (") + outcome_word(o) + ")");
+      const char* what = "";
+      if (std::fabs(d - 2.36) < 0.01) {
+        const auto [lo, hi] = fraction_interval(p, p.frac_above_1e5);
+        o = interval_outcome(lo, hi, 0.0, 0.5), what = "most below 1e-5 J";
+      } else if (std::fabs(d - 3.16) < 0.01 || std::fabs(d - 4.76) < 0.01) {
+        const auto [lo, hi] = fraction_interval(p, p.frac_above_1e2);
+        o = interval_outcome(lo, hi, 0.0, 0.5), what = "most below 1e-2 J";
+      } else if (std::fabs(d - 9.52) < 0.01) {
+        const auto [lo, hi] = fraction_interval(p, p.frac_above_1e2);
+        o = interval_outcome(lo, hi, 1e-4, 1.0), what = "some above 1e-2 J";
+      }
+      if (o != Outcome::not_testable) parts.emplace_back(o, f("%g mm ", d) + outcome_word(o));
+      rows += (rows.empty() ? "" : "; ") + f("%g mm: ", d) + f("%.1f %% above 1e-5 J, ", 100 * p.frac_above_1e5) +
+              f("%.2f %% above 1e-2 J", 100 * p.frac_above_1e2) +
+              (o == Outcome::not_testable ? std::string("") : std::string(" (") + what + ": " + outcome_word(o) + ")");
     }
     F.v94 = verdict_of(parts);
     if (!(has_size(sizes, 2.36) && has_size(sizes, 9.52))) {
@@ -484,7 +513,7 @@ Findings findings_of(const Study& study, const std::vector<Point>& pts, const st
                      (!has_size(sizes, 2.36) && !has_size(sizes, 9.52) ? "or " : "") + (has_size(sizes, 9.52) ? "" : "9.52 mm ") + "balls";
     }
     F.v94.text = "9.4 energy per impact mostly < 1e-5 J at 2.36 mm, mostly < 1e-2 J at 3.16 and 4.76 mm, some (≥ 0.01 %) > 1e-2 J at "
-                 "9.52 mm (intervals over the size's loads): **" + std::string(F.v94.word()) + "** (" + rows + ")";
+                 "9.52 mm (" + fig_cell + "): **" + std::string(F.v94.word()) + "** (" + rows + ")";
   }
   for (Verdict* v : {&F.v91, &F.v92, &F.v93, &F.v94}) {
     const std::string bold = "**" + std::string(v->word()) + "**";
@@ -497,7 +526,8 @@ Findings findings_of(const Study& study, const std::vector<Point>& pts, const st
 std::vector<std::string> verdict_lines(const Study& study, const std::vector<Point>& pts) {
   std::vector<std::string> lines;
   for (const std::string& rd : readings_of(pts))
-    for (EngineKind e : study.engines) {
+    for (EngineKind e : engines_in(pts, rd)) {
+      if (!tests_findings(study, rd)) continue;
       const Findings F = findings_of(study, pts, rd, e);
       std::string l = rd + ", " + engine_name(e) + ":";
       const char* names[] = {"9.1 E_d ∝ m_b", "9.2 f ∝ N", "9.3 head-on share", "9.4 energy per impact"};
@@ -542,16 +572,21 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
   const std::vector<Point> pts = average_over_seeds(cells, results);
   std::ostringstream md;
   md << "# millsim study: " << study.name << "\n\n";
-  md << "millsim " << kVersion << "; " << cells.size() << " cells (" << study.readings.size() << " reading(s) x "
-     << study.diameters_mm.size() << " sizes x " << study.loads.size() << " loads x " << study.seeds.size()
-     << " seed(s) x " << study.engines.size() << " engine(s)); " << study.duration_s << " s simulated per cell, window from "
-     << study.warmup_s << " s; restitution "
-     << (study.restitution_model == RestitutionModel::fixed ? "fixed e = " + f("%.2f", study.restitution)
-                                                            : "coverage model on [" + f("%.2f", study.e_min) + ", " +
-                                                                  f("%.2f", study.e_max) + "]")
-     << ". Errors are block-average standard errors over the window (replica errors where seeds repeat). Collision "
-        "frequencies, spectra and per-impact averages count real impacts only (a normal approach of at least 1 % of the wall's peak speed, the same in both engines); "
-        "E_d counts all dissipation.\n\n";
+  md << "millsim " << kVersion << "; " << cells.size() << " cells: " << study.diameters_mm.size() << " sizes x "
+     << study.loads.size() << " loads x " << study.seeds.size() << " seed(s) in each reading:\n\n";
+  for (const Reading& r : study.readings) {
+    std::string engines;
+    for (EngineKind e : r.engines) engines += (engines.empty() ? "" : " and ") + std::string(engine_name(e));
+    md << "- **" << r.name << "**: " << engines << " engine" << (r.engines.size() > 1 ? "s" : "") << ", " << r.duration_s
+       << " s simulated per cell, window from " << r.warmup_s << " s, restitution "
+       << (r.restitution_model == RestitutionModel::fixed
+               ? "fixed e = " + f("%.2f", study.restitution)
+               : "by the coverage model on [" + f("%.2f", study.e_min) + ", " + f("%.2f", study.e_max) + "] (C_R / d mapped linearly)")
+       << (r.findings ? "" : "; it compares the engines on the same cells, the paper's findings are not tested on it") << ".\n";
+  }
+  md << "\nErrors are block-average standard errors over the window (replica errors where seeds repeat). Collision "
+        "frequencies, spectra and per-impact averages count real impacts only (a normal approach of at least 1 % of the "
+        "wall's peak speed, the same in both engines); E_d counts all dissipation. m_b is the mass of the balls placed.\n\n";
   // The paper's findings, docs/model.md §9.1-9.4, first as a summary table.
   std::ostringstream fd;
   fd << "\n## The paper's findings (docs/model.md §9.1–9.4), per reading and engine\n\n";
@@ -562,7 +597,8 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
      << "| reading | engine | p (E_d vs m_b) | 95 % interval | 9.1 E_d ∝ m_b | 9.2 f ∝ N | 9.3 head-on share | 9.4 energy per impact |\n"
      << "|---|---|---|---|---|---|---|---|\n";
   for (const std::string& rd : readings_of(pts))
-    for (EngineKind e : study.engines) {
+    for (EngineKind e : engines_in(pts, rd)) {
+      if (!tests_findings(study, rd)) continue;
       const Findings F = findings_of(study, pts, rd, e);
       fd << "### " << rd << ", " << engine_name(e) << " engine\n\n";
       for (const Verdict* v : {&F.v91, &F.v92, &F.v93, &F.v94}) fd << "- " << v->text << "\n";
@@ -575,8 +611,8 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
     }
   sm << "\nThe sections below give the numbers behind each verdict.\n\n";
   md << sm.str() << proportionality_section(study, pts);
-  const bool both = std::find(study.engines.begin(), study.engines.end(), EngineKind::soft) != study.engines.end() &&
-                    std::find(study.engines.begin(), study.engines.end(), EngineKind::event) != study.engines.end();
+  bool both = false;
+  for (const std::string& rd : readings_of(pts)) both |= engines_in(pts, rd).size() == 2;
   if (both) md << cross_engine_section(pts);
   md << fd.str() << cost_section(cells, results, study_wall_s);
   const std::string report = md.str();

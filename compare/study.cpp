@@ -48,7 +48,7 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
                                       "max_cells", "checkpoint_every_s"};
   TableReader r(st, "study", ctx, keys);
   const toml::table* qt = config::subtable(*st, "quick", path);
-  TableReader q(qt, "study.quick", ctx, {"duration_s", "warmup_s", "diameters_mm", "readings", "seeds"});
+  TableReader q(qt, "study.quick", ctx, {"duration_s", "warmup_s", "diameters_mm", "readings", "reading", "seeds"});
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
 
   Study s;
@@ -96,19 +96,25 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
     if (!(s.restitution > 0 && s.restitution <= 1)) r.fail("restitution", "must be in (0, 1]");
   } else if (model == "coverage") {
     s.restitution_model = RestitutionModel::coverage;
-    const auto range = r.numbers("restitution_range").value_or(std::vector<double>{0.5, 0.8});
-    if (range.size() != 2 || !(range[0] > 0 && range[0] <= range[1] && range[1] <= 1))
-      r.fail("restitution_range", "must be [e_min, e_max] with 0 < e_min <= e_max <= 1");
-    s.e_min = range[0], s.e_max = range[1];
     if (!powders) r.fail("restitution_model", "= \"coverage\" needs powder_masses_g (coverage ~ m_p / ball surface)");
   } else {
     r.fail("restitution_model", "must be \"fixed\" or \"coverage\" (got \"" + model + "\")");
   }
-  if (const toml::node* rn = r.node("reading")) {
-    const toml::array* arr = rn->as_array();
-    if (!arr || !arr->is_array_of_tables() || arr->empty()) r.fail("reading", "must be written as [[study.reading]] tables");
+  // The coverage model's range, for the study or for a reading that asks for the model.
+  const auto range = r.numbers("restitution_range").value_or(std::vector<double>{0.5, 0.8});
+  if (range.size() != 2 || !(range[0] > 0 && range[0] <= range[1] && range[1] <= 1))
+    r.fail("restitution_range", "must be [e_min, e_max] with 0 < e_min <= e_max <= 1");
+  s.e_min = range[0], s.e_max = range[1];
+  // [[study.reading]] (or in quick mode [[study.quick.reading]], which replaces them): a scene,
+  // its overrides, and optionally its own engines, window and restitution model.
+  auto read_readings = [&](TableReader& from, const char* section) {
+    const toml::array* arr = from.node("reading")->as_array();
+    if (!arr || !arr->is_array_of_tables() || arr->empty())
+      from.fail("reading", std::string("must be written as [[") + section + ".reading]] tables");
+    std::vector<Reading> out;
     for (std::size_t k = 0; k < arr->size(); ++k) {
-      TableReader rr(arr->get(k)->as_table(), "study.reading[" + std::to_string(k) + "]", ctx, {"name", "scene", "set"});
+      TableReader rr(arr->get(k)->as_table(), std::string(section) + ".reading[" + std::to_string(k) + "]", ctx,
+                     {"name", "scene", "set", "engines", "duration_s", "warmup_s", "restitution_model", "findings"});
       Reading rd;
       rd.name = rr.string("name").value_or("reading" + std::to_string(k));
       const auto scene = rr.string("scene");
@@ -116,15 +122,46 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
       rd.scene_path = (dir / *scene).string();
       rd.sets = rr.strings("set").value_or(std::vector<std::string>{});
       rd.where = rr.at(rr.has("set") ? "set" : "scene");
-      s.readings.push_back(rd);
+      if (auto es = rr.strings("engines")) {
+        if (engines.empty()) {  // --engines replaces every reading's list
+          for (const auto& e : *es) {
+            try {
+              rd.engines.push_back(parse_engine_kind(e));
+            } catch (const std::invalid_argument& err) {
+              throw ConfigError(rr.at("engines") + ": " + err.what());
+            }
+          }
+          if (rd.engines.empty()) rr.fail("engines", "must name at least one engine");
+        }
+      }
+      if (rr.has("duration_s") != rr.has("warmup_s"))
+        rr.fail(rr.has("duration_s") ? "duration_s" : "warmup_s", "and its partner go together: a reading's window needs duration_s and warmup_s");
+      rd.duration_s = rr.number("duration_s", 0.0);
+      rd.warmup_s = rr.number("warmup_s", 0.0);
+      if (rd.warmup_s < 0) rr.fail("warmup_s", "must be >= 0");
+      if (rr.has("duration_s") && rd.duration_s <= rd.warmup_s) rr.fail("duration_s", "must be longer than warmup_s");
+      rd.restitution_model = s.restitution_model;
+      if (auto m = rr.string("restitution_model")) {
+        if (*m != "fixed" && *m != "coverage") rr.fail("restitution_model", "must be \"fixed\" or \"coverage\" (got \"" + *m + "\")");
+        if (*m == "coverage" && !powders)
+          rr.fail("restitution_model", "= \"coverage\" needs the study's powder_masses_g (coverage ~ m_p / ball surface)");
+        rd.restitution_model = *m == "coverage" ? RestitutionModel::coverage : RestitutionModel::fixed;
+      }
+      rd.findings = rr.boolean("findings").value_or(true);
+      out.push_back(rd);
     }
-  } else {
-    r.fail("reading", "is missing: give at least one [[study.reading]] with a scene");
-  }
+    return out;
+  };
+  if (r.node("reading")) s.readings = read_readings(r, "study");
+  else r.fail("reading", "is missing: give at least one [[study.reading]] with a scene");
   if (quick && qt) {
     s.duration_s = q.number("duration_s", s.duration_s);
     s.warmup_s = q.number("warmup_s", s.warmup_s);
     if (auto d = q.numbers("diameters_mm")) s.diameters_mm = *d;
+    if (q.node("reading")) {
+      if (q.has("readings")) q.fail("readings", "and [[study.quick.reading]] do not go together: the tables replace the readings");
+      s.readings = read_readings(q, "study.quick");
+    }
     if (auto names = q.strings("readings")) {
       std::vector<Reading> kept;
       for (const auto& n : *names) {
@@ -141,7 +178,12 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
     }
   }
   if (s.duration_s <= s.warmup_s) r.fail("duration_s", "must be longer than warmup_s");
-  const std::size_t n = s.readings.size() * s.diameters_mm.size() * s.loads.size() * s.seeds.size() * s.engines.size();
+  std::size_t n = 0;
+  for (Reading& rd : s.readings) {  // what a reading does not set is the study's
+    if (rd.engines.empty()) rd.engines = s.engines;
+    if (rd.duration_s <= 0) rd.duration_s = s.duration_s, rd.warmup_s = s.warmup_s;
+    n += rd.engines.size() * s.diameters_mm.size() * s.loads.size() * s.seeds.size();
+  }
   if (n > s.max_cells)
     throw ConfigError(path + ": the study grid has " + std::to_string(n) + " cells, more than study.max_cells = " +
                       std::to_string(s.max_cells) + "; shrink the grid or raise max_cells");
@@ -163,9 +205,9 @@ std::vector<Cell> expand_cells(const Study& s) {
     for (double d : s.diameters_mm)
       for (const Load& l : s.loads)
         for (std::uint64_t seed : s.seeds)
-          for (EngineKind eng : s.engines) {
+          for (EngineKind eng : rd.engines) {
             double e = s.restitution;
-            if (s.restitution_model == RestitutionModel::coverage)
+            if (rd.restitution_model == RestitutionModel::coverage)
               e = u_max > u_min ? s.e_min + (s.e_max - s.e_min) * (l.charge_ratio() / d - u_min) / (u_max - u_min)
                                 : 0.5 * (s.e_min + s.e_max);
             std::vector<std::string> sets = rd.sets;
@@ -177,8 +219,8 @@ std::vector<Cell> expand_cells(const Study& s) {
             num("balls.total_mass_g", l.ball_mass_g);
             num("powder.mass_g", l.powder_mass_g);
             num("material.restitution", e);
-            num("run.duration_s", s.duration_s);
-            num("run.warmup_s", s.warmup_s);
+            num("run.duration_s", rd.duration_s);
+            num("run.warmup_s", rd.warmup_s);
             sets.push_back("run.seed=" + std::to_string(seed));
             Cell c{cells.size(), rd.name, eng, d, l.ball_mass_g, l.powder_mass_g, e, seed, {}, "", ""};
             // Every cell's scene is built and checked here, before any cell runs: a typo in a
@@ -186,7 +228,7 @@ std::vector<Cell> expand_cells(const Study& s) {
             try {
               c.scene = load_scene_file(rd.scene_path, sets).scene;
               validate_scene(eng, c.scene);
-              if (seed == s.seeds.front() && eng == s.engines.front()) place_balls(c.scene, VialMotion(c.scene));
+              if (seed == s.seeds.front() && eng == rd.engines.front()) place_balls(c.scene, VialMotion(c.scene));
             } catch (const std::exception& err) {
               std::snprintf(buf, sizeof buf, "%g mm balls, m_b = %g g, m_p = %g g, %s engine", d, l.ball_mass_g, l.powder_mass_g,
                             engine_name(eng));

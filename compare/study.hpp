@@ -12,15 +12,22 @@
 
 namespace millsim::compare {
 
-/// One reading of the paper's kinematics: a base scene plus overrides.
+enum class RestitutionModel { fixed, coverage };
+
+/// One reading of the paper's kinematics: a base scene plus overrides, and where it differs
+/// from the study's grid, its own engines, window and restitution model.
 struct Reading {
   std::string name;
   std::string scene_path;          ///< resolved against the study file's folder
-  std::vector<std::string> sets;
-  std::string where;  ///< "study.toml:12: study.reading[0]": where the reading is written, for errors   ///< "section.key=value" overrides
+  std::vector<std::string> sets;   ///< "section.key=value" overrides
+  std::string where;  ///< "study.toml:12: study.reading[0]": where the reading is written, for errors
+  std::vector<EngineKind> engines; ///< the engines that run it (the study's unless given)
+  double duration_s = 0, warmup_s = 0;  ///< its window (the study's unless given)
+  RestitutionModel restitution_model = RestitutionModel::fixed;  ///< the study's unless given
+  /// false: the reading is there to compare the engines on the same cells; the paper's
+  /// findings are not tested on it (a short window for the dearer engine).
+  bool findings = true;
 };
-
-enum class RestitutionModel { fixed, coverage };
 
 struct Load {
   double ball_mass_g;    ///< m_b

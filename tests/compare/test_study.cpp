@@ -75,7 +75,7 @@ TEST_CASE("a tiny study runs end to end through both engines, writes every outpu
   }
   // a changed setting changes the key: the cell runs again
   Study st2 = st;
-  st2.duration_s = 0.031;
+  st2.readings[0].duration_s = 0.031;  // each reading holds its window once the study is loaded
   CHECK(expand_cells(st2)[0].key != cells[0].key);
 }
 
@@ -153,9 +153,9 @@ TEST_CASE("a study with one size and two loads reports every verdict it cannot t
   }
   const std::string report = write_report(st, cells, results, (base / "out").string());
   CHECK(report.find("not testable (2 load(s) with a positive E_d; a slope's interval needs 3)") != std::string::npos);
-  CHECK(report.find("nearly independent of ball size: **not testable** (pooled slope 1.000 not testable; size spread not testable)") != std::string::npos);
+  CHECK(report.find("nearly independent of ball size: **not testable** (pooled slope 1.000 not testable; per size not testable; size spread not testable)") != std::string::npos);
   CHECK(report.find("number of balls at each size (real impacts; the band 1 ± 0.1): **not testable** (fewer than 3 ball counts at every size)") != std::string::npos);
-  CHECK(report.find("most real impacts at 80–90°: **not testable** (growth not testable; ~10 % at the largest not testable; 80–90° majority at every size holds)") != std::string::npos);  // 9.3
+  CHECK(report.find("most real impacts at 80–90° (at each size the load nearest the paper's C_R 5, m_p 2 g (10 g of balls)): **not testable** (growth with size not testable; ~10 % at the largest not testable; 80–90° majority at every size holds)") != std::string::npos);  // 9.3
   CHECK(report.find("**cannot tell**") == std::string::npos);
   CHECK(report.find("**not testable** (the study has no 2.36 mm or 9.52 mm balls)") != std::string::npos);  // 9.4
   CHECK(report.find("FAIL") == std::string::npos);
