@@ -147,7 +147,8 @@ TEST_CASE("steps per contact at the stability limit: n = 2 stays finite and diss
                   ConfigError);
 }
 
-TEST_CASE("friction 0, 1 and 1e6 at a 45 deg wall impact: no energy gain, huge friction sticks with g_t' = -beta0 g_t") {
+TEST_CASE("friction 0, 1 and 1e6 at a 45 deg wall impact: no energy gain, huge friction sticks alike in both engines") {
+  double gt_stuck[2] = {NAN, NAN};  // the contact point's tangential velocity after a sticking impact, per engine
   for (double mu : {0.0, 1.0, 1e6})
     for (EngineKind k : kBoth) {
       CAPTURE(mu);
@@ -164,9 +165,16 @@ TEST_CASE("friction 0, 1 and 1e6 at a 45 deg wall impact: no energy gain, huge f
       // Contact-point tangential velocity after the impact (cap normal -z): v_t - r w x n.
       const double gt_after = r.v[0].x() - rad * r.w[0].cross(Vec3(0, 0, -1)).x();
       if (mu == 0) CHECK(r.w[0].norm() == 0);
-      if (mu == 1e6 && k == EngineKind::event) CHECK(gt_after == doctest::Approx(-0.54 * 1.0).epsilon(1e-12));
-      if (mu == 1e6 && k == EngineKind::soft) CHECK(std::fabs(gt_after) < 0.7);  // sticks: Walton's spring reverses g_t
+      if (mu == 1e6) gt_stuck[k == EngineKind::soft ? 0 : 1] = gt_after;
     }
+  // Stuck, the tangential contact velocity reverses (Walton's spring in the soft engine, beta0 in
+  // the event engine) and the two agree: beta within 0.07. The soft engine's beta runs from 0.60
+  // (fully stuck, as here) down to 0.49 (30 deg at mu = 0.4, test_cross_engine.cpp); the
+  // event engine's one beta0 = 0.54 is their middle.
+  MESSAGE("45 deg, mu = 1e6: g_t after / before: soft " << gt_stuck[0] << ", event " << gt_stuck[1]);
+  CHECK(gt_stuck[0] < 0);
+  CHECK(gt_stuck[1] < 0);
+  CHECK(std::fabs(gt_stuck[0] - gt_stuck[1]) < 0.07);
 }
 
 TEST_CASE("tangential restitution -1 and +1 with e = 1: elastic rough and smooth spheres conserve energy") {

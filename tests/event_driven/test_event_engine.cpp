@@ -236,20 +236,21 @@ TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs 
           doctest::test_suite("slow/event_driven/event_engine")) {
   // The balls pile into a sliding bed on the low side of the tilted vial, where the first TC rule
   // dissipated 0.74 of the soft engine's E_d and the pure pair rule collapsed (docs/model.md §5.6).
-  // Soft reference, same scene and window: 2.471 +- 0.16 W (millsim run
-  // configs/spex8000_literal.toml --engine soft --duration 0.3 --warmup 0.1 --set
-  // motion.precession.rate_rpm=0 --set balls.diameter_mm=2.36 --set balls.total_mass_g=12.5).
+  // Soft reference, the full study's cell (same scene, seed and window, 0.2-1.0 s): 2.557 +-
+  // 0.018 W (millsim run configs/spex8000_literal.toml --engine soft --set
+  // motion.precession.rate_rpm=0 --set balls.diameter_mm=2.36 --set balls.total_mass_g=12.5
+  // --duration 1 --warmup 0.2). docs/model.md claims the engines within 3 % in these beds.
   const Scene s = load_scene_file(test::source_path("configs/spex8000_literal.toml"),
                                   {"motion.precession.rate_rpm=0", "balls.diameter_mm=2.36", "balls.total_mass_g=12.5",
-                                   "run.duration_s=0.3", "run.warmup_s=0.1"})
+                                   "run.duration_s=1.0", "run.warmup_s=0.2"})
                       .scene;
   REQUIRE(s.balls.count == 231);
   EventDrivenEngine eng(s);
   RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);  // throws on a collapse or a ball outside
-  const double E_d = r.summary.E_d_W;
-  MESSAGE("dense bed: E_d = " << E_d << " W (soft 2.471 W), " << r.summary.events << " events, "
-                              << r.summary.engine_value("tc_elastic_impacts") << " TC-elastic");
-  CHECK(E_d == doctest::Approx(2.471).epsilon(0.10));
+  const double E_d = r.summary.E_d_W, soft = 2.557, soft_err = 0.018;
+  MESSAGE("dense bed: E_d = " << E_d << " +- " << r.summary.E_d_stderr_W << " W (soft " << soft << " +- " << soft_err << " W), "
+                              << r.summary.events << " events, " << r.summary.engine_value("tc_elastic_impacts") << " TC-elastic");
+  CHECK(E_d == doctest::Approx(soft).epsilon(0.03));
   CHECK(r.summary.ledger_residual_rel < 1e-9);
   // friction acts in the bed: most of E_d is tangential, as in the soft engine (0.94 there)
   CHECK(r.summary.E_d_tangential_W > 0.8 * E_d);

@@ -128,4 +128,47 @@ TEST_CASE("tangential spring: a closed slip cycle at constant N dissipates (Walt
   CHECK(work > 0);
 }
 
+TEST_CASE("tangential spring: Walton's loading and unloading curves against their closed forms at constant N") {
+  // dT/ds = K_T0 (1 - T/(mu N))^(1/3) from T = 0 integrates to
+  //   T(s) = mu N [1 - (1 - 2 K_T0 s / (3 mu N))^(3/2)],  full slip at s = 3 mu N / (2 K_T0);
+  // after a reversal at T*, dT/ds' = -K_T0 (1 - (T* - T)/(mu N + T*))^(1/3) integrates to
+  //   T(s') = T* - (mu N + T*) [1 - (1 - 2 K_T0 s' / (3 (mu N + T*)))^(3/2)]  (docs/model.md §4.4).
+  // The update is explicit in the stiffness, so the steps' error is first order: 4000 steps over
+  // the loading leave it under 1e-3 mu N.
+  const Vec3 n(0, 0, 1);
+  const double kt0 = 1e6, mu = 0.4, N = 10, muN = mu * N;
+  const TangentialLaw wal{kt0, mu, true};
+  const double s_full = 3 * muN / (2 * kt0), h = s_full / 4000;
+  TangentialSpring sp;
+  double s = 0, worst = 0, work = 0, work_exact = 0;
+  auto loading = [&](double x) { return muN * (1 - std::pow(std::max(0.0, 1 - 2 * kt0 * x / (3 * muN)), 1.5)); };
+  const double s_rev = 0.6 * s_full;  // reverse at 60 % of the way to full slip
+  while (s < s_rev - 0.5 * h) {
+    work += tangential_update(sp, n, Vec3(h, 0, 0), N, wal);
+    s += h;
+    worst = std::max(worst, std::fabs(sp.force.x() - loading(s)));
+  }
+  CHECK(worst < 1e-3 * muN);
+  CHECK(sp.force.x() == doctest::Approx(loading(s_rev)).epsilon(1e-3));
+  // The loading curve's work, integral of T ds, by the closed form's antiderivative:
+  //   mu N s - mu N (3 mu N / (5 K_T0)) [1 - (1 - 2 K_T0 s / (3 mu N))^(5/2)].
+  work_exact = muN * s_rev - muN * (3 * muN / (5 * kt0)) * (1 - std::pow(1 - 2 * kt0 * s_rev / (3 * muN), 2.5));
+  CHECK(work == doctest::Approx(work_exact).epsilon(1e-3));
+  const double t_star = sp.force.x();
+  auto unloading = [&](double x) {
+    return t_star - (muN + t_star) * (1 - std::pow(std::max(0.0, 1 - 2 * kt0 * x / (3 * (muN + t_star))), 1.5));
+  };
+  double back = 0;
+  worst = 0;
+  const double s_back = 1.5 * s_rev;  // through T = 0 and on towards -mu N
+  while (back < s_back - 0.5 * h) {
+    tangential_update(sp, n, Vec3(-h, 0, 0), N, wal);
+    back += h;
+    worst = std::max(worst, std::fabs(sp.force.x() - unloading(back)));
+  }
+  MESSAGE("Walton unloading: T = " << sp.force.x() << " N after " << back << " m back, closed form " << unloading(back));
+  CHECK(sp.force.x() < 0);  // past zero: the spring pulls the other way
+  CHECK(worst < 1e-3 * muN);
+}
+
 TEST_SUITE_END();
