@@ -286,13 +286,13 @@ TEST_CASE("elastic gas (e = 1, mu = 0, no gravity, still vial): energy drift bou
   CHECK(d80 < 0.5 * d40);
 }
 
-TEST_CASE("the energy ledger closes within 1 % on the SPEX scene over 0.1 s") {
+TEST_CASE("the energy ledger closes within 1e-3 of the wall work on the SPEX scene over 0.1 s (docs/model.md §8)") {
   const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
   SoftSphereEngine eng(s);
   RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
   const double rel = r.summary.ledger_residual_rel;
   MESSAGE("SPEX ledger residual over 0.1 s: " << rel);
-  CHECK(rel < 0.01);
+  CHECK(rel < 1e-3);  // measured 4.8e-4; 3.6e-4 to 5.2e-4 in dilute scenes shaken at 40-80 g
   CHECK(r.summary.ledger_wall_work_J > 0);
   CHECK(r.summary.impacts > 1000);
 }
