@@ -119,6 +119,254 @@ TranslationTerm read_translation(const toml::table& t, const std::string& path, 
   return term;
 }
 
+/// The [vial] section into the scene (keys and units: configs/README.md).
+void read_vial(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm"});
+  double d = r.number("diameter_mm", 38.0), l = r.number("length_mm", 57.0);
+  if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
+  if (l <= 0) r.fail("length_mm", "must be > 0 (got " + fmt(l) + ")");
+  s.vial.radius_m = 0.5e-3 * d;
+  s.vial.length_m = 1e-3 * l;
+}
+
+/// The [motion] section into the scene (keys and units: configs/README.md).
+void read_motion(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  const toml::table* mt = subtable(root, "motion", file);
+  TableReader r(mt, "motion", ctx, {"frequency_hz", "translation", "precession"});
+  s.frequency_hz = r.number("frequency_hz", 0.0);
+  if (s.frequency_hz < 0) r.fail("frequency_hz", "must be >= 0 (got " + fmt(s.frequency_hz) + ")");
+  if (const toml::node* tn = r.node("translation")) {
+    const toml::array* arr = tn->as_array();
+    if (!arr || !arr->is_array_of_tables())
+      r.fail("translation", "must be an array of tables: write each term as [[motion.translation]]");
+    for (std::size_t k = 0; k < arr->size(); ++k)
+      s.translation.push_back(
+          read_translation(*arr->get(k)->as_table(), "motion.translation[" + std::to_string(k) + "]", ctx));
+  }
+  const toml::table* pt = mt ? subtable(*mt, "precession", file) : nullptr;
+  TableReader p(pt, "motion.precession", ctx, {"axis", "tilt_deg", "rate_rpm", "phase_deg", "spin"});
+  if (auto axis = p.vector3("axis", true)) {
+    if (axis->norm() == 0) p.fail("axis", "must not be the zero vector");
+    s.precession.cone_axis = axis->normalized();
+  }
+  double tilt = p.number("tilt_deg", 0.0);
+  if (tilt < 0 || tilt > 90) p.fail("tilt_deg", "must be in [0, 90] degrees (got " + fmt(tilt) + ")");
+  s.precession.tilt_rad = tilt * kDegToRad;
+  // No rate_rpm: the rotation runs at the vibration's frequency, as the paper's mill does (one
+  // motor drives both); 2 pi f is the translation's own angular frequency to the bit, so the
+  // two stay in phase however long the run (docs/model.md §2).
+  s.precession.rate_locked = !p.node("rate_rpm");
+  s.precession.rate_rad_s = s.precession.rate_locked ? 2 * M_PI * s.frequency_hz : p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
+  s.precession.phase_rad = p.number("phase_deg", 0.0) * kDegToRad;
+  s.precession.spin = p.boolean("spin").value_or(false);
+  if (s.frequency_hz == 0)
+    for (const auto& t : s.translation)
+      if (t.amplitude_m > 0)
+        r.fail("frequency_hz", "is 0 but [[motion.translation]] has a non-zero amplitude: give the frequency");
+}
+
+/// The [balls] section into the scene (keys and units: configs/README.md).
+void read_balls(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  const toml::table* bt = subtable(root, "balls", file);
+  if (!bt) throw ConfigError(file + ": the [balls] section is missing (it needs diameter_mm and total_mass_g or count)");
+  TableReader r(bt, "balls", ctx, {"diameter_mm", "total_mass_g", "count", "density_kg_m3", "at"});
+  double d = r.required_number("diameter_mm");
+  if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
+  s.balls.radius_m = 0.5e-3 * d;
+  s.balls.density_kg_m3 = r.number("density_kg_m3", 7860.0);
+  if (s.balls.density_kg_m3 <= 0) r.fail("density_kg_m3", "must be > 0 (got " + fmt(s.balls.density_kg_m3) + ")");
+  if (s.balls.density_kg_m3 < 100 || s.balls.density_kg_m3 > 25000)
+    out.warnings.push_back(r.at("density_kg_m3") + ": balls.density_kg_m3 = " + fmt(s.balls.density_kg_m3) +
+                           " is outside every real ball material (100 to 25000 kg/m^3; steel is 7860): a value in g/cm^3?");
+  // Finite inputs can still give a mass (or moment of inertia) of 0 or inf once combined.
+  if (const double m1 = s.balls.ball_mass_kg(), i1 = s.balls.inertia_kg_m2();
+      !(m1 > 0 && std::isfinite(m1) && i1 > 0 && std::isfinite(i1)))
+    r.fail("density_kg_m3", "= " + fmt(s.balls.density_kg_m3) + " with diameter_mm = " + fmt(d) + " gives a ball mass of " +
+                                fmt(m1) + " kg and a moment of inertia of " + fmt(i1) + " kg m^2, not positive finite numbers");
+  if (d >= 2e3 * s.vial.radius_m || d >= 1e3 * s.vial.length_m)
+    r.fail("diameter_mm", "= " + fmt(d) + " mm: the ball does not fit in the vial (" + fmt(2e3 * s.vial.radius_m) +
+                              " mm x " + fmt(1e3 * s.vial.length_m) + " mm); it must be smaller than both");
+  const bool has_mass = r.has("total_mass_g"), has_count = r.has("count"), has_at = r.has("at");
+  if (has_at) {
+    if (has_mass || has_count)
+      r.fail("at", "places the balls explicitly: leave out total_mass_g and count (the count is the number of [[balls.at]])");
+    const toml::array* arr = r.node("at")->as_array();
+    if (!arr || !arr->is_array_of_tables() || arr->empty())
+      r.fail("at", "must be a non-empty array of tables: write each ball as [[balls.at]]");
+    for (std::size_t k = 0; k < arr->size(); ++k) {
+      TableReader b(arr->get(k)->as_table(), "balls.at[" + std::to_string(k) + "]", ctx,
+                    {"position_mm", "velocity_m_s", "spin_rad_s"});
+      BallInit init;
+      auto pos = b.vector3("position_mm", false);
+      if (!pos) b.fail("position_mm", "is missing: give the ball centre relative to the vial centre at t = 0, lab axes");
+      init.position_m = *pos * 1e-3;
+      init.velocity_m_s = b.vector3("velocity_m_s", false).value_or(Vec3::Zero());
+      init.spin_rad_s = b.vector3("spin_rad_s", false).value_or(Vec3::Zero());
+      s.balls.explicit_init.push_back(init);
+    }
+    s.balls.count = static_cast<int>(s.balls.explicit_init.size());
+  } else if (has_mass == has_count) {
+    throw ConfigError(r.at(has_mass ? "count" : "diameter_mm") +
+                      ": [balls] needs exactly one of total_mass_g or count" + (has_mass ? " (both are given)" : ""));
+  } else if (has_count) {
+    auto c = *r.integer("count");
+    if (c < 1 || c > 10'000'000) r.fail("count", "must be a whole number from 1 to 10000000 (got " + std::to_string(c) + ")");
+    s.balls.count = static_cast<int>(c);
+  } else {
+    double mb = *r.number("total_mass_g");
+    if (mb <= 0) r.fail("total_mass_g", "must be > 0 (got " + fmt(mb) + ")");
+    const double m1_g = s.balls.ball_mass_kg() * 1e3;
+    double n = std::round(mb / m1_g);  // ball count = total mass / ball mass, rounded (docs/model.md §9)
+    if (n < 1)
+      r.fail("total_mass_g", "= " + fmt(mb) + " g is less than half a ball (one " + fmt(d) + " mm ball weighs " +
+                                 fmt(m1_g) + " g)");
+    if (n > 1e7) r.fail("total_mass_g", "gives more than 10 million balls");
+    s.balls.count = static_cast<int>(n);
+  }
+}
+
+/// The [material] section into the scene (keys and units: configs/README.md).
+void read_material(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  TableReader r(subtable(root, "material", file), "material", ctx, {"youngs_modulus_gpa", "friction", "restitution"});
+  double E = r.number("youngs_modulus_gpa", 200.0);
+  if (E <= 0) r.fail("youngs_modulus_gpa", "must be > 0 (got " + fmt(E) + ")");
+  // Plausibility: every real material lies between a soft gel and diamond. Outside, the value
+  // is most likely in other units (200e9 is steel in Pa typed into a GPa key).
+  if (E < 1e-3 || E > 1e4)
+    out.warnings.push_back(r.at("youngs_modulus_gpa") + ": material.youngs_modulus_gpa = " + fmt(E) +
+                           " GPa is outside every real material (1e-3 to 1e4 GPa; steel is 200): a value in Pa or MPa?");
+  s.material.youngs_modulus_pa = E * 1e9;
+  s.material.friction = r.number("friction", 0.4);
+  if (s.material.friction < 0) r.fail("friction", "must be >= 0 (got " + fmt(s.material.friction) + ")");
+  s.material.restitution = r.number("restitution", 0.7);
+  if (!(s.material.restitution > 0 && s.material.restitution <= 1))
+    r.fail("restitution", "must be in (0, 1] (got " + fmt(s.material.restitution) + ")");
+}
+
+/// The [powder] section into the scene (keys and units: configs/README.md).
+void read_powder(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  TableReader r(subtable(root, "powder", file), "powder", ctx, {"mass_g"});
+  double mp = r.number("mass_g", 0.0);
+  if (mp < 0) r.fail("mass_g", "must be >= 0 (got " + fmt(mp) + ")");
+  s.powder_mass_kg = mp * 1e-3;
+}
+
+/// The [gravity] section into the scene (keys and units: configs/README.md).
+void read_gravity(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  TableReader r(subtable(root, "gravity", file), "gravity", ctx, {"vector_m_s2"});
+  s.gravity_m_s2 = r.vector3("vector_m_s2", false).value_or(Vec3(0, 0, -9.81));
+}
+
+/// The [run] section into the scene (keys and units: configs/README.md).
+void read_run(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  TableReader r(subtable(root, "run", file), "run", ctx, {"duration_s", "warmup_s", "seed"});
+  s.run.duration_s = r.number("duration_s", 1.0);
+  s.run.warmup_s = r.number("warmup_s", 0.1);
+  if (s.run.duration_s <= 0) r.fail("duration_s", "must be > 0 (got " + fmt(s.run.duration_s) + ")");
+  if (s.run.warmup_s < 0) r.fail("warmup_s", "must be >= 0 (got " + fmt(s.run.warmup_s) + ")");
+  if (s.run.duration_s <= s.run.warmup_s)
+    r.fail("duration_s", "= " + fmt(s.run.duration_s) + " s must be longer than run.warmup_s = " + fmt(s.run.warmup_s) +
+                             " s (the measuring window is [warmup_s, duration_s])");
+  auto seed = r.integer("seed").value_or(1);
+  if (seed < 0) r.fail("seed", "must be >= 0 (got " + std::to_string(seed) + ")");
+  s.run.seed = static_cast<std::uint64_t>(seed);
+}
+
+/// The [soft_sphere] section into the scene (keys and units: configs/README.md).
+void read_soft_sphere(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  TableReader r(subtable(root, "soft_sphere", file), "soft_sphere", ctx,
+                {"steps_per_contact", "stiffness_scale", "tangential_model", "kt0_over_k1", "skin_over_diameter"});
+  s.soft.steps_per_contact = r.number("steps_per_contact", 40.0);
+  if (!(s.soft.steps_per_contact > 0)) r.fail("steps_per_contact", "must be > 0 (got " + fmt(s.soft.steps_per_contact) + ")");
+  s.soft.stiffness_scale = r.number("stiffness_scale", 1.0);
+  if (!(s.soft.stiffness_scale > 0)) r.fail("stiffness_scale", "must be > 0 (got " + fmt(s.soft.stiffness_scale) + ")");
+  if (auto m = r.string("tangential_model")) {
+    if (*m == "walton") s.soft.tangential_model = TangentialModel::walton;
+    else if (*m == "coulomb_spring") s.soft.tangential_model = TangentialModel::coulomb_spring;
+    else r.fail("tangential_model", "must be \"walton\" or \"coulomb_spring\" (got \"" + *m + "\")");
+  }
+  s.soft.kt0_over_k1 = r.number("kt0_over_k1", 2.0 / 7.0);
+  if (s.soft.kt0_over_k1 <= 0) r.fail("kt0_over_k1", "must be > 0 (got " + fmt(s.soft.kt0_over_k1) + ")");
+  s.soft.skin_over_diameter = r.number("skin_over_diameter", 0.1);
+  if (!(s.soft.skin_over_diameter > 0 && s.soft.skin_over_diameter <= 1))
+    r.fail("skin_over_diameter", "must be in (0, 1] (got " + fmt(s.soft.skin_over_diameter) + ")");
+  // The engine's own limits (time-step stability, softness) are checked by the engine:
+  // SoftSphereEngine::validate.
+}
+
+/// The [statistics] section into the scene (keys and units: configs/README.md).
+void read_statistics(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  TableReader r(subtable(root, "statistics", file), "statistics", ctx, {"real_impact_speed_mm_s"});
+  s.real_impact_speed_set_m_s = 1e-3 * r.number("real_impact_speed_mm_s", 0.0);
+  if (!(s.real_impact_speed_set_m_s >= 0) || !std::isfinite(s.real_impact_speed_set_m_s))
+    r.fail("real_impact_speed_mm_s", "must be >= 0 (0: derived from the scene; got " + fmt(1e3 * s.real_impact_speed_set_m_s) + ")");
+}
+
+/// The [event_driven] section into the scene (keys and units: configs/README.md).
+void read_event_driven(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  TableReader r(subtable(root, "event_driven", file), "event_driven", ctx,
+                {"tangential_restitution", "tc_model", "tc_scale", "tc_rule", "tc_smooth_fraction", "root_tolerance"});
+  s.event.tangential_restitution = r.number("tangential_restitution", s.event.tangential_restitution);
+  if (s.event.tangential_restitution < -1 || s.event.tangential_restitution > 1)
+    r.fail("tangential_restitution", "must be in [-1, 1] (got " + fmt(s.event.tangential_restitution) + ")");
+  s.event.tc_model = r.boolean("tc_model").value_or(true);
+  if (auto rule = r.string("tc_rule"); rule && !parse_tc_rule(*rule, s.event.tc_rule))
+    r.fail("tc_rule", "must be \"pair\" or \"ball\" (got \"" + *rule + "\")");
+  s.event.tc_scale = r.number("tc_scale", default_tc_scale(s.event.tc_rule));  // the window follows the rule
+  if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
+  s.event.tc_smooth_fraction = r.number("tc_smooth_fraction", s.event.tc_smooth_fraction);
+  if (!(s.event.tc_smooth_fraction >= 0 && s.event.tc_smooth_fraction <= 1))
+    r.fail("tc_smooth_fraction", "must be in [0, 1] (a fraction of the contact duration; got " + fmt(s.event.tc_smooth_fraction) + ")");
+  s.event.root_tolerance = r.number("root_tolerance", 1e-9);
+  if (!(s.event.root_tolerance >= 1e-14 && s.event.root_tolerance <= 1e-3))
+    r.fail("root_tolerance", "must be in [1e-14, 1e-3] (relative to the ball radius; got " +
+                                 fmt(s.event.root_tolerance) + ")");
+}
+
+/// Ranges the engines are built for. Numbers finite in the file can overflow once converted
+/// (GPa -> Pa) or combined (accelerations; the ball mass is checked with [balls]): refuse
+/// them here, with the key, rather than let an engine meet inf or 0.
+void check_ranges(const toml::table& /*root*/, const LoadContext& ctx, LoadedScene& out) {
+  const std::string& file = ctx.file;
+  Scene& s = out.scene;
+  auto refuse = [&](const std::string& key, const std::string& why) { throw ConfigError(file + ": " + key + " " + why); };
+  if (!std::isfinite(s.material.youngs_modulus_pa))
+    refuse("material.youngs_modulus_gpa", "is too large: it overflows a double once converted to Pa");
+  constexpr double kMaxVial_m = 1e3;  // positions keep ~1e-13 relative resolution to the ball scale well inside this
+  if (s.vial.radius_m > kMaxVial_m || s.vial.length_m > kMaxVial_m)
+    refuse("vial", "is larger than 1 km (diameter " + fmt(2e3 * s.vial.radius_m) + " mm, length " + fmt(1e3 * s.vial.length_m) +
+                       " mm): beyond the sizes the engines are built for");
+  // 1e6 g: a hundred times the extremes suite's 1e4 g; beyond it a ball crosses the vial in
+  // less than a contact time and neither engine's guards have been validated.
+  constexpr double kMaxAcceleration = 1e7;
+  if (!(s.gravity_m_s2.norm() <= kMaxAcceleration))
+    refuse("gravity.vector_m_s2", "has magnitude " + fmt(s.gravity_m_s2.norm()) + " m/s^2, beyond the 1e7 m/s^2 (1e6 g) the engines support");
+  const double a_max = VialMotion(s).max_acceleration();
+  if (!(a_max <= kMaxAcceleration))
+    refuse("motion", "accelerates the vial by up to " + fmt(a_max) + " m/s^2, beyond the 1e7 m/s^2 (1e6 g) the engines support "
+                     "(amplitude x (2 pi f)^2; check motion.frequency_hz and amplitude_mm)");
+}
+
 LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
   const std::string& file = ctx.file;
   LoadedScene out;
@@ -127,210 +375,17 @@ LoadedScene build_scene(const toml::table& root, const LoadContext& ctx) {
   TableReader top(&root, "", ctx,
                   {"vial", "motion", "balls", "material", "powder", "gravity", "run", "soft_sphere", "event_driven", "statistics"});
 
-  {  // [vial]
-    TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm"});
-    double d = r.number("diameter_mm", 38.0), l = r.number("length_mm", 57.0);
-    if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
-    if (l <= 0) r.fail("length_mm", "must be > 0 (got " + fmt(l) + ")");
-    s.vial.radius_m = 0.5e-3 * d;
-    s.vial.length_m = 1e-3 * l;
-  }
-  {  // [motion]
-    const toml::table* mt = subtable(root, "motion", file);
-    TableReader r(mt, "motion", ctx, {"frequency_hz", "translation", "precession"});
-    s.frequency_hz = r.number("frequency_hz", 0.0);
-    if (s.frequency_hz < 0) r.fail("frequency_hz", "must be >= 0 (got " + fmt(s.frequency_hz) + ")");
-    if (const toml::node* tn = r.node("translation")) {
-      const toml::array* arr = tn->as_array();
-      if (!arr || !arr->is_array_of_tables())
-        r.fail("translation", "must be an array of tables: write each term as [[motion.translation]]");
-      for (std::size_t k = 0; k < arr->size(); ++k)
-        s.translation.push_back(
-            read_translation(*arr->get(k)->as_table(), "motion.translation[" + std::to_string(k) + "]", ctx));
-    }
-    const toml::table* pt = mt ? subtable(*mt, "precession", file) : nullptr;
-    TableReader p(pt, "motion.precession", ctx, {"axis", "tilt_deg", "rate_rpm", "phase_deg", "spin"});
-    if (auto axis = p.vector3("axis", true)) {
-      if (axis->norm() == 0) p.fail("axis", "must not be the zero vector");
-      s.precession.cone_axis = axis->normalized();
-    }
-    double tilt = p.number("tilt_deg", 0.0);
-    if (tilt < 0 || tilt > 90) p.fail("tilt_deg", "must be in [0, 90] degrees (got " + fmt(tilt) + ")");
-    s.precession.tilt_rad = tilt * kDegToRad;
-    // No rate_rpm: the rotation runs at the vibration's frequency, as the paper's mill does (one
-    // motor drives both); 2 pi f is the translation's own angular frequency to the bit, so the
-    // two stay in phase however long the run (docs/model.md §2).
-    s.precession.rate_locked = !p.node("rate_rpm");
-    s.precession.rate_rad_s = s.precession.rate_locked ? 2 * M_PI * s.frequency_hz : p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
-    s.precession.phase_rad = p.number("phase_deg", 0.0) * kDegToRad;
-    s.precession.spin = p.boolean("spin").value_or(false);
-    if (s.frequency_hz == 0)
-      for (const auto& t : s.translation)
-        if (t.amplitude_m > 0)
-          r.fail("frequency_hz", "is 0 but [[motion.translation]] has a non-zero amplitude: give the frequency");
-  }
-  {  // [balls]
-    const toml::table* bt = subtable(root, "balls", file);
-    if (!bt) throw ConfigError(file + ": the [balls] section is missing (it needs diameter_mm and total_mass_g or count)");
-    TableReader r(bt, "balls", ctx, {"diameter_mm", "total_mass_g", "count", "density_kg_m3", "at"});
-    double d = r.required_number("diameter_mm");
-    if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
-    s.balls.radius_m = 0.5e-3 * d;
-    s.balls.density_kg_m3 = r.number("density_kg_m3", 7860.0);
-    if (s.balls.density_kg_m3 <= 0) r.fail("density_kg_m3", "must be > 0 (got " + fmt(s.balls.density_kg_m3) + ")");
-    if (s.balls.density_kg_m3 < 100 || s.balls.density_kg_m3 > 25000)
-      out.warnings.push_back(r.at("density_kg_m3") + ": balls.density_kg_m3 = " + fmt(s.balls.density_kg_m3) +
-                             " is outside every real ball material (100 to 25000 kg/m^3; steel is 7860): a value in g/cm^3?");
-    // Finite inputs can still give a mass (or moment of inertia) of 0 or inf once combined.
-    if (const double m1 = s.balls.ball_mass_kg(), i1 = s.balls.inertia_kg_m2();
-        !(m1 > 0 && std::isfinite(m1) && i1 > 0 && std::isfinite(i1)))
-      r.fail("density_kg_m3", "= " + fmt(s.balls.density_kg_m3) + " with diameter_mm = " + fmt(d) + " gives a ball mass of " +
-                                  fmt(m1) + " kg and a moment of inertia of " + fmt(i1) + " kg m^2, not positive finite numbers");
-    if (d >= 2e3 * s.vial.radius_m || d >= 1e3 * s.vial.length_m)
-      r.fail("diameter_mm", "= " + fmt(d) + " mm: the ball does not fit in the vial (" + fmt(2e3 * s.vial.radius_m) +
-                                " mm x " + fmt(1e3 * s.vial.length_m) + " mm); it must be smaller than both");
-    const bool has_mass = r.has("total_mass_g"), has_count = r.has("count"), has_at = r.has("at");
-    if (has_at) {
-      if (has_mass || has_count)
-        r.fail("at", "places the balls explicitly: leave out total_mass_g and count (the count is the number of [[balls.at]])");
-      const toml::array* arr = r.node("at")->as_array();
-      if (!arr || !arr->is_array_of_tables() || arr->empty())
-        r.fail("at", "must be a non-empty array of tables: write each ball as [[balls.at]]");
-      for (std::size_t k = 0; k < arr->size(); ++k) {
-        TableReader b(arr->get(k)->as_table(), "balls.at[" + std::to_string(k) + "]", ctx,
-                      {"position_mm", "velocity_m_s", "spin_rad_s"});
-        BallInit init;
-        auto pos = b.vector3("position_mm", false);
-        if (!pos) b.fail("position_mm", "is missing: give the ball centre relative to the vial centre at t = 0, lab axes");
-        init.position_m = *pos * 1e-3;
-        init.velocity_m_s = b.vector3("velocity_m_s", false).value_or(Vec3::Zero());
-        init.spin_rad_s = b.vector3("spin_rad_s", false).value_or(Vec3::Zero());
-        s.balls.explicit_init.push_back(init);
-      }
-      s.balls.count = static_cast<int>(s.balls.explicit_init.size());
-    } else if (has_mass == has_count) {
-      throw ConfigError(r.at(has_mass ? "count" : "diameter_mm") +
-                        ": [balls] needs exactly one of total_mass_g or count" + (has_mass ? " (both are given)" : ""));
-    } else if (has_count) {
-      auto c = *r.integer("count");
-      if (c < 1 || c > 10'000'000) r.fail("count", "must be a whole number from 1 to 10000000 (got " + std::to_string(c) + ")");
-      s.balls.count = static_cast<int>(c);
-    } else {
-      double mb = *r.number("total_mass_g");
-      if (mb <= 0) r.fail("total_mass_g", "must be > 0 (got " + fmt(mb) + ")");
-      const double m1_g = s.balls.ball_mass_kg() * 1e3;
-      double n = std::round(mb / m1_g);  // ball count = total mass / ball mass, rounded (docs/model.md §9)
-      if (n < 1)
-        r.fail("total_mass_g", "= " + fmt(mb) + " g is less than half a ball (one " + fmt(d) + " mm ball weighs " +
-                                   fmt(m1_g) + " g)");
-      if (n > 1e7) r.fail("total_mass_g", "gives more than 10 million balls");
-      s.balls.count = static_cast<int>(n);
-    }
-  }
-  {  // [material]
-    TableReader r(subtable(root, "material", file), "material", ctx, {"youngs_modulus_gpa", "friction", "restitution"});
-    double E = r.number("youngs_modulus_gpa", 200.0);
-    if (E <= 0) r.fail("youngs_modulus_gpa", "must be > 0 (got " + fmt(E) + ")");
-    // Plausibility: every real material lies between a soft gel and diamond. Outside, the value
-    // is most likely in other units (200e9 is steel in Pa typed into a GPa key).
-    if (E < 1e-3 || E > 1e4)
-      out.warnings.push_back(r.at("youngs_modulus_gpa") + ": material.youngs_modulus_gpa = " + fmt(E) +
-                             " GPa is outside every real material (1e-3 to 1e4 GPa; steel is 200): a value in Pa or MPa?");
-    s.material.youngs_modulus_pa = E * 1e9;
-    s.material.friction = r.number("friction", 0.4);
-    if (s.material.friction < 0) r.fail("friction", "must be >= 0 (got " + fmt(s.material.friction) + ")");
-    s.material.restitution = r.number("restitution", 0.7);
-    if (!(s.material.restitution > 0 && s.material.restitution <= 1))
-      r.fail("restitution", "must be in (0, 1] (got " + fmt(s.material.restitution) + ")");
-  }
-  {  // [powder]
-    TableReader r(subtable(root, "powder", file), "powder", ctx, {"mass_g"});
-    double mp = r.number("mass_g", 0.0);
-    if (mp < 0) r.fail("mass_g", "must be >= 0 (got " + fmt(mp) + ")");
-    s.powder_mass_kg = mp * 1e-3;
-  }
-  {  // [gravity]
-    TableReader r(subtable(root, "gravity", file), "gravity", ctx, {"vector_m_s2"});
-    s.gravity_m_s2 = r.vector3("vector_m_s2", false).value_or(Vec3(0, 0, -9.81));
-  }
-  {  // [run]
-    TableReader r(subtable(root, "run", file), "run", ctx, {"duration_s", "warmup_s", "seed"});
-    s.run.duration_s = r.number("duration_s", 1.0);
-    s.run.warmup_s = r.number("warmup_s", 0.1);
-    if (s.run.duration_s <= 0) r.fail("duration_s", "must be > 0 (got " + fmt(s.run.duration_s) + ")");
-    if (s.run.warmup_s < 0) r.fail("warmup_s", "must be >= 0 (got " + fmt(s.run.warmup_s) + ")");
-    if (s.run.duration_s <= s.run.warmup_s)
-      r.fail("duration_s", "= " + fmt(s.run.duration_s) + " s must be longer than run.warmup_s = " + fmt(s.run.warmup_s) +
-                               " s (the measuring window is [warmup_s, duration_s])");
-    auto seed = r.integer("seed").value_or(1);
-    if (seed < 0) r.fail("seed", "must be >= 0 (got " + std::to_string(seed) + ")");
-    s.run.seed = static_cast<std::uint64_t>(seed);
-  }
-  {  // [soft_sphere]
-    TableReader r(subtable(root, "soft_sphere", file), "soft_sphere", ctx,
-                  {"steps_per_contact", "stiffness_scale", "tangential_model", "kt0_over_k1", "skin_over_diameter"});
-    s.soft.steps_per_contact = r.number("steps_per_contact", 40.0);
-    if (!(s.soft.steps_per_contact > 0)) r.fail("steps_per_contact", "must be > 0 (got " + fmt(s.soft.steps_per_contact) + ")");
-    s.soft.stiffness_scale = r.number("stiffness_scale", 1.0);
-    if (!(s.soft.stiffness_scale > 0)) r.fail("stiffness_scale", "must be > 0 (got " + fmt(s.soft.stiffness_scale) + ")");
-    if (auto m = r.string("tangential_model")) {
-      if (*m == "walton") s.soft.tangential_model = TangentialModel::walton;
-      else if (*m == "coulomb_spring") s.soft.tangential_model = TangentialModel::coulomb_spring;
-      else r.fail("tangential_model", "must be \"walton\" or \"coulomb_spring\" (got \"" + *m + "\")");
-    }
-    s.soft.kt0_over_k1 = r.number("kt0_over_k1", 2.0 / 7.0);
-    if (s.soft.kt0_over_k1 <= 0) r.fail("kt0_over_k1", "must be > 0 (got " + fmt(s.soft.kt0_over_k1) + ")");
-    s.soft.skin_over_diameter = r.number("skin_over_diameter", 0.1);
-    if (!(s.soft.skin_over_diameter > 0 && s.soft.skin_over_diameter <= 1))
-      r.fail("skin_over_diameter", "must be in (0, 1] (got " + fmt(s.soft.skin_over_diameter) + ")");
-    // The engine's own limits (time-step stability, softness) are checked by the engine:
-    // SoftSphereEngine::validate.
-  }
-  {  // [statistics]
-    TableReader r(subtable(root, "statistics", file), "statistics", ctx, {"real_impact_speed_mm_s"});
-    s.real_impact_speed_set_m_s = 1e-3 * r.number("real_impact_speed_mm_s", 0.0);
-    if (!(s.real_impact_speed_set_m_s >= 0) || !std::isfinite(s.real_impact_speed_set_m_s))
-      r.fail("real_impact_speed_mm_s", "must be >= 0 (0: derived from the scene; got " + fmt(1e3 * s.real_impact_speed_set_m_s) + ")");
-  }
-  {  // [event_driven]
-    TableReader r(subtable(root, "event_driven", file), "event_driven", ctx,
-                  {"tangential_restitution", "tc_model", "tc_scale", "tc_rule", "tc_smooth_fraction", "root_tolerance"});
-    s.event.tangential_restitution = r.number("tangential_restitution", s.event.tangential_restitution);
-    if (s.event.tangential_restitution < -1 || s.event.tangential_restitution > 1)
-      r.fail("tangential_restitution", "must be in [-1, 1] (got " + fmt(s.event.tangential_restitution) + ")");
-    s.event.tc_model = r.boolean("tc_model").value_or(true);
-    if (auto rule = r.string("tc_rule"); rule && !parse_tc_rule(*rule, s.event.tc_rule))
-      r.fail("tc_rule", "must be \"pair\" or \"ball\" (got \"" + *rule + "\")");
-    s.event.tc_scale = r.number("tc_scale", default_tc_scale(s.event.tc_rule));  // the window follows the rule
-    if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
-    s.event.tc_smooth_fraction = r.number("tc_smooth_fraction", s.event.tc_smooth_fraction);
-    if (!(s.event.tc_smooth_fraction >= 0 && s.event.tc_smooth_fraction <= 1))
-      r.fail("tc_smooth_fraction", "must be in [0, 1] (a fraction of the contact duration; got " + fmt(s.event.tc_smooth_fraction) + ")");
-    s.event.root_tolerance = r.number("root_tolerance", 1e-9);
-    if (!(s.event.root_tolerance >= 1e-14 && s.event.root_tolerance <= 1e-3))
-      r.fail("root_tolerance", "must be in [1e-14, 1e-3] (relative to the ball radius; got " +
-                                   fmt(s.event.root_tolerance) + ")");
-  }
-  {  // Ranges the engines are built for. Numbers finite in the file can overflow once converted
-     // (GPa -> Pa) or combined (accelerations; the ball mass is checked with [balls]): refuse
-     // them here, with the key, rather than let an engine meet inf or 0.
-    auto refuse = [&](const std::string& key, const std::string& why) { throw ConfigError(file + ": " + key + " " + why); };
-    if (!std::isfinite(s.material.youngs_modulus_pa))
-      refuse("material.youngs_modulus_gpa", "is too large: it overflows a double once converted to Pa");
-    constexpr double kMaxVial_m = 1e3;  // positions keep ~1e-13 relative resolution to the ball scale well inside this
-    if (s.vial.radius_m > kMaxVial_m || s.vial.length_m > kMaxVial_m)
-      refuse("vial", "is larger than 1 km (diameter " + fmt(2e3 * s.vial.radius_m) + " mm, length " + fmt(1e3 * s.vial.length_m) +
-                         " mm): beyond the sizes the engines are built for");
-    // 1e6 g: a hundred times the extremes suite's 1e4 g; beyond it a ball crosses the vial in
-    // less than a contact time and neither engine's guards have been validated.
-    constexpr double kMaxAcceleration = 1e7;
-    if (!(s.gravity_m_s2.norm() <= kMaxAcceleration))
-      refuse("gravity.vector_m_s2", "has magnitude " + fmt(s.gravity_m_s2.norm()) + " m/s^2, beyond the 1e7 m/s^2 (1e6 g) the engines support");
-    const double a_max = VialMotion(s).max_acceleration();
-    if (!(a_max <= kMaxAcceleration))
-      refuse("motion", "accelerates the vial by up to " + fmt(a_max) + " m/s^2, beyond the 1e7 m/s^2 (1e6 g) the engines support "
-                       "(amplitude x (2 pi f)^2; check motion.frequency_hz and amplitude_mm)");
-  }
+  read_vial(root, ctx, out);
+  read_motion(root, ctx, out);
+  read_balls(root, ctx, out);
+  read_material(root, ctx, out);
+  read_powder(root, ctx, out);
+  read_gravity(root, ctx, out);
+  read_run(root, ctx, out);
+  read_soft_sphere(root, ctx, out);
+  read_statistics(root, ctx, out);
+  read_event_driven(root, ctx, out);
+  check_ranges(root, ctx, out);
   return out;
 }
 
