@@ -13,7 +13,11 @@ using namespace io;
 void write_table_file(const std::string& path, const std::string& group, const H5Table& table,
                       const std::vector<std::pair<std::string, std::string>>& attributes) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  H5File f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  // The 1.8 file format stores an attribute of more than 64 KiB (a long study's report_md) in
+  // dense storage; the earliest format refuses it.
+  H5Plist fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  H5File f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl));
   if (!f.valid()) throw std::runtime_error(path + ": cannot create the file");
   for (const auto& [k, v] : attributes) string_attribute(f, k.c_str(), v, path);
   H5Group g = create_group(f, group, path);

@@ -18,7 +18,10 @@ def rows(path, engine):
         for r in csv.DictReader(f):
             if r["engine"] != engine:
                 continue
-            key = (r["reading"], float(r["diameter_mm"]), float(r["ball_mass_g"]), float(r["powder_mass_g"]), r["seed"])
+            # The study's nominal load names the cell (ball_mass_g is the balls placed since
+            # nominal_ball_mass_g was added).
+            load = r.get("nominal_ball_mass_g", r["ball_mass_g"])
+            key = (r["reading"], float(r["diameter_mm"]), float(load), float(r["powder_mass_g"]), r["seed"])
             out[key] = r
         return out
 
@@ -36,7 +39,7 @@ def main(argv):
     missing = sorted(set(event) - set(soft))
     if missing:
         sys.exit(f"engine_ratio: {len(missing)} event cells have no soft cell, e.g. {missing[0]}")
-    head = "| reading | d mm | m_b g | balls | soft E_d W | event E_d W | event/soft |"
+    head = "| reading | d mm | nominal m_b g | balls | soft E_d W | event E_d W | event/soft |"
     if old:
         head += " before |"
     print(head + " within 10 % |")
