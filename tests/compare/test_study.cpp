@@ -8,6 +8,7 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -127,6 +128,58 @@ TEST_CASE("study validation: a grid too large, an unknown reading, a missing mas
         std::string::npos);
 }
 
+TEST_CASE("a reading's own engines, window and restitution model; quick readings replace the study's; bad ones named") {
+  const fs::path base = fs::temp_directory_path() / "millsim_test_study_readings";
+  fs::create_directories(base);
+  const std::string scene = test::source_path("configs/spex8000.toml");
+  const std::string head = "[study]\ndiameters_mm = [4.76]\ncharge_ratios = [2.5, 5]\npowder_masses_g = [2]\nduration_s = 0.3\n"
+                           "warmup_s = 0.1\n";
+  auto study = [&](const std::string& body) {
+    const fs::path p = base / "s.toml";
+    std::ofstream(p) << head << body;
+    return p.string();
+  };
+  const std::string two = "[[study.reading]]\nname = \"a\"\nscene = \"" + scene +
+                          "\"\n[[study.reading]]\nname = \"b\"\nscene = \"" + scene +
+                          "\"\nengines = [\"event\"]\nduration_s = 0.5\nwarmup_s = 0.2\nrestitution_model = \"coverage\"\n"
+                          "findings = false\n";
+  const Study st = load_study(study(two), false);
+  REQUIRE(st.readings.size() == 2);
+  CHECK(st.readings[0].engines.size() == 2);  // the study's
+  CHECK(st.readings[0].duration_s == 0.3);
+  CHECK(st.readings[1].engines == std::vector<EngineKind>{EngineKind::event});
+  CHECK(st.readings[1].duration_s == 0.5);
+  CHECK_FALSE(st.readings[1].findings);
+  const auto cells = expand_cells(st);
+  REQUIRE(cells.size() == 2 * 2 + 2);  // reading a: 2 loads x 2 engines; b: 2 loads x event
+  CHECK(cells[4].scene.run.duration_s == 0.5);
+  CHECK(cells[4].scene.run.warmup_s == 0.2);
+  // Coverage: C_R / d mapped onto [0.5, 0.8], so the two loads take the two ends.
+  CHECK(cells[4].restitution == doctest::Approx(0.5));
+  CHECK(cells[5].restitution == doctest::Approx(0.8));
+  CHECK(cells[0].restitution == 0.7);
+  // [[study.quick.reading]] replaces the readings with --quick only.
+  const std::string quick = "[[study.reading]]\nname = \"a\"\nscene = \"" + scene +
+                            "\"\n[[study.quick.reading]]\nname = \"q\"\nscene = \"" + scene + "\"\nengines = [\"soft\"]\n";
+  CHECK(load_study(study(quick), true).readings.at(0).name == "q");
+  CHECK(load_study(study(quick), false).readings.at(0).name == "a");
+  auto err = [&](const std::string& body) {
+    try {
+      load_study(study(body), true);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string r = "[[study.reading]]\nscene = \"" + scene + "\"\n";
+  CHECK(err(r + "duration_s = 0.5\n").find("a reading's window needs duration_s and warmup_s") != std::string::npos);
+  CHECK(err(r + "duration_s = 0.1\nwarmup_s = 0.2\n").find("must be longer than warmup_s") != std::string::npos);
+  CHECK(err(r + "restitution_model = \"powder\"\n").find("must be \"fixed\" or \"coverage\"") != std::string::npos);
+  CHECK(err(r + "engines = [\"hard\"]\n").find("unknown engine") != std::string::npos);
+  CHECK(err(r + "findings = 1\n").find("must be true or false") != std::string::npos);
+  fs::remove_all(base);
+}
+
 TEST_CASE("a study with one size and two loads reports every verdict it cannot test as not testable, with the reason") {
   const fs::path base = fs::temp_directory_path() / "millsim_test_untestable";
   fs::remove_all(base);
@@ -161,6 +214,45 @@ TEST_CASE("a study with one size and two loads reports every verdict it cannot t
   CHECK(report.find("FAIL") == std::string::npos);
   CHECK(report.find("**fails**") == std::string::npos);
   CHECK(report.find("2 of 2 cells agree on all four") != std::string::npos);
+  fs::remove_all(base);
+}
+
+TEST_CASE("a finding fails when one size fails though the pooled slope holds, and the summary row says so with the reason") {
+  const fs::path base = fs::temp_directory_path() / "millsim_test_summary_agrees";
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const fs::path p = base / "two.toml";
+  std::ofstream(p) << "[study]\nname = \"two\"\nengines = [\"event\"]\ndiameters_mm = [4.76, 9.52]\n"
+                      "total_masses_g = [10.0, 20.0, 40.0]\nduration_s = 0.03\nwarmup_s = 0.01\n"
+                   << "[[study.reading]]\nname = \"horizontal\"\nscene = \"" << test::source_path("configs/spex8000.toml") << "\"\n";
+  const Study st = load_study(p.string(), false);
+  const auto cells = expand_cells(st);
+  REQUIRE(cells.size() == 6);
+  // Made up: E_d = 0.4 m_b exactly at 4.76 mm; at 9.52 mm E_d grows as m_b^1.3, through the
+  // same E_d at the middle load, so that the pooled slope stays near 1.
+  std::vector<CellResult> results(cells.size());
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    RunSummary& s = results[k].summary;
+    const double mb = cells[k].ball_mass_g;
+    s.total_ball_mass_g = mb, s.n_balls = static_cast<long long>(mb), s.measured_s = 1.0;
+    s.E_d_W = cells[k].diameter_mm < 5 ? 0.4 * mb : 0.4 * 20 * std::pow(mb / 20, 1.3);
+    s.E_d_stderr_W = 0.002 * s.E_d_W;
+    s.collision_rate_per_s = 100.0 * mb, s.collision_rate_stderr_per_s = 0.01 * s.collision_rate_per_s;
+    s.head_on_dissipation_share = 0.3, s.head_on_dissipation_share_stderr = 0.01;
+    s.impacts = 1000, s.impacts_head_on = 200, s.impacts_80_90_deg = 700;
+  }
+  const std::string report = write_report(st, cells, results, (base / "out").string());
+  const auto pts = average_over_seeds(cells, results);
+  const Findings F = findings_of(st, pts, "horizontal", EngineKind::event);
+  CHECK(F.v91.outcome == Outcome::fails);
+  CHECK(F.v91.reason.find("per size holds, fails") != std::string::npos);
+  CHECK(F.v92.outcome == Outcome::holds);  // f = 100 N exactly at both sizes
+  // The summary row carries the same words and reasons as the finding it summarises.
+  CHECK(report.find("| **fails**: " + F.v91.reason + " |") != std::string::npos);
+  CHECK(report.find("| horizontal | event | 9.52 mm |") != std::string::npos);
+  const auto lines = verdict_lines(st, pts);
+  REQUIRE(lines.size() == 1);
+  CHECK(lines[0].find("9.1 E_d ∝ m_b fails (" + F.v91.reason + ")") != std::string::npos);
   fs::remove_all(base);
 }
 
