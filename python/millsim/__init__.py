@@ -130,6 +130,10 @@ class Run:
             start = w[0] if start is None else start
             stop = np.nextafter(w[1], np.inf) if stop is None else stop  # the window's end is in it
         with _open_h5(self.path) as f:
+            if not int(f.attrs.get("impacts_kept", 1)):
+                raise ValueError(f"{self.path}: the impacts were tallied but not stored (a study cell run without "
+                                 "--keep-impacts); its summary, spectra and series are here, or run the study with "
+                                 "--keep-impacts")
             a = f["impacts"][()]
         names = [RENAMED_FIELDS.get(n, n) for n in a.dtype.names]
         if names != list(a.dtype.names):

@@ -78,6 +78,18 @@ for name in records:
 print(f"{len(records)} cells identical to the uninterrupted study (summaries, series and impacts, impact tables {mode == 'keep' and 'kept' or 'dropped'})")
 PY
 if [ "$mode" = drop ]; then
+  # The Python reader says why a cell's impact table is empty, and still reads its summary.
+  PYTHONPATH="$src/python" "$py" - "$(ls "$out/b/cells/"*.h5 | head -1)" <<'PY'
+import sys, millsim
+run = millsim.open(sys.argv[1])
+assert run.summary["E_d_W"] > 0
+try:
+    run.impacts()
+    raise SystemExit("impacts() read a table that was not stored")
+except ValueError as e:
+    assert "--keep-impacts" in str(e), e
+print("the reader refuses the dropped impact table with the reason")
+PY
   # Asked for the impact tables, the study runs its cells again (none reused) and stores them.
   "$millsim" compare "$out/study.toml" -o "$out/b" --jobs 1 --no-plots --keep-impacts 2> "$out/err2"
   grep -q ", 0 reused" "$out/err2" || { cat "$out/err2"; exit 1; }
