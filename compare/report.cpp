@@ -105,7 +105,7 @@ std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std:
       p.m_b_g += s->total_ball_mass_g / n;
       const double onsets = static_cast<double>(s->impacts + s->impacts_below_real_speed);
       p.onset_rate += (s->measured_s > 0 ? onsets / s->measured_s : NAN) / n;
-      p.share_80_90 += (s->impacts > 0 ? static_cast<double>(s->impacts_80_90_deg) / static_cast<double>(s->impacts) : NAN) / n;
+      p.share_80_90 += (s->impacts > 0 ? static_cast<double>(s->impacts_grazing_80_90) / static_cast<double>(s->impacts) : NAN) / n;
       p.head_on += s->E_d_head_on_W / n;
       p.glancing += s->E_d_glancing_W / n;
       p.ball_ball += s->E_d_ball_ball_W / n;
@@ -153,7 +153,7 @@ void write_cells_csv(const std::string& dir, const std::vector<Cell>& cells, con
   std::ofstream csv(fs::path(dir) / "cells.csv");
   const char* cols[] = {"n_balls", "E_d_W", "E_d_stderr_W", "E_d_head_on_W", "E_d_glancing_W", "E_d_ball_ball_W",
                         "E_d_ball_wall_W", "E_d_long_contacts_W", "collision_rate_per_s", "collision_rate_stderr_per_s",
-                        "impacts", "impacts_80_90_deg", "impacts_below_real_speed", "impacts_flagged_tc_elastic", "impacts_flagged_reload", "E_d_flagged_tc_elastic_W",
+                        "impacts", "impacts_grazing_80_90", "impacts_below_real_speed", "impacts_flagged_tc_elastic", "impacts_flagged_reload", "E_d_flagged_tc_elastic_W",
                         "E_d_flagged_reload_W", "mean_impact_energy_J", "mean_impact_energy_stderr_J",
                         "head_on_dissipation_share", "head_on_dissipation_share_stderr", "impacts_fraction_above_1e-5_J",
                         "impacts_fraction_above_1e-2_J", "mb_over_E_d_kg_per_W", "mb_over_E_d_head_on_kg_per_W",
@@ -198,7 +198,7 @@ void write_study_h5(const Study& study, const std::vector<Cell>& cells, const st
   for (const char* col : {"n_balls", "E_d_W", "E_d_stderr_W", "E_d_head_on_W", "E_d_glancing_W", "E_d_ball_ball_W",
                           "E_d_ball_wall_W", "collision_rate_per_s", "mb_over_E_d_kg_per_W", "mb_over_E_d_head_on_kg_per_W",
                           "mb_over_E_d_glancing_kg_per_W", "collision_rate_stderr_per_s", "mean_impact_energy_J",
-                          "head_on_dissipation_share", "head_on_dissipation_share_stderr", "impacts", "impacts_80_90_deg",
+                          "head_on_dissipation_share", "head_on_dissipation_share_stderr", "impacts", "impacts_grazing_80_90",
                           "impacts_below_real_speed", "measured_s", "wall_time_s"}) {
     std::vector<double> v;
     for (const auto& r : results) v.push_back(r.summary.number(col));

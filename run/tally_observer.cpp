@@ -32,7 +32,7 @@ void TallyObserver::finish(const RunContext& ctx, RunOutcome& out) {
   s.E_d_long_contacts_W = T.rate_W(T.long_contacts);
   s.impacts = static_cast<long long>(T.total.count);
   s.impacts_head_on = static_cast<long long>(T.head_on.count);
-  s.impacts_80_90_deg = static_cast<long long>(T.impacts_at_angles(80, 90));  // the paper's "most collisions" (Fig. 3)
+  s.impacts_grazing_80_90 = static_cast<long long>(T.impacts_at_angles(80, 90));  // the paper's "most collisions" (Fig. 3)
   s.impacts_ball_ball = static_cast<long long>(T.ball_ball.count);
   s.impacts_ball_wall = static_cast<long long>(T.ball_wall.count);
   s.impacts_open_at_end = static_cast<long long>(T.open_at_end);

@@ -202,7 +202,7 @@ TEST_CASE("a study with one size and two loads reports every verdict it cannot t
     s.mean_impact_energy_J = 1e-3, s.mean_impact_energy_stderr_J = 1e-5;
     s.head_on_dissipation_share = 0.3, s.head_on_dissipation_share_stderr = 0.01;
     s.E_d_head_on_W = 0.3 * s.E_d_W, s.E_d_glancing_W = 0.7 * s.E_d_W;
-    s.impacts = 1000, s.impacts_head_on = 200, s.impacts_80_90_deg = 700;
+    s.impacts = 1000, s.impacts_head_on = 200, s.impacts_grazing_80_90 = 700;
   }
   const std::string report = write_report(st, cells, results, (base / "out").string());
   CHECK(report.find("not testable (2 load(s) with a positive E_d; a slope's interval needs 3)") != std::string::npos);
@@ -239,7 +239,7 @@ TEST_CASE("a finding fails when one size fails though the pooled slope holds, an
     s.E_d_stderr_W = 0.002 * s.E_d_W;
     s.collision_rate_per_s = 100.0 * mb, s.collision_rate_stderr_per_s = 0.01 * s.collision_rate_per_s;
     s.head_on_dissipation_share = 0.3, s.head_on_dissipation_share_stderr = 0.01;
-    s.impacts = 1000, s.impacts_head_on = 200, s.impacts_80_90_deg = 700;
+    s.impacts = 1000, s.impacts_head_on = 200, s.impacts_grazing_80_90 = 700;
   }
   const std::string report = write_report(st, cells, results, (base / "out").string());
   const auto pts = average_over_seeds(cells, results);
