@@ -54,6 +54,7 @@ std::string default_output(const std::string& scene_path, const std::string& eng
 struct RunArgs {
   std::string scene, engine = "soft", output, resume;
   bool engine_given = false;
+  CLI::Option* engine_opt = nullptr;  ///< the --engine flag, to tell a given engine from the default
   std::optional<double> duration, warmup, frames_every, checkpoint_every;
   std::optional<std::uint64_t> seed;
   std::vector<std::string> sets;
@@ -306,6 +307,136 @@ void check_render_output(const std::string& out) {
   throw millsim::ConfigError("-o " + out + ": render writes a folder of PNG frames, a .gif or a .mp4, not a " + ext + " file");
 }
 
+/// `millsim run`: its flags into `a`.
+CLI::App* add_run_command(CLI::App& app, RunArgs& a) {
+  CLI::App* run = app.add_subcommand("run", "simulate one scene with one engine, write an HDF5 file");
+  run->add_option("scene", a.scene, "scene file (TOML, see configs/README.md); with --resume optional")->check(CLI::ExistingFile);
+  a.engine_opt = run->add_option("--engine", a.engine, "soft | event")
+                     ->capture_default_str()
+                     ->check(CLI::IsMember({"soft", "event", "soft_sphere", "event_driven"}));
+  add_scene_flags(run, a);
+  run->add_option("-o,--output", a.output, "output HDF5 file (default out/<scene>_<engine>.h5)");
+  run->add_option("--frames-every", a.frames_every, "store ball and vial frames every S simulated seconds (/frames, plus an .xmf for ParaView)")
+      ->check(kPositiveSeconds);
+  run->add_option("--checkpoint-every", a.checkpoint_every,
+                  "save the whole state every S simulated seconds into <output>.checkpoint.h5 (for --resume)")
+      ->check(kPositiveSeconds);
+  run->add_option("--resume", a.resume, "continue the run in FILE.h5 from its last checkpoint, bit for bit as if never stopped")
+      ->check(CLI::ExistingFile);
+  run->add_option("--compress", a.compress, "compress the impact table (deflate level 1-9, about 37 % smaller, slower); 0: none")
+      ->check(CLI::Range(0, 9))->capture_default_str();
+  run->add_option("--threads", a.threads, "threads for the soft-sphere engine (the results are the same for every count)")
+      ->check(CLI::Range(1u, 256u))->capture_default_str();
+  run->add_flag("--json", a.json, "print the summary as one JSON object on stdout");
+  run->add_flag("--quiet", a.quiet, "no progress line or readable summary");
+  run->add_flag("--list-scenes", a.list_scenes, "list the shipped scenes and studies, and exit");
+  return run;
+}
+
+/// `millsim info FILE`.
+CLI::App* add_info_command(CLI::App& app, std::string& file) {
+  CLI::App* info = app.add_subcommand("info", "what a run file holds: E_d with its error, its parts, the ledger, the settings");
+  info->add_option("file", file, "run file (HDF5) written by millsim run")->required()->check(CLI::ExistingFile);
+  return info;
+}
+
+/// `millsim check SCENE`: its flags into `a`.
+CLI::App* add_check_command(CLI::App& app, RunArgs& a) {
+  CLI::App* check = app.add_subcommand("check", "validate a scene, print it resolved, and estimate each engine's cost");
+  check->add_option("scene", a.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
+  a.engine_opt = check->add_option("--engine", a.engine, "soft | event (default: both)")
+                     ->check(CLI::IsMember({"soft", "event", "soft_sphere", "event_driven"}));
+  add_scene_flags(check, a);
+  check->add_option("--frames-every", a.frames_every, "frames every S simulated seconds (for the file size)")
+      ->check(kPositiveSeconds);
+  return check;
+}
+
+/// `millsim compare STUDY`: its flags into `a`.
+CLI::App* add_compare_command(CLI::App& app, millsim::compare::CompareCommand& a) {
+  CLI::App* compare = app.add_subcommand("compare", "run a study over ball sizes x loads with both engines, fit and report");
+  compare->add_option("study", a.study, "study file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
+  compare->add_option("-o,--output", a.output, "output folder (default out/<study name>)");
+  compare->add_option("--jobs", a.jobs, "cells run at once (default: the number of cores)");
+  compare->add_flag("--quick", a.quick, "apply the study's [study.quick] settings (a few minutes on 2 cores)");
+  compare->add_option("--engines", a.engines, "comma-separated engines, replacing the study's (soft,event)");
+  compare->add_option("--shard", a.shard, "run only shard K of N (K/N), for job-array schedulers");
+  compare->add_option("--merge", a.merge, "build the report from the finished cells in these folders")->expected(1, -1);
+  compare->add_flag("--keep-impacts", a.keep_impacts,
+                    "store every cell's impact table in its run file (default: summaries, spectra and series only)");
+  compare->add_flag("--no-plots", a.no_plots, "skip the figures");
+  compare->add_flag("--quiet", a.quiet, "no progress lines");
+  return compare;
+}
+
+/// `millsim tradeoff SCENE`: its flags into `a`.
+CLI::App* add_tradeoff_command(CLI::App& app, millsim::compare::TradeoffCommand& a) {
+  CLI::App* tradeoff = app.add_subcommand("tradeoff", "measure speed against accuracy of each engine's numerical settings on one scene");
+  tradeoff->add_option("scene", a.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
+  tradeoff->add_option("-o,--output", a.output, "output folder (default out/tradeoff_<scene>)");
+  tradeoff->add_option("--reference", a.reference, "reference setting, ENGINE:key=value,... (soft: n, k_scale; event: tc, tol)")->capture_default_str();
+  tradeoff->add_option("--settings", a.settings, "settings to measure instead of the default ladder (same form as --reference)")->expected(1, -1);
+  tradeoff->add_option("--duration", a.duration, "end time of every run [s] (overrides run.duration_s)");
+  tradeoff->add_option("--warmup", a.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
+  tradeoff->add_option("--set", a.sets, "override a scene key for every run: section.key=value (repeatable)");
+  tradeoff->add_option("--budget", a.budget_s, "wall-time limit per setting [s]; a run beyond it is reported as failed")->capture_default_str();
+  tradeoff->add_flag("--no-plots", a.no_plots, "skip the Pareto figure");
+  tradeoff->add_flag("--quiet", a.quiet, "no progress lines");
+  return tradeoff;
+}
+
+struct RenderArgs {
+  std::vector<std::string> runs;
+  std::string output = "out/movie.gif", color = "speed", heatmap, frame = "lab";
+  std::optional<double> from, to;
+};
+
+/// `millsim render RUN...`: its flags into `a`.
+CLI::App* add_render_command(CLI::App& app, RenderArgs& a) {
+  CLI::App* render = app.add_subcommand("render", "draw a run's frames: PNG frames or an animated GIF, and a heat map of wall impacts");
+  render->add_option("runs", a.runs, "HDF5 files of runs with frames (several: drawn side by side)")->required()->check(CLI::ExistingFile);
+  render->add_option("-o,--output", a.output, "movie.gif, or a folder for PNG frames")->capture_default_str();
+  render->add_option("--from", a.from, "first frame time [s]");
+  render->add_option("--to", a.to, "last frame time [s]");
+  render->add_option("--color", a.color, "colour balls by speed or by impact_energy (dissipated since the last frame)")
+      ->check(CLI::IsMember({"speed", "impact_energy"}))->capture_default_str();
+  render->add_option("--heatmap", a.heatmap, "heat map PNG (default: next to the output, *_heatmap.png)");
+  render->add_option("--frame", a.frame, "lab (the vial moving) or vial (the balls seen from the vial, which stands still)")
+      ->check(CLI::IsMember({"lab", "vial"}))->capture_default_str();
+  return render;
+}
+
+/// `millsim render`: scripts/render.py on the runs' frames.
+int cmd_render(const RenderArgs& a) {
+  check_render_output(a.output);
+  std::vector<std::string> args = a.runs;
+  auto num = [](double x) { return std::to_string(x); };
+  args.insert(args.end(), {"-o", a.output, "--color", a.color, "--frame", a.frame});
+  if (a.from) args.insert(args.end(), {"--from", num(*a.from)});
+  if (a.to) args.insert(args.end(), {"--to", num(*a.to)});
+  if (!a.heatmap.empty()) args.insert(args.end(), {"--heatmap", a.heatmap});
+  if (auto dir = std::filesystem::path(a.output).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
+  const int rc = millsim::compare::run_python_script("render.py", args);
+  if (rc != 0) std::cerr << "error: scripts/render.py failed (exit " << rc << ")\n";
+  return rc == 0 ? 0 : 1;
+}
+
+/// `millsim bench`: its flags into `a`.
+CLI::App* add_bench_command(CLI::App& app, millsim::BenchArgs& a) {
+  CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
+  bench->add_option("--scene", a.scene, "SPEX scene the benchmark cells are derived from")->capture_default_str();
+  bench->add_option("--engine", a.engines, "soft | event | both")->capture_default_str();
+  bench->add_option("--simulate", a.simulate_s, "simulated seconds per measurement after warm-up")->capture_default_str();
+  bench->add_option("--warmup", a.warmup_s, "simulated warm-up seconds before timing")->capture_default_str();
+  bench->add_option("--repeats", a.repeats, "timed windows per cell (best and median reported)")->capture_default_str()->check(CLI::PositiveNumber);
+  bench->add_flag("--paper-cells", a.paper_cells, "also run the 12 paper cells and report E_d and the ledger");
+  bench->add_flag("--scaling", a.scaling, "also measure cost and peak memory against N = 10, 100, 1000, 5000 balls");
+  bench->add_option("--paper-duration", a.paper_duration_s, "simulated seconds per paper cell")->capture_default_str();
+  bench->add_option("--threads", a.threads, "soft-sphere thread counts, comma-separated (e.g. 1,2: the speed-up of 2)")
+      ->delimiter(',')->check(CLI::Range(1u, 256u))->capture_default_str();
+  return bench;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -313,98 +444,19 @@ int main(int argc, char** argv) {
   CLI::App app{"millsim: DEM simulation of high-energy ball mills (SPEX 8000)"};
   app.set_version_flag("--version", std::string(millsim::kVersion));
   app.require_subcommand(1);
-
-  RunArgs ra;
-  CLI::App* run = app.add_subcommand("run", "simulate one scene with one engine, write an HDF5 file");
-  run->add_option("scene", ra.scene, "scene file (TOML, see configs/README.md); with --resume optional")->check(CLI::ExistingFile);
-  auto* engine_opt = run->add_option("--engine", ra.engine, "soft | event")
-                         ->capture_default_str()
-                         ->check(CLI::IsMember({"soft", "event", "soft_sphere", "event_driven"}));
-  add_scene_flags(run, ra);
-  run->add_option("-o,--output", ra.output, "output HDF5 file (default out/<scene>_<engine>.h5)");
-  run->add_option("--frames-every", ra.frames_every, "store ball and vial frames every S simulated seconds (/frames, plus an .xmf for ParaView)")
-      ->check(kPositiveSeconds);
-  run->add_option("--checkpoint-every", ra.checkpoint_every,
-                  "save the whole state every S simulated seconds into <output>.checkpoint.h5 (for --resume)")
-      ->check(kPositiveSeconds);
-  run->add_option("--resume", ra.resume, "continue the run in FILE.h5 from its last checkpoint, bit for bit as if never stopped")
-      ->check(CLI::ExistingFile);
-  run->add_option("--compress", ra.compress, "compress the impact table (deflate level 1-9, about 37 % smaller, slower); 0: none")
-      ->check(CLI::Range(0, 9))->capture_default_str();
-  run->add_option("--threads", ra.threads, "threads for the soft-sphere engine (the results are the same for every count)")
-      ->check(CLI::Range(1u, 256u))->capture_default_str();
-  run->add_flag("--json", ra.json, "print the summary as one JSON object on stdout");
-  run->add_flag("--quiet", ra.quiet, "no progress line or readable summary");
-  run->add_flag("--list-scenes", ra.list_scenes, "list the shipped scenes and studies, and exit");
-
-  CLI::App* info = app.add_subcommand("info", "what a run file holds: E_d with its error, its parts, the ledger, the settings");
+  RunArgs ra, ca_check;
   std::string info_file;
-  info->add_option("file", info_file, "run file (HDF5) written by millsim run")->required()->check(CLI::ExistingFile);
-
-  RunArgs ca_check;
-  CLI::App* check = app.add_subcommand("check", "validate a scene, print it resolved, and estimate each engine's cost");
-  check->add_option("scene", ca_check.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
-  auto* check_engine = check->add_option("--engine", ca_check.engine, "soft | event (default: both)")
-                           ->check(CLI::IsMember({"soft", "event", "soft_sphere", "event_driven"}));
-  add_scene_flags(check, ca_check);
-  check->add_option("--frames-every", ca_check.frames_every, "frames every S simulated seconds (for the file size)")
-      ->check(kPositiveSeconds);
-
   millsim::compare::CompareCommand ca;
-  CLI::App* compare = app.add_subcommand("compare", "run a study over ball sizes x loads with both engines, fit and report");
-  compare->add_option("study", ca.study, "study file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
-  compare->add_option("-o,--output", ca.output, "output folder (default out/<study name>)");
-  compare->add_option("--jobs", ca.jobs, "cells run at once (default: the number of cores)");
-  compare->add_flag("--quick", ca.quick, "apply the study's [study.quick] settings (a few minutes on 2 cores)");
-  compare->add_option("--engines", ca.engines, "comma-separated engines, replacing the study's (soft,event)");
-  compare->add_option("--shard", ca.shard, "run only shard K of N (K/N), for job-array schedulers");
-  compare->add_option("--merge", ca.merge, "build the report from the finished cells in these folders")->expected(1, -1);
-  compare->add_flag("--keep-impacts", ca.keep_impacts,
-                    "store every cell's impact table in its run file (default: summaries, spectra and series only)");
-  compare->add_flag("--no-plots", ca.no_plots, "skip the figures");
-  compare->add_flag("--quiet", ca.quiet, "no progress lines");
-
   millsim::compare::TradeoffCommand ta;
-  CLI::App* tradeoff = app.add_subcommand("tradeoff", "measure speed against accuracy of each engine's numerical settings on one scene");
-  tradeoff->add_option("scene", ta.scene, "scene file (TOML, see configs/README.md)")->required()->check(CLI::ExistingFile);
-  tradeoff->add_option("-o,--output", ta.output, "output folder (default out/tradeoff_<scene>)");
-  tradeoff->add_option("--reference", ta.reference, "reference setting, ENGINE:key=value,... (soft: n, k_scale; event: tc, tol)")->capture_default_str();
-  tradeoff->add_option("--settings", ta.settings, "settings to measure instead of the default ladder (same form as --reference)")->expected(1, -1);
-  tradeoff->add_option("--duration", ta.duration, "end time of every run [s] (overrides run.duration_s)");
-  tradeoff->add_option("--warmup", ta.warmup, "start of the measuring window [s] (overrides run.warmup_s)");
-  tradeoff->add_option("--set", ta.sets, "override a scene key for every run: section.key=value (repeatable)");
-  tradeoff->add_option("--budget", ta.budget_s, "wall-time limit per setting [s]; a run beyond it is reported as failed")->capture_default_str();
-  tradeoff->add_flag("--no-plots", ta.no_plots, "skip the Pareto figure");
-  tradeoff->add_flag("--quiet", ta.quiet, "no progress lines");
-
-  struct RenderArgs {
-    std::vector<std::string> runs;
-    std::string output = "out/movie.gif", color = "speed", heatmap, frame = "lab";
-    std::optional<double> from, to;
-  } rna;
-  CLI::App* render = app.add_subcommand("render", "draw a run's frames: PNG frames or an animated GIF, and a heat map of wall impacts");
-  render->add_option("runs", rna.runs, "HDF5 files of runs with frames (several: drawn side by side)")->required()->check(CLI::ExistingFile);
-  render->add_option("-o,--output", rna.output, "movie.gif, or a folder for PNG frames")->capture_default_str();
-  render->add_option("--from", rna.from, "first frame time [s]");
-  render->add_option("--to", rna.to, "last frame time [s]");
-  render->add_option("--color", rna.color, "colour balls by speed or by impact_energy (dissipated since the last frame)")
-      ->check(CLI::IsMember({"speed", "impact_energy"}))->capture_default_str();
-  render->add_option("--heatmap", rna.heatmap, "heat map PNG (default: next to the output, *_heatmap.png)");
-  render->add_option("--frame", rna.frame, "lab (the vial moving) or vial (the balls seen from the vial, which stands still)")
-      ->check(CLI::IsMember({"lab", "vial"}))->capture_default_str();
-
+  RenderArgs rna;
   millsim::BenchArgs ba;
-  CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
-  bench->add_option("--scene", ba.scene, "SPEX scene the benchmark cells are derived from")->capture_default_str();
-  bench->add_option("--engine", ba.engines, "soft | event | both")->capture_default_str();
-  bench->add_option("--simulate", ba.simulate_s, "simulated seconds per measurement after warm-up")->capture_default_str();
-  bench->add_option("--warmup", ba.warmup_s, "simulated warm-up seconds before timing")->capture_default_str();
-  bench->add_option("--repeats", ba.repeats, "timed windows per cell (best and median reported)")->capture_default_str()->check(CLI::PositiveNumber);
-  bench->add_flag("--paper-cells", ba.paper_cells, "also run the 12 paper cells and report E_d and the ledger");
-  bench->add_flag("--scaling", ba.scaling, "also measure cost and peak memory against N = 10, 100, 1000, 5000 balls");
-  bench->add_option("--paper-duration", ba.paper_duration_s, "simulated seconds per paper cell")->capture_default_str();
-  bench->add_option("--threads", ba.threads, "soft-sphere thread counts, comma-separated (e.g. 1,2: the speed-up of 2)")
-      ->delimiter(',')->check(CLI::Range(1u, 256u))->capture_default_str();
+  CLI::App* run = add_run_command(app, ra);
+  CLI::App* info = add_info_command(app, info_file);
+  CLI::App* check = add_check_command(app, ca_check);
+  CLI::App* compare = add_compare_command(app, ca);
+  CLI::App* tradeoff = add_tradeoff_command(app, ta);
+  CLI::App* render = add_render_command(app, rna);
+  CLI::App* bench = add_bench_command(app, ba);
 
   // One convention for every usage or input error: one line naming the flag or the file, exit 2
   // (a run that fails exits 1). CLI11's own errors are mapped to it; --help and --version exit 0.
@@ -429,29 +481,17 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    ra.engine_given = engine_opt->count() > 0;
+    ra.engine_given = ra.engine_opt->count() > 0;
     if (*run) return cmd_run(ra);
     if (*info) return millsim::cmd_info(info_file);
     if (*check) {
-      ca_check.engine_given = check_engine->count() > 0;
+      ca_check.engine_given = ca_check.engine_opt->count() > 0;
       return cmd_check(ca_check);
     }
     if (*bench) return millsim::run_bench(ba);
     if (*compare) return millsim::compare::run_compare(ca);
     if (*tradeoff) return millsim::compare::run_tradeoff(ta);
-    if (*render) {
-      check_render_output(rna.output);
-      std::vector<std::string> args = rna.runs;
-      auto num = [](double x) { return std::to_string(x); };
-      args.insert(args.end(), {"-o", rna.output, "--color", rna.color, "--frame", rna.frame});
-      if (rna.from) args.insert(args.end(), {"--from", num(*rna.from)});
-      if (rna.to) args.insert(args.end(), {"--to", num(*rna.to)});
-      if (!rna.heatmap.empty()) args.insert(args.end(), {"--heatmap", rna.heatmap});
-      if (auto dir = std::filesystem::path(rna.output).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
-      const int rc = millsim::compare::run_python_script("render.py", args);
-      if (rc != 0) std::cerr << "error: scripts/render.py failed (exit " << rc << ")\n";
-      return rc == 0 ? 0 : 1;
-    }
+    if (*render) return cmd_render(rna);
   } catch (const millsim::ConfigError& e) {
     std::cerr << "error: " << in_flag_terms(e.what()) << "\n";
     return 2;

@@ -362,8 +362,9 @@ Findings findings_of(const Study& study, const std::vector<Point>& pts, const st
   // 9.1: E_d ∝ m_b pooled and at every size, with one E_d/m_b across sizes (within 1.3x).
   {
     std::vector<std::pair<Outcome, std::string>> parts;
-    const Verdict pooled = proportionality_verdict(slope_of(pts, rd, e), tol);
-    parts.emplace_back(pooled.outcome, "pooled slope " + f("%.3f", slope_of(pts, rd, e).p) + " " + pooled.word());
+    const LogLogFit all_sizes = slope_of(pts, rd, e);
+    const Verdict pooled = proportionality_verdict(all_sizes, tol);
+    parts.emplace_back(pooled.outcome, "pooled slope " + f("%.3f", all_sizes.p) + " " + pooled.word());
     std::string per_size, size_words;
     double kmin = INFINITY, kmax = -INFINITY, smin = 0, smax = 0;
     for (double d : sizes) {

@@ -121,12 +121,20 @@ void EventDrivenEngine::stream(std::uint32_t i, double t) {
 
 void EventDrivenEngine::predict(std::uint32_t i, double t_now, Rescan scan, int cell_code) {
   const BallArc arc{hot_[i].x0, hot_[i].v0, hot_[i].t0};
+  Event best{kNever, i, EventType::none, -1, 0};
+  predict_pairs(i, t_now, scan, cell_code, arc, best);
+  if (use_cells_ && cell_exit_[i].t < best.t)
+    best = {cell_exit_[i].t, i, EventType::cell, static_cast<std::int32_t>(cell_exit_[i].code), 0};
+  predict_walls(i, t_now, arc, best);
+  scheduler_.push(best);
+}
+
+void EventDrivenEngine::predict_pairs(std::uint32_t i, double t_now, Rescan scan, int cell_code, const BallArc& arc, Event& best) {
   Candidate* const list = candidates_.data() + std::size_t{i} * kListCapacity;
   std::uint32_t& size = list_size_[i];
   if (list_incomplete_[i]) scan = Rescan::all;  // contacts were left out: find them again
   // The earliest live contact in the list (the first of equal times). What this call scans is
   // live; contacts kept from before whose partner has moved on since are dropped.
-  Event best{kNever, i, EventType::none, -1, 0};
   auto take = [&](const Candidate& c) {
     if (c.t < best.t) best = {c.t, i, EventType::ball_ball, static_cast<std::int32_t>(c.partner), c.partner_count};
   };
@@ -143,73 +151,72 @@ void EventDrivenEngine::predict(std::uint32_t i, double t_now, Rescan scan, int 
     }
     size = kept;
   }
-  if (scan != Rescan::none) {
-    const Vec3 x = arc.position(t_now, g_), v = arc.velocity(t_now, g_);
-    const double sigma = 2 * r_;
-    // The balls to time, gathered first (all of them without cells), then timed in their order
-    // (cell by cell, each cell's list in order: that order breaks exact ties).
-    std::uint32_t* const near = near_.data();
-    std::uint32_t count = n_;
-    if (use_cells_) count = scan == Rescan::all ? grid_.gather_near(i, near) : grid_.gather_newly_near(i, cell_code, near);
-    // Two passes: whether a neighbour approaches on a
-    // path that reaches contact is a coin toss, so the first pass keeps those that do by
-    // counting, without a branch; the second times only them, in the same order.
-    const HotBall* __restrict const hot = hot_.data();
-    const std::uint32_t met = meeting_balls(count, use_cells_ ? near : nullptr, hot, t_now, x, v, g_, sigma, meetings_.data());
-    const Meeting* __restrict const meets = meetings_.data();
-    for (std::uint32_t k = 0; k < met; ++k) {
-      const std::uint32_t j = meets[k].ball;
-      const Candidate c{t_now + meets[k].approach.time(), hot[j].count, static_cast<std::int64_t>(j)};
-      take(c);
-      if (size < kListCapacity) list[size++] = c;
-      else list_incomplete_[i] = 1, ++list_overflows_;
-    }
-    if (use_cells_) {
-      // leaving the cell
-      const Vec3 lo = grid_.cell_lo(grid_.cell_of(i)), hi = lo + Vec3::Constant(grid_.cell_size());
-      int axis = 0, dir = 1;
-      const double s = cell_exit_time(x, v, g_, lo, hi, axis, dir);
-      cell_exit_[i] = {t_now + s, axis * 2 + (dir > 0 ? 1 : 0)};
-    }
+  if (scan == Rescan::none) return;
+  const Vec3 x = arc.position(t_now, g_), v = arc.velocity(t_now, g_);
+  const double sigma = 2 * r_;
+  // The balls to time, gathered first (all of them without cells), then timed in their order
+  // (cell by cell, each cell's list in order: that order breaks exact ties).
+  std::uint32_t* const near = near_.data();
+  std::uint32_t count = n_;
+  if (use_cells_) count = scan == Rescan::all ? grid_.gather_near(i, near) : grid_.gather_newly_near(i, cell_code, near);
+  // Two passes: whether a neighbour approaches on a
+  // path that reaches contact is a coin toss, so the first pass keeps those that do by
+  // counting, without a branch; the second times only them, in the same order.
+  const HotBall* __restrict const hot = hot_.data();
+  const std::uint32_t met = meeting_balls(count, use_cells_ ? near : nullptr, hot, t_now, x, v, g_, sigma, meetings_.data());
+  const Meeting* __restrict const meets = meetings_.data();
+  for (std::uint32_t k = 0; k < met; ++k) {
+    const std::uint32_t j = meets[k].ball;
+    const Candidate c{t_now + meets[k].approach.time(), hot[j].count, static_cast<std::int64_t>(j)};
+    take(c);
+    if (size < kListCapacity) list[size++] = c;
+    else list_incomplete_[i] = 1, ++list_overflows_;
   }
-  if (use_cells_ && cell_exit_[i].t < best.t)
-    best = {cell_exit_[i].t, i, EventType::cell, static_cast<std::int32_t>(cell_exit_[i].code), 0};
-  // walls: closed form for a still vial, the root finder for a moving one (cached per trajectory)
+  if (use_cells_) predict_cell_exit(i, t_now, x, v);
+}
+
+void EventDrivenEngine::predict_cell_exit(std::uint32_t i, double t_now, const Vec3& x, const Vec3& v) {
+  const Vec3 lo = grid_.cell_lo(grid_.cell_of(i)), hi = lo + Vec3::Constant(grid_.cell_size());
+  int axis = 0, dir = 1;
+  const double s = cell_exit_time(x, v, g_, lo, hi, axis, dir);
+  cell_exit_[i] = {t_now + s, axis * 2 + (dir > 0 ? 1 : 0)};
+}
+
+void EventDrivenEngine::predict_walls(std::uint32_t i, double t_now, const BallArc& arc, Event& best) {
   WallCache& wc = wall_cache_[i];
   if (wc.count != hot_[i].count) wc = WallCache{hot_[i].count, t_now, WallHit{}};
-  if (moving_) {
-    const double t_limit = std::min(t_now + horizon_s_, best.t);
-    if (wc.hit.t == kNever && wc.searched_to < t_limit) {
-      // A ball away from the walls is proved free of them up to t_limit by one conservative step
-      // from a remembered frame, without evaluating the vial (its sines are a fifth of a run).
-      double t_k = 0;
-      const VialMotion::AxisFrame& frame = lattice_frame(wc.searched_to, t_k);
-      const double free_to = wall_free_until(gap_bounds_, frame, t_k, lim_, arc, g_, t_limit, tol_m_);
-      if (free_to > wc.searched_to) {
-        wc.searched_to = free_to;
-        if (free_to >= t_limit) ++wall_proofs_;
-      }
-    }
-    if (wc.hit.t == kNever && wc.searched_to < t_limit) {
-      const WallHit hit = predict_wall_moving(motion_, gap_bounds_, lim_, arc, g_, wc.searched_to, t_limit, tol_m_);
-      root_iterations_ += static_cast<std::uint64_t>(hit.iterations);
-      ++root_searches_;
-      if (hit.t < kNever && hit.wall >= 0) wc.hit = hit;
-      wc.searched_to = hit.t < kNever ? hit.t : t_limit;  // budget spent: resume from there
-    }
-    if (wc.hit.t < best.t) {
-      best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
-    } else if (wc.hit.t == kNever && wc.searched_to < best.t) {
-      best = {wc.searched_to, i, EventType::recheck, -1, 0};  // horizon reached without a contact
-    }
-  } else {
+  if (!moving_) {
     if (wc.hit.t == kNever && wc.searched_to != kNever) {
       wc.hit = predict_wall_still(still_.centre, still_.axis, lim_, arc, g_, t_now);
       wc.searched_to = kNever;  // the closed form is complete
     }
     if (wc.hit.t < best.t) best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
+    return;
   }
-  scheduler_.push(best);
+  const double t_limit = std::min(t_now + horizon_s_, best.t);
+  if (wc.hit.t == kNever && wc.searched_to < t_limit) {
+    // A ball away from the walls is proved free of them up to t_limit by one conservative step
+    // from a remembered frame, without evaluating the vial (its sines are a fifth of a run).
+    double t_k = 0;
+    const VialMotion::AxisFrame& frame = lattice_frame(wc.searched_to, t_k);
+    const double free_to = wall_free_until(gap_bounds_, frame, t_k, lim_, arc, g_, t_limit, tol_m_);
+    if (free_to > wc.searched_to) {
+      wc.searched_to = free_to;
+      if (free_to >= t_limit) ++wall_proofs_;
+    }
+  }
+  if (wc.hit.t == kNever && wc.searched_to < t_limit) {
+    const WallHit hit = predict_wall_moving(motion_, gap_bounds_, lim_, arc, g_, wc.searched_to, t_limit, tol_m_);
+    root_iterations_ += static_cast<std::uint64_t>(hit.iterations);
+    ++root_searches_;
+    if (hit.t < kNever && hit.wall >= 0) wc.hit = hit;
+    wc.searched_to = hit.t < kNever ? hit.t : t_limit;  // budget spent: resume from there
+  }
+  if (wc.hit.t < best.t) {
+    best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
+  } else if (wc.hit.t == kNever && wc.searched_to < best.t) {
+    best = {wc.searched_to, i, EventType::recheck, -1, 0};  // horizon reached without a contact
+  }
 }
 
 const VialMotion::AxisFrame& EventDrivenEngine::lattice_frame(double t, double& t_k) {

@@ -52,8 +52,17 @@ class EventDrivenEngine final : public Engine {
   /// only the 9 cells a cell crossing brought near, or nothing (a stale event or a wall
   /// re-check: the ball's list still holds its contacts).
   enum class Rescan : std::uint8_t { all, newly_near, none };
-  /// Ball i's next event from its list, its cell exit and its walls, into the scheduler.
+  /// Ball i's next event from its list, its cell exit and its walls, into the scheduler: the
+  /// three stages below, each lowering `best` where it finds an earlier event.
   void predict(std::uint32_t i, double t_now, Rescan scan, int cell_code = 0);
+  /// Ball-ball contacts: the list's live ones, and the neighbours `scan` asks for timed into it;
+  /// a scan also times the ball's exit from its cell.
+  void predict_pairs(std::uint32_t i, double t_now, Rescan scan, int cell_code, const BallArc& arc, Event& best);
+  /// The time ball i leaves its cell, from its state at t_now.
+  void predict_cell_exit(std::uint32_t i, double t_now, const Vec3& x, const Vec3& v);
+  /// The walls: the closed form for a still vial, the conservative search for a moving one
+  /// (cached per arc); a horizon reached without a contact is a re-check.
+  void predict_walls(std::uint32_t i, double t_now, const BallArc& arc, Event& best);
   void collide_balls(std::uint32_t i, std::uint32_t j, double t);
   void collide_wall(std::uint32_t i, int wall, double t);
   void stream(std::uint32_t i, double t);
