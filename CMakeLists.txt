@@ -127,7 +127,7 @@ if(MILLSIM_TESTS)
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_integrator.cpp tests/soft_sphere/test_neighbor_list.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/event_driven/test_neighbour_scan.cpp tests/event_driven/test_cell_grid.cpp
-    tests/event_driven/test_scheduler.cpp tests/event_driven/test_tc_rule.cpp
+    tests/event_driven/test_scheduler.cpp tests/event_driven/test_tc_rule.cpp tests/soft_sphere/test_kernels_avx2.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
     tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp)
   # The suites test the engines' insides too: they see every folder.

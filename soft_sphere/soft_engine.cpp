@@ -200,7 +200,7 @@ void SoftSphereEngine::list_within_reach(double max_disp2) {
   const std::size_t count =
       pairs_.empty() ? 0
                      : pairs_touching(pair_entries_.size(), reinterpret_cast<const std::int32_t*>(pair_entries_.data()),
-                                      &pairs_.data()->state, x_[0].data(), within, listed_.data());
+                                      &pairs_.data()->state, x_[0].data(), within, listed_.data(), loop_copy_);
   for (std::size_t e = 0; e < count; ++e) {
     const Pair& p = pairs_[static_cast<std::size_t>(listed_[e])];
     reach_.push_back({p.i, p.j, listed_[e]});
@@ -369,7 +369,7 @@ double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Ve
   const double h = 0.5 * dt_;
   auto flat = [begin](std::vector<Vec3>& a) { return a[0].data() + 3 * begin; };
   kick_and_drift(3 * (end - begin), flat(x_), flat(v_), flat(f_), flat(w_), flat(tq_), dt_, h * inv_m_, h * inv_inertia_,
-                 h * gravity_, kPendingKick, kFriction);
+                 h * gravity_, kPendingKick, kFriction, loop_copy_);
   return list_near_wall(begin, end, centre, axis, log);
 }
 
@@ -381,7 +381,7 @@ double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, cons
                                       watch_build_ ? x_at_build_[0].data() + 3 * begin : nullptr,
                                       x_at_list_[0].data() + 3 * begin, reach_slack_ * reach_slack_, &wall_state_[3 * begin],
                                       centre, axis, R_ - r_, half_L_ - r_, static_cast<std::int32_t>(begin),
-                                      log.near_wall.data());
+                                      log.near_wall.data(), loop_copy_);
   log.near_wall_count = scan.near;
   log.beyond_reach = scan.beyond;
   return scan.max_disp2;
@@ -439,11 +439,11 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     for (auto* a : {&member.touch_dist, &member.touch_n[0], &member.touch_n[1], &member.touch_n[2]}) a->resize(end - begin);
   }
   const std::size_t count = pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(reach_.data() + begin),
-                                           &pairs_.data()->state, x_[0].data(), contact, member.touching.data());
+                                           &pairs_.data()->state, x_[0].data(), contact, member.touching.data(), loop_copy_);
   // The first pass's distance again, for the touching pairs only (a fraction of the list):
   // cheaper than keeping every pair's offset from the first pass.
   double* const normal[3] = {member.touch_n[0].data(), member.touch_n[1].data(), member.touch_n[2].data()};
-  pair_normals(count, member.touching.data(), &pairs_.data()->i, x_[0].data(), member.touch_dist.data(), normal);
+  pair_normals(count, member.touching.data(), &pairs_.data()->i, x_[0].data(), member.touch_dist.data(), normal, loop_copy_);
   // Pass 1: each touching pair's slot changes and normal force, its spring queued. The fresh
   // states are addressed until the stage ends: room for all is made first.
   log.fresh.reserve(log.fresh.size() + count);
@@ -466,7 +466,7 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     if (delta <= 0) log.changes.push_back({static_cast<std::int32_t>(k), -1});  // a fresh contact has delta > 0
   }
   // Pass 2: the springs, together.
-  if constexpr (kFriction) update_springs(log.springs, tangential_);
+  if constexpr (kFriction) update_springs(log.springs, tangential_, loop_copy_);
   // Pass 3: forces, torques, impacts closed, in pair order.
   for (const StageLog::Touch& touch : log.touches) {
     const auto k = static_cast<std::size_t>(touch.a);
@@ -570,7 +570,7 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
       if (delta <= 0) log.changes.push_back({where, -1});
     }
   }
-  if constexpr (kFriction) update_springs(log.springs, tangential_);
+  if constexpr (kFriction) update_springs(log.springs, tangential_, loop_copy_);
   for (const StageLog::Touch& touch : log.touches) {
     const std::int32_t i = touch.a, wall = touch.b;
     const Vec3 F = close_contact<kFriction, kMovingVial>(touch, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
@@ -649,6 +649,11 @@ void SoftSphereEngine::step() {
     ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, logs_[0]);
   }
   apply_logs();
+}
+
+void SoftSphereEngine::set_loop_copy(LoopCopy copy) {
+  use_avx2(copy, "soft engine");  // refuses an AVX2 copy this build or CPU does not have
+  loop_copy_ = copy;
 }
 
 void SoftSphereEngine::set_threads(unsigned threads) {

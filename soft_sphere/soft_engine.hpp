@@ -60,6 +60,10 @@ class SoftSphereEngine final : public Engine {
   /// Threads for the step's stages (1 = none started; the results are bit for bit the same
   /// for every count: see StageLog). Throws std::invalid_argument for 0.
   void set_threads(unsigned threads) override;
+  /// Which copy of the step's kernels runs (core/loop_copy.hpp; default automatic): both give
+  /// the same bits, which a test holds on whole runs. Throws std::invalid_argument for
+  /// LoopCopy::avx2 where this build or CPU has no AVX2 copy.
+  void set_loop_copy(LoopCopy copy);
 
   double dt() const { return dt_; }
   const NormalLaw& normal_law() const { return normal_; }
@@ -272,6 +276,7 @@ class SoftSphereEngine final : public Engine {
   // (else -1: added straight into f_ and tq_). The entries are zero when the pair has no contact
   // (adding +0 to a sum that starts at +0 changes no bit).
   std::unique_ptr<WorkerTeam> team_;
+  LoopCopy loop_copy_ = LoopCopy::automatic;  ///< set_loop_copy
   std::vector<MemberLog> logs_{1};
   std::vector<Vec3> contrib_force_, contrib_torque_;
   std::vector<std::int32_t> contrib_begin_, contrib_at_, contrib_cursor_;

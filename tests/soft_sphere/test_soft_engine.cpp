@@ -419,4 +419,47 @@ TEST_CASE("steps per contact past the integrator's stability limit are refused b
   CHECK(warnings[0].find("fewer than 10 steps") != std::string::npos);
 }
 
+TEST_CASE("whole runs with the baseline and the AVX2 copies of the kernels give the same impact log and state, bit for bit") {
+  if (!avx2_copy_available()) {
+    MESSAGE("this CPU has no AVX2: only the baseline copy runs here");
+    return;
+  }
+  // Friction on and off, a moving vial and a still one, a sparse and a dense bed: every kernel
+  // (kick and drift, the drift scan, the touching pairs, the normals, Walton's springs) runs.
+  struct Case {
+    const char* config;
+    std::vector<std::string> sets;
+  };
+  const Case cases[] = {
+      {"configs/spex8000.toml", {"run.duration_s=0.04", "run.warmup_s=0"}},
+      {"configs/spex8000_literal.toml",
+       {"motion.precession.rate_rpm=0", "balls.diameter_mm=2.36", "balls.total_mass_g=12.5", "run.duration_s=0.02", "run.warmup_s=0"}},
+      {"configs/spex8000.toml", {"material.friction=0", "run.duration_s=0.04", "run.warmup_s=0"}},
+      {"configs/drop_on_floor.toml", {"run.duration_s=0.1", "run.warmup_s=0"}},
+  };
+  for (const Case& c : cases) {
+    const std::string config = c.config;
+    CAPTURE(config);
+    const Scene s = load_scene_file(test::source_path(c.config), c.sets).scene;
+    std::uint64_t digest[2];
+    std::vector<Vec3> x[2], w[2];
+    std::size_t impacts[2];
+    for (int k = 0; k < 2; ++k) {
+      SoftSphereEngine eng(s);
+      eng.set_loop_copy(k == 0 ? LoopCopy::baseline : LoopCopy::avx2);
+      test::Collect sink;
+      eng.advance_to(s.run.duration_s, sink);
+      eng.flush_open_impacts(sink);
+      digest[k] = test::log_digest(sink.impacts), impacts[k] = sink.impacts.size();
+      x[k].assign(eng.balls().position.begin(), eng.balls().position.end());
+      w[k].assign(eng.balls().spin.begin(), eng.balls().spin.end());
+    }
+    MESSAGE(config << ": " << impacts[0] << " impacts in both copies");
+    CHECK(impacts[0] > 0);
+    CHECK(digest[0] == digest[1]);
+    CHECK(x[0] == x[1]);
+    CHECK(w[0] == w[1]);
+  }
+}
+
 TEST_SUITE_END();

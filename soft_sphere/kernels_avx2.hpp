@@ -1,0 +1,163 @@
+#pragma once
+// The soft engine's AVX2 kernels that mirror a scalar one of contact_law.hpp lane by lane:
+// cube_root and Walton's tangential step for four contacts. Here, beside nothing else, so that a
+// test can hold each against its scalar twin (tests/soft_sphere/test_kernels_avx2.cpp); the
+// integrator calls them where the CPU has AVX2 (integrator.cpp).
+#include "soft_sphere/contact_law.hpp"
+
+#include <immintrin.h>
+
+#include <cstdint>
+
+namespace millsim::soft {
+
+// Walton's tangential step (tangential_update) for four contacts, lane by lane the same
+// operations in the same order; its branches are selects (a factor of exactly one, or the
+// value kept). Eigen sums a Vec3's dot product as (x + y) + z, as dot3 does.
+namespace v4 {
+using V = __m256d;
+[[gnu::target("avx2")]] inline V add(V a, V b) { return _mm256_add_pd(a, b); }
+[[gnu::target("avx2")]] inline V sub(V a, V b) { return _mm256_sub_pd(a, b); }
+[[gnu::target("avx2")]] inline V mul(V a, V b) { return _mm256_mul_pd(a, b); }
+[[gnu::target("avx2")]] inline V div(V a, V b) { return _mm256_div_pd(a, b); }
+[[gnu::target("avx2")]] inline V set1(double a) { return _mm256_set1_pd(a); }
+/// where mask: yes, else no
+[[gnu::target("avx2")]] inline V pick(V mask, V yes, V no) { return _mm256_blendv_pd(no, yes, mask); }
+[[gnu::target("avx2")]] inline V dot3(const V* a, const V* b) {
+  return add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
+}
+/// The rows of a 4 x 4 block as its columns (and back: the same operation).
+[[gnu::target("avx2")]] inline void transpose(V& r0, V& r1, V& r2, V& r3) {
+  const V t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+  const V t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+  r0 = _mm256_permute2f128_pd(t0, t2, 0x20), r1 = _mm256_permute2f128_pd(t1, t3, 0x20);
+  r2 = _mm256_permute2f128_pd(t0, t2, 0x31), r3 = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+/// cube_root (contact_law.hpp), lane by lane.
+[[gnu::target("avx2")]] inline V cube_root(V a) {
+  const __m256i sign_bit = _mm256_set1_epi64x(static_cast<long long>(0x8000000000000000ull));
+  const __m256i bits_in = _mm256_castpd_si256(a);
+  const __m256i sign = _mm256_and_si256(bits_in, sign_bit);
+  const __m256i bits = _mm256_xor_si256(bits_in, sign);
+  const __m256i zero_i = _mm256_setzero_si256();
+  const __m256i biased_in = _mm256_srli_epi64(bits, 52);
+  // NaN, inf and the zeros return a + a; their lanes below compute something finite, not taken
+  const V special = _mm256_castsi256_pd(_mm256_or_si256(_mm256_cmpeq_epi64(biased_in, _mm256_set1_epi64x(0x7ff)),
+                                                        _mm256_cmpeq_epi64(bits, zero_i)));
+  const V subnormal = _mm256_castsi256_pd(_mm256_cmpeq_epi64(biased_in, zero_i));
+  const V one = set1(1.0);
+  const __m256i scaled = _mm256_castpd_si256(mul(_mm256_castsi256_pd(bits), pick(subnormal, set1(0x1p54), one)));
+  const V scale_back = pick(subnormal, set1(0x1p-18), one);
+  // e as a double: the biased exponent in the mantissa of 2^52, less 2^52 and the bias (exact)
+  const __m256i magic = _mm256_set1_epi64x(0x4330000000000000ll);
+  const V e = sub(sub(_mm256_castsi256_pd(_mm256_or_si256(_mm256_srli_epi64(scaled, 52), magic)), set1(0x1p52)), set1(1023.0));
+  const V q = _mm256_floor_pd(div(e, set1(3.0)));  // floor(e / 3): a quotient of integers is exact or not near one
+  const V r = sub(e, mul(set1(3.0), q));           // 0, 1 or 2, exactly
+  const V r1 = _mm256_cmp_pd(r, one, _CMP_EQ_OQ), r2 = _mm256_cmp_pd(r, set1(2.0), _CMP_EQ_OQ);
+  const V pow2 = pick(r2, set1(4.0), pick(r1, set1(2.0), one));
+  const V cbrt_pow2 = pick(r2, set1(1.5874010519681994748), pick(r1, set1(1.2599210498948731648), one));
+  const V m = _mm256_castsi256_pd(_mm256_or_si256(_mm256_and_si256(scaled, _mm256_set1_epi64x(0x000fffffffffffffll)),
+                                                  _mm256_set1_epi64x(0x3ff0000000000000ll)));
+  const V w = mul(m, pow2);
+  V y = add(set1(0.47450222),
+            mul(m, add(set1(0.83401109),
+                       mul(m, add(set1(-0.46344042),
+                                  mul(m, add(set1(0.19879982), mul(m, add(set1(-0.04903984), mul(m, set1(0.0051687)))))))))));
+  y = mul(y, cbrt_pow2);
+  const V y3 = mul(mul(y, y), y);
+  y = add(y, div(mul(y, sub(w, y3)), add(mul(set1(2.0), y3), w)));
+  // 2^q: q + 1023 in the mantissa of 2^52 (exact), shifted into the exponent
+  const V two_q = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_castpd_si256(add(q, set1(1023.0 + 0x1p52))), 52));
+  y = mul(y, mul(two_q, scale_back));
+  return pick(special, add(a, a), _mm256_castsi256_pd(_mm256_or_si256(_mm256_castpd_si256(y), sign)));
+}
+
+/// onto_plane (contact_law.hpp) for the vector v (3 coordinates, 4 lanes), normal n.
+[[gnu::target("avx2")]] inline void onto_plane(V* v, const V* n) {
+  const V len2 = dot3(v, v);
+  const V along = dot3(v, n);
+  V p[3];
+  for (int c = 0; c < 3; ++c) p[c] = sub(v[c], mul(along, n[c]));
+  const V p2 = dot3(p, p);
+  const V scale = _mm256_sqrt_pd(div(len2, p2));
+  const V zero = _mm256_setzero_pd();
+  const V keep = _mm256_cmp_pd(len2, zero, _CMP_EQ_OQ), rotate = _mm256_cmp_pd(p2, zero, _CMP_GT_OQ);
+  for (int c = 0; c < 3; ++c) v[c] = pick(keep, v[c], _mm256_and_pd(rotate, mul(p[c], scale)));
+}
+
+/// tangential_update for four springs (walton, gamma = 1/3).
+[[gnu::target("avx2")]] inline void walton_four(TangentialSpring* const* spring, const V* n, const V* ds, V N, double mu,
+                                         double kt0, double* work) {
+  static_assert(sizeof(TangentialSpring) == 10 * sizeof(double) && offsetof(TangentialSpring, force) == 0 &&
+                    offsetof(TangentialSpring, reversal) == 3 * sizeof(double) &&
+                    offsetof(TangentialSpring, last_dir) == 6 * sizeof(double) &&
+                    offsetof(TangentialSpring, normal_prev) == 9 * sizeof(double),
+                "walton_four reads a spring as 10 consecutive doubles");
+  double* s[4];
+  for (int l = 0; l < 4; ++l) s[l] = spring[l]->force.data();
+  // The springs' 10 doubles (force, reversal, last_dir, normal_prev), lane l from spring l.
+  V a0 = _mm256_loadu_pd(s[0]), a1 = _mm256_loadu_pd(s[1]), a2 = _mm256_loadu_pd(s[2]), a3 = _mm256_loadu_pd(s[3]);
+  V b0 = _mm256_loadu_pd(s[0] + 4), b1 = _mm256_loadu_pd(s[1] + 4), b2 = _mm256_loadu_pd(s[2] + 4),
+    b3 = _mm256_loadu_pd(s[3] + 4);
+  transpose(a0, a1, a2, a3);
+  transpose(b0, b1, b2, b3);
+  const __m128d c0 = _mm_loadu_pd(s[0] + 8), c1 = _mm_loadu_pd(s[1] + 8), c2 = _mm_loadu_pd(s[2] + 8),
+                c3 = _mm_loadu_pd(s[3] + 8);
+  V F[3] = {a0, a1, a2}, R[3] = {a3, b0, b1}, L[3] = {b2, b3, _mm256_set_m128d(_mm_unpacklo_pd(c2, c3), _mm_unpacklo_pd(c0, c1))};
+  const V P = _mm256_set_m128d(_mm_unpackhi_pd(c2, c3), _mm_unpackhi_pd(c0, c1));
+
+  const V zero = _mm256_setzero_pd(), one = set1(1.0);
+  onto_plane(F, n);
+  onto_plane(R, n);
+  const V ratio = div(N, P);
+  const V had = _mm256_cmp_pd(P, zero, _CMP_GT_OQ);  // normal_prev > 0
+  const V r_scale = pick(had, ratio, one);
+  const V f_scale = pick(_mm256_and_pd(had, _mm256_cmp_pd(ratio, one, _CMP_LT_OQ)), ratio, one);
+  for (int c = 0; c < 3; ++c) R[c] = mul(R[c], r_scale), F[c] = mul(F[c], f_scale);
+  const V s_old[3] = {F[0], F[1], F[2]};
+  const V limit = mul(set1(mu), N);
+  const V ds_n = dot3(ds, n);
+  V t[3];
+  for (int c = 0; c < 3; ++c) t[c] = sub(ds[c], mul(ds_n, n[c]));
+  const V ds2 = dot3(t, t);
+  const V moved = _mm256_cmp_pd(ds2, zero, _CMP_GT_OQ);  // ds2 > 0: the spring loads
+  const V reversed = _mm256_cmp_pd(dot3(L, t), zero, _CMP_LT_OQ);
+  V R_new[3];
+  for (int c = 0; c < 3; ++c) R_new[c] = pick(reversed, F[c], R[c]);
+  const V star_ds = dot3(R_new, t);
+  const V room_ds = sub(mul(limit, _mm256_sqrt_pd(ds2)), star_ds);
+  V x = pick(_mm256_cmp_pd(room_ds, zero, _CMP_GT_OQ), div(sub(dot3(F, t), star_ds), room_ds), one);
+  x = pick(_mm256_cmp_pd(x, zero, _CMP_LT_OQ), zero, pick(_mm256_cmp_pd(x, one, _CMP_GT_OQ), one, x));
+  const V k = mul(set1(kt0), cube_root(sub(one, x)));
+  for (int c = 0; c < 3; ++c) {
+    F[c] = pick(moved, add(F[c], mul(k, t[c])), F[c]);
+    R[c] = pick(moved, R_new[c], R[c]);
+    L[c] = pick(moved, t[c], L[c]);
+  }
+  const V s2 = dot3(F, F);
+  const V cap = pick(_mm256_cmp_pd(s2, mul(limit, limit), _CMP_GT_OQ), div(limit, _mm256_sqrt_pd(s2)), one);
+  for (int c = 0; c < 3; ++c) F[c] = mul(F[c], cap);
+  V sum[3];
+  for (int c = 0; c < 3; ++c) sum[c] = add(s_old[c], F[c]);
+  _mm256_storeu_pd(work, mul(set1(0.5), dot3(sum, t)));
+
+  // Back: the same transposes the other way, normal_prev = N.
+  a0 = F[0], a1 = F[1], a2 = F[2], a3 = R[0];
+  b0 = R[1], b1 = R[2], b2 = L[0], b3 = L[1];
+  transpose(a0, a1, a2, a3);
+  transpose(b0, b1, b2, b3);
+  const V A[4] = {a0, a1, a2, a3}, B[4] = {b0, b1, b2, b3};
+  const __m128d l2_lo = _mm256_castpd256_pd128(L[2]), l2_hi = _mm256_extractf128_pd(L[2], 1);
+  const __m128d p_lo = _mm256_castpd256_pd128(N), p_hi = _mm256_extractf128_pd(N, 1);
+  const __m128d C[4] = {_mm_unpacklo_pd(l2_lo, p_lo), _mm_unpackhi_pd(l2_lo, p_lo), _mm_unpacklo_pd(l2_hi, p_hi),
+                        _mm_unpackhi_pd(l2_hi, p_hi)};
+  for (int l = 0; l < 4; ++l) {
+    _mm256_storeu_pd(s[l], A[l]);
+    _mm256_storeu_pd(s[l] + 4, B[l]);
+    _mm_storeu_pd(s[l] + 8, C[l]);
+  }
+}
+}  // namespace v4
+
+}  // namespace millsim::soft
