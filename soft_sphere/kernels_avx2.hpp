@@ -10,6 +10,10 @@
 #include <cstdint>
 
 namespace millsim::soft {
+// Internal to each file that includes it, as a file's own helpers are: so the integrator's hot
+// loops compile as when these lived in integrator.cpp. With external linkage the 924-ball bench
+// cell took 5.6 ns per ball-step against 5.1 (pinned, three runs each).
+namespace {
 
 // Walton's tangential step (tangential_update) for four contacts, lane by lane the same
 // operations in the same order; its branches are selects (a factor of exactly one, or the
@@ -160,4 +164,5 @@ using V = __m256d;
 }
 }  // namespace v4
 
+}  // namespace
 }  // namespace millsim::soft
