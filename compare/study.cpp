@@ -27,6 +27,62 @@ std::string stable_hash(const std::string& text) {
   return buf;
 }
 
+namespace {
+
+/// [[study.reading]] (or in quick mode [[study.quick.reading]], which replaces them) in `from`: a
+/// scene, its overrides, and optionally its own engines, window and restitution model; what a
+/// reading does not give is the study's (`study`, and `--engines` in `engines_flag`, which
+/// replaces every reading's list).
+std::vector<Reading> read_readings(const TableReader& from, const char* section, const LoadContext& ctx,
+                                   const std::filesystem::path& dir, const std::vector<std::string>& engines_flag,
+                                   bool has_powders, const Study& study) {
+  const toml::array* arr = from.node("reading")->as_array();
+  if (!arr || !arr->is_array_of_tables() || arr->empty())
+    from.fail("reading", std::string("must be written as [[") + section + ".reading]] tables");
+  std::vector<Reading> out;
+  for (std::size_t k = 0; k < arr->size(); ++k) {
+    TableReader rr(arr->get(k)->as_table(), std::string(section) + ".reading[" + std::to_string(k) + "]", ctx,
+                   {"name", "scene", "set", "engines", "duration_s", "warmup_s", "restitution_model", "findings"});
+    Reading rd;
+    rd.name = rr.string("name").value_or("reading" + std::to_string(k));
+    const auto scene = rr.string("scene");
+    if (!scene) rr.fail("scene", "is missing: give the base scene file (relative to the study file)");
+    rd.scene_path = (dir / *scene).string();
+    rd.sets = rr.strings("set").value_or(std::vector<std::string>{});
+    rd.where = rr.at(rr.has("set") ? "set" : "scene");
+    if (auto es = rr.strings("engines")) {
+      if (engines_flag.empty()) {  // --engines replaces every reading's list
+        for (const auto& e : *es) {
+          try {
+            rd.engines.push_back(parse_engine_kind(e));
+          } catch (const std::invalid_argument& err) {
+            throw ConfigError(rr.at("engines") + ": " + err.what());
+          }
+        }
+        if (rd.engines.empty()) rr.fail("engines", "must name at least one engine");
+      }
+    }
+    if (rr.has("duration_s") != rr.has("warmup_s"))
+      rr.fail(rr.has("duration_s") ? "duration_s" : "warmup_s", "and its partner go together: a reading's window needs duration_s and warmup_s");
+    rd.duration_s = rr.number("duration_s", 0.0);
+    rd.warmup_s = rr.number("warmup_s", 0.0);
+    if (rd.warmup_s < 0) rr.fail("warmup_s", "must be >= 0");
+    if (rr.has("duration_s") && rd.duration_s <= rd.warmup_s) rr.fail("duration_s", "must be longer than warmup_s");
+    rd.restitution_model = study.restitution_model;
+    if (auto m = rr.string("restitution_model")) {
+      if (*m != "fixed" && *m != "coverage") rr.fail("restitution_model", "must be \"fixed\" or \"coverage\" (got \"" + *m + "\")");
+      if (*m == "coverage" && !has_powders)
+        rr.fail("restitution_model", "= \"coverage\" needs the study's powder_masses_g (coverage ~ m_p / ball surface)");
+      rd.restitution_model = *m == "coverage" ? RestitutionModel::coverage : RestitutionModel::fixed;
+    }
+    rd.findings = rr.boolean("findings").value_or(true);
+    out.push_back(rd);
+  }
+  return out;
+}
+
+}  // namespace
+
 Study load_study(const std::string& path, bool quick, const std::vector<std::string>& engines) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open the study file");
@@ -105,54 +161,7 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
   if (range.size() != 2 || !(range[0] > 0 && range[0] <= range[1] && range[1] <= 1))
     r.fail("restitution_range", "must be [e_min, e_max] with 0 < e_min <= e_max <= 1");
   s.e_min = range[0], s.e_max = range[1];
-  // [[study.reading]] (or in quick mode [[study.quick.reading]], which replaces them): a scene,
-  // its overrides, and optionally its own engines, window and restitution model.
-  auto read_readings = [&](TableReader& from, const char* section) {
-    const toml::array* arr = from.node("reading")->as_array();
-    if (!arr || !arr->is_array_of_tables() || arr->empty())
-      from.fail("reading", std::string("must be written as [[") + section + ".reading]] tables");
-    std::vector<Reading> out;
-    for (std::size_t k = 0; k < arr->size(); ++k) {
-      TableReader rr(arr->get(k)->as_table(), std::string(section) + ".reading[" + std::to_string(k) + "]", ctx,
-                     {"name", "scene", "set", "engines", "duration_s", "warmup_s", "restitution_model", "findings"});
-      Reading rd;
-      rd.name = rr.string("name").value_or("reading" + std::to_string(k));
-      const auto scene = rr.string("scene");
-      if (!scene) rr.fail("scene", "is missing: give the base scene file (relative to the study file)");
-      rd.scene_path = (dir / *scene).string();
-      rd.sets = rr.strings("set").value_or(std::vector<std::string>{});
-      rd.where = rr.at(rr.has("set") ? "set" : "scene");
-      if (auto es = rr.strings("engines")) {
-        if (engines.empty()) {  // --engines replaces every reading's list
-          for (const auto& e : *es) {
-            try {
-              rd.engines.push_back(parse_engine_kind(e));
-            } catch (const std::invalid_argument& err) {
-              throw ConfigError(rr.at("engines") + ": " + err.what());
-            }
-          }
-          if (rd.engines.empty()) rr.fail("engines", "must name at least one engine");
-        }
-      }
-      if (rr.has("duration_s") != rr.has("warmup_s"))
-        rr.fail(rr.has("duration_s") ? "duration_s" : "warmup_s", "and its partner go together: a reading's window needs duration_s and warmup_s");
-      rd.duration_s = rr.number("duration_s", 0.0);
-      rd.warmup_s = rr.number("warmup_s", 0.0);
-      if (rd.warmup_s < 0) rr.fail("warmup_s", "must be >= 0");
-      if (rr.has("duration_s") && rd.duration_s <= rd.warmup_s) rr.fail("duration_s", "must be longer than warmup_s");
-      rd.restitution_model = s.restitution_model;
-      if (auto m = rr.string("restitution_model")) {
-        if (*m != "fixed" && *m != "coverage") rr.fail("restitution_model", "must be \"fixed\" or \"coverage\" (got \"" + *m + "\")");
-        if (*m == "coverage" && !powders)
-          rr.fail("restitution_model", "= \"coverage\" needs the study's powder_masses_g (coverage ~ m_p / ball surface)");
-        rd.restitution_model = *m == "coverage" ? RestitutionModel::coverage : RestitutionModel::fixed;
-      }
-      rd.findings = rr.boolean("findings").value_or(true);
-      out.push_back(rd);
-    }
-    return out;
-  };
-  if (r.node("reading")) s.readings = read_readings(r, "study");
+  if (r.node("reading")) s.readings = read_readings(r, "study", ctx, dir, engines, powders.has_value(), s);
   else r.fail("reading", "is missing: give at least one [[study.reading]] with a scene");
   if (quick && qt) {
     s.duration_s = q.number("duration_s", s.duration_s);
@@ -160,7 +169,7 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
     if (auto d = q.numbers("diameters_mm")) s.diameters_mm = *d;
     if (q.node("reading")) {
       if (q.has("readings")) q.fail("readings", "and [[study.quick.reading]] do not go together: the tables replace the readings");
-      s.readings = read_readings(q, "study.quick");
+      s.readings = read_readings(q, "study.quick", ctx, dir, engines, powders.has_value(), s);
     }
     if (auto names = q.strings("readings")) {
       std::vector<Reading> kept;
