@@ -113,8 +113,6 @@ std::vector<Point> average_over_seeds(const std::vector<Cell>& cells, const std:
       p.long_contacts += s->E_d_long_contacts_W / n;
       p.frac_above_1e5 += s->impacts_fraction_above_1e5_J / n;
       p.frac_above_1e2 += s->impacts_fraction_above_1e2_J / n;
-      const double imp = static_cast<double>(s->impacts);
-      p.glancing_impact_share += (imp > 0 ? 1.0 - static_cast<double>(s->impacts_head_on) / imp : NAN) / n;
     }
     p.onset_rate_err = p.collision_rate > 0 ? p.collision_rate_err * p.onset_rate / p.collision_rate : NAN;
     pts.push_back(p);
@@ -349,8 +347,10 @@ std::vector<double> values_at(const std::vector<Point>& pts, const std::string& 
   return v;
 }
 
+/// d is the paper's size `paper_mm` (to 0.01 mm).
+bool is_size(double d, double paper_mm) { return std::fabs(d - paper_mm) < 0.01; }
 bool has_size(const std::vector<double>& sizes, double d) {
-  return std::any_of(sizes.begin(), sizes.end(), [&](double s) { return std::fabs(s - d) < 0.01; });
+  return std::any_of(sizes.begin(), sizes.end(), [&](double s) { return is_size(s, d); });
 }
 
 }  // namespace
@@ -492,13 +492,13 @@ Findings findings_of(const Study& study, const std::vector<Point>& pts, const st
       const double d = sizes[k];
       Outcome o = Outcome::not_testable;
       const char* what = "";
-      if (std::fabs(d - 2.36) < 0.01) {
+      if (is_size(d, 2.36)) {
         const auto [lo, hi] = fraction_interval(p, p.frac_above_1e5);
         o = interval_outcome(lo, hi, 0.0, 0.5), what = "most below 1e-5 J";
-      } else if (std::fabs(d - 3.16) < 0.01 || std::fabs(d - 4.76) < 0.01) {
+      } else if (is_size(d, 3.16) || is_size(d, 4.76)) {
         const auto [lo, hi] = fraction_interval(p, p.frac_above_1e2);
         o = interval_outcome(lo, hi, 0.0, 0.5), what = "most below 1e-2 J";
-      } else if (std::fabs(d - 9.52) < 0.01) {
+      } else if (is_size(d, 9.52)) {
         const auto [lo, hi] = fraction_interval(p, p.frac_above_1e2);
         o = interval_outcome(lo, hi, 1e-4, 1.0), what = "some above 1e-2 J";
       }

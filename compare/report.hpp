@@ -27,7 +27,7 @@ struct Point {
   double mean_impact_energy = 0, mean_impact_energy_err = 0;  ///< per real impact [J]
   double head_on_share = 0, head_on_share_err = 0;      ///< head-on share of E_d
   double head_on = 0, glancing = 0, ball_ball = 0, ball_wall = 0, long_contacts = 0;  ///< [W]
-  double frac_above_1e5 = 0, frac_above_1e2 = 0, glancing_impact_share = 0;
+  double frac_above_1e5 = 0, frac_above_1e2 = 0;
   double share_80_90 = 0;  ///< share of real impacts at 80-90 deg (NaN without impacts)
   /// Every contact onset, real or slower than the real-impact speed [1/s]; its error is the
   /// real rate's relative error (a weight for the fits, which take their scale from the scatter).

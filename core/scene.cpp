@@ -28,7 +28,7 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 }  // namespace
 
 double wall_speed_bound_m_s(const Scene& s) {
-  const double omega = 2 * std::numbers::pi * s.frequency_hz;
+  const double omega = vibration_rad_s(s.frequency_hz);
   double v = 0;
   for (const auto& t : s.translation) v += std::fabs(t.amplitude_m) * t.harmonic * omega;
   const Precession& p = s.precession;

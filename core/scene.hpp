@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>  // Vec3::cross
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -145,6 +146,9 @@ struct Scene {
 /// speeds A h omega summed, plus the largest angular rate (the precession rate with spin, its
 /// rate x sin(tilt) for the wobble) times the wall's farthest point from the centre.
 double wall_speed_bound_m_s(const Scene& s);
+/// The vibration's angular frequency 2 pi f [rad/s]: the translation's, and the locked
+/// precession's rate, one expression so the two are the same double.
+inline double vibration_rad_s(double frequency_hz) { return 2 * std::numbers::pi * frequency_hz; }
 /// The speed scale of the scene's impacts [m/s]: the wall's speed bound, or for a still vial the
 /// speed of a fall along the vial's length, sqrt(2 |g| L) (at least that of a 1 mm fall).
 double impact_speed_scale_m_s(const Scene& s);

@@ -160,7 +160,7 @@ void read_motion(const toml::table& root, const LoadContext& ctx, LoadedScene& o
   // motor drives both); 2 pi f is the translation's own angular frequency to the bit, so the
   // two stay in phase however long the run (docs/model.md §2).
   s.precession.rate_locked = !p.node("rate_rpm");
-  s.precession.rate_rad_s = s.precession.rate_locked ? 2 * M_PI * s.frequency_hz : p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
+  s.precession.rate_rad_s = s.precession.rate_locked ? vibration_rad_s(s.frequency_hz) : p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
   s.precession.phase_rad = p.number("phase_deg", 0.0) * kDegToRad;
   s.precession.spin = p.boolean("spin").value_or(false);
   if (s.frequency_hz == 0)

@@ -16,7 +16,7 @@ Mat3 rotation_about(const Vec3& u, double angle) {
 }
 
 VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& p)
-    : omega0_(2 * M_PI * frequency_hz),
+    : omega0_(vibration_rad_s(frequency_hz)),
       k_(p.cone_axis.normalized()),
       tilt_(p.tilt_rad),
       rate_(p.rate_rad_s),
