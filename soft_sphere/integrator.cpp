@@ -16,6 +16,12 @@ namespace millsim::soft {
 
 namespace {
 
+// One coordinate's kick, for kick_and_drift and for the pending kick alone (half_kick): one
+// expression of the kick for both, so they give the same bits.
+// The spin's kick has no gravity term (an added +0.0 would turn a -0.0 spin into +0.0).
+[[gnu::always_inline]] inline void kick_one(double& v, double f, double kick_v, double g) { v += kick_v * f + g; }
+[[gnu::always_inline]] inline void kick_one(double& w, double tq, double kick_w) { w += kick_w * tq; }
+
 // Each coordinate on its own, so the loop vectorises; a block of four balls is twelve
 // coordinates, in which gravity's period of three repeats. Inlined into each copy below, which
 // compiles it for its own instruction set.
@@ -26,13 +32,13 @@ template <bool kPendingKick, bool kFriction>
   double g12[12];
   for (int j = 0; j < 12; ++j) g12[j] = g3[j % 3];
   auto one = [&](std::size_t k, double g) {
-    if constexpr (kPendingKick) v[k] += kick_v * f[k] + g;
-    v[k] += kick_v * f[k] + g;
+    if constexpr (kPendingKick) kick_one(v[k], f[k], kick_v, g);
+    kick_one(v[k], f[k], kick_v, g);
     x[k] += dt * v[k];
     f[k] = 0;
     if constexpr (kFriction) {
-      if constexpr (kPendingKick) w[k] += kick_w * tq[k];
-      w[k] += kick_w * tq[k];
+      if constexpr (kPendingKick) kick_one(w[k], tq[k], kick_w);
+      kick_one(w[k], tq[k], kick_w);
       tq[k] = 0;
     }
   };
@@ -386,6 +392,15 @@ void kick_and_drift(std::size_t count3, double* x, double* v, double* f, double*
   if (count3 == 0) return;  // the arrays may be null then (GCC turns the zeroing into memset, which may not take null)
   const double g3[3] = {g_h.x(), g_h.y(), g_h.z()};
   pick_kick(use_avx2(copy), pending_kick, friction)(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
+}
+
+void half_kick(std::size_t count3, double* v, const double* f, double* w, const double* tq, double kick_v, double kick_w,
+               const Vec3& g_h, bool friction) {
+  const double g3[3] = {g_h.x(), g_h.y(), g_h.z()};
+  for (std::size_t k = 0; k < count3; ++k) {
+    kick_one(v[k], f[k], kick_v, g3[k % 3]);
+    if (friction) kick_one(w[k], tq[k], kick_w);
+  }
 }
 
 DriftScan scan_drifted(std::size_t count, const double* x, const double* x_build, const double* x_list, double list_bound2,

@@ -27,6 +27,13 @@ namespace millsim::soft {
 void kick_and_drift(std::size_t count3, double* x, double* v, double* f, double* w, double* tq, double dt, double kick_v,
                     double kick_w, const Vec3& g_h, bool pending_kick, bool friction, LoopCopy copy = LoopCopy::automatic);
 
+/// The pending kick alone, kick_and_drift's first (the last step's second half kick, the same
+/// expression per coordinate, so the same bits): v += kick_v f + g_h, and with friction
+/// w += kick_w tq; no drift, f and tq kept. For the end of a run of steps, where no next step's
+/// sweep takes it.
+void half_kick(std::size_t count3, double* v, const double* f, double* w, const double* tq, double kick_v, double kick_w,
+               const Vec3& g_h, bool friction);
+
 /// What the scan after the drift found.
 struct DriftScan {
   double max_disp2 = 0;   ///< largest |x - x_build|^2 over the balls [m^2] (0 for none)

@@ -387,14 +387,10 @@ double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, cons
   return scan.max_disp2;
 }
 
-// The second half kick alone, kick_and_drift's pending kick (the same expression per coordinate).
+// The second half kick alone (half_kick, soft_sphere/integrator: kick_and_drift's pending kick).
 void SoftSphereEngine::finish_half_kick() {
-  const double h = 0.5 * dt_, kick_v = h * inv_m_, kick_w = h * inv_inertia_;
-  const Vec3 g_h = h * gravity_;
-  for (std::size_t i = 0; i < n_; ++i) {
-    v_[i] += kick_v * f_[i] + g_h;
-    if (friction_) w_[i] += kick_w * tq_[i];
-  }
+  const double h = 0.5 * dt_;
+  if (n_ > 0) half_kick(3 * n_, v_[0].data(), f_[0].data(), w_[0].data(), tq_[0].data(), h * inv_m_, h * inv_inertia_, h * gravity_, friction_);
   half_kick_pending_ = false;
 }
 

@@ -72,6 +72,22 @@ TEST_CASE("kick_and_drift: gravity's three components go to x, y and z of every 
     for (int c = 0; c < 3; ++c) CHECK(v[3 * b + c] == c + 1.0);
 }
 
+TEST_CASE("half_kick is kick_and_drift's pending kick: a run that ends with it gives the fused sweep's bits") {
+  // The soft engine's last step of advance_to ends with half_kick, and the next call's first
+  // step starts without a pending kick; a run without the break fuses both into one sweep.
+  for (const bool friction : {false, true})
+    for (const LoopCopy path : {LoopCopy::baseline, LoopCopy::automatic}) {
+      Coords fused(3 * 11, 7), split(3 * 11, 7);
+      for (std::size_t k = 0; k < split.w.size(); k += 5) fused.tq[k] = split.tq[k] = -0.0;  // signed zeros as well
+      fused.run(2e-6, true, friction, path);
+      const double h = 1e-6;
+      half_kick(split.v.size(), split.v.data(), split.f.data(), split.w.data(), split.tq.data(), h / 0.0137, h / 3.1e-7,
+                Vec3(0.3, -0.2, -9.81) * h, friction);
+      split.run(2e-6, false, friction, path);
+      CHECK(fused.same_bits(split));
+    }
+}
+
 TEST_CASE("kick_and_drift: the AVX2 copy gives the baseline's bits") {
   if (!avx2_copy_available()) {
     MESSAGE("no AVX2 copy in this build or on this CPU: only the refusal is checked");
