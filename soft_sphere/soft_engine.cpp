@@ -106,22 +106,7 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   id_.resize(n_);
   for (std::size_t b = 0; b < n_; ++b) id_[b] = static_cast<std::int32_t>(b);
   pool_.reserve(4 * n_ + 16);
-  free_states_.reserve(4 * n_ + 16);
   rebuild_neighbors();
-}
-
-std::int32_t SoftSphereEngine::acquire_state() {
-  std::int32_t idx;
-  if (!free_states_.empty()) {
-    idx = free_states_.back();
-    free_states_.pop_back();
-    pool_[idx] = ContactState{};
-  } else {
-    idx = static_cast<std::int32_t>(pool_.size());
-    pool_.emplace_back();
-  }
-  pool_[idx].live = true;
-  return idx;
 }
 
 void SoftSphereEngine::number_in_space() {
@@ -159,7 +144,7 @@ void SoftSphereEngine::rebuild_neighbors() {
     while (old != pairs_.end() && (old->i < bp.i || (old->i == bp.i && old->j < bp.j))) {
       // A contact can only leave the list after separating (cutoff > contact distance), when
       // its state was already released; release defensively all the same.
-      if (old->state >= 0) release_state(old->state);
+      if (old->state >= 0) pool_.release(old->state);
       ++old;
     }
     std::int32_t state = -1;
@@ -167,7 +152,7 @@ void SoftSphereEngine::rebuild_neighbors() {
     pairs_scratch_.push_back({bp.i, bp.j, state});
   }
   for (; old != pairs_.end(); ++old)
-    if (old->state >= 0) release_state(old->state);
+    if (old->state >= 0) pool_.release(old->state);
   std::swap(pairs_, pairs_scratch_);
   x_at_build_ = x_;
   ++rebuilds_;
@@ -581,11 +566,9 @@ void SoftSphereEngine::apply_logs() {
     for (const StageLog::SlotChange& ch : log.changes) {
       std::int32_t& slot = ch.where >= 0 ? pairs_[ch.where].state : wall_state_[-1 - ch.where];
       if (ch.fresh >= 0) {
-        slot = acquire_state();
-        pool_[slot] = log.fresh[ch.fresh];
-        pool_[slot].live = true;
+        slot = pool_.acquire(log.fresh[ch.fresh]);
       } else {
-        release_state(slot);
+        pool_.release(slot);
         slot = -1;
       }
     }
@@ -726,8 +709,7 @@ void SoftSphereEngine::save_state(StateWriter& out) const {
   out.put(id_);
   out.put(pairs_);
   out.put(wall_state_);
-  out.put(pool_);
-  out.put(free_states_);
+  pool_.save(out);
 }
 
 void SoftSphereEngine::load_state(StateReader& in) {
@@ -747,17 +729,13 @@ void SoftSphereEngine::load_state(StateReader& in) {
   }
   in.get(pairs_);
   in.get_sized(wall_state_, 3 * n_, "the wall contacts");
-  in.get(pool_);
-  in.get(free_states_);
-  const auto slots = static_cast<std::int32_t>(pool_.size());
-  auto bad = [&](std::int32_t s) { return s < -1 || s >= slots; };
+  pool_.load(in);
+  auto bad = [&](std::int32_t s) { return !pool_.valid_reference(s); };
   for (const Pair& p : pairs_)
     if (p.i < 0 || p.j <= p.i || static_cast<std::size_t>(p.j) >= n_ || bad(p.state))
       throw std::runtime_error("checkpoint state: a soft-sphere contact pair is out of range (damaged file)");
   for (std::int32_t s : wall_state_)
     if (bad(s)) throw std::runtime_error("checkpoint state: a soft-sphere wall contact is out of range (damaged file)");
-  for (std::int32_t s : free_states_)
-    if (s < 0 || s >= slots) throw std::runtime_error("checkpoint state: the contact free list is out of range (damaged file)");
   if (team_) index_pairs_by_ball();  // the loaded pair list's blocks of terms
   // The pairs within reach are not in the checkpoint: listed for the positions now, they give
   // the same touching pairs as the run without a break did.
@@ -780,7 +758,7 @@ EnergyLedger SoftSphereEngine::ledger() const {
   add_ball_energies(l, x_, v_, w_, m_, scene_.balls.inertia_kg_m2(), gravity_);
   l.wall_work_J = wall_work_;
   l.dissipated_J = dissipated_closed_;
-  for (const ContactState& c : pool_) {
+  for (const ContactState& c : pool_.slots()) {
     if (!c.live) continue;
     const double stored_t = friction_ ? tangential_stored(c.spring, tangential_) : 0.0;
     l.stored_J += normal_stored(c.delta, c.delta_max, normal_) + stored_t;

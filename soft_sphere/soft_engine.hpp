@@ -5,6 +5,7 @@
 #include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"
 #include "soft_sphere/contact_law.hpp"
+#include "soft_sphere/contact_pool.hpp"
 #include "soft_sphere/integrator.hpp"
 #include "soft_sphere/neighbor_list.hpp"
 #include "soft_sphere/worker_team.hpp"
@@ -17,23 +18,6 @@
 #include <vector>
 
 namespace millsim::soft {
-
-/// Everything one contact (ball-ball or ball-wall) carries from step to step, and the running
-/// record of the impact it is part of.
-struct alignas(64) ContactState {
-  double delta_max = 0;      ///< largest overlap since first touch [m]
-  double delta = 0;          ///< overlap at the last step [m]
-  TangentialSpring spring;
-  Vec3 force_prev = Vec3::Zero();  ///< total contact force on ball i at the last step (wall work)
-  // The impact in progress (open while the normal force is positive).
-  bool live = false;  ///< slot in use (the pool keeps freed slots)
-  bool open = false;
-  double t_open = 0, normal_dissipated_at_open = 0, tangential_work = 0, wall_work = 0;
-  Approach approach;         ///< at first touch (core/engine_parts.hpp)
-  double max_overlap = 0;
-  Vec3 contact_body = Vec3::Zero();  ///< contact point at first touch, vial body frame [m]
-  std::uint32_t flags = 0;
-};
 
 class SoftSphereEngine final : public Engine {
  public:
@@ -187,11 +171,6 @@ class SoftSphereEngine final : public Engine {
   /// With threads: the shared balls, each one's block of pair terms (contrib_begin_) and each
   /// pair's entries in them (contrib_at_).
   void index_pairs_by_ball();
-  std::int32_t acquire_state();
-  void release_state(std::int32_t idx) {
-    pool_[idx].live = false;
-    free_states_.push_back(idx);
-  }
   void check_state(double t) const;
 
   // Scene constants (SI).
@@ -264,8 +243,7 @@ class SoftSphereEngine final : public Engine {
   /// build), and each member's share of it.
   void list_within_reach(double max_disp2);
   std::vector<std::int32_t> wall_state_;
-  std::vector<ContactState> pool_;
-  std::vector<std::int32_t> free_states_;
+  ContactPool pool_;  ///< the contacts' states (pair and wall lists hold their slots)
 
   // Threads (set_threads): the team and one log per member (each member takes a contiguous
   // range of balls and the pairs whose ball i is in it). A ball is shared when a pair of an
