@@ -85,171 +85,43 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
                  scene.soft.tangential_model == TangentialModel::walton};
   friction_ = scene.material.friction > 0;
   skin_ = scene.soft.skin_over_diameter * 2 * r_;
-  reach_slack_ = skin_ / 64;  // a small slack: few pairs listed as within reach, rescanned only when a ball moves beyond it
+  lists_ = PairLists(skin_ / 64);  // a small slack: few pairs listed as within reach, rescanned only when a ball moves beyond it
   cutoff_ = 2 * r_ + skin_;
 
   const VialState v0 = motion_.at(0.0);
   still_centre_ = v0.centre;
   still_axis_ = v0.axis;
-  BallSetup setup = place_balls(scene, motion_);
-  x_ = std::move(setup.position);
-  v_ = std::move(setup.velocity);
-  w_ = std::move(setup.spin);
-  f_.assign(n_, Vec3::Zero());
-  tq_.assign(n_, Vec3::Zero());
+  balls_ = BallState(place_balls(scene, motion_));
   radius_.assign(n_, r_);
   mass_.assign(n_, m_);
-  wall_state_.assign(3 * n_, -1);
   logs_[0].near_wall.resize(n_);
   logs_[0].near_frames.resize(n_);
-  ball_split_ = {0, n_};
-  id_.resize(n_);
-  for (std::size_t b = 0; b < n_; ++b) id_[b] = static_cast<std::int32_t>(b);
+  part_.split_balls(n_, 1);
   pool_.reserve(4 * n_ + 16);
   rebuild_neighbors();
 }
 
 void SoftSphereEngine::number_in_space() {
-  const std::span<const std::int32_t> order = neighbors_.order_in_space(x_, cutoff_);  // new slot -> old slot
-  new_slot_.resize(n_);
-  for (std::size_t s = 0; s < n_; ++s) new_slot_[order[s]] = static_cast<std::int32_t>(s);
-  for (std::vector<Vec3>* a : {&x_, &v_, &w_, &f_, &tq_}) {
-    permute_scratch_.resize(n_);
-    for (std::size_t s = 0; s < n_; ++s) permute_scratch_[s] = (*a)[order[s]];
-    std::swap(*a, permute_scratch_);
-  }
-  slot_scratch_.resize(n_);
-  for (std::size_t s = 0; s < n_; ++s) slot_scratch_[s] = id_[order[s]];
-  std::swap(id_, slot_scratch_);
-  slot_scratch_.resize(3 * n_);
-  for (std::size_t s = 0; s < n_; ++s)
-    for (int w = 0; w < 3; ++w) slot_scratch_[3 * s + w] = wall_state_[3 * order[s] + w];
-  std::swap(wall_state_, slot_scratch_);
-  // The old pair list in the new numbers, i < j, sorted again for the merge in rebuild_neighbors.
-  for (Pair& p : pairs_) {
-    const std::int32_t a = new_slot_[p.i], b = new_slot_[p.j];
-    p.i = std::min(a, b), p.j = std::max(a, b);
-  }
-  sort_pairs(pairs_, pairs_scratch_, n_, sort_count_);
-  std::swap(pairs_, pairs_scratch_);
+  const std::span<const std::int32_t> order = neighbors_.order_in_space(balls_.x, cutoff_);  // new slot -> old slot
+  lists_.renumber(balls_.renumber(order), n_);  // the old pair list in the new numbers, for the merge
 }
 
 void SoftSphereEngine::rebuild_neighbors() {
   number_in_space();
-  neighbors_.build(x_, cutoff_);
-  // Carry contact states over to the new list (both lists are sorted by (i, j)).
-  pairs_scratch_.clear();
-  auto old = pairs_.begin();
-  for (const BallPair& bp : neighbors_.pairs()) {
-    while (old != pairs_.end() && (old->i < bp.i || (old->i == bp.i && old->j < bp.j))) {
-      // A contact can only leave the list after separating (cutoff > contact distance), when
-      // its state was already released; release defensively all the same.
-      if (old->state >= 0) pool_.release(old->state);
-      ++old;
-    }
-    std::int32_t state = -1;
-    if (old != pairs_.end() && old->i == bp.i && old->j == bp.j) state = (old++)->state;
-    pairs_scratch_.push_back({bp.i, bp.j, state});
-  }
-  for (; old != pairs_.end(); ++old)
-    if (old->state >= 0) pool_.release(old->state);
-  std::swap(pairs_, pairs_scratch_);
-  x_at_build_ = x_;
+  neighbors_.build(balls_.x, cutoff_);
+  lists_.carry_over(neighbors_.pairs(), pool_);
+  balls_.x_at_build = balls_.x;
   ++rebuilds_;
-  if (team_) index_pairs_by_ball();
-  enter_pairs();
+  part_.index_pairs(lists_.pairs());
   list_within_reach(0);
 }
 
 double SoftSphereEngine::max_disp2_from_build() const {
-  return n_ == 0 ? 0.0 : max_displacement2(n_, x_[0].data(), x_at_build_[0].data());
-}
-
-void SoftSphereEngine::enter_pairs() {
-  pair_entries_.resize(pairs_.size());
-  for (std::size_t k = 0; k < pairs_.size(); ++k) pair_entries_[k] = {pairs_[k].i, pairs_[k].j, static_cast<std::int32_t>(k)};
-  reach_.reserve(pairs_.size());  // the listings until the next build take no allocation
-  listed_.resize(pairs_.size());
+  return n_ == 0 ? 0.0 : max_displacement2(n_, balls_.x[0].data(), balls_.x_at_build[0].data());
 }
 
 void SoftSphereEngine::list_within_reach(double max_disp2) {
-  x_at_list_ = x_;
-  // A millionth of the skin for the roundings, as below.
-  watch_build_ = !(std::sqrt(max_disp2) + reach_slack_ <= 0.5 * skin_ - 1e-6 * skin_);
-  // The pair stage's first pass with the contact distance widened by twice the slack: the
-  // pairs closer than that, and those with a contact state (a NaN distance too). A margin of a
-  // millionth of the skin: the distances and displacements are rounded (by ~1e-19 m), and a
-  // pair listed in excess is only checked, never changes a result.
-  const double within = 2 * r_ + 2 * reach_slack_ + 1e-6 * skin_;
-  reach_.clear();
-  const std::size_t count =
-      pairs_.empty() ? 0
-                     : pairs_touching(pair_entries_.size(), reinterpret_cast<const std::int32_t*>(pair_entries_.data()),
-                                      &pairs_.data()->state, x_[0].data(), within, listed_.data(), loop_copy_);
-  for (std::size_t e = 0; e < count; ++e) {
-    const Pair& p = pairs_[static_cast<std::size_t>(listed_[e])];
-    reach_.push_back({p.i, p.j, listed_[e]});
-  }
-  // Member m's entries: those of its pairs [pair_split_[m], pair_split_[m + 1]) (reach_ is in pair order).
-  const auto members = static_cast<unsigned>(logs_.size());
-  reach_split_.assign(members + 1, reach_.size());
-  reach_split_[0] = 0;
-  for (unsigned m = 1; m < members; ++m)
-    reach_split_[m] = static_cast<std::size_t>(
-        std::lower_bound(reach_.begin(), reach_.end(), pair_split_[m],
-                         [](const ReachEntry& e, std::size_t k) { return static_cast<std::size_t>(e.k) < k; }) -
-        reach_.begin());
-}
-
-void SoftSphereEngine::index_pairs_by_ball() {
-  const std::size_t np = pairs_.size();
-  const auto members = static_cast<unsigned>(logs_.size());
-  // Member m owns balls [n m / M, n (m + 1) / M) and the pairs whose ball i it owns. A pair's
-  // ball j may be a later member's: such a ball is shared, and all its pair terms (its own
-  // member's too) go through contrib_, so that its sum keeps the one-thread pair order. A
-  // ball that is not shared gets terms from its own member only, added straight into f_.
-  auto owner = [&](std::int32_t b) {
-    return static_cast<unsigned>(std::upper_bound(ball_split_.begin() + 1, ball_split_.end() - 1, static_cast<std::size_t>(b)) -
-                                 (ball_split_.begin() + 1));
-  };
-  shared_index_.assign(n_, -1);
-  for (const Pair& p : pairs_)
-    if (owner(p.i) != owner(p.j)) shared_index_[p.j] = 0;
-  shared_balls_.clear();
-  shared_split_.assign(members + 1, 0);
-  for (std::size_t b = 0; b < n_; ++b)
-    if (shared_index_[b] == 0) {
-      shared_index_[b] = static_cast<std::int32_t>(shared_balls_.size());
-      shared_balls_.push_back(static_cast<std::int32_t>(b));
-      ++shared_split_[owner(static_cast<std::int32_t>(b)) + 1];
-    }
-  for (unsigned m = 0; m < members; ++m) shared_split_[m + 1] += shared_split_[m];
-  contrib_begin_.assign(shared_balls_.size() + 1, 0);
-  for (const Pair& p : pairs_)
-    for (const std::int32_t b : {p.i, p.j})
-      if (shared_index_[b] >= 0) ++contrib_begin_[shared_index_[b] + 1];
-  for (std::size_t s = 0; s < shared_balls_.size(); ++s) contrib_begin_[s + 1] += contrib_begin_[s];
-  contrib_cursor_.assign(contrib_begin_.begin(), contrib_begin_.end() - 1);
-  contrib_at_.resize(2 * np);
-  for (std::size_t k = 0; k < np; ++k) {  // in pair order, so each ball's entries are in pair order
-    const std::int32_t si = shared_index_[pairs_[k].i], sj = shared_index_[pairs_[k].j];
-    contrib_at_[2 * k] = si >= 0 ? contrib_cursor_[si]++ : -1;
-    contrib_at_[2 * k + 1] = sj >= 0 ? contrib_cursor_[sj]++ : -1;
-  }
-  // Zeros: an entry whose pair has no contact in a step is not written, and its zeros add
-  // nothing to the ball's sum; ball_forces puts the zeros back after summing.
-  const auto entries = static_cast<std::size_t>(contrib_begin_.back());
-  contrib_force_.assign(entries, Vec3::Zero());
-  contrib_torque_.assign(entries, Vec3::Zero());
-  // Each member's pairs are those whose ball i is in its range of balls: a pair's terms then
-  // mostly land in the member's own blocks (balls are numbered in space).
-  pair_split_.resize(members + 1);
-  for (unsigned k = 0; k <= members; ++k) {
-    const auto first_ball = static_cast<std::int32_t>(ball_split_[k]);
-    pair_split_[k] = static_cast<std::size_t>(
-        std::lower_bound(pairs_.begin(), pairs_.end(), first_ball, [](const Pair& p, std::int32_t b) { return p.i < b; }) -
-        pairs_.begin());
-  }
+  lists_.list_within_reach(balls_.x, 2 * r_, skin_, max_disp2, part_.pair_split(), loop_copy_);
 }
 
 Impact SoftSphereEngine::impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
@@ -353,8 +225,8 @@ double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Ve
                                     MemberLog& log) {
   const double h = 0.5 * dt_;
   auto flat = [begin](std::vector<Vec3>& a) { return a[0].data() + 3 * begin; };
-  kick_and_drift(3 * (end - begin), flat(x_), flat(v_), flat(f_), flat(w_), flat(tq_), dt_, h * inv_m_, h * inv_inertia_,
-                 h * gravity_, kPendingKick, kFriction, loop_copy_);
+  kick_and_drift(3 * (end - begin), flat(balls_.x), flat(balls_.v), flat(balls_.f), flat(balls_.w), flat(balls_.tq), dt_,
+                 h * inv_m_, h * inv_inertia_, h * gravity_, kPendingKick, kFriction, loop_copy_);
   return list_near_wall(begin, end, centre, axis, log);
 }
 
@@ -362,11 +234,10 @@ double SoftSphereEngine::kick_drift(std::size_t begin, std::size_t end, const Ve
 // contact or closer to a wall than their radius, the only ones the wall stage visits.
 double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis,
                                         MemberLog& log) {
-  const DriftScan scan = scan_drifted(end - begin, x_[0].data() + 3 * begin,
-                                      watch_build_ ? x_at_build_[0].data() + 3 * begin : nullptr,
-                                      x_at_list_[0].data() + 3 * begin, reach_slack_ * reach_slack_, &wall_state_[3 * begin],
-                                      centre, axis, R_ - r_, half_L_ - r_, static_cast<std::int32_t>(begin),
-                                      log.near_wall.data(), loop_copy_);
+  const DriftScan scan = scan_drifted(
+      end - begin, balls_.x[0].data() + 3 * begin, lists_.watch_build() ? balls_.x_at_build[0].data() + 3 * begin : nullptr,
+      lists_.x_at_list()[0].data() + 3 * begin, lists_.slack() * lists_.slack(), &balls_.wall_contact[3 * begin], centre, axis,
+      R_ - r_, half_L_ - r_, static_cast<std::int32_t>(begin), log.near_wall.data(), loop_copy_);
   log.near_wall_count = scan.near;
   log.beyond_reach = scan.beyond;
   return scan.max_disp2;
@@ -375,7 +246,9 @@ double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, cons
 // The second half kick alone (half_kick, soft_sphere/integrator: kick_and_drift's pending kick).
 void SoftSphereEngine::finish_half_kick() {
   const double h = 0.5 * dt_;
-  if (n_ > 0) half_kick(3 * n_, v_[0].data(), f_[0].data(), w_[0].data(), tq_[0].data(), h * inv_m_, h * inv_inertia_, h * gravity_, friction_);
+  if (n_ > 0)
+    half_kick(3 * n_, balls_.v[0].data(), balls_.f[0].data(), balls_.w[0].data(), balls_.tq[0].data(), h * inv_m_,
+              h * inv_inertia_, h * gravity_, friction_);
   half_kick_pending_ = false;
 }
 
@@ -405,33 +278,33 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   const double contact = 2 * r_;
   const Vec3 no_wall = Vec3::Zero();
   // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
-  const Vec3* __restrict x = x_.data();
-  const Vec3* __restrict v = v_.data();
-  const Vec3* __restrict w = w_.data();
-  Vec3* __restrict f = f_.data();
-  Vec3* __restrict tq = tq_.data();
-  static_assert(sizeof(Pair) == 3 * sizeof(std::int32_t) && offsetof(Pair, j) == 4 && offsetof(Pair, state) == 8,
-                "pairs_touching reads the pairs' states with a stride of 3 int32");
-  static_assert(sizeof(ReachEntry) == 3 * sizeof(std::int32_t) && offsetof(ReachEntry, k) == 8,
-                "pairs_touching reads the pairs within reach as 3 int32 per entry");
+  const Vec3* __restrict x = balls_.x.data();
+  const Vec3* __restrict v = balls_.v.data();
+  const Vec3* __restrict w = balls_.w.data();
+  Vec3* __restrict f = balls_.f.data();
+  Vec3* __restrict tq = balls_.tq.data();
+  static_assert(sizeof(ContactPair) == 3 * sizeof(std::int32_t) && offsetof(ContactPair, j) == 4,
+                "pair_normals reads the pairs' balls with a stride of 3 int32");
   if (begin == end) return;  // no pair within reach (nor, then, any pair's state to point at)
   if (member.touching.size() < end - begin) {  // after a rebuild, if at all
     member.touching.resize(end - begin);
     for (auto* a : {&member.touch_dist, &member.touch_n[0], &member.touch_n[1], &member.touch_n[2]}) a->resize(end - begin);
   }
-  const std::size_t count = pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(reach_.data() + begin),
-                                           &pairs_.data()->state, x_[0].data(), contact, member.touching.data(), loop_copy_);
+  const std::size_t count =
+      pairs_touching(end - begin, reinterpret_cast<const std::int32_t*>(lists_.reach().data() + begin),
+                     &lists_.pairs().data()->state, balls_.x[0].data(), contact, member.touching.data(), loop_copy_);
   // The first pass's distance again, for the touching pairs only (a fraction of the list):
   // cheaper than keeping every pair's offset from the first pass.
   double* const normal[3] = {member.touch_n[0].data(), member.touch_n[1].data(), member.touch_n[2].data()};
-  pair_normals(count, member.touching.data(), &pairs_.data()->i, x_[0].data(), member.touch_dist.data(), normal, loop_copy_);
+  pair_normals(count, member.touching.data(), &lists_.pairs().data()->i, balls_.x[0].data(), member.touch_dist.data(), normal,
+               loop_copy_);
   // Pass 1: each touching pair's slot changes and normal force, its spring queued. The fresh
   // states are addressed until the stage ends: room for all is made first.
   log.fresh.reserve(log.fresh.size() + count);
   log.springs.reserve(count);
   for (std::size_t e = 0; e < count; ++e) {
     const auto k = static_cast<std::size_t>(member.touching[e]);
-    const Pair& p = pairs_[k];
+    const ContactPair& p = lists_.pairs()[k];
     const double dist = member.touch_dist[e];
     const Vec3 n(normal[0][e], normal[1][e], normal[2][e]);
     if (p.state < 0) log.changes.push_back({static_cast<std::int32_t>(k), static_cast<std::int32_t>(log.fresh.size())});
@@ -451,22 +324,22 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   // Pass 3: forces, torques, impacts closed, in pair order.
   for (const StageLog::Touch& touch : log.touches) {
     const auto k = static_cast<std::size_t>(touch.a);
-    const Pair& p = pairs_[k];
+    const ContactPair& p = lists_.pairs()[k];
     const Vec3 F = close_contact<kFriction, false>(touch, t, ImpactKind::ball_ball, first_id(p), second_id(p), log);
     Vec3 torque = Vec3::Zero();
     if constexpr (kFriction) torque = r_ * touch.n.cross(touch.c->spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
     if constexpr (kSplit) {
-      const std::int32_t at_i = contrib_at_[2 * k], at_j = contrib_at_[2 * k + 1];
+      const std::int32_t at_i = part_.entry_of[2 * k], at_j = part_.entry_of[2 * k + 1];
       if (at_i >= 0) {
-        contrib_force_[at_i] = F;
-        if constexpr (kFriction) contrib_torque_[at_i] = torque;
+        part_.entry_force[at_i] = F;
+        if constexpr (kFriction) part_.entry_torque[at_i] = torque;
       } else {
         f[p.i] += F;
         if constexpr (kFriction) tq[p.i] += torque;
       }
       if (at_j >= 0) {
-        contrib_force_[at_j] = -F;  // f - F is f + (-F), bit for bit
-        if constexpr (kFriction) contrib_torque_[at_j] = torque;
+        part_.entry_force[at_j] = -F;  // f - F is f + (-F), bit for bit
+        if constexpr (kFriction) part_.entry_torque[at_j] = torque;
       } else {
         f[p.j] -= F;
         if constexpr (kFriction) tq[p.j] += torque;
@@ -483,8 +356,8 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
 }
 
 // Stage 4b: with threads, the pair terms of the member's shared balls [begin, end) of
-// shared_balls_ summed in pair order (the order the one-thread pair stage adds them in; the
-// other balls' pair forces are in f_ already); the wall contacts (side, cap -a, cap +a)
+// part_.shared_balls summed in pair order (the order the one-thread pair stage adds them in; the
+// other balls' pair forces are in balls_.f already); the wall contacts (side, cap -a, cap +a)
 // of the balls kick_drift found near a wall. The second half kick waits for the next
 // kick_drift (or finish_half_kick).
 template <bool kFriction, bool kMovingVial, bool kSplit>
@@ -492,23 +365,23 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
                                    MemberLog& member) {
   const std::span<const std::int32_t> near_wall(member.near_wall.data(), member.near_wall_count);
   // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
-  const Vec3* __restrict x = x_.data();
-  const Vec3* __restrict v = v_.data();
-  Vec3* __restrict f = f_.data();
-  const Vec3* __restrict w = w_.data();
-  Vec3* __restrict tq = tq_.data();
+  const Vec3* __restrict x = balls_.x.data();
+  const Vec3* __restrict v = balls_.v.data();
+  Vec3* __restrict f = balls_.f.data();
+  const Vec3* __restrict w = balls_.w.data();
+  Vec3* __restrict tq = balls_.tq.data();
   if constexpr (kSplit) {  // the shared balls' pair sums, their entries zero again for the next step
     for (std::size_t s = begin; s < end; ++s) {
       Vec3 f_sum = Vec3::Zero(), tq_sum = Vec3::Zero();
-      for (std::int32_t e = contrib_begin_[s]; e < contrib_begin_[s + 1]; ++e) {
-        f_sum += contrib_force_[e];
-        contrib_force_[e] = Vec3::Zero();
+      for (std::int32_t e = part_.entry_begin[s]; e < part_.entry_begin[s + 1]; ++e) {
+        f_sum += part_.entry_force[e];
+        part_.entry_force[e] = Vec3::Zero();
         if constexpr (kFriction) {
-          tq_sum += contrib_torque_[e];
-          contrib_torque_[e] = Vec3::Zero();
+          tq_sum += part_.entry_torque[e];
+          part_.entry_torque[e] = Vec3::Zero();
         }
       }
-      const auto i = static_cast<std::size_t>(shared_balls_[s]);
+      const auto i = static_cast<std::size_t>(part_.shared_balls[s]);
       f[i] = f_sum;
       if constexpr (kFriction) tq[i] = tq_sum;
     }
@@ -529,7 +402,7 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
   log.springs.reserve(3 * near_wall.size());
   for (std::size_t e = 0; e < near_wall.size(); ++e) {
     const std::int32_t i = near_wall[e];
-    std::int32_t* slot = &wall_state_[3 * static_cast<std::size_t>(i)];
+    std::int32_t* slot = &balls_.wall_contact[3 * static_cast<std::size_t>(i)];
     const CavityCoords& cc = frames[e].cc;
     for (int wall = 0; wall < 3; ++wall) {
       const double delta = wall_depth(cc, r_, R_, half_L_, wall);
@@ -555,7 +428,7 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
   for (const StageLog::Touch& touch : log.touches) {
     const std::int32_t i = touch.a, wall = touch.b;
     const Vec3 F = close_contact<kFriction, kMovingVial>(touch, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                                         id_[i], wall, log);
+                                                         balls_.id[i], wall, log);
     f[i] += F;
     if constexpr (kFriction) tq[i] += r_ * touch.n.cross(touch.c->spring.force);
   }
@@ -564,7 +437,7 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
 void SoftSphereEngine::apply_logs() {
   auto apply = [&](StageLog& log) {
     for (const StageLog::SlotChange& ch : log.changes) {
-      std::int32_t& slot = ch.where >= 0 ? pairs_[ch.where].state : wall_state_[-1 - ch.where];
+      std::int32_t& slot = ch.where >= 0 ? lists_.pairs()[ch.where].state : balls_.wall_contact[-1 - ch.where];
       if (ch.fresh >= 0) {
         slot = pool_.acquire(log.fresh[ch.fresh]);
       } else {
@@ -591,7 +464,7 @@ void SoftSphereEngine::step() {
   const VialFrame vial = vial_frame<kMovingVial>(t);
   const bool pending = half_kick_pending_;
   auto drift = [&](unsigned k) {
-    const std::size_t b = ball_split_[k], e = ball_split_[k + 1];
+    const std::size_t b = part_.ball_begin(k), e = part_.ball_end(k);
     logs_[k].max_disp2 = pending ? kick_drift<kFriction, true>(b, e, vial.centre, vial.axis, logs_[k])
                                  : kick_drift<kFriction, false>(b, e, vial.centre, vial.axis, logs_[k]);
   };
@@ -606,25 +479,25 @@ void SoftSphereEngine::step() {
   }
   // A ball beyond its slack may have moved half the skin since the build: measured now, as a
   // scan watching the build would have.
-  if (beyond_reach && !watch_build_) max_disp2 = max_disp2_from_build();
+  if (beyond_reach && !lists_.watch_build()) max_disp2 = max_disp2_from_build();
   if (max_disp2 > 0.25 * skin_ * skin_) {  // Stage 3: the neighbour list
     rebuild_neighbors();
     for (unsigned k = 0; k < members; ++k)  // the lists hold slots, which the rebuild renumbered
-      list_near_wall(ball_split_[k], ball_split_[k + 1], vial.centre, vial.axis, logs_[k]);
+      list_near_wall(part_.ball_begin(k), part_.ball_end(k), vial.centre, vial.axis, logs_[k]);
   } else if (beyond_reach) {  // a ball left its slack: the pairs within reach listed again
     list_within_reach(max_disp2);
   }
   if (split) {
     auto pairs = [&](unsigned k) {
-      pair_forces<kFriction, true>(reach_split_[k], reach_split_[k + 1], t, logs_[k]);
+      pair_forces<kFriction, true>(lists_.reach_split()[k], lists_.reach_split()[k + 1], t, logs_[k]);
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
-      ball_forces<kFriction, kMovingVial, true>(shared_split_[k], shared_split_[k + 1], vial, t, logs_[k]);
+      ball_forces<kFriction, kMovingVial, true>(part_.shared_begin(k), part_.shared_end(k), vial, t, logs_[k]);
     };
     team_->run(balls);
   } else {
-    pair_forces<kFriction, false>(0, reach_.size(), t, logs_[0]);
+    pair_forces<kFriction, false>(0, lists_.reach().size(), t, logs_[0]);
     ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, logs_[0]);
   }
   apply_logs();
@@ -644,9 +517,8 @@ void SoftSphereEngine::set_threads(unsigned threads) {
     for (StageLog* l : {&m.pairs, &m.walls}) {
       l->changes.reserve(64), l->fresh.reserve(64), l->closed.reserve(64), l->wall_work.reserve(n_ / threads + 16);
     }
-  ball_split_.resize(threads + 1);
-  for (unsigned k = 0; k <= threads; ++k) ball_split_[k] = n_ * k / threads;
-  if (threads > 1) index_pairs_by_ball();
+  part_.split_balls(n_, threads);
+  part_.index_pairs(lists_.pairs());
   list_within_reach(max_disp2_from_build());  // each member's share
 }
 
@@ -684,15 +556,15 @@ void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
 
 void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
   const double t = time();
-  for (const Pair& p : pairs_)
+  for (const ContactPair& p : lists_.pairs())
     if (p.state >= 0 && pool_[p.state].open)
       pending_.push(impact_of(pool_[p.state], t, ImpactKind::ball_ball, first_id(p), second_id(p), kImpactOpenAtEnd));
   for (std::size_t i = 0; i < n_; ++i)
     for (int w = 0; w < 3; ++w) {
-      const std::int32_t s = wall_state_[3 * i + w];
+      const std::int32_t s = balls_.wall_contact[3 * i + w];
       if (s >= 0 && pool_[s].open)
         pending_.push(impact_of(pool_[s], t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                id_[i], w, kImpactOpenAtEnd));
+                                balls_.id[i], w, kImpactOpenAtEnd));
     }
   pending_.flush(sink);
 }
@@ -705,10 +577,10 @@ void SoftSphereEngine::save_state(StateWriter& out) const {
   out.put(step_);
   out.put(rebuilds_);
   for (double x : {wall_work_, dissipated_closed_, wall_time_}) out.put(x);
-  for (const auto* a : {&x_, &v_, &w_, &f_, &tq_, &x_at_build_}) out.put(*a);
-  out.put(id_);
-  out.put(pairs_);
-  out.put(wall_state_);
+  for (const auto* a : {&balls_.x, &balls_.v, &balls_.w, &balls_.f, &balls_.tq, &balls_.x_at_build}) out.put(*a);
+  out.put(balls_.id);
+  out.put(lists_.pairs());
+  out.put(balls_.wall_contact);
   pool_.save(out);
 }
 
@@ -719,43 +591,38 @@ void SoftSphereEngine::load_state(StateReader& in) {
   in.get(step_);
   in.get(rebuilds_);
   for (double* x : {&wall_work_, &dissipated_closed_, &wall_time_}) in.get(*x);
-  for (auto* a : {&x_, &v_, &w_, &f_, &tq_, &x_at_build_}) in.get_sized(*a, n_, "a ball array");
-  in.get_sized(id_, n_, "the ball numbers");
+  for (auto* a : {&balls_.x, &balls_.v, &balls_.w, &balls_.f, &balls_.tq, &balls_.x_at_build}) in.get_sized(*a, n_, "a ball array");
+  in.get_sized(balls_.id, n_, "the ball numbers");
   std::vector<char> seen(n_, 0);
-  for (std::int32_t b : id_) {
+  for (std::int32_t b : balls_.id) {
     if (b < 0 || static_cast<std::size_t>(b) >= n_ || seen[b])
       throw std::runtime_error("checkpoint state: the soft-sphere ball numbers are not a permutation (damaged file)");
     seen[b] = 1;
   }
-  in.get(pairs_);
-  in.get_sized(wall_state_, 3 * n_, "the wall contacts");
+  in.get(lists_.pairs());
+  in.get_sized(balls_.wall_contact, 3 * n_, "the wall contacts");
   pool_.load(in);
   auto bad = [&](std::int32_t s) { return !pool_.valid_reference(s); };
-  for (const Pair& p : pairs_)
+  for (const ContactPair& p : lists_.pairs())
     if (p.i < 0 || p.j <= p.i || static_cast<std::size_t>(p.j) >= n_ || bad(p.state))
       throw std::runtime_error("checkpoint state: a soft-sphere contact pair is out of range (damaged file)");
-  for (std::int32_t s : wall_state_)
+  for (std::int32_t s : balls_.wall_contact)
     if (bad(s)) throw std::runtime_error("checkpoint state: a soft-sphere wall contact is out of range (damaged file)");
-  if (team_) index_pairs_by_ball();  // the loaded pair list's blocks of terms
+  part_.index_pairs(lists_.pairs());  // the loaded pair list's blocks of terms (with threads)
   // The pairs within reach are not in the checkpoint: listed for the positions now, they give
   // the same touching pairs as the run without a break did.
-  enter_pairs();
+  lists_.enter();
   list_within_reach(max_disp2_from_build());
 }
 
 BallsView SoftSphereEngine::balls() const {
-  view_x_.resize(n_), view_v_.resize(n_), view_w_.resize(n_);
-  for (std::size_t s = 0; s < n_; ++s) {
-    view_x_[id_[s]] = x_[s];
-    view_v_[id_[s]] = v_[s];
-    view_w_[id_[s]] = w_[s];
-  }
+  balls_.by_number(view_x_, view_v_, view_w_);
   return {view_x_, view_v_, view_w_, radius_, mass_};
 }
 
 EnergyLedger SoftSphereEngine::ledger() const {
   EnergyLedger l;
-  add_ball_energies(l, x_, v_, w_, m_, scene_.balls.inertia_kg_m2(), gravity_);
+  add_ball_energies(l, balls_.x, balls_.v, balls_.w, m_, scene_.balls.inertia_kg_m2(), gravity_);
   l.wall_work_J = wall_work_;
   l.dissipated_J = dissipated_closed_;
   for (const ContactState& c : pool_.slots()) {
@@ -773,7 +640,7 @@ EngineCounters SoftSphereEngine::counters() const {
   c.steps = step_;
   c.wall_time_s = wall_time_;
   c.extra = {{"neighbor_rebuilds", static_cast<double>(rebuilds_)},
-             {"neighbor_pairs", static_cast<double>(pairs_.size())},
+             {"neighbor_pairs", static_cast<double>(lists_.pairs().size())},
              {"contact_pool_size", static_cast<double>(pool_.size())}};
   return c;
 }

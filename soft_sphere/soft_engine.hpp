@@ -4,10 +4,13 @@
 #include "core/engine.hpp"
 #include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"
+#include "soft_sphere/ball_state.hpp"
 #include "soft_sphere/contact_law.hpp"
 #include "soft_sphere/contact_pool.hpp"
 #include "soft_sphere/integrator.hpp"
 #include "soft_sphere/neighbor_list.hpp"
+#include "soft_sphere/pair_lists.hpp"
+#include "soft_sphere/thread_partition.hpp"
 #include "soft_sphere/worker_team.hpp"
 
 #include <algorithm>
@@ -97,7 +100,7 @@ class SoftSphereEngine final : public Engine {
   struct MemberLog {
     StageLog pairs, walls;
     double max_disp2 = 0;
-    bool beyond_reach = false;  ///< a ball of the member moved more than reach_slack_ since the listing
+    bool beyond_reach = false;  ///< a ball of the member moved more than the pair lists' slack since the listing
     /// The member's balls that need the wall stage this step (a wall contact, or closer to a
     /// wall than their radius), in ascending order: written by list_near_wall (after the drift,
     /// and again after a rebuild renumbers the slots), read by ball_forces.
@@ -165,12 +168,12 @@ class SoftSphereEngine final : public Engine {
   Impact impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
                    std::uint32_t extra_flags) const;
   void rebuild_neighbors();
-  /// Renumbers the slots in the neighbour grid's cell order and carries the pair list over
-  /// (neighbours then sit near each other in memory, so the pair loops read the positions in order).
+  /// Renumbers the slots in the neighbour grid's cell order (BallState::renumber) and carries
+  /// the pair list over (neighbours then sit near each other in memory, so the pair loops read
+  /// the positions in order).
   void number_in_space();
-  /// With threads: the shared balls, each one's block of pair terms (contrib_begin_) and each
-  /// pair's entries in them (contrib_at_).
-  void index_pairs_by_ball();
+  /// The pairs within reach for the positions now (PairLists::list_within_reach), each member's share.
+  void list_within_reach(double max_disp2);
   void check_state(double t) const;
 
   // Scene constants (SI).
@@ -187,82 +190,27 @@ class SoftSphereEngine final : public Engine {
   double skin_, cutoff_;
   bool friction_;
 
-  // Hot per-ball state (structure of arrays), in slots renumbered in space at every
-  // neighbour-list rebuild (number_in_space): balls near in the bed are near in memory, and
-  // each thread's range of slots is a slab of the bed. id_[slot] is the ball's number (its
-  // place in the scene, in the impact log and in the view).
-  std::vector<Vec3> x_, v_, w_, f_, tq_;
-  std::vector<Vec3> x_at_build_;
-  std::vector<std::int32_t> id_;
-  std::vector<std::int32_t> new_slot_;    ///< number_in_space's scratch
-  std::vector<Vec3> permute_scratch_;     ///< number_in_space's scratch
-  std::vector<std::int32_t> slot_scratch_;
+  // The parts: the balls in slots numbered in space, the pair lists, the contact pool and the
+  // threads' partition of the step (one file each, soft_sphere/).
+  BallState balls_;
   // Cold per-ball data for the view, by ball number.
   std::vector<double> radius_, mass_;
   mutable std::vector<Vec3> view_x_, view_v_, view_w_;
-
-  // Contacts: the Verlet pair list, each pair with an index into the contact pool (-1: none);
-  // ball-wall contacts: three slots per ball (side, cap -a, cap +a).
-  struct Pair {
-    std::int32_t i, j, state;
-  };
   /// A pair's two balls by number, smaller first (the impact record's i < j).
-  std::int32_t first_id(const Pair& p) const { return std::min(id_[p.i], id_[p.j]); }
-  std::int32_t second_id(const Pair& p) const { return std::max(id_[p.i], id_[p.j]); }
+  std::int32_t first_id(const ContactPair& p) const { return std::min(balls_.id[p.i], balls_.id[p.j]); }
+  std::int32_t second_id(const ContactPair& p) const { return std::max(balls_.id[p.i], balls_.id[p.j]); }
   NeighborList neighbors_;
-  std::vector<Pair> pairs_, pairs_scratch_;
-  std::vector<std::int32_t> sort_count_;  ///< sort_pairs' buffer
-  // The pairs within reach: the Verlet pairs whose gap |x_i - x_j| - 2r was at most twice
-  // reach_slack_ when they were listed (at x_at_list_; in pair order, with their index k). While
-  // no ball has moved more than reach_slack_ since (the scan after the drift checks), no other
-  // pair can touch: its distance shrank by at most twice that. So the pair stage's first pass
-  // reads these only, and its touching list, with all that follows, is the one the whole list
-  // gives. A contact state is held only by a pair that touched at the last step, so it is
-  // listed. They are listed again when a ball moves beyond the slack: a small slack keeps the
-  // list short (in a bed most Verlet pairs are a few um apart, not touching) at the cost of
-  // listing more often.
-  struct ReachEntry {
-    std::int32_t i, j, k;
-  };
-  std::vector<ReachEntry> pair_entries_;  ///< every Verlet pair as (i, j, k), for the listing
-  std::vector<ReachEntry> reach_;
-  std::vector<std::int32_t> listed_;      ///< the listing's pairs k
-  std::vector<Vec3> x_at_list_;
-  std::vector<std::size_t> reach_split_;  ///< member m's entries: [reach_split_[m], reach_split_[m + 1])
-  double reach_slack_ = 0;                ///< a 64th of the skin [m]
-  // Whether the scan follows the displacements since the build (for the rebuild at half the
-  // skin). Not while every ball is within the slack of its place at the listing and those
-  // places are within half the skin less the slack of the build's: then none has moved half
-  // the skin, and the scan's third set of coordinates is saved.
-  bool watch_build_ = true;
-  /// pair_entries_ for pairs_ (after a build or a load).
-  void enter_pairs();
+  PairLists lists_;
+  ContactPool pool_;  ///< the contacts' states (the pair list and the balls' wall contacts hold their slots)
   /// The largest squared displacement since the build, as the scan computes it [m^2].
   double max_disp2_from_build() const;
-  /// reach_ for the positions now (max_disp2: their largest squared displacement since the
-  /// build), and each member's share of it.
-  void list_within_reach(double max_disp2);
-  std::vector<std::int32_t> wall_state_;
-  ContactPool pool_;  ///< the contacts' states (pair and wall lists hold their slots)
 
-  // Threads (set_threads): the team and one log per member (each member takes a contiguous
-  // range of balls and the pairs whose ball i is in it). A ball is shared when a pair of an
-  // earlier member reaches it (index_pairs_by_ball); its pair terms are summed in pair order (the
-  // order the one-thread pair stage adds them in) from entries [contrib_begin_[s],
-  // contrib_begin_[s + 1]), s = shared_index_[b]: pair k writes its force and torque at
-  // contrib_at_[2k] (ball i: F) and contrib_at_[2k + 1] (ball j: -F) where that ball is shared
-  // (else -1: added straight into f_ and tq_). The entries are zero when the pair has no contact
-  // (adding +0 to a sum that starts at +0 changes no bit).
+  // Threads (set_threads): the team, one log per member and the partition of balls and pairs
+  // among them (ThreadPartition: every thread count gives the one-thread bits).
   std::unique_ptr<WorkerTeam> team_;
   LoopCopy loop_copy_ = LoopCopy::automatic;  ///< set_loop_copy
   std::vector<MemberLog> logs_{1};
-  std::vector<Vec3> contrib_force_, contrib_torque_;
-  std::vector<std::int32_t> contrib_begin_, contrib_at_, contrib_cursor_;
-  std::vector<std::int32_t> shared_index_;  ///< per ball: its index in shared_balls_, or -1
-  std::vector<std::int32_t> shared_balls_;  ///< ascending; member m's: [shared_split_[m], shared_split_[m + 1])
-  std::vector<std::size_t> shared_split_;
-  std::vector<std::size_t> ball_split_{0, 0};  ///< member m's balls: [ball_split_[m], ball_split_[m + 1])
-  std::vector<std::size_t> pair_split_;  ///< member k's pairs: [pair_split_[k], pair_split_[k + 1])
+  ThreadPartition part_;
 
   // Time and bookkeeping.
   std::uint64_t step_ = 0, rebuilds_ = 0;
