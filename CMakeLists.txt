@@ -58,7 +58,7 @@ add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/ball_state.cpp 
 millsim_folder(millsim_soft soft_sphere)
 target_link_libraries(millsim_soft PUBLIC millsim_core)
 
-add_library(millsim_event event_driven/predict.cpp event_driven/event_engine.cpp event_driven/cell_grid.cpp
+add_library(millsim_event event_driven/predict.cpp event_driven/event_engine.cpp event_driven/jar_walls.cpp event_driven/cell_grid.cpp
   event_driven/neighbour_scan.cpp)
 millsim_folder(millsim_event event_driven)
 target_link_libraries(millsim_event PUBLIC millsim_core GSL::gsl)
@@ -128,7 +128,7 @@ if(MILLSIM_TESTS)
     tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_contact_pool.cpp tests/soft_sphere/test_integrator.cpp tests/soft_sphere/test_neighbor_list.cpp tests/soft_sphere/test_soft_parts.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/event_driven/test_neighbour_scan.cpp tests/event_driven/test_cell_grid.cpp
-    tests/event_driven/test_scheduler.cpp tests/event_driven/test_tc_rule.cpp tests/soft_sphere/test_kernels_avx2.cpp
+    tests/event_driven/test_scheduler.cpp tests/event_driven/test_tc_rule.cpp tests/event_driven/test_jar_walls.cpp tests/soft_sphere/test_kernels_avx2.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
     tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp)
   # The suites test the engines' insides too: they see every folder.

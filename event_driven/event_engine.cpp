@@ -51,14 +51,14 @@ std::vector<std::string> EventDrivenEngine::validate(const Scene& scene) {
 }
 
 EventDrivenEngine::EventDrivenEngine(const Scene& scene)
-    : scene_(scene), motion_(scene), n_(static_cast<std::uint32_t>(scene.balls.count)) {
+    : scene_(scene),
+      n_(static_cast<std::uint32_t>(scene.balls.count)),
+      walls_(scene, n_, scene.balls.radius_m, scene.gravity_m_s2) {
   r_ = scene.balls.radius_m;
   m_ = scene.balls.ball_mass_kg();
   inv_m_ = 1.0 / m_;
   inv_inertia_ = 1.0 / scene.balls.inertia_kg_m2();
   g_ = scene.gravity_m_s2;
-  lim_ = {scene.vial.radius_m - r_, 0.5 * scene.vial.length_m - r_};
-  tol_m_ = scene.event.root_tolerance * r_;
   const double e = scene.material.restitution;
   const double k1 = scene_k1(scene);  // the soft engine's K1, stiffness scale included
   validate(scene);
@@ -72,19 +72,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   collapse_gap_s_ = kCollapseGapOverContact * contact_ball_ball_;
   if (tc_ball_ball_ > 0) collapse_gap_s_ = std::min(collapse_gap_s_, 0.1 * tc_ball_ball_);
   friction_ = scene.material.friction > 0;
-  moving_ = !motion_.is_still();
-  still_ = motion_.at(0.0);
-  // Prediction horizon for the moving vial: an eighth of the fastest motion's period.
-  double fastest = 0;
-  for (const auto& t : scene.translation) fastest = std::max(fastest, t.harmonic * scene.frequency_hz);
-  fastest = std::max(fastest, std::fabs(scene.precession.rate_rad_s) / (2 * M_PI));
-  horizon_s_ = fastest > 0 ? 0.125 / fastest : kNever;
-  // A lattice step of 1/256 of the horizon: a few hundred events share one frame, and the arcs
-  // are extended back by a small fraction of a contact's worth of flight.
-  frame_lattice_s_ = horizon_s_ / 256;
-  gap_bounds_ = GapCurvature(motion_, lim_, g_);
-
-  BallSetup setup = place_balls(scene, motion_);
+  BallSetup setup = place_balls(scene, walls_.motion());
   hot_.resize(n_);
   for (std::uint32_t i = 0; i < n_; ++i) hot_[i] = {setup.position[i], setup.velocity[i], 0.0, 0};
   w_ = std::move(setup.spin);
@@ -102,7 +90,6 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
     grid_ = CellGrid(scene, r_, n_);
     for (std::uint32_t i = 0; i < n_; ++i) grid_.link(i, grid_.cell_of_point(hot_[i].x0));
   }
-  wall_cache_.resize(n_);
   candidates_.resize(std::size_t{n_} * kListCapacity);
   list_size_.assign(n_, 0);
   list_incomplete_.assign(n_, 0);
@@ -183,58 +170,14 @@ void EventDrivenEngine::predict_cell_exit(std::uint32_t i, double t_now, const V
 }
 
 void EventDrivenEngine::predict_walls(std::uint32_t i, double t_now, const BallArc& arc, Event& best) {
-  WallCache& wc = wall_cache_[i];
-  if (wc.count != hot_[i].count) wc = WallCache{hot_[i].count, t_now, WallHit{}};
-  if (!moving_) {
-    if (wc.hit.t == kNever && wc.searched_to != kNever) {
-      wc.hit = predict_wall_still(still_.centre, still_.axis, lim_, arc, g_, t_now);
-      wc.searched_to = kNever;  // the closed form is complete
-    }
-    if (wc.hit.t < best.t) best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
-    return;
-  }
-  const double t_limit = std::min(t_now + horizon_s_, best.t);
-  if (wc.hit.t == kNever && wc.searched_to < t_limit) {
-    // A ball away from the walls is proved free of them up to t_limit by one conservative step
-    // from a remembered frame, without evaluating the vial (its sines are a fifth of a run).
-    double t_k = 0;
-    const VialMotion::AxisFrame& frame = lattice_frame(wc.searched_to, t_k);
-    const double free_to = wall_free_until(gap_bounds_, frame, t_k, lim_, arc, g_, t_limit, tol_m_);
-    if (free_to > wc.searched_to) {
-      wc.searched_to = free_to;
-      if (free_to >= t_limit) ++wall_proofs_;
-    }
-  }
-  if (wc.hit.t == kNever && wc.searched_to < t_limit) {
-    const WallHit hit = predict_wall_moving(motion_, gap_bounds_, lim_, arc, g_, wc.searched_to, t_limit, tol_m_);
-    root_iterations_ += static_cast<std::uint64_t>(hit.iterations);
-    ++root_searches_;
-    if (hit.t < kNever && hit.wall >= 0) wc.hit = hit;
-    wc.searched_to = hit.t < kNever ? hit.t : t_limit;  // budget spent: resume from there
-  }
-  if (wc.hit.t < best.t) {
-    best = {wc.hit.t, i, EventType::wall, wc.hit.wall, 0};
-  } else if (wc.hit.t == kNever && wc.searched_to < best.t) {
-    best = {wc.searched_to, i, EventType::recheck, -1, 0};  // horizon reached without a contact
-  }
-}
-
-const VialMotion::AxisFrame& EventDrivenEngine::lattice_frame(double t, double& t_k) {
-  auto k = static_cast<std::int64_t>(std::floor(t / frame_lattice_s_));
-  if (static_cast<double>(k) * frame_lattice_s_ > t) --k;  // the division's rounding: never after t
-  t_k = static_cast<double>(k) * frame_lattice_s_;
-  if (k != frame_k_) frame_memo_ = motion_.axis_frame(t_k), frame_k_ = k;
-  return frame_memo_;
+  const WallNext w = walls_.next(i, hot_[i].count, t_now, arc, best.t);
+  if (w.t < best.t) best = {w.t, i, w.wall >= 0 ? EventType::wall : EventType::recheck, w.wall, 0};
 }
 
 void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
   pending_.push(im);
   dissipated_ += im.dissipated_J;
   if (pending_.full()) pending_.flush(sink);
-}
-
-Vec3 EventDrivenEngine::vial_body_point(const Vec3& p, double t) const {
-  return moving_ ? motion_.to_body(p, t) : still_.to_body(p);
 }
 
 TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t) {
@@ -289,25 +232,16 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   t_last_collision_[i] = t_last_collision_[j] = t;
   ++collisions_;
   record(impact_record(c, approach, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc != TcChange::none, 0.0,
-                       vial_body_point(hot_[j].x0 + r_ * n, t)),
+                       walls_.to_body(hot_[j].x0 + r_ * n, t)),
          *sink_);
 }
 
 void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   stream(i, t);
-  Vec3 centre, u_c, omega;
-  if (moving_) motion_.velocities(t, centre, u_c, omega);
-  else centre = still_.centre, u_c.setZero(), omega.setZero();
-  const Vec3 axis = moving_ ? motion_.axis_frame(t).axis : still_.axis;
-  const CavityCoords cc = cavity_coords(centre, axis, hot_[i].x0);
-  Vec3 n;
-  const double overlap = wall_overlap(cc, axis, r_, scene_.vial.radius_m, 0.5 * scene_.vial.length_m, wall, n);
-  if (overlap > tol_m_) {  // beyond the finder's tolerance: put the ball back on the wall, and count it
-    hot_[i].x0 += overlap * n;
-    ++corrections_;
-  }
-  const Vec3 p = hot_[i].x0 - r_ * n;
-  const Vec3 u = u_c + omega.cross(p - centre);
+  const WallTouch touch = walls_.touch(hot_[i].x0, wall, t);
+  const Vec3& n = touch.n;
+  const Vec3& p = touch.point;
+  const Vec3& u = touch.wall_velocity;
   const Vec3 g_centres = hot_[i].v0 - u;
   Vec3 g = g_centres;
   if (friction_) g -= r_ * w_[i].cross(n);
@@ -325,7 +259,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   const double work = c.impulse.dot(u);  // the wall's work J.u (docs/model.md §5.1)
   wall_work_ += work;
   record(impact_record(c, approach, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc != TcChange::none, work,
-                       vial_body_point(p, t)),
+                       walls_.to_body(p, t)),
          *sink_);
 }
 
@@ -339,7 +273,7 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
     o << "a missed wall contact (event_driven.root_tolerance = " << scene_.event.root_tolerance << ")";
     return o.str();
   };
-  check_balls_inside("event-driven", motion_.at(time_), scene_.vial.radius_m, 0.5 * scene_.vial.length_m, b.position, b.velocity,
+  check_balls_inside("event-driven", walls_.motion().at(time_), scene_.vial.radius_m, 0.5 * scene_.vial.length_m, b.position, b.velocity,
                      b.spin, r_, 1e-6 * r_, time_, cause);
 }
 
@@ -413,8 +347,9 @@ constexpr const char* kStateTag = "event_driven/2";
 void EventDrivenEngine::save_state(StateWriter& out) const {
   out.tag(kStateTag);
   out.put(time_);
-  for (std::uint64_t c : {events_, collisions_, stale_, cell_moves_, rechecks_, tc_elastic_, corrections_, root_iterations_,
-                          root_searches_, wall_proofs_})
+  const JarWalls::Counts& wc = walls_.counts;
+  for (std::uint64_t c : {events_, collisions_, stale_, cell_moves_, rechecks_, tc_elastic_, wc.corrections, wc.root_iterations,
+                          wc.root_searches, wc.proofs})
     out.put(c);
   for (double x : {tc_undissipated_, wall_work_, dissipated_, wall_time_}) out.put(x);
   out.put(hot_);
@@ -422,7 +357,7 @@ void EventDrivenEngine::save_state(StateWriter& out) const {
   out.put(t_last_collision_);
   out.put(pair_memory_);
   out.put(rapid_);
-  out.put(wall_cache_);
+  walls_.save(out);
   out.put(scheduler_.events());
   // the event lists: their lengths and flags, then their contacts in order (the order breaks exact ties)
   std::vector<Candidate> contacts;
@@ -442,8 +377,9 @@ void EventDrivenEngine::load_state(StateReader& in) {
   if (!pending_.empty()) throw std::logic_error("event engine: load_state with impacts pending");
   in.tag(kStateTag);
   in.get(time_);
-  for (std::uint64_t* c : {&events_, &collisions_, &stale_, &cell_moves_, &rechecks_, &tc_elastic_, &corrections_,
-                           &root_iterations_, &root_searches_, &wall_proofs_})
+  JarWalls::Counts& wc = walls_.counts;
+  for (std::uint64_t* c : {&events_, &collisions_, &stale_, &cell_moves_, &rechecks_, &tc_elastic_, &wc.corrections,
+                           &wc.root_iterations, &wc.root_searches, &wc.proofs})
     in.get(*c);
   for (double* x : {&tc_undissipated_, &wall_work_, &dissipated_, &wall_time_}) in.get(*x);
   in.get_sized(hot_, n_, "the balls");
@@ -451,7 +387,7 @@ void EventDrivenEngine::load_state(StateReader& in) {
   in.get_sized(t_last_collision_, n_, "the last collision times");
   in.get_sized(pair_memory_, tc_rule_ == TcRule::pair ? n_ : 0, "the TC pair memory");
   in.get_sized(rapid_, n_, "the collapse counters");
-  in.get_sized(wall_cache_, n_, "the wall predictions");
+  walls_.load(in);
   std::vector<Event> events;
   in.get_sized(events, n_, "the event queue");
   std::vector<Candidate> contacts;
@@ -500,23 +436,24 @@ EngineCounters EventDrivenEngine::counters() const {
   EngineCounters c;
   c.events = events_;
   c.wall_time_s = wall_time_;
+  const JarWalls::Counts& wc = walls_.counts;
   c.extra = {{"collisions", static_cast<double>(collisions_)},
              {"stale_events", static_cast<double>(stale_)},
              {"cell_crossings", static_cast<double>(cell_moves_)},
              {"rechecks", static_cast<double>(rechecks_)},
              {"tc_elastic_impacts", static_cast<double>(tc_elastic_)},
              {"tc_undissipated_J", tc_undissipated_},
-             {"wall_position_corrections", static_cast<double>(corrections_)},
-             {"wall_root_searches", static_cast<double>(root_searches_)},
-             {"wall_free_proofs", static_cast<double>(wall_proofs_)},
+             {"wall_position_corrections", static_cast<double>(wc.corrections)},
+             {"wall_root_searches", static_cast<double>(wc.root_searches)},
+             {"wall_free_proofs", static_cast<double>(wc.proofs)},
              {"event_list_overflows", static_cast<double>(list_overflows_)},
              // evaluations of the vial per search: the conservative steps and the contact's polish
              {"root_iterations_per_search",
-              root_searches_ ? static_cast<double>(root_iterations_) / static_cast<double>(root_searches_) : 0.0},
+              wc.root_searches ? static_cast<double>(wc.root_iterations) / static_cast<double>(wc.root_searches) : 0.0},
              // per wall prediction of a moving vial, a proof or a search: the vial evaluations the proof saves
              {"root_iterations_per_wall_prediction",
-              root_searches_ + wall_proofs_
-                  ? static_cast<double>(root_iterations_) / static_cast<double>(root_searches_ + wall_proofs_)
+              wc.root_searches + wc.proofs
+                  ? static_cast<double>(wc.root_iterations) / static_cast<double>(wc.root_searches + wc.proofs)
                   : 0.0}};
   return c;
 }
@@ -530,7 +467,7 @@ std::vector<std::pair<std::string, double>> EventDrivenEngine::numerical_setting
           {"tc_ball_ball_s", tc_ball_ball_},
           {"tc_ball_wall_s", tc_ball_wall_},
           {"root_tolerance", scene_.event.root_tolerance},
-          {"prediction_horizon_s", moving_ ? horizon_s_ : 0.0},
+          {"prediction_horizon_s", walls_.horizon_s()},
           {"cell_grid", use_cells_ ? 1.0 : 0.0}};
 }
 

@@ -2,15 +2,17 @@
 // Event-driven hard-sphere engine (docs/model.md §5): balls fly on exact ballistic arcs, each with
 // its own local time, and only the balls in an event are advanced. Parts kept apart as in
 // DynamO: the collision operator (collision.hpp), the predictors and root finder
-// (predict.hpp), the lab-frame cell grid (cell_grid.hpp), and the scheduler (scheduler.hpp:
+// (predict.hpp), the jar's walls (jar_walls.hpp), the lab-frame cell grid (cell_grid.hpp), and
+// the scheduler (scheduler.hpp:
 // one earliest event per ball, stale events dropped by per-ball counters). This class wires
 // them together, keeps each ball's list of predicted contacts (docs/model.md §5.4) and applies
 // the TC model.
 #include "core/engine.hpp"
 #include "core/engine_parts.hpp"
 #include "core/vial_motion.hpp"
-#include "event_driven/collision.hpp"
 #include "event_driven/cell_grid.hpp"
+#include "event_driven/collision.hpp"
+#include "event_driven/jar_walls.hpp"
 #include "event_driven/neighbour_scan.hpp"
 #include "event_driven/predict.hpp"
 #include "event_driven/scheduler.hpp"
@@ -60,14 +62,12 @@ class EventDrivenEngine final : public Engine {
   void predict_pairs(std::uint32_t i, double t_now, Rescan scan, int cell_code, const BallArc& arc, Event& best);
   /// The time ball i leaves its cell, from its state at t_now.
   void predict_cell_exit(std::uint32_t i, double t_now, const Vec3& x, const Vec3& v);
-  /// The walls: the closed form for a still vial, the conservative search for a moving one
-  /// (cached per arc); a horizon reached without a contact is a re-check.
+  /// The walls (JarWalls::next): a contact, or a re-check where the horizon was reached without one.
   void predict_walls(std::uint32_t i, double t_now, const BallArc& arc, Event& best);
   void collide_balls(std::uint32_t i, std::uint32_t j, double t);
   void collide_wall(std::uint32_t i, int wall, double t);
   void stream(std::uint32_t i, double t);
   void record(const Impact& im, ImpactSink& sink);  ///< into the buffer, and its dissipation into the ledger
-  Vec3 vial_body_point(const Vec3& p, double t) const;  ///< lab point -> vial body frame at t
   /// Collapse guard: counts ball i's collisions in a row within collapse_gap_s_ of the last
   /// one (before t_last_collision_ is updated) and throws with the ball and partner at the limit.
   void count_rapid(std::uint32_t i, double t, std::int32_t partner);
@@ -79,16 +79,13 @@ class EventDrivenEngine final : public Engine {
   CollisionResult tc_collide(CollisionInput in, TcChange tc);
 
   Scene scene_;
-  VialMotion motion_;
   std::uint32_t n_;
   double r_, m_, inv_m_, inv_inertia_;
   Vec3 g_;
-  CavityLimits lim_;
-  double tol_m_, horizon_s_;
   double contact_ball_ball_, contact_ball_wall_;  ///< Walton-Braun contact durations of a ball pair, a ball and a wall [s]
   double tc_ball_ball_, tc_ball_wall_;  ///< TC windows: tc_scale x contact duration, 0 with TC off
-  bool friction_, moving_, use_cells_;
-  VialState still_;  ///< the vial when it does not move
+  bool friction_, use_cells_;
+  JarWalls walls_;
 
   // Hot per-ball state (neighbour_scan.hpp): the arcs and event counters.
   std::vector<HotBall> hot_;
@@ -124,24 +121,6 @@ class EventDrivenEngine final : public Engine {
   std::vector<std::uint32_t> near_;  ///< with use_cells_ only: the balls a prediction times (CellGrid::gather_near)
   std::vector<Meeting> meetings_;  ///< a prediction's scratch: the balls on a path to contact (predict's first pass)
 
-  // Wall prediction per ball, kept while the ball's trajectory is unchanged (cell crossings,
-  // stale partners and re-checks do not change it): a found contact stays valid, and a search
-  // that found none resumes where it stopped, since no contact lies before that time.
-  struct WallCache {
-    std::uint64_t count = ~std::uint64_t{0};
-    double searched_to = 0;
-    WallHit hit;
-  };
-  std::vector<WallCache> wall_cache_;
-  // The moving vial on a lattice of times k * frame_lattice_s_, one frame remembered: the start
-  // of wall_free_until's proof (a pure function of the time, so runs and restarts agree).
-  GapCurvature gap_bounds_;
-  double frame_lattice_s_ = 0;
-  std::int64_t frame_k_ = -1;
-  VialMotion::AxisFrame frame_memo_{};
-  /// The vial's axis frame at the lattice time t_k <= t nearest t.
-  const VialMotion::AxisFrame& lattice_frame(double t, double& t_k);
-
   Scheduler scheduler_;
   CellGrid grid_;  ///< with use_cells_ only
 
@@ -150,7 +129,6 @@ class EventDrivenEngine final : public Engine {
   ImpactBuffer pending_;
   ImpactSink* sink_ = nullptr;
   std::uint64_t events_ = 0, collisions_ = 0, stale_ = 0, cell_moves_ = 0, rechecks_ = 0, tc_elastic_ = 0;
-  std::uint64_t corrections_ = 0, root_iterations_ = 0, root_searches_ = 0, wall_proofs_ = 0;
   double tc_undissipated_ = 0, wall_work_ = 0, dissipated_ = 0, wall_time_ = 0;
   double collapse_gap_s_ = 0;       ///< collapse guard: a collision this soon after the last is "rapid"
   std::vector<std::uint32_t> rapid_;  ///< per ball: rapid collisions in a row
