@@ -153,40 +153,44 @@ std::vector<std::string> cost_warnings(millsim::EngineKind kind, const millsim::
 /// checkpoint kept.
 constexpr std::uintmax_t kMinFreeBytes = 64ull << 20;
 
-int cmd_run(const RunArgs& a) {
-  using namespace millsim;
-  if (a.list_scenes) return list_scenes();
+/// What `millsim run` runs: the scene from its file and flags, or from the checkpoint it resumes.
+struct RunInput {
   std::optional<ResumeSetup> resume;
-  Scene scene;
+  millsim::Scene scene;
   std::vector<std::string> overrides;
   std::string source_text;
+};
+
+RunInput read_run_input(const RunArgs& a) {
+  using namespace millsim;
+  RunInput in;
   if (!a.resume.empty()) {
-    resume = prepare_resume(a);
-    scene = resume->scene;
-  } else {
-    if (a.scene.empty()) throw ConfigError("millsim run: give a scene file, or --resume FILE.h5");
-    overrides = command_line_overrides(a);
-    source_text = read_scene_text(a.scene);
-    LoadedScene loaded = load_scene_string(source_text, a.scene, overrides);
-    if (!a.quiet)
-      for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
-    scene = loaded.scene;
+    in.resume = prepare_resume(a);
+    in.scene = in.resume->scene;
+    return in;
   }
-  const EngineKind kind = parse_engine_kind(resume ? resume->checkpoint.identity.engine : a.engine);
-  try {  // a scene the engine cannot model is an input error (exit 2), found before any file is made
-    const auto warnings = validate_scene(kind, scene);
-    if (!resume && !a.quiet)
+  if (a.scene.empty()) throw ConfigError("millsim run: give a scene file, or --resume FILE.h5");
+  in.overrides = command_line_overrides(a);
+  in.source_text = read_scene_text(a.scene);
+  LoadedScene loaded = load_scene_string(in.source_text, a.scene, in.overrides);
+  if (!a.quiet)
+    for (const auto& w : loaded.warnings) std::cerr << "warning: " << w << "\n";
+  in.scene = loaded.scene;
+  return in;
+}
+
+/// The engine for the run, its threads set, with the warnings a user should see before it starts
+/// (a scene the engine cannot model is an input error, exit 2, found before any file is made).
+std::unique_ptr<millsim::Engine> engine_for_run(const RunArgs& a, millsim::EngineKind kind, const RunInput& in) {
+  using namespace millsim;
+  try {
+    const auto warnings = validate_scene(kind, in.scene);
+    if (!in.resume && !a.quiet)
       for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
   } catch (const std::invalid_argument& e) {
     throw ConfigError(e.what());
   }
-  const std::string out = resume ? a.resume : a.output.empty() ? default_output(a.scene, engine_name(kind)) : a.output;
-  if (auto dir = std::filesystem::path(out).parent_path(); !dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
-  }
-  auto engine = make_engine(kind, scene);  // validates placement before the file is created
+  auto engine = make_engine(kind, in.scene);  // validates placement before the file is created
   try {
     engine->set_threads(a.threads);
   } catch (const std::invalid_argument& e) {
@@ -204,39 +208,43 @@ int cmd_run(const RunArgs& a) {
               << "threads' hand-overs, and the run is likely slower than with one thread (0.45x at 924 balls on 2 cores, "
               << "docs/performance.md); threads pay from a few thousand balls\n";
   if (!a.quiet)
-    for (const auto& w : cost_warnings(kind, *engine, scene, resume ? resume->checkpoint.time_s : 0.0,
-                                       resume ? resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0)))
+    for (const auto& w : cost_warnings(kind, *engine, in.scene, in.resume ? in.resume->checkpoint.time_s : 0.0,
+                                       in.resume ? in.resume->checkpoint.frames_every_s : a.frames_every.value_or(0.0)))
       std::cerr << "warning: " << w << "\n";
-  Session session(*engine, scene, out, resume ? &resume->checkpoint : nullptr, SessionOptions{kMinFreeBytes, a.compress, std::nullopt});
+  return engine;
+}
+
+/// The run's options: progress, frames, checkpoints, and the scene's source for the file (a
+/// resumed run keeps its own).
+millsim::RunOptions run_options(const RunArgs& a, const RunInput& in) {
+  using namespace millsim;
   RunOptions opts;
   if (!a.quiet && isatty(STDERR_FILENO)) opts.progress = print_progress;
   opts.frames_every_s = a.frames_every.value_or(0.0);  // a resumed run keeps its own (the session sets it)
-  opts.checkpoint_every_s = a.checkpoint_every ? *a.checkpoint_every : resume ? resume->checkpoint.checkpoint_every_s : 0.0;
-  if (resume) {
-    opts.scene_source_name = resume->checkpoint.scene_source_name;
-    opts.scene_source_toml = resume->checkpoint.scene_source_toml;
-    opts.scene_overrides = resume->checkpoint.scene_overrides;
+  opts.checkpoint_every_s = a.checkpoint_every ? *a.checkpoint_every : in.resume ? in.resume->checkpoint.checkpoint_every_s : 0.0;
+  if (in.resume) {
+    opts.scene_source_name = in.resume->checkpoint.scene_source_name;
+    opts.scene_source_toml = in.resume->checkpoint.scene_source_toml;
+    opts.scene_overrides = in.resume->checkpoint.scene_overrides;
   } else {
     opts.scene_source_name = a.scene;
-    opts.scene_source_toml = source_text;
-    opts.scene_overrides = overrides;
-  }
-  if (!a.quiet && !a.json) {
-    std::cerr << "millsim " << kVersion << ": " << scene.balls.count << " balls, engine " << engine->name() << ", "
-              << scene.run.duration_s << " s simulated (window from " << scene.run.warmup_s << " s) -> " << out;
-    if (resume) std::cerr << ", resumed at t = " << resume->checkpoint.time_s << " s";
-    if (opts.checkpoint_every_s > 0) std::cerr << ", checkpoint every " << opts.checkpoint_every_s << " s";
-    std::cerr << "\n";
+    opts.scene_source_toml = in.source_text;
+    opts.scene_overrides = in.overrides;
   }
   opts.stop = &g_stop;
-  install_stop_handlers();
-  RunOutcome r = session.run(opts);
+  return opts;
+}
+
+/// What `millsim run` prints when the run ends or is stopped, and its exit code.
+int report_run(const RunArgs& a, const RunInput& in, const millsim::RunOutcome& r, const millsim::Session& session,
+               const std::string& out, const char* engine_name) {
+  using namespace millsim;
   if (!session.xdmf_path().empty() && !a.quiet && !a.json)
     std::cerr << session.frames_written() << " frames; open " << session.xdmf_path() << " in ParaView\n";
   if (r.interrupted) {
     const int sig = g_signal;
     std::cerr << "millsim: stopped by " << (sig == SIGTERM ? "SIGTERM" : "SIGINT") << " at t = " << r.summary.simulated_s
-              << " s of " << scene.run.duration_s << " s. " << out
+              << " s of " << in.scene.run.duration_s << " s. " << out
               << " holds every impact so far and the summary over the window simulated (summary/interrupted_at_s); "
               << "the state is saved in " << session.checkpoint_path() << ". To finish the run: millsim run --resume " << out << "\n";
     if (a.json) std::cout << summary_json(r.summary) << "\n";
@@ -245,11 +253,38 @@ int cmd_run(const RunArgs& a) {
   if (a.json) {
     std::cout << summary_json(r.summary) << "\n";
   } else if (!a.quiet) {
-    std::cout << "Run summary (" << (a.scene.empty() ? resume->checkpoint.scene_source_name : a.scene) << ", engine "
-              << engine->name() << ")\n"
+    std::cout << "Run summary (" << (a.scene.empty() ? in.resume->checkpoint.scene_source_name : a.scene) << ", engine "
+              << engine_name << ")\n"
               << readable_summary(r.summary) << "Impact log and summary written to " << out << "\n";
   }
   return 0;
+}
+
+int cmd_run(const RunArgs& a) {
+  using namespace millsim;
+  if (a.list_scenes) return list_scenes();
+  const RunInput in = read_run_input(a);
+  const EngineKind kind = parse_engine_kind(in.resume ? in.resume->checkpoint.identity.engine : a.engine);
+  const std::string out = in.resume ? a.resume : a.output.empty() ? default_output(a.scene, engine_name(kind)) : a.output;
+  if (auto dir = std::filesystem::path(out).parent_path(); !dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw std::runtime_error(out + ": cannot create the output folder " + dir.string() + ": " + ec.message());
+  }
+  auto engine = engine_for_run(a, kind, in);
+  Session session(*engine, in.scene, out, in.resume ? &in.resume->checkpoint : nullptr,
+                  SessionOptions{kMinFreeBytes, a.compress, std::nullopt});
+  const RunOptions opts = run_options(a, in);
+  if (!a.quiet && !a.json) {
+    std::cerr << "millsim " << kVersion << ": " << in.scene.balls.count << " balls, engine " << engine->name() << ", "
+              << in.scene.run.duration_s << " s simulated (window from " << in.scene.run.warmup_s << " s) -> " << out;
+    if (in.resume) std::cerr << ", resumed at t = " << in.resume->checkpoint.time_s << " s";
+    if (opts.checkpoint_every_s > 0) std::cerr << ", checkpoint every " << opts.checkpoint_every_s << " s";
+    std::cerr << "\n";
+  }
+  install_stop_handlers();
+  const RunOutcome r = session.run(opts);
+  return report_run(a, in, r, session, out, engine->name());
 }
 
 /// `millsim check SCENE.toml`: the scene loaded as `millsim run` would (with the same flags).
