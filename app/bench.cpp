@@ -138,113 +138,123 @@ void run_scaling(const BenchArgs& a) {
   }
 }
 
+/// One bench cell's engine at one thread count, measured over consecutive windows of one run
+/// (this machine's timings scatter by +-25 % run to run).
+struct Measured {
+  std::unique_ptr<Engine> engine;
+  CountSink sink;
+  std::vector<double> rate;  // ns per ball-step (soft) or events per second (event)
+  double best_wall_per_sim = 1e300, impacts_per_s = 0, tc_share = 0;
+};
+
+/// One timed window of m's engine, into its figures.
+void time_window(const BenchArgs& a, const Scene& s, bool soft, int rep, Measured& m) {
+  const EngineCounters c0 = m.engine->counters();
+  const std::size_t imp0 = m.sink.n;
+  const auto t0 = std::chrono::steady_clock::now();
+  m.engine->advance_to(a.warmup_s + (rep + 1) * a.simulate_s, m.sink);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const EngineCounters c1 = m.engine->counters();
+  m.best_wall_per_sim = std::min(m.best_wall_per_sim, wall / a.simulate_s);
+  if (soft) {
+    m.rate.push_back(1e9 * wall / (static_cast<double>(c1.steps - c0.steps) * s.balls.count));
+  } else {
+    m.rate.push_back(static_cast<double>(c1.events - c0.events) / wall);
+    m.impacts_per_s = static_cast<double>(m.sink.n - imp0) / wall;
+    const double coll = extra(c1, "collisions") - extra(c0, "collisions");
+    m.tc_share = coll > 0 ? (extra(c1, "tc_elastic_impacts") - extra(c0, "tc_elastic_impacts")) / coll : 0;
+  }
+}
+
+/// The engine's table over the two bench cells: with several thread counts (soft), one engine
+/// per count, their windows alternating.
+void bench_engine(const BenchArgs& a, EngineKind kind) {
+  const struct { const char* label; const char* d; const char* m; } cells[] = {{"2.36 mm / 50 g", "2.36", "50"},
+                                                                                 {"4.76 mm / 25 g", "4.76", "25"}};
+  const bool soft = kind == EngineKind::soft;
+  if (soft)
+    std::printf("soft-sphere   %-16s %6s %7s %12s %10s %14s %14s %9s %12s\n", "cell", "balls", "threads", "ns/ball-step",
+                "median", "wall s/sim s", "steps/contact", "speed-up", "peak RSS MB");
+  else
+    std::printf("event-driven  %-16s %6s %12s %10s %14s %12s %10s %12s\n", "cell", "balls", "Mevents/s", "median",
+                "wall s/sim s", "impacts/s", "TC share", "peak RSS MB");
+  const std::vector<unsigned> counts = soft ? a.threads : std::vector<unsigned>{1};
+  for (const auto& c : cells) {
+    Scene s =
+        load_scene_file(a.scene, {std::string("balls.diameter_mm=") + c.d, std::string("balls.total_mass_g=") + c.m}).scene;
+    std::vector<Measured> runs(counts.size());
+    for (std::size_t k = 0; k < counts.size(); ++k) {
+      runs[k].engine = make_engine(kind, s);
+      runs[k].engine->set_threads(counts[k]);
+      runs[k].engine->advance_to(a.warmup_s, runs[k].sink);
+    }
+    for (int rep = 0; rep < a.repeats; ++rep)
+      for (Measured& m : runs) time_window(a, s, soft, rep, m);
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      Measured& m = runs[k];
+      std::sort(m.rate.begin(), m.rate.end());
+      const double median = m.rate[m.rate.size() / 2];
+      if (soft) {
+        double spc = 0;
+        for (const auto& [key, v] : m.engine->numerical_settings())
+          if (key == "steps_per_ball_ball_contact") spc = v;
+        std::printf("              %-16s %6d %7u %12.1f %10.1f %14.2f %14.1f %9.2f %12.1f\n", c.label, s.balls.count,
+                    counts[k], m.rate.front(), median, m.best_wall_per_sim, spc, runs[0].rate.front() / m.rate.front(),
+                    peak_rss_mb());
+      } else {
+        std::printf("              %-16s %6d %12.2f %10.2f %14.3f %12.3g %10.3f %12.1f\n", c.label, s.balls.count,
+                    1e-6 * m.rate.back(), 1e-6 * median, m.best_wall_per_sim, m.impacts_per_s, m.tc_share, peak_rss_mb());
+      }
+    }
+    std::fflush(stdout);
+  }
+}
+
+/// --paper-cells: the 12 paper cells under each engine, E_d with its error, the ledger and the
+/// wall time, and the engines' ratio.
+void bench_paper_cells(const BenchArgs& a) {
+  const auto kinds = engines_of(a.engines);
+  std::printf("\nPaper cells, %.2f s simulated (window from %.2f s); E_d in W with its block-average error:\n",
+              a.paper_duration_s, 0.2 * a.paper_duration_s);
+  std::printf("%8s %8s %6s", "d (mm)", "m_b (g)", "balls");
+  for (EngineKind k : kinds)
+    std::printf(" %10s %8s %11s %8s", (std::string("E_d ") + engine_name(k)).c_str(), "+-", "ledger rel", "wall s");
+  if (kinds.size() == 2) std::printf(" %11s", "event/soft");
+  std::printf("\n");
+  for (const char* d : {"2.36", "3.16", "4.76", "9.52"})
+    for (const char* m : {"12.5", "25", "50"}) {
+      std::vector<std::string> o = window_overrides(a.paper_duration_s, 0.2 * a.paper_duration_s);
+      o.push_back(std::string("balls.diameter_mm=") + d);
+      o.push_back(std::string("balls.total_mass_g=") + m);
+      Scene s = load_scene_file(a.scene, o).scene;
+      std::printf("%8s %8s %6d", d, m, s.balls.count);
+      std::vector<double> ed;
+      for (EngineKind k : kinds) {
+        auto engine = make_engine(k, s);
+        RunOutcome r = run_engine(*engine, s, RunOptions{}, nullptr);
+        ed.push_back(r.summary.E_d_W);
+        std::printf(" %10.4g %8.2g %11.2e %8.1f", r.summary.E_d_W, r.summary.E_d_stderr_W, r.summary.ledger_residual_rel,
+                    r.summary.wall_time_s);
+        std::fflush(stdout);
+      }
+      if (ed.size() == 2) std::printf(" %11.3f", ed[1] / ed[0]);
+      std::printf("\n");
+      std::fflush(stdout);
+    }
+}
+
 }  // namespace
 
 int run_bench(const BenchArgs& a) {
+  std::string threads;
+  for (unsigned n : a.threads) threads += (threads.empty() ? "" : ", ") + std::to_string(n);
   std::printf("millsim bench on %s; soft-sphere on %s thread(s), event-driven on one\n", cpu_model().c_str(),
-              [&] {
-                std::string t;
-                for (unsigned n : a.threads) t += (t.empty() ? "" : ", ") + std::to_string(n);
-                return t;
-              }().c_str());
+              threads.c_str());
   std::printf("Timed: %d consecutive windows of %g s simulated after %g s of warm-up; best and median.\n\n", a.repeats,
               a.simulate_s, a.warmup_s);
-  const struct { const char* label; const char* d; const char* m; } cells[] = {{"2.36 mm / 50 g", "2.36", "50"},
-                                                                                 {"4.76 mm / 25 g", "4.76", "25"}};
-  for (EngineKind kind : engines_of(a.engines)) {
-    const bool soft = kind == EngineKind::soft;
-    if (soft)
-      std::printf("soft-sphere   %-16s %6s %7s %12s %10s %14s %14s %9s %12s\n", "cell", "balls", "threads", "ns/ball-step",
-                  "median", "wall s/sim s", "steps/contact", "speed-up", "peak RSS MB");
-    else
-      std::printf("event-driven  %-16s %6s %12s %10s %14s %12s %10s %12s\n", "cell", "balls", "Mevents/s", "median",
-                  "wall s/sim s", "impacts/s", "TC share", "peak RSS MB");
-    const std::vector<unsigned> counts = soft ? a.threads : std::vector<unsigned>{1};
-    for (const auto& c : cells) {
-      Scene s = load_scene_file(a.scene, {std::string("balls.diameter_mm=") + c.d, std::string("balls.total_mass_g=") + c.m})
-                    .scene;
-      // Consecutive windows of one run: this machine's timings scatter by +-25 % run to run. With
-      // several thread counts, one engine per count, their windows alternating.
-      struct Measured {
-        std::unique_ptr<Engine> engine;
-        CountSink sink;
-        std::vector<double> rate;  // ns per ball-step (soft) or events per second (event)
-        double best_wall_per_sim = 1e300, impacts_per_s = 0, tc_share = 0;
-      };
-      std::vector<Measured> runs(counts.size());
-      for (std::size_t k = 0; k < counts.size(); ++k) {
-        runs[k].engine = make_engine(kind, s);
-        runs[k].engine->set_threads(counts[k]);
-        runs[k].engine->advance_to(a.warmup_s, runs[k].sink);
-      }
-      for (int rep = 0; rep < a.repeats; ++rep)
-        for (Measured& m : runs) {
-          const EngineCounters c0 = m.engine->counters();
-          const std::size_t imp0 = m.sink.n;
-          const auto t0 = std::chrono::steady_clock::now();
-          m.engine->advance_to(a.warmup_s + (rep + 1) * a.simulate_s, m.sink);
-          const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          const EngineCounters c1 = m.engine->counters();
-          m.best_wall_per_sim = std::min(m.best_wall_per_sim, wall / a.simulate_s);
-          if (soft) {
-            m.rate.push_back(1e9 * wall / (static_cast<double>(c1.steps - c0.steps) * s.balls.count));
-          } else {
-            m.rate.push_back(static_cast<double>(c1.events - c0.events) / wall);
-            m.impacts_per_s = static_cast<double>(m.sink.n - imp0) / wall;
-            const double coll = extra(c1, "collisions") - extra(c0, "collisions");
-            m.tc_share = coll > 0 ? (extra(c1, "tc_elastic_impacts") - extra(c0, "tc_elastic_impacts")) / coll : 0;
-          }
-        }
-      for (std::size_t k = 0; k < runs.size(); ++k) {
-        Measured& m = runs[k];
-        std::sort(m.rate.begin(), m.rate.end());
-        const double median = m.rate[m.rate.size() / 2];
-        if (soft) {
-          double spc = 0;
-          for (const auto& [key, v] : m.engine->numerical_settings())
-            if (key == "steps_per_ball_ball_contact") spc = v;
-          std::printf("              %-16s %6d %7u %12.1f %10.1f %14.2f %14.1f %9.2f %12.1f\n", c.label, s.balls.count,
-                      counts[k], m.rate.front(), median, m.best_wall_per_sim, spc, runs[0].rate.front() / m.rate.front(),
-                      peak_rss_mb());
-        } else {
-          std::printf("              %-16s %6d %12.2f %10.2f %14.3f %12.3g %10.3f %12.1f\n", c.label, s.balls.count,
-                      1e-6 * m.rate.back(), 1e-6 * median, m.best_wall_per_sim, m.impacts_per_s, m.tc_share, peak_rss_mb());
-        }
-      }
-      std::fflush(stdout);
-    }
-  }
+  for (EngineKind kind : engines_of(a.engines)) bench_engine(a, kind);
   if (a.scaling) run_scaling(a);
-  if (a.paper_cells) {
-    const auto kinds = engines_of(a.engines);
-    std::printf("\nPaper cells, %.2f s simulated (window from %.2f s); E_d in W with its block-average error:\n",
-                a.paper_duration_s, 0.2 * a.paper_duration_s);
-    std::printf("%8s %8s %6s", "d (mm)", "m_b (g)", "balls");
-    for (EngineKind k : kinds)
-      std::printf(" %10s %8s %11s %8s", (std::string("E_d ") + engine_name(k)).c_str(), "+-", "ledger rel", "wall s");
-    if (kinds.size() == 2) std::printf(" %11s", "event/soft");
-    std::printf("\n");
-    for (const char* d : {"2.36", "3.16", "4.76", "9.52"})
-      for (const char* m : {"12.5", "25", "50"}) {
-        std::vector<std::string> o = window_overrides(a.paper_duration_s, 0.2 * a.paper_duration_s);
-        o.push_back(std::string("balls.diameter_mm=") + d);
-        o.push_back(std::string("balls.total_mass_g=") + m);
-        Scene s = load_scene_file(a.scene, o).scene;
-        std::printf("%8s %8s %6d", d, m, s.balls.count);
-        std::vector<double> ed;
-        for (EngineKind k : kinds) {
-          auto engine = make_engine(k, s);
-          RunOutcome r = run_engine(*engine, s, RunOptions{}, nullptr);
-          ed.push_back(r.summary.E_d_W);
-          std::printf(" %10.4g %8.2g %11.2e %8.1f", r.summary.E_d_W, r.summary.E_d_stderr_W, r.summary.ledger_residual_rel,
-                      r.summary.wall_time_s);
-          std::fflush(stdout);
-        }
-        if (ed.size() == 2) std::printf(" %11.3f", ed[1] / ed[0]);
-        std::printf("\n");
-        std::fflush(stdout);
-      }
-  }
+  if (a.paper_cells) bench_paper_cells(a);
   return 0;
 }
 
