@@ -83,33 +83,35 @@ std::vector<Reading> read_readings(const TableReader& from, const char* section,
 
 }  // namespace
 
-Study load_study(const std::string& path, bool quick, const std::vector<std::string>& engines) {
+namespace {
+
+toml::table parse_study_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open the study file");
   std::ostringstream buf;
   buf << in.rdbuf();
-  toml::table root;
   try {
-    root = toml::parse(buf.str(), path);
+    return toml::parse(buf.str(), path);
   } catch (const toml::parse_error& e) {
     throw ConfigError(path + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " + std::string(e.description()));
   }
-  const LoadContext ctx{path, {}};
-  TableReader top(&root, "", ctx, {"study"});
-  const toml::table* st = config::subtable(root, "study", path);
-  if (!st) throw ConfigError(path + ": the [study] section is missing");
-  const std::vector<std::string> keys{"name", "engines", "diameters_mm", "charge_ratios", "powder_masses_g",
-                                      "total_masses_g", "seeds", "duration_s", "warmup_s", "proportionality_tolerance",
-                                      "restitution", "restitution_model", "restitution_range", "reading", "quick",
-                                      "max_cells", "checkpoint_every_s"};
-  TableReader r(st, "study", ctx, keys);
-  const toml::table* qt = config::subtable(*st, "quick", path);
-  TableReader q(qt, "study.quick", ctx, {"duration_s", "warmup_s", "diameters_mm", "readings", "reading", "seeds"});
-  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+}
 
-  Study s;
-  s.source = path;
-  s.name = r.string("name").value_or(std::filesystem::path(path).stem().string());
+/// A list of seeds (whole numbers >= 0) under `key`, if given.
+std::optional<std::vector<std::uint64_t>> read_seeds(const TableReader& r, const char* key) {
+  const auto numbers = r.numbers(key);
+  if (!numbers) return std::nullopt;
+  std::vector<std::uint64_t> seeds;
+  for (double seed : *numbers) {
+    if (seed < 0 || seed != std::floor(seed)) r.fail(key, "must hold whole numbers >= 0");
+    seeds.push_back(static_cast<std::uint64_t>(seed));
+  }
+  return seeds;
+}
+
+/// The grid: engines (those of the command line if given), diameters, loads (C_R x m_p, or
+/// total masses) and seeds. Returns whether powder masses were given.
+bool read_grid(const TableReader& r, const std::vector<std::string>& engines, Study& s) {
   for (const auto& e : engines.empty() ? r.strings("engines").value_or(std::vector<std::string>{"soft", "event"}) : engines) {
     try {
       s.engines.push_back(parse_engine_kind(e));
@@ -134,10 +136,12 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
       s.loads.push_back({ratios ? x * mp : x, mp});
     }
   }
-  for (double seed : r.numbers("seeds").value_or(std::vector<double>{1})) {
-    if (seed < 0 || seed != std::floor(seed)) r.fail("seeds", "must hold whole numbers >= 0");
-    s.seeds.push_back(static_cast<std::uint64_t>(seed));
-  }
+  s.seeds = read_seeds(r, "seeds").value_or(std::vector<std::uint64_t>{1});
+  return powders.has_value();
+}
+
+/// The window, the verdicts' tolerance, the grid's cap and the checkpoints.
+void read_run_settings(const TableReader& r, Study& s) {
   s.duration_s = r.number("duration_s", s.duration_s);
   s.warmup_s = r.number("warmup_s", s.warmup_s);
   s.tolerance = r.number("proportionality_tolerance", 0.1);
@@ -145,6 +149,11 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
   s.max_cells = static_cast<std::size_t>(r.integer("max_cells").value_or(100000));
   s.checkpoint_every_s = r.number("checkpoint_every_s", s.checkpoint_every_s);
   if (s.checkpoint_every_s < 0) r.fail("checkpoint_every_s", "must be >= 0 (0: no checkpoints)");
+}
+
+/// The restitution: fixed, or the coverage model (which needs powder masses), and the coverage
+/// model's range, for the study or for a reading that asks for the model.
+void read_restitution(const TableReader& r, bool powders, Study& s) {
   const std::string model = r.string("restitution_model").value_or("fixed");
   if (model == "fixed") {
     s.restitution_model = RestitutionModel::fixed;
@@ -156,39 +165,40 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
   } else {
     r.fail("restitution_model", "must be \"fixed\" or \"coverage\" (got \"" + model + "\")");
   }
-  // The coverage model's range, for the study or for a reading that asks for the model.
   const auto range = r.numbers("restitution_range").value_or(std::vector<double>{0.5, 0.8});
   if (range.size() != 2 || !(range[0] > 0 && range[0] <= range[1] && range[1] <= 1))
     r.fail("restitution_range", "must be [e_min, e_max] with 0 < e_min <= e_max <= 1");
   s.e_min = range[0], s.e_max = range[1];
-  if (r.node("reading")) s.readings = read_readings(r, "study", ctx, dir, engines, powders.has_value(), s);
-  else r.fail("reading", "is missing: give at least one [[study.reading]] with a scene");
-  if (quick && qt) {
-    s.duration_s = q.number("duration_s", s.duration_s);
-    s.warmup_s = q.number("warmup_s", s.warmup_s);
-    if (auto d = q.numbers("diameters_mm")) s.diameters_mm = *d;
-    if (q.node("reading")) {
-      if (q.has("readings")) q.fail("readings", "and [[study.quick.reading]] do not go together: the tables replace the readings");
-      s.readings = read_readings(q, "study.quick", ctx, dir, engines, powders.has_value(), s);
-    }
-    if (auto names = q.strings("readings")) {
-      std::vector<Reading> kept;
-      for (const auto& n : *names) {
-        bool found = false;
-        for (const auto& rd : s.readings)
-          if (rd.name == n) kept.push_back(rd), found = true;
-        if (!found) q.fail("readings", "names an unknown reading \"" + n + "\"");
-      }
-      s.readings = kept;
-    }
-    if (auto seeds = q.numbers("seeds")) {
-      s.seeds.clear();
-      for (double x : *seeds) s.seeds.push_back(static_cast<std::uint64_t>(x));
-    }
+}
+
+/// [study.quick] for --quick: its window, diameters, seeds, and readings (its own tables, or
+/// the study's readings it names).
+void apply_quick(const TableReader& q, const LoadContext& ctx, const std::filesystem::path& dir,
+                 const std::vector<std::string>& engines, bool powders, Study& s) {
+  s.duration_s = q.number("duration_s", s.duration_s);
+  s.warmup_s = q.number("warmup_s", s.warmup_s);
+  if (auto d = q.numbers("diameters_mm")) s.diameters_mm = *d;
+  if (q.node("reading")) {
+    if (q.has("readings")) q.fail("readings", "and [[study.quick.reading]] do not go together: the tables replace the readings");
+    s.readings = read_readings(q, "study.quick", ctx, dir, engines, powders, s);
   }
-  if (s.duration_s <= s.warmup_s) r.fail("duration_s", "must be longer than warmup_s");
+  if (auto names = q.strings("readings")) {
+    std::vector<Reading> kept;
+    for (const auto& n : *names) {
+      bool found = false;
+      for (const auto& rd : s.readings)
+        if (rd.name == n) kept.push_back(rd), found = true;
+      if (!found) q.fail("readings", "names an unknown reading \"" + n + "\"");
+    }
+    s.readings = kept;
+  }
+  if (auto seeds = read_seeds(q, "seeds")) s.seeds = *seeds;
+}
+
+/// What a reading does not set is the study's; the grid's size against its cap.
+void complete_readings(const std::string& path, Study& s) {
   std::size_t n = 0;
-  for (Reading& rd : s.readings) {  // what a reading does not set is the study's
+  for (Reading& rd : s.readings) {
     if (rd.engines.empty()) rd.engines = s.engines;
     if (rd.duration_s <= 0) rd.duration_s = s.duration_s, rd.warmup_s = s.warmup_s;
     n += rd.engines.size() * s.diameters_mm.size() * s.loads.size() * s.seeds.size();
@@ -196,6 +206,36 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
   if (n > s.max_cells)
     throw ConfigError(path + ": the study grid has " + std::to_string(n) + " cells, more than study.max_cells = " +
                       std::to_string(s.max_cells) + "; shrink the grid or raise max_cells");
+}
+
+}  // namespace
+
+Study load_study(const std::string& path, bool quick, const std::vector<std::string>& engines) {
+  const toml::table root = parse_study_file(path);
+  const LoadContext ctx{path, {}};
+  TableReader top(&root, "", ctx, {"study"});
+  const toml::table* st = config::subtable(root, "study", path);
+  if (!st) throw ConfigError(path + ": the [study] section is missing");
+  const std::vector<std::string> keys{"name", "engines", "diameters_mm", "charge_ratios", "powder_masses_g",
+                                      "total_masses_g", "seeds", "duration_s", "warmup_s", "proportionality_tolerance",
+                                      "restitution", "restitution_model", "restitution_range", "reading", "quick",
+                                      "max_cells", "checkpoint_every_s"};
+  TableReader r(st, "study", ctx, keys);
+  const toml::table* qt = config::subtable(*st, "quick", path);
+  TableReader q(qt, "study.quick", ctx, {"duration_s", "warmup_s", "diameters_mm", "readings", "reading", "seeds"});
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+
+  Study s;
+  s.source = path;
+  s.name = r.string("name").value_or(std::filesystem::path(path).stem().string());
+  const bool powders = read_grid(r, engines, s);
+  read_run_settings(r, s);
+  read_restitution(r, powders, s);
+  if (r.node("reading")) s.readings = read_readings(r, "study", ctx, dir, engines, powders, s);
+  else r.fail("reading", "is missing: give at least one [[study.reading]] with a scene");
+  if (quick && qt) apply_quick(q, ctx, dir, engines, powders, s);
+  if (s.duration_s <= s.warmup_s) r.fail("duration_s", "must be longer than warmup_s");
+  complete_readings(path, s);
   return s;
 }
 

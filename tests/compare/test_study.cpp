@@ -105,7 +105,7 @@ TEST_CASE("shards merged give the same cells.csv as one run") {
   CHECK(read(base / "merged" / "cells.csv") == read(base / "single" / "cells.csv"));
 }
 
-TEST_CASE("study validation: a grid too large, an unknown reading, a missing mass list") {
+TEST_CASE("study validation: a grid too large, an unknown reading, a missing mass list, seeds that are not whole") {
   const fs::path base = fs::temp_directory_path() / "millsim_test_study_bad";
   fs::create_directories(base);
   auto err = [&](const std::string& body) {
@@ -126,6 +126,11 @@ TEST_CASE("study validation: a grid too large, an unknown reading, a missing mas
             .find("unknown reading") != std::string::npos);
   CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\nengines = [\"hard\"]\n" + reading).find("unknown engine") !=
         std::string::npos);
+  // Seeds are whole numbers >= 0, in the study and in its quick tables alike.
+  CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\nseeds = [1.5]\n" + reading).find("study.seeds") !=
+        std::string::npos);
+  CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\n" + reading + "[study.quick]\nseeds = [-1]\n")
+            .find("study.quick.seeds") != std::string::npos);
 }
 
 TEST_CASE("a reading's own engines, window and restitution model; quick readings replace the study's; bad ones named") {
