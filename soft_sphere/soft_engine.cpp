@@ -355,14 +355,34 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   }
 }
 
-// Stage 4b: with threads, the pair terms of the member's shared balls [begin, end) of
+// Stage 4b, with threads: the pair terms of the member's shared balls [begin, end) of
 // part_.shared_balls summed in pair order (the order the one-thread pair stage adds them in; the
-// other balls' pair forces are in balls_.f already); the wall contacts (side, cap -a, cap +a)
-// of the balls kick_drift found near a wall. The second half kick waits for the next
+// other balls' pair forces are in balls_.f already), their entries zero again for the next step.
+template <bool kFriction>
+void SoftSphereEngine::shared_sums(std::size_t begin, std::size_t end) {
+  Vec3* __restrict f = balls_.f.data();
+  Vec3* __restrict tq = balls_.tq.data();
+  for (std::size_t s = begin; s < end; ++s) {
+    Vec3 f_sum = Vec3::Zero(), tq_sum = Vec3::Zero();
+    for (std::int32_t e = part_.entry_begin[s]; e < part_.entry_begin[s + 1]; ++e) {
+      f_sum += part_.entry_force[e];
+      part_.entry_force[e] = Vec3::Zero();
+      if constexpr (kFriction) {
+        tq_sum += part_.entry_torque[e];
+        part_.entry_torque[e] = Vec3::Zero();
+      }
+    }
+    const auto i = static_cast<std::size_t>(part_.shared_balls[s]);
+    f[i] = f_sum;
+    if constexpr (kFriction) tq[i] = tq_sum;
+  }
+}
+
+// Stage 4c: the wall contacts (side, cap -a, cap +a) of the balls kick_drift found near a wall
+// (MemberLog::near_wall), after the pair sums. The second half kick waits for the next
 // kick_drift (or finish_half_kick).
-template <bool kFriction, bool kMovingVial, bool kSplit>
-void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t,
-                                   MemberLog& member) {
+template <bool kFriction, bool kMovingVial>
+void SoftSphereEngine::wall_forces(const VialFrame vial, double t, MemberLog& member) {
   const std::span<const std::int32_t> near_wall(member.near_wall.data(), member.near_wall_count);
   // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
   const Vec3* __restrict x = balls_.x.data();
@@ -370,24 +390,6 @@ void SoftSphereEngine::ball_forces(std::size_t begin, std::size_t end, const Via
   Vec3* __restrict f = balls_.f.data();
   const Vec3* __restrict w = balls_.w.data();
   Vec3* __restrict tq = balls_.tq.data();
-  if constexpr (kSplit) {  // the shared balls' pair sums, their entries zero again for the next step
-    for (std::size_t s = begin; s < end; ++s) {
-      Vec3 f_sum = Vec3::Zero(), tq_sum = Vec3::Zero();
-      for (std::int32_t e = part_.entry_begin[s]; e < part_.entry_begin[s + 1]; ++e) {
-        f_sum += part_.entry_force[e];
-        part_.entry_force[e] = Vec3::Zero();
-        if constexpr (kFriction) {
-          tq_sum += part_.entry_torque[e];
-          part_.entry_torque[e] = Vec3::Zero();
-        }
-      }
-      const auto i = static_cast<std::size_t>(part_.shared_balls[s]);
-      f[i] = f_sum;
-      if constexpr (kFriction) tq[i] = tq_sum;
-    }
-  } else {
-    (void)begin, (void)end;
-  }
   // Each ball's place in the vial and side normal first, in a short loop of their own: the
   // square root and divisions of one ball then overlap with the next ball's, where inside the
   // contact loop below they would wait on each other.
@@ -493,12 +495,13 @@ void SoftSphereEngine::step() {
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
-      ball_forces<kFriction, kMovingVial, true>(part_.shared_begin(k), part_.shared_end(k), vial, t, logs_[k]);
+      shared_sums<kFriction>(part_.shared_begin(k), part_.shared_end(k));
+      wall_forces<kFriction, kMovingVial>(vial, t, logs_[k]);
     };
     team_->run(balls);
   } else {
     pair_forces<kFriction, false>(0, lists_.reach().size(), t, logs_[0]);
-    ball_forces<kFriction, kMovingVial, false>(0, n_, vial, t, logs_[0]);
+    wall_forces<kFriction, kMovingVial>(vial, t, logs_[0]);
   }
   apply_logs();
 }

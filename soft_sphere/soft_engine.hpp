@@ -103,10 +103,10 @@ class SoftSphereEngine final : public Engine {
     bool beyond_reach = false;  ///< a ball of the member moved more than the pair lists' slack since the listing
     /// The member's balls that need the wall stage this step (a wall contact, or closer to a
     /// wall than their radius), in ascending order: written by list_near_wall (after the drift,
-    /// and again after a rebuild renumbers the slots), read by ball_forces.
+    /// and again after a rebuild renumbers the slots), read by wall_forces.
     std::vector<std::int32_t> near_wall;
     std::size_t near_wall_count = 0;
-    /// ball_forces' first pass: each near-wall ball's place in the vial and its side wall's
+    /// wall_forces' first pass: each near-wall ball's place in the vial and its side wall's
     /// normal, entry by entry of near_wall.
     std::vector<NearBall> near_frames;
     /// pair_forces' list of the member's pairs that touch or hold a contact state this step,
@@ -116,7 +116,7 @@ class SoftSphereEngine final : public Engine {
   };
   /// One time step: vial_frame, kick_drift (the previous step's second half kick, this step's
   /// first, the drift, the balls near a wall), the neighbour list (number_in_space at a
-  /// rebuild), pair_forces, ball_forces (with threads the pairs' sums; the wall contacts),
+  /// rebuild), pair_forces, with threads shared_sums (the pairs' sums of the shared balls), wall_forces,
   /// apply_logs. The stages over balls and pairs run on the team, each member on its own
   /// contiguous range. The second half kick of a step waits for the next step's kick_drift
   /// (one sweep over the balls instead of two; the same operations in the same order), and
@@ -135,16 +135,19 @@ class SoftSphereEngine final : public Engine {
   double list_near_wall(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis, MemberLog& log);
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
-  /// kSplit (threads): a pair's force and torque on a shared ball into its entry of the per-ball
-  /// terms (contrib_), summed per ball later in pair order; on any other ball straight into f_
-  /// and tq_ (the same sums in the same order).
+  /// kSplit (threads): a pair's force and torque on a shared ball into its entry
+  /// (ThreadPartition), summed per ball later in pair order (shared_sums); on any other ball
+  /// straight into its force and torque (the same sums in the same order).
   template <bool kFriction, bool kSplit>
   void pair_forces(std::size_t begin, std::size_t end, double t, MemberLog& member);
-  /// Shared balls [begin, end) of shared_balls_: their pair sums (kSplit); the wall contacts of the
-  /// member's near-wall balls (MemberLog::near_wall). The vial by value: each member reads its own copy, not a line of the caller's
-  /// stack that the caller keeps writing (the loop reloads it for every ball).
-  template <bool kFriction, bool kMovingVial, bool kSplit>
-  void ball_forces(std::size_t begin, std::size_t end, const VialFrame vial, double t, MemberLog& member);
+  /// With threads: the pair terms of shared balls [begin, end) (ThreadPartition), summed in pair order.
+  template <bool kFriction>
+  void shared_sums(std::size_t begin, std::size_t end);
+  /// The wall contacts of the member's near-wall balls (MemberLog::near_wall). The vial by
+  /// value: each member reads its own copy, not a line of the caller's stack that the caller
+  /// keeps writing (the loop reloads it for every ball).
+  template <bool kFriction, bool kMovingVial>
+  void wall_forces(const VialFrame vial, double t, MemberLog& member);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   /// A contact's first half in a step: the normal force (returned) and, where the impact
