@@ -53,7 +53,7 @@ millsim_folder(millsim_core core)
 target_link_libraries(millsim_core PUBLIC Eigen3::Eigen GSL::gsl tomlplusplus::tomlplusplus)
 
 # Each engine depends only on core.
-add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/ball_state.cpp soft_sphere/pair_lists.cpp
+add_library(millsim_soft soft_sphere/soft_engine.cpp soft_sphere/ball_state.cpp soft_sphere/pair_lists.cpp soft_sphere/pair_kernels.cpp
             soft_sphere/thread_partition.cpp soft_sphere/neighbor_list.cpp soft_sphere/integrator.cpp)
 millsim_folder(millsim_soft soft_sphere)
 target_link_libraries(millsim_soft PUBLIC millsim_core)
@@ -125,7 +125,7 @@ if(MILLSIM_TESTS)
     tests/core/test_vial_motion.cpp tests/core/test_sin_cos.cpp tests/core/test_scene_loader.cpp tests/core/test_placement.cpp
     tests/core/test_tallies.cpp tests/io/test_run_file.cpp tests/io/test_frames.cpp tests/io/test_impact_fields.cpp
     tests/run/test_observers.cpp
-    tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_contact_pool.cpp tests/soft_sphere/test_integrator.cpp tests/soft_sphere/test_neighbor_list.cpp tests/soft_sphere/test_soft_parts.cpp tests/soft_sphere/test_soft_engine.cpp
+    tests/soft_sphere/test_contact_law.cpp tests/soft_sphere/test_contact_pool.cpp tests/soft_sphere/test_integrator.cpp tests/soft_sphere/test_neighbor_list.cpp tests/soft_sphere/test_pair_kernels.cpp tests/soft_sphere/test_soft_parts.cpp tests/soft_sphere/test_soft_engine.cpp
     tests/event_driven/test_collision.cpp tests/event_driven/test_predict.cpp tests/event_driven/test_event_engine.cpp
     tests/event_driven/test_neighbour_scan.cpp tests/event_driven/test_cell_grid.cpp
     tests/event_driven/test_scheduler.cpp tests/event_driven/test_tc_rule.cpp tests/event_driven/test_jar_walls.cpp tests/soft_sphere/test_kernels_avx2.cpp

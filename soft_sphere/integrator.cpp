@@ -102,62 +102,8 @@ DriftScan scan_baseline(std::size_t count, const double* x, const double* x_buil
   return out;
 }
 
-// One entry of the first pass (the baseline, and the AVX2 copy's last entries): |x_i - x_j|^2
-// in Eigen's order for a Vec3 (x and y first), as the pair stage computes it; the entry is
-// ball i, ball j and the pair's index k, whose contact state is states[3 k].
-inline bool touching_one(const std::int32_t* entry, const std::int32_t* states, const double* x, double contact2) {
-  const double* p = x + 3 * static_cast<std::ptrdiff_t>(entry[0]);
-  const double* q = x + 3 * static_cast<std::ptrdiff_t>(entry[1]);
-  const double d0 = p[0] - q[0], d1 = p[1] - q[1], d2 = p[2] - q[2];
-  return !((d0 * d0 + d1 * d1) + d2 * d2 >= contact2) | (states[3 * static_cast<std::ptrdiff_t>(entry[2])] >= 0);
-}
-
-inline std::size_t touching_rest(std::size_t from, std::size_t count, const std::int32_t* reach, const std::int32_t* states,
-                                 const double* x, double contact2, std::int32_t* touching, std::size_t n) {
-  for (std::size_t e = from; e < count; ++e) {
-    touching[n] = reach[3 * e + 2];
-    n += touching_one(reach + 3 * e, states, x, contact2);
-  }
-  return n;
-}
-
-std::size_t touching_baseline(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,
-                              double contact2, std::int32_t* touching) {
-  return touching_rest(0, count, reach, states, x, contact2, touching, 0);
-}
-
-using TouchFn = std::size_t (*)(std::size_t, const std::int32_t*, const std::int32_t*, const double*, double, std::int32_t*);
-
 using ScanFn = DriftScan (*)(std::size_t, const double*, const double*, const double*, const std::int32_t*, const ScanFrame&,
                              std::int32_t, std::int32_t*);
-
-// Pairs [begin, count) of pair_normals (the baseline, and the AVX2 copy's last pairs).
-void normals_rest(std::size_t begin, std::size_t count, const std::int32_t* touching, const std::int32_t* pairs,
-                  const double* x, double* dist, double* const* n) {
-  for (std::size_t e = begin; e < count; ++e) {
-    const std::int32_t* p = pairs + 3 * static_cast<std::ptrdiff_t>(touching[e]);
-    const double* a = x + 3 * static_cast<std::ptrdiff_t>(p[0]);
-    const double* b = x + 3 * static_cast<std::ptrdiff_t>(p[1]);
-    const Vec3 d = Vec3(a[0], a[1], a[2]) - Vec3(b[0], b[1], b[2]);
-    const double r = std::sqrt(d.squaredNorm());
-    const Vec3 u = d / r;
-    dist[e] = r, n[0][e] = u[0], n[1][e] = u[1], n[2][e] = u[2];
-  }
-}
-
-using NormalsFn = void (*)(std::size_t, const std::int32_t*, const std::int32_t*, const double*, double*, double* const*);
-
-// Entries [begin, count) of a batch by tangential_update itself (the baseline, other laws,
-// and the AVX2 copy's last entries).
-void springs_rest(std::size_t begin, std::size_t count, TangentialSpring* const* spring, const double* const* n,
-                  const double* const* ds, const double* normal, const TangentialLaw& law, double* work) {
-  for (std::size_t e = begin; e < count; ++e)
-    work[e] = tangential_update(*spring[e], Vec3(n[0][e], n[1][e], n[2][e]), Vec3(ds[0][e], ds[1][e], ds[2][e]), normal[e],
-                                law);
-}
-
-using SpringsFn = void (*)(std::size_t, TangentialSpring* const*, const double* const*, const double* const*, const double*,
-                           const TangentialLaw&, double*);
 
 #if MILLSIM_HAS_AVX2_COPY
 template <bool kPendingKick, bool kFriction>
@@ -165,54 +111,6 @@ template <bool kPendingKick, bool kFriction>
                                        double* __restrict f, double* __restrict w, double* __restrict tq, double dt,
                                        double kick_v, double kick_w, const double* g3) {
   kick_loop<kPendingKick, kFriction>(count3, x, v, f, w, tq, dt, kick_v, kick_w, g3);
-}
-
-// Four balls' coordinates (12 doubles, x y z x y z ...) as the vectors of their x, y and z:
-// three loads and six shuffles where lane-by-lane sets take twelve loads and nine inserts.
-[[gnu::target("avx2")]] inline void coordinates_of_four(const double* a, __m256d& x, __m256d& y, __m256d& z) {
-  const __m256d v0 = _mm256_loadu_pd(a), v1 = _mm256_loadu_pd(a + 4), v2 = _mm256_loadu_pd(a + 8);
-  const __m256d t0 = _mm256_permute2f128_pd(v0, v1, 0x30);  // a0 a1 | a6 a7
-  const __m256d t1 = _mm256_permute2f128_pd(v0, v2, 0x21);  // a2 a3 | a8 a9
-  const __m256d t2 = _mm256_permute2f128_pd(v1, v2, 0x30);  // a4 a5 | a10 a11
-  x = _mm256_blend_pd(t0, t1, 0b1010);                      // a0 a3 a6 a9
-  y = _mm256_shuffle_pd(t0, t2, 0b0101);                    // a1 a4 a7 a10
-  z = _mm256_blend_pd(t1, t2, 0b1010);                      // a2 a5 a8 a11
-}
-
-// The offsets a[l] - b[l] of four pairs of balls (3 coordinates each, anywhere in memory) as the
-// vectors of their x, y and z: x and y by 128-bit loads (two pairs per 256-bit register, then
-// unpacked), z lane by lane; fewer loads and inserts than twelve lane-by-lane sets.
-[[gnu::target("avx2")]] inline void offsets_of_four(const double* const* a, const double* const* b, __m256d& x,
-                                                    __m256d& y, __m256d& z) {
-  __m128d xy[4];
-  for (int l = 0; l < 4; ++l) xy[l] = _mm_sub_pd(_mm_loadu_pd(a[l]), _mm_loadu_pd(b[l]));
-  const __m256d even = _mm256_set_m128d(xy[2], xy[0]), odd = _mm256_set_m128d(xy[3], xy[1]);
-  x = _mm256_unpacklo_pd(even, odd);
-  y = _mm256_unpackhi_pd(even, odd);
-  z = _mm256_sub_pd(_mm256_set_pd(a[3][2], a[2][2], a[1][2], a[0][2]), _mm256_set_pd(b[3][2], b[2][2], b[1][2], b[0][2]));
-}
-
-// The lanes of `values` whose bit is set in `listed` (4 bits), in lane order, stored from `out`
-// on; returns how many. Four int32 are written whatever the count: the callers' lists have room
-// for an entry per item, and the items so far fill at least as many as are listed.
-[[gnu::target("avx2")]] inline std::size_t store_listed(std::int32_t* out, __m128i values, int listed) {
-  // For each 4-bit mask, the bytes of its set lanes moved to the front (PSHUFB's control).
-  static constexpr auto kControl = [] {
-    std::array<std::array<std::int8_t, 16>, 16> c{};
-    for (int m = 0; m < 16; ++m) {
-      int at = 0;
-      for (int lane = 0; lane < 4; ++lane)
-        if ((m >> lane) & 1) {
-          for (int byte = 0; byte < 4; ++byte) c[m][4 * at + byte] = static_cast<std::int8_t>(4 * lane + byte);
-          ++at;
-        }
-      for (int rest = 4 * at; rest < 16; ++rest) c[m][rest] = -128;  // zero
-    }
-    return c;
-  }();
-  const __m128i control = _mm_loadu_si128(reinterpret_cast<const __m128i*>(kControl[listed].data()));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_shuffle_epi8(values, control));
-  return static_cast<std::size_t>(std::popcount(static_cast<unsigned>(listed)));
 }
 
 // Four balls at a time, lane by lane the operations of scan_one in its order (GCC does not
@@ -269,66 +167,6 @@ template <bool kBuild>
   return out;
 }
 
-// Four entries at a time, lane by lane touching_one's operations in its order; NGE_UQ is
-// !(a >= b), true for a NaN as the baseline's negated compare.
-[[gnu::target("avx2")]] std::size_t touching_avx2(std::size_t count, const std::int32_t* reach, const std::int32_t* states,
-                                                  const double* x, double contact2, std::int32_t* touching) {
-  const __m256d c2 = _mm256_set1_pd(contact2);
-  std::size_t n = 0, e = 0;
-  for (; e + 4 <= count; e += 4) {
-    const std::int32_t* pr = reach + 3 * e;
-    const double* p[4];
-    const double* q[4];
-    for (int l = 0; l < 4; ++l) {
-      p[l] = x + 3 * static_cast<std::ptrdiff_t>(pr[3 * l]);
-      q[l] = x + 3 * static_cast<std::ptrdiff_t>(pr[3 * l + 1]);
-    }
-    __m256d d0, d1, d2;
-    offsets_of_four(p, q, d0, d1, d2);
-    const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d0, d0), _mm256_mul_pd(d1, d1)), _mm256_mul_pd(d2, d2));
-    const int near_bits = _mm256_movemask_pd(_mm256_cmp_pd(r2, c2, _CMP_NGE_UQ));
-    const std::int32_t k0 = pr[2], k1 = pr[5], k2 = pr[8], k3 = pr[11];
-    auto held = [states](std::int32_t k) { return states[3 * static_cast<std::ptrdiff_t>(k)] >= 0; };
-    const int listed = near_bits | held(k0) | (held(k1) << 1) | (held(k2) << 2) | (held(k3) << 3);
-    n += store_listed(touching + n, _mm_setr_epi32(k0, k1, k2, k3), listed);
-  }
-  return touching_rest(e, count, reach, states, x, contact2, touching, n);
-}
-
-
-[[gnu::target("avx2")]] void normals_avx2(std::size_t count, const std::int32_t* touching, const std::int32_t* pairs,
-                                          const double* x, double* dist, double* const* n) {
-  std::size_t e = 0;
-  for (; e + 4 <= count; e += 4) {
-    const double* a[4];
-    const double* b[4];
-    for (int l = 0; l < 4; ++l) {
-      const std::int32_t* p = pairs + 3 * static_cast<std::ptrdiff_t>(touching[e + static_cast<std::size_t>(l)]);
-      a[l] = x + 3 * static_cast<std::ptrdiff_t>(p[0]);
-      b[l] = x + 3 * static_cast<std::ptrdiff_t>(p[1]);
-    }
-    __m256d dx, dy, dz;
-    offsets_of_four(a, b, dx, dy, dz);
-    const __m256d r = _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz)));
-    _mm256_storeu_pd(dist + e, r);
-    _mm256_storeu_pd(n[0] + e, _mm256_div_pd(dx, r));
-    _mm256_storeu_pd(n[1] + e, _mm256_div_pd(dy, r));
-    _mm256_storeu_pd(n[2] + e, _mm256_div_pd(dz, r));
-  }
-  normals_rest(e, count, touching, pairs, x, dist, n);
-}
-
-[[gnu::target("avx2")]] void springs_avx2(std::size_t count, TangentialSpring* const* spring, const double* const* n,
-                                          const double* const* ds, const double* normal, const TangentialLaw& law,
-                                          double* work) {
-  std::size_t e = 0;
-  for (; e + 4 <= count; e += 4) {
-    const __m256d n4[3] = {_mm256_loadu_pd(n[0] + e), _mm256_loadu_pd(n[1] + e), _mm256_loadu_pd(n[2] + e)};
-    const __m256d ds4[3] = {_mm256_loadu_pd(ds[0] + e), _mm256_loadu_pd(ds[1] + e), _mm256_loadu_pd(ds[2] + e)};
-    v4::walton_four(spring + e, n4, ds4, _mm256_loadu_pd(normal + e), law.mu, law.kt0, work + e);
-  }
-  springs_rest(e, count, spring, n, ds, normal, law, work);
-}
 #endif
 
 bool use_avx2(LoopCopy copy) { return millsim::use_avx2(copy, "soft engine loops"); }
@@ -353,36 +191,6 @@ ScanFn pick_scan(bool avx2, bool build) {
   (void)avx2;
 #endif
   return build ? scan_baseline<true> : scan_baseline<false>;
-}
-
-TouchFn pick_touching(bool avx2) {
-#if MILLSIM_HAS_AVX2_COPY
-  if (avx2) return touching_avx2;
-#else
-  (void)avx2;
-#endif
-  return touching_baseline;
-}
-
-NormalsFn pick_normals(bool avx2) {
-#if MILLSIM_HAS_AVX2_COPY
-  if (avx2) return normals_avx2;
-#else
-  (void)avx2;
-#endif
-  return [](std::size_t count, const std::int32_t* touching, const std::int32_t* pairs, const double* x, double* dist,
-            double* const* n) { normals_rest(0, count, touching, pairs, x, dist, n); };
-}
-
-SpringsFn pick_springs(bool avx2, const TangentialLaw& law) {
-#if MILLSIM_HAS_AVX2_COPY
-  if (avx2 && law.walton && law.gamma == 1.0 / 3.0) return springs_avx2;
-#else
-  (void)avx2;
-#endif
-  (void)law;
-  return [](std::size_t count, TangentialSpring* const* spring, const double* const* n, const double* const* ds,
-            const double* normal, const TangentialLaw& l, double* work) { springs_rest(0, count, spring, n, ds, normal, l, work); };
 }
 
 }  // namespace
@@ -414,24 +222,6 @@ double max_displacement2(std::size_t count, const double* x, const double* x_bui
   double max_disp2 = 0;
   for (std::size_t b = 0; b < count; ++b) displacement_one(x + 3 * b, x_build + 3 * b, max_disp2);
   return max_disp2;
-}
-
-std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,
-                           double contact, std::int32_t* touching, LoopCopy copy) {
-  return pick_touching(use_avx2(copy))(count, reach, states, x, contact * contact, touching);
-}
-
-void pair_normals(std::size_t count, const std::int32_t* touching, const std::int32_t* pairs, const double* x, double* dist,
-                  double* const* n, LoopCopy copy) {
-  pick_normals(use_avx2(copy))(count, touching, pairs, x, dist, n);
-}
-
-void update_springs(TangentialBatch& batch, const TangentialLaw& law, LoopCopy copy) {
-  const bool avx2 = use_avx2(copy);  // checked for an empty batch too
-  if (batch.size_ == 0) return;
-  const double* n[3] = {batch.n_[0].data(), batch.n_[1].data(), batch.n_[2].data()};
-  const double* ds[3] = {batch.ds_[0].data(), batch.ds_[1].data(), batch.ds_[2].data()};
-  pick_springs(avx2, law)(batch.size_, batch.spring_.data(), n, ds, batch.normal_.data(), law, batch.work_.data());
 }
 
 }  // namespace millsim::soft

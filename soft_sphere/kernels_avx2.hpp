@@ -1,8 +1,9 @@
 #pragma once
 // The soft engine's AVX2 kernels that mirror a scalar one of contact_law.hpp lane by lane:
-// cube_root and Walton's tangential step for four contacts. Here, beside nothing else, so that a
-// test can hold each against its scalar twin (tests/soft_sphere/test_kernels_avx2.cpp); the
-// integrator calls them where the CPU has AVX2 (integrator.cpp).
+// cube_root and Walton's tangential step for four contacts, and the loads and stores of four
+// balls the AVX2 sweeps share. Here, beside nothing else, so that a test can hold each kernel
+// against its scalar twin (tests/soft_sphere/test_kernels_avx2.cpp); the sweeps call them where
+// the CPU has AVX2 (integrator.cpp, pair_kernels.cpp).
 #include "soft_sphere/contact_law.hpp"
 
 #include <immintrin.h>
@@ -163,6 +164,56 @@ using V = __m256d;
   }
 }
 }  // namespace v4
+
+// Loads and stores the sweeps share (the integrator's scan, the pair kernels' first pass and
+// normals).
+// Four balls' coordinates (12 doubles, x y z x y z ...) as the vectors of their x, y and z:
+// three loads and six shuffles where lane-by-lane sets take twelve loads and nine inserts.
+[[gnu::target("avx2")]] inline void coordinates_of_four(const double* a, __m256d& x, __m256d& y, __m256d& z) {
+  const __m256d v0 = _mm256_loadu_pd(a), v1 = _mm256_loadu_pd(a + 4), v2 = _mm256_loadu_pd(a + 8);
+  const __m256d t0 = _mm256_permute2f128_pd(v0, v1, 0x30);  // a0 a1 | a6 a7
+  const __m256d t1 = _mm256_permute2f128_pd(v0, v2, 0x21);  // a2 a3 | a8 a9
+  const __m256d t2 = _mm256_permute2f128_pd(v1, v2, 0x30);  // a4 a5 | a10 a11
+  x = _mm256_blend_pd(t0, t1, 0b1010);                      // a0 a3 a6 a9
+  y = _mm256_shuffle_pd(t0, t2, 0b0101);                    // a1 a4 a7 a10
+  z = _mm256_blend_pd(t1, t2, 0b1010);                      // a2 a5 a8 a11
+}
+
+// The offsets a[l] - b[l] of four pairs of balls (3 coordinates each, anywhere in memory) as the
+// vectors of their x, y and z: x and y by 128-bit loads (two pairs per 256-bit register, then
+// unpacked), z lane by lane; fewer loads and inserts than twelve lane-by-lane sets.
+[[gnu::target("avx2")]] inline void offsets_of_four(const double* const* a, const double* const* b, __m256d& x,
+                                                    __m256d& y, __m256d& z) {
+  __m128d xy[4];
+  for (int l = 0; l < 4; ++l) xy[l] = _mm_sub_pd(_mm_loadu_pd(a[l]), _mm_loadu_pd(b[l]));
+  const __m256d even = _mm256_set_m128d(xy[2], xy[0]), odd = _mm256_set_m128d(xy[3], xy[1]);
+  x = _mm256_unpacklo_pd(even, odd);
+  y = _mm256_unpackhi_pd(even, odd);
+  z = _mm256_sub_pd(_mm256_set_pd(a[3][2], a[2][2], a[1][2], a[0][2]), _mm256_set_pd(b[3][2], b[2][2], b[1][2], b[0][2]));
+}
+
+// The lanes of `values` whose bit is set in `listed` (4 bits), in lane order, stored from `out`
+// on; returns how many. Four int32 are written whatever the count: the callers' lists have room
+// for an entry per item, and the items so far fill at least as many as are listed.
+[[gnu::target("avx2")]] inline std::size_t store_listed(std::int32_t* out, __m128i values, int listed) {
+  // For each 4-bit mask, the bytes of its set lanes moved to the front (PSHUFB's control).
+  static constexpr auto kControl = [] {
+    std::array<std::array<std::int8_t, 16>, 16> c{};
+    for (int m = 0; m < 16; ++m) {
+      int at = 0;
+      for (int lane = 0; lane < 4; ++lane)
+        if ((m >> lane) & 1) {
+          for (int byte = 0; byte < 4; ++byte) c[m][4 * at + byte] = static_cast<std::int8_t>(4 * lane + byte);
+          ++at;
+        }
+      for (int rest = 4 * at; rest < 16; ++rest) c[m][rest] = -128;  // zero
+    }
+    return c;
+  }();
+  const __m128i control = _mm_loadu_si128(reinterpret_cast<const __m128i*>(kControl[listed].data()));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_shuffle_epi8(values, control));
+  return static_cast<std::size_t>(std::popcount(static_cast<unsigned>(listed)));
+}
 
 }  // namespace
 }  // namespace millsim::soft

@@ -1,6 +1,6 @@
 #include "soft_sphere/pair_lists.hpp"
 
-#include "soft_sphere/integrator.hpp"
+#include "soft_sphere/pair_kernels.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -8,6 +8,7 @@
 #include "soft_sphere/contact_law.hpp"
 #include "soft_sphere/contact_pool.hpp"
 #include "soft_sphere/integrator.hpp"
+#include "soft_sphere/pair_kernels.hpp"
 #include "soft_sphere/neighbor_list.hpp"
 #include "soft_sphere/pair_lists.hpp"
 #include "soft_sphere/thread_partition.hpp"
