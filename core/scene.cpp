@@ -46,10 +46,9 @@ double real_impact_speed_m_s(const Scene& s) {
   return s.real_impact_speed_set_m_s > 0 ? s.real_impact_speed_set_m_s : kRealImpactSpeedFraction * impact_speed_scale_m_s(s);
 }
 
-std::string scene_to_toml(const Scene& s) {
-  std::ostringstream o;
-  o << "[vial]\ndiameter_mm = " << num(2e3 * s.vial.radius_m) << "\nlength_mm = " << num(1e3 * s.vial.length_m)
-    << "\n\n[motion]\nfrequency_hz = " << num(s.frequency_hz) << "\n";
+namespace {
+void write_motion(std::ostringstream& o, const Scene& s) {
+  o << "\n[motion]\nfrequency_hz = " << num(s.frequency_hz) << "\n";
   for (const auto& t : s.translation)
     o << "\n[[motion.translation]]\naxis = " << vec(t.axis) << "\namplitude_mm = " << num(1e3 * t.amplitude_m)
       << "\nphase_deg = " << num(t.phase_rad * kDeg) << "\nharmonic = " << t.harmonic << "\n";
@@ -58,6 +57,9 @@ std::string scene_to_toml(const Scene& s) {
                                         num(60 * s.frequency_hz) + " rpm"
                                   : "\nrate_rpm = " + num(s.precession.rate_rad_s * 60.0 / (2 * std::numbers::pi)))
     << "\nphase_deg = " << num(s.precession.phase_rad * kDeg) << "\nspin = " << (s.precession.spin ? "true" : "false") << "\n";
+}
+
+void write_rest(std::ostringstream& o, const Scene& s) {
   o << "\n[balls]\ndiameter_mm = " << num(2e3 * s.balls.radius_m);
   if (s.balls.explicit_init.empty()) o << "\ncount = " << s.balls.count;  // else the count is that of [[balls.at]]
   o << "\ndensity_kg_m3 = " << num(s.balls.density_kg_m3) << "\n";
@@ -80,7 +82,21 @@ std::string scene_to_toml(const Scene& s) {
     << "\ntc_rule = \"" << tc_rule_name(s.event.tc_rule) << "\""
     << "\ntc_smooth_fraction = " << num(s.event.tc_smooth_fraction)
     << "\nroot_tolerance = " << num(s.event.root_tolerance) << "\n";
+}
+}  // namespace
+
+std::string scene_to_toml(const Scene& s) {
+  std::ostringstream o;
+  o << "[vial]\ndiameter_mm = " << num(2e3 * s.vial.radius_m) << "\nlength_mm = " << num(1e3 * s.vial.length_m) << "\n";
+  if (s.planetary.on) {  // the makers' terms, which the translation and precession are made from
+    o << "\n[motion.planetary]\ndisc_rpm = " << num(s.planetary.disc_rpm) << "\nspeed_ratio = " << num(s.planetary.speed_ratio)
+      << "\nsun_radius_mm = " << num(1e3 * s.planetary.sun_radius_m) << "\n";
+  } else {
+    write_motion(o, s);
+  }
+  write_rest(o, s);
   return o.str();
 }
+
 
 }  // namespace millsim

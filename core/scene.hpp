@@ -33,6 +33,23 @@ struct Precession {
   bool spin = false;         ///< true: rigid rotation about k; false: wobble without own spin
 };
 
+/// A planetary mill's motion in its makers' terms ([motion.planetary], docs/model.md §2): the jar
+/// on a sun disc turning at Omega about the lab's z axis, its centre sun_radius from the disc's
+/// axis, and spinning about its own axis (parallel to z) at speed_ratio x Omega relative to the
+/// disc: the makers' "1 : -2" is speed_ratio = -2, and a jar fixed to the disc has 0. In the lab
+/// the jar spins at (1 + speed_ratio) Omega. When on, the scene's translation (the centre's
+/// circle, two harmonic terms at Omega) and precession (the spin, tilt 0) are derived from it.
+struct PlanetaryMotion {
+  bool on = false;
+  double disc_rpm = 0.0;      ///< sun disc speed Omega [rpm], as the scene gives it (the scene file's unit)
+  double speed_ratio = -2.0;  ///< the jar's spin relative to the disc over the disc's speed [-]
+  double sun_radius_m = 0.0;  ///< from the disc's axis to the jar's axis [m]
+  /// Omega [rad/s].
+  double disc_rad_s() const { return disc_rpm * 2 * std::numbers::pi / 60.0; }
+  /// The jar's spin in the lab, (1 + speed_ratio) Omega [rad/s].
+  double jar_spin_rad_s() const { return (1.0 + speed_ratio) * disc_rad_s(); }
+};
+
 struct VialGeometry {
   double radius_m = 0.019;   ///< inner radius R_v [m]
   double length_m = 0.057;   ///< inner length L_v [m]
@@ -130,6 +147,7 @@ struct Scene {
   double period_s() const { return frequency_hz > 0 ? 1 / frequency_hz : INFINITY; }
   std::vector<TranslationTerm> translation;  ///< sum of harmonic terms
   Precession precession;
+  PlanetaryMotion planetary;                 ///< on: translation and precession derived from it
   Balls balls;
   Material material;
   double powder_mass_kg = 0.0;               ///< m_p [kg]; 0 = no powder given

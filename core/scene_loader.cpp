@@ -131,12 +131,42 @@ void read_vial(const toml::table& root, const LoadContext& ctx, LoadedScene& out
   s.vial.length_m = 1e-3 * l;
 }
 
+/// [motion.planetary] into the scene: the makers' terms, and the translation (the jar centre's
+/// circle about the disc's axis, two harmonic terms at Omega) and precession (the jar's spin
+/// about its own axis, tilt 0) they make (docs/model.md §2).
+void read_planetary(const toml::table& t, const LoadContext& ctx, Scene& s) {
+  TableReader r(&t, "motion.planetary", ctx, {"disc_rpm", "speed_ratio", "sun_radius_mm"});
+  PlanetaryMotion& pl = s.planetary;
+  pl.on = true;
+  pl.disc_rpm = r.required_number("disc_rpm");
+  if (!(pl.disc_rpm > 0)) r.fail("disc_rpm", "must be > 0 (got " + fmt(pl.disc_rpm) + "); the disc turns about +z");
+  pl.speed_ratio = r.number("speed_ratio", -2.0);
+  const double radius_mm = r.required_number("sun_radius_mm");
+  if (!(radius_mm > 0)) r.fail("sun_radius_mm", "must be > 0 (got " + fmt(radius_mm) + ")");
+  pl.sun_radius_m = 1e-3 * radius_mm;
+  s.frequency_hz = pl.disc_rpm / 60.0;
+  // c(t) = R (cos(Omega t), sin(Omega t), 0): x = R sin(Omega t + 90 deg), y = R sin(Omega t).
+  s.translation = {TranslationTerm{Vec3::UnitX(), pl.sun_radius_m, 1, 0.5 * std::numbers::pi},
+                   TranslationTerm{Vec3::UnitY(), pl.sun_radius_m, 1, 0.0}};
+  s.precession = Precession{};
+  s.precession.cone_axis = Vec3::UnitZ();
+  s.precession.rate_rad_s = (1.0 + pl.speed_ratio) * vibration_rad_s(s.frequency_hz);
+  s.precession.spin = true;  // a rigid rotation about the jar's own axis
+}
+
 /// The [motion] section into the scene (keys and units: configs/README.md).
 void read_motion(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
   const std::string& file = ctx.file;
   Scene& s = out.scene;
   const toml::table* mt = subtable(root, "motion", file);
-  TableReader r(mt, "motion", ctx, {"frequency_hz", "translation", "precession"});
+  TableReader r(mt, "motion", ctx, {"frequency_hz", "translation", "precession", "planetary"});
+  if (const toml::table* pl = mt ? subtable(*mt, "planetary", file) : nullptr) {
+    for (const char* key : {"frequency_hz", "translation", "precession"})
+      if (r.node(key))
+        r.fail(key, "does not go with [motion.planetary], which sets the jar's whole motion (the disc's turn and the jar's spin)");
+    read_planetary(*pl, ctx, s);
+    return;
+  }
   s.frequency_hz = r.number("frequency_hz", 0.0);
   if (s.frequency_hz < 0) r.fail("frequency_hz", "must be >= 0 (got " + fmt(s.frequency_hz) + ")");
   if (const toml::node* tn = r.node("translation")) {

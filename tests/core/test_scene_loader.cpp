@@ -208,3 +208,31 @@ TEST_CASE("values far outside every real material warn, naming the key and the l
 }
 
 TEST_SUITE_END();
+
+TEST_CASE("[motion.planetary]: the makers' terms make the translation and the spin; mixed with other motion keys it is refused") {
+  const std::string planetary = std::string(kBase) + "[motion.planetary]\ndisc_rpm = 300\nsun_radius_mm = 70.5\n";
+  const Scene s = load_scene_string(planetary, "scene.toml").scene;
+  CHECK(s.planetary.on);
+  CHECK(s.planetary.speed_ratio == -2.0);  // the makers' 1 : -2 by default
+  CHECK(s.frequency_hz == 5.0);
+  REQUIRE(s.translation.size() == 2);
+  CHECK(s.translation[0].amplitude_m == doctest::Approx(0.0705));
+  CHECK(s.precession.spin);
+  CHECK(s.precession.tilt_rad == 0.0);
+  CHECK_FALSE(s.precession.rate_locked);
+  CHECK(s.precession.rate_rad_s == doctest::Approx(-2 * M_PI * 5.0));
+  // Written out and read back: the same makers' terms and the same motion, to the bit.
+  const std::string text = scene_to_toml(s);
+  CHECK(has(text, "[motion.planetary]"));
+  CHECK_FALSE(has(text, "[[motion.translation]]"));
+  const Scene b = load_scene_string(text, "resolved.toml").scene;
+  CHECK(scene_to_toml(b) == text);
+  CHECK(b.precession.rate_rad_s == s.precession.rate_rad_s);
+  CHECK(b.translation[1].amplitude_m == s.translation[1].amplitude_m);
+  CHECK(has(error_of(planetary, {"motion.frequency_hz=10"}), "does not go with [motion.planetary]"));
+  CHECK(has(error_of(planetary + "[motion.precession]\ntilt_deg = 10\n"), "does not go with [motion.planetary]"));
+  CHECK(has(error_of(planetary, {"motion.planetary.disc_rpm=0"}), "motion.planetary.disc_rpm"));
+  CHECK(has(error_of(planetary, {"motion.planetary.sun_radius_mm=-1"}), "must be > 0"));
+  CHECK(has(error_of(std::string(kBase) + "[motion.planetary]\ndisc_rpm = 300\n"), "sun_radius_mm"));
+  CHECK(has(error_of(planetary, {"motion.planetary.ratio=-2"}), "ratio"));  // an unknown key, named
+}

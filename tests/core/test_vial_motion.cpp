@@ -1,5 +1,6 @@
 // VialMotion (docs/model.md §2): analytic velocities, accelerations and angular velocity against
 // finite differences of the pose, for both spin conventions and both shipped readings.
+#include "core/scene_loader.hpp"
 #include "core/vial_motion.hpp"
 #include "test_util.hpp"
 
@@ -165,3 +166,40 @@ TEST_CASE("a vial with no amplitude and no rate is still") {
 }
 
 TEST_SUITE_END();
+
+TEST_CASE("planetary mill: the jar's centre goes round the disc's axis at Omega, the jar spins at (1 + ratio) Omega") {
+  // configs/planetary_pm100.toml: 400 rpm, the makers' 1 : -2, sun radius 70.5 mm.
+  const Scene s = load_scene_file(test::source_path("configs/planetary_pm100.toml")).scene;
+  REQUIRE(s.planetary.on);
+  const double Omega = 400.0 * 2 * M_PI / 60.0, R = 0.0705;
+  CHECK(s.planetary.disc_rad_s() == doctest::Approx(Omega).epsilon(1e-15));
+  CHECK(s.planetary.jar_spin_rad_s() == doctest::Approx(-Omega).epsilon(1e-15));
+  const VialMotion vm(s);
+  CHECK(vm.translates());
+  CHECK(vm.rotates());
+  for (double t : {0.0, 0.01, 0.0371, 0.5}) {
+    const VialState v = vm.at(t);
+    CHECK((v.centre - R * Vec3(std::cos(Omega * t), std::sin(Omega * t), 0)).norm() < 1e-15);
+    CHECK((v.velocity - Omega * Vec3::UnitZ().cross(v.centre)).norm() < 1e-13);
+    CHECK((v.acceleration + Omega * Omega * v.centre).norm() < 1e-11);
+    CHECK((v.omega - (-Omega) * Vec3::UnitZ()).norm() < 1e-13);  // 1 - 2 = -1: against the disc
+    CHECK((v.axis - Vec3::UnitZ()).norm() < 1e-15);
+    // Relative to the disc the jar turns at -2 Omega: a body point's angle in the lab advances
+    // by -Omega t, the disc's by +Omega t.
+    const Vec3 lab = v.centre + v.rotation * Vec3(0.01, 0, 0);
+    const double angle = std::atan2((lab - v.centre).y(), (lab - v.centre).x());
+    CHECK(std::remainder(angle - (-Omega * t), 2 * M_PI) == doctest::Approx(0.0).epsilon(1e-12));
+  }
+  check_against_finite_differences(vm);
+  // The wall's speed bound: the two terms' peak speeds R Omega summed (the circle's own speed is
+  // R Omega: a bound, not the maximum) plus the jar's spin times its farthest point.
+  const double farthest = std::hypot(s.vial.radius_m, 0.5 * s.vial.length_m);
+  CHECK(wall_speed_bound_m_s(s) == doctest::Approx(2 * R * Omega + Omega * farthest).epsilon(1e-12));
+  double fastest = 0;
+  for (double t = 0; t < 0.15; t += 1e-4) {
+    const VialState v = vm.at(t);
+    for (const Vec3& body : {Vec3(s.vial.radius_m, 0, 0.5 * s.vial.length_m), Vec3(0, -s.vial.radius_m, 0)})
+      fastest = std::max(fastest, v.wall_velocity(v.centre + v.rotation * body).norm());
+  }
+  CHECK(fastest <= wall_speed_bound_m_s(s));
+}
