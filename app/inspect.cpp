@@ -84,13 +84,21 @@ void print_headline(const ValueList& s) {
             << "    head-on " << num(v("E_d_head_on_W")) << " W (" << num(100 * v("head_on_dissipation_share")) << " ± "
             << num(100 * v("head_on_dissipation_share_stderr")) << " % of E_d), glancing " << num(v("E_d_glancing_W"))
             << " W; ball-ball " << num(v("E_d_ball_ball_W")) << " W, ball-wall " << num(v("E_d_ball_wall_W")) << " W\n"
-            << "  collision rate = " << num(v("collision_rate_per_s")) << " ± " << num(v("collision_rate_stderr_per_s"))
+            << "  in the users' words: specific power " << num(v("specific_power_W_per_kg_balls")) << " W per kg of balls, "
+            << num(v("specific_power_W_per_g_powder")) << " W per g of powder; energy dose "
+            << num(v("energy_dose_J_per_g_per_h")) << " J/g per hour of milling"
+            << (std::isnan(v("energy_dose_J_per_g"))
+                    ? std::string()
+                    : ", " + num(v("energy_dose_J_per_g")) + " J/g over " + num(v("milling_time_s") / 60) + " min")
+            << "\n"
+            << "  collision rate (stress frequency) = " << num(v("collision_rate_per_s")) << " ± " << num(v("collision_rate_stderr_per_s"))
             << " 1/s of real impacts (normal approach >= " << num(1e3 * v("real_impact_speed_m_s")) << " mm/s; "
             << num(v("impacts")) << " in the window, " << num(v("impacts_below_real_speed"))
             << " slower contacts not counted; flagged at any speed: " << num(v("impacts_flagged_tc_elastic")) << " TC-elastic, "
             << num(v("impacts_flagged_reload")) << " reloads)\n"
-            << "  mean energy per impact = " << num(v("mean_impact_energy_J")) << " ± " << num(v("mean_impact_energy_stderr_J"))
-            << " J\n"
+            << "  mean energy per impact (mean stress energy) = " << num(v("mean_impact_energy_J")) << " ± "
+            << num(v("mean_impact_energy_stderr_J")) << " J; its distribution over impacts (the stress-energy distribution) is "
+            << "/spectra/energy\n"
             << "  ledger over the window: wall work " << num(v("ledger_wall_work_J")) << " J = Δkinetic "
             << num(v("ledger_delta_kinetic_J")) << " + Δrotational " << num(v("ledger_delta_rotational_J")) << " + Δpotential "
             << num(v("ledger_delta_potential_J")) << " + dissipated " << num(v("ledger_dissipated_J")) << " + stored "

@@ -69,6 +69,8 @@ void write_rest(std::ostringstream& o, const Scene& s) {
   o << "\n[material]\nyoungs_modulus_gpa = " << num(s.material.youngs_modulus_pa * 1e-9)
     << "\nfriction = " << num(s.material.friction) << "\nrestitution = " << num(s.material.restitution) << "\n";
   o << "\n[powder]\nmass_g = " << num(s.powder_mass_kg * 1e3) << "\n";
+  // Written only when given: a scene without it keeps its text, which is a study cell's key.
+  if (s.milling_time_s > 0) o << "milling_time_min = " << num(s.milling_time_s / 60.0) << "\n";
   o << "\n[gravity]\nvector_m_s2 = " << vec(s.gravity_m_s2) << "\n";
   o << "\n[run]\nduration_s = " << num(s.run.duration_s) << "\nwarmup_s = " << num(s.run.warmup_s)
     << "\nseed = " << s.run.seed << "\n";

@@ -151,6 +151,9 @@ struct Scene {
   Balls balls;
   Material material;
   double powder_mass_kg = 0.0;               ///< m_p [kg]; 0 = no powder given
+  /// [powder] milling_time_min: the milling time the energy dose is given for [s]; 0: not given
+  /// (the summary then gives the dose per hour of milling only).
+  double milling_time_s = 0.0;
   Vec3 gravity_m_s2{0, 0, -9.81};
   RunSettings run;
   /// [statistics] real_impact_speed_mm_s: the normal approach speed from which a contact is a real

@@ -285,10 +285,14 @@ void read_material(const toml::table& root, const LoadContext& ctx, LoadedScene&
 void read_powder(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
   const std::string& file = ctx.file;
   Scene& s = out.scene;
-  TableReader r(subtable(root, "powder", file), "powder", ctx, {"mass_g"});
+  TableReader r(subtable(root, "powder", file), "powder", ctx, {"mass_g", "milling_time_min"});
   double mp = r.number("mass_g", 0.0);
   if (mp < 0) r.fail("mass_g", "must be >= 0 (got " + fmt(mp) + ")");
   s.powder_mass_kg = mp * 1e-3;
+  const double minutes = r.number("milling_time_min", 0.0);
+  if (minutes < 0) r.fail("milling_time_min", "must be >= 0 (got " + fmt(minutes) + "; 0: not given)");
+  if (minutes > 0 && mp == 0) r.fail("milling_time_min", "needs powder.mass_g: the energy dose is per gram of powder");
+  s.milling_time_s = 60.0 * minutes;
 }
 
 /// The [gravity] section into the scene (keys and units: configs/README.md).

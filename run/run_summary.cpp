@@ -86,6 +86,18 @@ std::optional<RunSummary> RunSummary::from_values(const ValueList& values) {
   return s;
 }
 
+namespace {
+/// The names the milling literature gives some of the summary's quantities (stress model:
+/// stress frequency and stress energy), printed beside them.
+const char* users_name(const std::string& key) {
+  if (key == "collision_rate_per_s") return "stress frequency";
+  if (key == "mean_impact_energy_J") return "mean stress energy";
+  if (key == "specific_power_W_per_kg_balls" || key == "specific_power_W_per_g_powder") return "specific power";
+  if (key == "energy_dose_J_per_g_per_h" || key == "energy_dose_J_per_g") return "energy dose";
+  return nullptr;
+}
+}  // namespace
+
 std::string readable_summary(const RunSummary& s) {
   std::ostringstream o;
   for (const auto& [k, v] : s.to_values().items) {
@@ -93,6 +105,7 @@ std::string readable_summary(const RunSummary& s) {
     if (auto d = std::get_if<double>(&v)) o << std::setprecision(6) << *d;
     else if (auto n = std::get_if<long long>(&v)) o << *n;
     else o << std::get<std::string>(v);
+    if (const char* name = users_name(k)) o << "  (" << name << ")";
     o << "\n";
   }
   return o.str();

@@ -159,6 +159,30 @@ class Run:
             return df
         return a
 
+    # The milling literature's names (the stress model's stress frequency and stress energy) for
+    # what the summary and the spectra hold.
+    @property
+    def stress_frequency(self):
+        """Real impacts per second over the window (the summary's `collision_rate_per_s`) [1/s]."""
+        return self.summary["collision_rate_per_s"]
+
+    @property
+    def stress_energy_distribution(self):
+        """The impact-energy spectrum: {"edges_J": bin edges [J], "fraction_of_impacts": the share
+        of real impacts per bin} (the file's /spectra/energy)."""
+        return self.spectra["energy"]
+
+    @property
+    def specific_power(self):
+        """E_d per kg of balls [W/kg] and per g of powder [W/g] (NaN without powder)."""
+        return {"W_per_kg_balls": self.summary["specific_power_W_per_kg_balls"],
+                "W_per_g_powder": self.summary["specific_power_W_per_g_powder"]}
+
+    def energy_dose(self, minutes):
+        """The energy dose [J/g] per g of powder over `minutes` of milling, from E_d over the
+        window (NaN without powder)."""
+        return Quantity(float(self.summary["energy_dose_J_per_g_per_h"]) * minutes / 60.0, "J/g")
+
     @property
     def frames(self):
         """/frames as a dict of arrays (time_s, position_m, velocity_m_s, ...), or {} if none."""

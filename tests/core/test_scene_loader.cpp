@@ -236,3 +236,12 @@ TEST_CASE("[motion.planetary]: the makers' terms make the translation and the sp
   CHECK(has(error_of(std::string(kBase) + "[motion.planetary]\ndisc_rpm = 300\n"), "sun_radius_mm"));
   CHECK(has(error_of(planetary, {"motion.planetary.ratio=-2"}), "ratio"));  // an unknown key, named
 }
+
+TEST_CASE("[powder] milling_time_min: minutes in, seconds inside, written back only when given; it needs a powder mass") {
+  const Scene s = load_scene_string(std::string(kBase) + "[powder]\nmass_g = 5\nmilling_time_min = 90\n", "scene.toml").scene;
+  CHECK(s.milling_time_s == 5400.0);
+  CHECK(has(scene_to_toml(s), "milling_time_min = 90"));
+  CHECK_FALSE(has(scene_to_toml(load_scene_string(kBase, "scene.toml").scene), "milling_time_min"));
+  CHECK(has(error_of(std::string(kBase) + "[powder]\nmilling_time_min = 30\n"), "needs powder.mass_g"));
+  CHECK(has(error_of(std::string(kBase) + "[powder]\nmass_g = 5\nmilling_time_min = -1\n"), "must be >= 0"));
+}

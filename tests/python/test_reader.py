@@ -35,6 +35,17 @@ assert every["t"].min() >= t0 and every["t"].max() <= t1
 assert len(run.impacts(start=0.0, stop=np.inf, as_frame=False)) == len(raw)
 assert run.impact_units["v_n_m_s"] == "m/s" and run.impact_units["t"] == "s"
 
+# The users' words: the stress frequency is the collision rate, the stress-energy distribution the
+# energy spectrum, the specific power E_d per kg of balls, the dose E_d t per g of powder.
+assert run.stress_frequency == run.summary["collision_rate_per_s"]
+assert run.stress_energy_distribution is run.spectra["energy"]
+m_b_kg = float(run.summary["total_ball_mass_g"]) / 1e3
+assert abs(run.specific_power["W_per_kg_balls"] - e_d / m_b_kg) <= 1e-12 * e_d / m_b_kg
+m_p_g = float(run.summary["powder_mass_g"])
+if m_p_g > 0:
+    dose = run.energy_dose(30)
+    assert dose.unit == "J/g" and abs(dose - e_d * 1800 / m_p_g) <= 1e-9 * dose, (dose, e_d * 1800 / m_p_g)
+
 # Spectra sum to one; frames have one row per time.
 assert abs(run.spectra["energy"]["fraction_of_impacts"].sum() - 1) < 1e-12
 assert run.frames["position_m"].shape == (len(run.frames["time_s"]), run.summary["n_balls"], 3)
