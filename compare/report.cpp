@@ -543,6 +543,39 @@ namespace {
 }  // namespace
 
 /// What the study cost: its wall time, and the cells' wall time per reading and engine.
+/// The study's E_d in the words of mechanochemistry (docs/impact_statistics.md, "In the users'
+/// words"): per reading and engine, the range over the cells of the specific power (E_d per kg
+/// of the balls placed and per g of powder), of the energy dose per hour of milling, and of the
+/// stress frequency (the real-impact rate f).
+std::string users_words_section(const std::vector<Point>& pts) {
+  std::ostringstream md;
+  md << "\n## In the users' words\n\n"
+     << "The same E_d as specific power (per kg of the balls placed, and per g of powder) and as the energy dose one "
+        "hour of milling gives (J per g of powder); the collision frequency f of real impacts is the stress "
+        "frequency, and each cell's impact-energy spectrum (`/spectra/energy` of its run file) its stress-energy "
+        "distribution. Ranges over the reading's cells.\n\n"
+     << "| reading | engine | specific power (W/kg balls) | specific power (W/g powder) | dose (J/g per h) | stress frequency (1/s) |\n"
+     << "|---|---|---|---|---|---|\n";
+  auto range = [](double lo, double hi) { return lo > hi ? std::string("—") : f("%.4g", lo) + " – " + f("%.4g", hi); };
+  for (const std::string& rd : readings_of(pts))
+    for (EngineKind e : engines_in(pts, rd)) {
+      double p_lo = 1e300, p_hi = -1e300, g_lo = 1e300, g_hi = -1e300, f_lo = 1e300, f_hi = -1e300;
+      for (const Point& p : pts) {
+        if (p.reading != rd || p.engine != e || !(p.m_b_g > 0)) continue;
+        const double per_kg = p.E_d / (1e-3 * p.m_b_g);
+        p_lo = std::min(p_lo, per_kg), p_hi = std::max(p_hi, per_kg);
+        if (p.powder_mass_g > 0) {
+          const double per_g = p.E_d / p.powder_mass_g;
+          g_lo = std::min(g_lo, per_g), g_hi = std::max(g_hi, per_g);
+        }
+        f_lo = std::min(f_lo, p.collision_rate), f_hi = std::max(f_hi, p.collision_rate);
+      }
+      md << "| " << rd << " | " << engine_name(e) << " | " << range(p_lo, p_hi) << " | " << range(g_lo, g_hi) << " | "
+         << (g_lo > g_hi ? std::string("—") : range(3600 * g_lo, 3600 * g_hi)) << " | " << range(f_lo, f_hi) << " |\n";
+    }
+  return md.str();
+}
+
 std::string cost_section(const std::vector<Cell>& cells, const std::vector<CellResult>& results, double study_wall_s) {
   std::map<std::pair<std::string, std::string>, std::pair<int, double>> by;  // (reading, engine) -> cells, core-s
   double total = 0;
@@ -615,7 +648,7 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
   bool both = false;
   for (const std::string& rd : readings_of(pts)) both |= engines_in(pts, rd).size() == 2;
   if (both) md << cross_engine_section(pts);
-  md << fd.str() << cost_section(cells, results, study_wall_s);
+  md << fd.str() << users_words_section(pts) << cost_section(cells, results, study_wall_s);
   const std::string report = md.str();
   std::ofstream(fs::path(dir) / "report.md") << report;
   write_study_h5(study, cells, results, dir, report);

@@ -68,6 +68,17 @@ TEST_CASE("a tiny study runs end to end through both engines, writes every outpu
   CHECK(report.find("E_d ∝ m_b") != std::string::npos);
   CHECK(report.find("How far do the engines agree?") != std::string::npos);
   CHECK(report.find("9.1") != std::string::npos);
+  // The users' words: the largest specific power of the soft cells is the largest E_d / m_b.
+  double most = 0;
+  for (std::size_t k = 0; k < cells.size(); ++k)
+    if (cells[k].engine == EngineKind::soft)
+      most = std::max(most, first[k].summary.E_d_W / (1e-3 * first[k].summary.total_ball_mass_g));
+  const auto users = report.find("## In the users' words");
+  REQUIRE(users != std::string::npos);
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g |", most);
+  CHECK(report.find("| horizontal | soft | ", users) != std::string::npos);
+  CHECK(report.find(text, users) != std::string::npos);
   // re-running reuses every finished cell, with the same numbers
   auto second = all(run_cells(cells, quiet(out)));
   for (std::size_t k = 0; k < cells.size(); ++k) {
