@@ -84,9 +84,9 @@ void print_headline(const ValueList& s) {
             << "    head-on " << num(v("E_d_head_on_W")) << " W (" << num(100 * v("head_on_dissipation_share")) << " ± "
             << num(100 * v("head_on_dissipation_share_stderr")) << " % of E_d), glancing " << num(v("E_d_glancing_W"))
             << " W; ball-ball " << num(v("E_d_ball_ball_W")) << " W, ball-wall " << num(v("E_d_ball_wall_W")) << " W\n"
-            << "  in the users' words: specific power " << num(v("specific_power_W_per_kg_balls")) << " W per kg of balls, "
-            << num(v("specific_power_W_per_g_powder")) << " W per g of powder; energy dose "
-            << num(v("energy_dose_J_per_g_per_h")) << " J/g per hour of milling"
+            << "  in the users' words: specific power " << num(v("specific_power_balls_W_per_kg")) << " W per kg of balls, "
+            << num(v("specific_power_powder_W_per_g")) << " W per g of powder; energy dose "
+            << num(v("energy_dose_per_hour_J_per_g")) << " J/g per hour of milling"
             << (std::isnan(v("energy_dose_J_per_g"))
                     ? std::string()
                     : ", " + num(v("energy_dose_J_per_g")) + " J/g over " + num(v("milling_time_s") / 60) + " min")

@@ -98,7 +98,7 @@ std::string unit_of_name(const std::string& name) {
   };
   // Longest suffixes first: "_m_s" before "_s", "_kg_per_W" before "_W".
   static const std::pair<const char*, const char*> kSuffixes[] = {
-      {"_kg_per_W", "kg/W"}, {"_W_per_kg", "W/kg"}, {"_rad_s", "rad/s"}, {"_per_s", "1/s"}, {"_m_s", "m/s"}, {"_deg", "deg"},
+      {"_kg_per_W", "kg/W"}, {"_W_per_kg", "W/kg"}, {"_W_per_g", "W/g"}, {"_J_per_g", "J/g"}, {"_rad_s", "rad/s"}, {"_per_s", "1/s"}, {"_m_s", "m/s"}, {"_deg", "deg"},
       {"_mm", "mm"},         {"_Hz", "Hz"},         {"_kg", "kg"},       {"_W", "W"},       {"_J", "J"},     {"_s", "s"},
       {"_m", "m"},           {"_g", "g"}};
   for (const auto& [suffix, unit] : kSuffixes)

@@ -92,8 +92,8 @@ namespace {
 const char* users_name(const std::string& key) {
   if (key == "collision_rate_per_s") return "stress frequency";
   if (key == "mean_impact_energy_J") return "mean stress energy";
-  if (key == "specific_power_W_per_kg_balls" || key == "specific_power_W_per_g_powder") return "specific power";
-  if (key == "energy_dose_J_per_g_per_h" || key == "energy_dose_J_per_g") return "energy dose";
+  if (key == "specific_power_balls_W_per_kg" || key == "specific_power_powder_W_per_g") return "specific power";
+  if (key == "energy_dose_per_hour_J_per_g" || key == "energy_dose_J_per_g") return "energy dose";
   return nullptr;
 }
 }  // namespace

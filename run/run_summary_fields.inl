@@ -60,9 +60,9 @@ MILLSIM_SUMMARY_FIELD(real, milling_dose_rate_W_per_kg, "milling_dose_rate_W_per
 // The same E_d in the words of mechanochemistry and mechanical alloying (docs/impact_statistics.md,
 // "In the users' words"): specific power per kg of balls and per g of powder, and the energy dose
 // per g of powder over an hour of milling and over the scene's milling time.
-MILLSIM_SUMMARY_FIELD(real, specific_power_W_per_kg_balls, "specific_power_W_per_kg_balls", "W/kg")
-MILLSIM_SUMMARY_FIELD(real, specific_power_W_per_g_powder, "specific_power_W_per_g_powder", "W/g")
-MILLSIM_SUMMARY_FIELD(real, energy_dose_J_per_g_per_h, "energy_dose_J_per_g_per_h", "J/g per h")
+MILLSIM_SUMMARY_FIELD(real, specific_power_balls_W_per_kg, "specific_power_balls_W_per_kg", "W/kg")
+MILLSIM_SUMMARY_FIELD(real, specific_power_powder_W_per_g, "specific_power_powder_W_per_g", "W/g")
+MILLSIM_SUMMARY_FIELD(real, energy_dose_per_hour_J_per_g, "energy_dose_per_hour_J_per_g", "J/g")
 MILLSIM_SUMMARY_FIELD(optional, energy_dose_J_per_g, "energy_dose_J_per_g", "J/g")
 MILLSIM_SUMMARY_FIELD(optional, milling_time_s, "milling_time_s", "s")
 MILLSIM_SUMMARY_FIELD(real, ledger_wall_work_J, "ledger_wall_work_J", "J")

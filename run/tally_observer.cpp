@@ -58,9 +58,9 @@ void TallyObserver::finish(const RunContext& ctx, RunOutcome& out) {
   s.mb_over_E_d_head_on_kg_per_W = T.head_on.energy_J > 0 ? mb / T.rate_W(T.head_on) : NAN;
   s.mb_over_E_d_glancing_kg_per_W = T.glancing.energy_J > 0 ? mb / T.rate_W(T.glancing) : NAN;
   s.milling_dose_rate_W_per_kg = mp > 0 ? Ed / mp : NAN;
-  s.specific_power_W_per_kg_balls = mb > 0 ? Ed / mb : NAN;
-  s.specific_power_W_per_g_powder = mp > 0 ? Ed / (1e3 * mp) : NAN;
-  s.energy_dose_J_per_g_per_h = mp > 0 ? 3600.0 * Ed / (1e3 * mp) : NAN;
+  s.specific_power_balls_W_per_kg = mb > 0 ? Ed / mb : NAN;
+  s.specific_power_powder_W_per_g = mp > 0 ? Ed / (1e3 * mp) : NAN;
+  s.energy_dose_per_hour_J_per_g = mp > 0 ? 3600.0 * Ed / (1e3 * mp) : NAN;
   if (const double t_mill = ctx.scene.milling_time_s; t_mill > 0 && mp > 0) {
     s.milling_time_s = t_mill;
     s.energy_dose_J_per_g = t_mill * Ed / (1e3 * mp);

@@ -120,9 +120,16 @@ inline Vec3 onto_plane(const Vec3& v, const Vec3& n) {
 /// (S* is then set to the current S). S and S* scale with N when N falls, S* also when it
 /// rises; |S| <= mu N (sliding beyond). Returns the work done on the spring this step
 /// (trapezoid, 1/2 (S_old + S_new) . ds), which the engine books as tangential dissipation
-/// once the contact ends.
+/// once the contact ends. S_old is the force the balls felt over the step (the last step's
+/// S_new), not S once turned into the new tangent plane and scaled with a falling N: the
+/// velocity-Verlet kicks apply S_old and S_new, so this is the work the balls lose, and the
+/// energy the scaling takes from the spring is booked as dissipated (work less what the spring
+/// holds), which closes the ledger (docs/model.md §4.4). Booked after the scaling, the ledger
+/// missed 0.8 % of the wall work in a dense bed at 40 steps per contact, halving with each
+/// doubling of the steps.
 inline double tangential_update(TangentialSpring& sp, const Vec3& n, const Vec3& ds, double N,
                                 const TangentialLaw& law) {
+  const Vec3 s_old = sp.force;  // the force the balls felt over the step
   sp.force = onto_plane(sp.force, n);
   sp.reversal = onto_plane(sp.reversal, n);
   if (sp.normal_prev > 0) {
@@ -131,7 +138,6 @@ inline double tangential_update(TangentialSpring& sp, const Vec3& n, const Vec3&
     if (ratio < 1) sp.force *= ratio;
   }
   sp.normal_prev = N;
-  const Vec3 s_old = sp.force;
   const double limit = law.mu * N;
   const Vec3 ds_t = ds - ds.dot(n) * n;  // only the tangential part of the slip loads the spring
   const double ds2 = ds_t.squaredNorm();

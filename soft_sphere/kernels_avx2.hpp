@@ -113,6 +113,7 @@ using V = __m256d;
   const V P = _mm256_set_m128d(_mm_unpackhi_pd(c2, c3), _mm_unpackhi_pd(c0, c1));
 
   const V zero = _mm256_setzero_pd(), one = set1(1.0);
+  const V s_old[3] = {F[0], F[1], F[2]};  // the force the balls felt over the step
   onto_plane(F, n);
   onto_plane(R, n);
   const V ratio = div(N, P);
@@ -120,7 +121,6 @@ using V = __m256d;
   const V r_scale = pick(had, ratio, one);
   const V f_scale = pick(_mm256_and_pd(had, _mm256_cmp_pd(ratio, one, _CMP_LT_OQ)), ratio, one);
   for (int c = 0; c < 3; ++c) R[c] = mul(R[c], r_scale), F[c] = mul(F[c], f_scale);
-  const V s_old[3] = {F[0], F[1], F[2]};
   const V limit = mul(set1(mu), N);
   const V ds_n = dot3(ds, n);
   V t[3];

@@ -175,13 +175,13 @@ class Run:
     @property
     def specific_power(self):
         """E_d per kg of balls [W/kg] and per g of powder [W/g] (NaN without powder)."""
-        return {"W_per_kg_balls": self.summary["specific_power_W_per_kg_balls"],
-                "W_per_g_powder": self.summary["specific_power_W_per_g_powder"]}
+        return {"W_per_kg_balls": self.summary["specific_power_balls_W_per_kg"],
+                "W_per_g_powder": self.summary["specific_power_powder_W_per_g"]}
 
     def energy_dose(self, minutes):
         """The energy dose [J/g] per g of powder over `minutes` of milling, from E_d over the
         window (NaN without powder)."""
-        return Quantity(float(self.summary["energy_dose_J_per_g_per_h"]) * minutes / 60.0, "J/g")
+        return Quantity(float(self.summary["energy_dose_per_hour_J_per_g"]) * minutes / 60.0, "J/g")
 
     @property
     def frames(self):

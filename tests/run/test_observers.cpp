@@ -111,9 +111,9 @@ TEST_CASE("the summary in the users' words: specific power per kg of balls and p
   const RunSummary& a = without.summary;
   REQUIRE(a.E_d_W > 0);
   const double m_b_kg = s.balls.total_mass_kg(), m_p_g = 1e3 * s.powder_mass_kg;
-  CHECK(a.specific_power_W_per_kg_balls == doctest::Approx(a.E_d_W / m_b_kg).epsilon(1e-14));
-  CHECK(a.specific_power_W_per_g_powder == doctest::Approx(a.E_d_W / m_p_g).epsilon(1e-14));
-  CHECK(a.energy_dose_J_per_g_per_h == doctest::Approx(3600 * a.E_d_W / m_p_g).epsilon(1e-14));
+  CHECK(a.specific_power_balls_W_per_kg == doctest::Approx(a.E_d_W / m_b_kg).epsilon(1e-14));
+  CHECK(a.specific_power_powder_W_per_g == doctest::Approx(a.E_d_W / m_p_g).epsilon(1e-14));
+  CHECK(a.energy_dose_per_hour_J_per_g == doctest::Approx(3600 * a.E_d_W / m_p_g).epsilon(1e-14));
   CHECK_FALSE(a.energy_dose_J_per_g.has_value());  // no milling time given: the dose per hour only
   s = load_scene_file(test::source_path("configs/planetary_pm100.toml"),
                       {"run.duration_s=0.06", "run.warmup_s=0.02", "powder.milling_time_min=90"})
@@ -122,13 +122,13 @@ TEST_CASE("the summary in the users' words: specific power per kg of balls and p
   const RunSummary b = run_engine(*again, s, RunOptions{}, nullptr).summary;
   CHECK(b.E_d_W == a.E_d_W);  // the milling time changes no physics
   REQUIRE(b.energy_dose_J_per_g.has_value());
-  CHECK(*b.energy_dose_J_per_g == doctest::Approx(1.5 * b.energy_dose_J_per_g_per_h).epsilon(1e-14));
+  CHECK(*b.energy_dose_J_per_g == doctest::Approx(1.5 * b.energy_dose_per_hour_J_per_g).epsilon(1e-14));
   CHECK(*b.milling_time_s == 5400.0);
   // Without powder there is no dose: NaN, not a number made up.
   s = load_scene_file(test::source_path("configs/planetary_pm100.toml"), {"run.duration_s=0.06", "run.warmup_s=0.02", "powder.mass_g=0"}).scene;
   auto dry = make_engine(EngineKind::event, s);
   const RunSummary c = run_engine(*dry, s, RunOptions{}, nullptr).summary;
-  CHECK(std::isnan(c.specific_power_W_per_g_powder));
-  CHECK(std::isnan(c.energy_dose_J_per_g_per_h));
-  CHECK(c.specific_power_W_per_kg_balls > 0);
+  CHECK(std::isnan(c.specific_power_powder_W_per_g));
+  CHECK(std::isnan(c.energy_dose_per_hour_J_per_g));
+  CHECK(c.specific_power_balls_W_per_kg > 0);
 }

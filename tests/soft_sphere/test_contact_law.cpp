@@ -95,6 +95,34 @@ TEST_CASE("tangential spring: |T| <= mu N at every step, for random slips and va
   }
 }
 
+TEST_CASE("tangential spring: the work is that of the force the balls felt, so work less what the spring holds never goes below zero") {
+  // The kicks apply the spring force of the last step and of this one, so the balls lose
+  // 1/2 (S_before + S_after) . ds_t; the force turned into the new plane and scaled down with a
+  // falling N is not what they felt. Over a contact loaded, then unloaded as N falls to zero
+  // while it keeps slipping, the work booked is the dissipation: it must end at least at
+  // zero and match the balls' loss step by step.
+  for (bool walton : {true, false}) {
+    CAPTURE(walton);
+    const TangentialLaw law{2e6, 0.4, walton};
+    TangentialSpring sp;
+    const Vec3 n(0, 0, 1);
+    double booked = 0, felt = 0;
+    for (int k = 0; k <= 400; ++k) {
+      const double N = k < 200 ? 5.0 : 5.0 * (400 - k) / 200.0;  // held, then falling to 0
+      const Vec3 ds(1e-8, 0.3e-8, 1e-9);                       // slipping on, a little normal part
+      const Vec3 before = sp.force;
+      const double w = tangential_update(sp, n, ds, N, law);
+      const Vec3 ds_t(ds.x(), ds.y(), 0);
+      CHECK(w == doctest::Approx(0.5 * (before + sp.force).dot(ds_t)).epsilon(1e-12));
+      booked += w, felt += 0.5 * (before + sp.force).dot(ds_t);
+      CHECK(booked - tangential_stored(sp, law) >= -1e-18);  // never an energy gain
+    }
+    CHECK(sp.force.norm() == 0.0);  // N = 0 at the end: the spring has let go of all it held
+    CHECK(booked == doctest::Approx(felt).epsilon(1e-12));
+    CHECK(booked > 0);
+  }
+}
+
 TEST_CASE("tangential spring: Coulomb spring is linear up to the cap, Walton's softens towards mu N") {
   const Vec3 n(0, 0, 1), ds(1e-8, 0, 0);
   const TangentialLaw lin{1e6, 0.5, false}, wal{1e6, 0.5, true};

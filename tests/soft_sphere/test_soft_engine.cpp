@@ -286,15 +286,21 @@ TEST_CASE("elastic gas (e = 1, mu = 0, no gravity, still vial): energy drift bou
   CHECK(d80 < 0.5 * d40);
 }
 
-TEST_CASE("the energy ledger closes within 1e-3 of the wall work on the SPEX scene over 0.1 s (docs/model.md §8)") {
-  const Scene s = load_scene_file(test::source_path("configs/spex8000.toml"), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
-  SoftSphereEngine eng(s);
-  RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
-  const double rel = r.summary.ledger_residual_rel;
-  MESSAGE("SPEX ledger residual over 0.1 s: " << rel);
-  CHECK(rel < 1e-3);  // measured 4.8e-4; 3.6e-4 to 5.2e-4 in dilute scenes shaken at 40-80 g
-  CHECK(r.summary.ledger_wall_work_J > 0);
-  CHECK(r.summary.impacts > 1000);
+TEST_CASE("the energy ledger closes within 2e-4 of the wall work on the SPEX and planetary scenes over 0.1 s (docs/model.md §8)") {
+  // Measured 5.2e-5 (SPEX) and 1.1e-5 (planetary, balls rolling on a wall at 13 g). Before the
+  // spring's work was booked with the force the balls felt (tangential_update), the planetary
+  // scene missed 7e-3 and a dense bed 8e-3, halving with each doubling of the steps per contact.
+  for (const char* config : {"configs/spex8000.toml", "configs/planetary_pm100.toml"}) {
+    CAPTURE(config);
+    const Scene s = load_scene_file(test::source_path(config), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
+    SoftSphereEngine eng(s);
+    RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
+    const double rel = r.summary.ledger_residual_rel;
+    MESSAGE(config << " ledger residual over 0.1 s: " << rel);
+    CHECK(rel < 2e-4);
+    CHECK(r.summary.ledger_wall_work_J > 0);
+    CHECK(r.summary.impacts > 1000);
+  }
 }
 
 TEST_CASE("same config and seed give a bit-identical impact log") {
