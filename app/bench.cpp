@@ -6,6 +6,7 @@
 #include "core/scene_loader.hpp"
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <chrono>
 #include <cstdio>
@@ -166,22 +167,29 @@ void time_window(const BenchArgs& a, const Scene& s, bool soft, int rep, Measure
   }
 }
 
-/// The engine's table over the two bench cells: with several thread counts (soft), one engine
-/// per count, their windows alternating.
+/// The engine's table over the bench cells: the SPEX scene's two, and the planetary mill's
+/// densest shipped cell when its scene sits beside the SPEX scene. With several thread counts
+/// (soft), one engine per count, their windows alternating.
 void bench_engine(const BenchArgs& a, EngineKind kind) {
-  const struct { const char* label; const char* d; const char* m; } cells[] = {{"2.36 mm / 50 g", "2.36", "50"},
-                                                                                 {"4.76 mm / 25 g", "4.76", "25"}};
+  struct BenchCell {
+    std::string label, scene;
+    std::vector<std::string> sets;
+  };
+  std::vector<BenchCell> cells{{"2.36 mm / 50 g", a.scene, {"balls.diameter_mm=2.36", "balls.total_mass_g=50"}},
+                               {"4.76 mm / 25 g", a.scene, {"balls.diameter_mm=4.76", "balls.total_mass_g=25"}}};
+  if (const std::string pm = (std::filesystem::path(a.scene).parent_path() / "planetary_pm100.toml").string();
+      std::filesystem::exists(pm))
+    cells.push_back({"PM 100, 100 balls", pm, {"balls.count=100"}});
   const bool soft = kind == EngineKind::soft;
   if (soft)
-    std::printf("soft-sphere   %-16s %6s %7s %12s %10s %14s %14s %9s %12s\n", "cell", "balls", "threads", "ns/ball-step",
+    std::printf("soft-sphere   %-17s %6s %7s %12s %10s %14s %14s %9s %12s\n", "cell", "balls", "threads", "ns/ball-step",
                 "median", "wall s/sim s", "steps/contact", "speed-up", "peak RSS MB");
   else
-    std::printf("event-driven  %-16s %6s %12s %10s %14s %12s %10s %12s\n", "cell", "balls", "Mevents/s", "median",
+    std::printf("event-driven  %-17s %6s %12s %10s %14s %12s %10s %12s\n", "cell", "balls", "Mevents/s", "median",
                 "wall s/sim s", "impacts/s", "TC share", "peak RSS MB");
   const std::vector<unsigned> counts = soft ? a.threads : std::vector<unsigned>{1};
   for (const auto& c : cells) {
-    Scene s =
-        load_scene_file(a.scene, {std::string("balls.diameter_mm=") + c.d, std::string("balls.total_mass_g=") + c.m}).scene;
+    Scene s = load_scene_file(c.scene, c.sets).scene;
     std::vector<Measured> runs(counts.size());
     for (std::size_t k = 0; k < counts.size(); ++k) {
       runs[k].engine = make_engine(kind, s);
@@ -198,11 +206,11 @@ void bench_engine(const BenchArgs& a, EngineKind kind) {
         double spc = 0;
         for (const auto& [key, v] : m.engine->numerical_settings())
           if (key == "steps_per_ball_ball_contact") spc = v;
-        std::printf("              %-16s %6d %7u %12.1f %10.1f %14.2f %14.1f %9.2f %12.1f\n", c.label, s.balls.count,
+        std::printf("              %-17s %6d %7u %12.1f %10.1f %14.2f %14.1f %9.2f %12.1f\n", c.label.c_str(), s.balls.count,
                     counts[k], m.rate.front(), median, m.best_wall_per_sim, spc, runs[0].rate.front() / m.rate.front(),
                     peak_rss_mb());
       } else {
-        std::printf("              %-16s %6d %12.2f %10.2f %14.3f %12.3g %10.3f %12.1f\n", c.label, s.balls.count,
+        std::printf("              %-17s %6d %12.2f %10.2f %14.3f %12.3g %10.3f %12.1f\n", c.label.c_str(), s.balls.count,
                     1e-6 * m.rate.back(), 1e-6 * median, m.best_wall_per_sim, m.impacts_per_s, m.tc_share, peak_rss_mb());
       }
     }
