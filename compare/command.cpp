@@ -99,7 +99,7 @@ int run_compare(const CompareCommand& a, const std::function<void()>& barrier, i
     for (std::size_t k = 0; k < cells.size(); ++k) results[k] = std::move(*got[k]);
   }
   const std::string report = write_report(study, cells, results, dir, wall_s);
-  if (!a.no_plots) draw_figures("plot_study.py", dir);
+  if (!a.no_plots) draw_figures(study.figures, dir);
   if (!a.quiet) {
     for (const std::string& line : verdict_lines(study, average_over_seeds(cells, results))) std::cout << line << "\n";
     if (std::isfinite(wall_s)) std::cout << "The cells took " << wall_s << " s of wall time.\n";

@@ -644,11 +644,15 @@ std::string write_report(const Study& study, const std::vector<Cell>& cells, con
       sm << " |\n";
     }
   sm << "\nThe sections below give the numbers behind each verdict.\n\n";
-  md << sm.str() << proportionality_section(study, pts);
+  bool any_findings = false;  // a study of another mill tests none of the paper's findings
+  for (const Reading& r : study.readings) any_findings |= r.findings;
+  if (any_findings) md << sm.str();
+  md << proportionality_section(study, pts);
   bool both = false;
   for (const std::string& rd : readings_of(pts)) both |= engines_in(pts, rd).size() == 2;
   if (both) md << cross_engine_section(pts);
-  md << fd.str() << users_words_section(pts) << cost_section(cells, results, study_wall_s);
+  if (any_findings) md << fd.str();
+  md << users_words_section(pts) << cost_section(cells, results, study_wall_s);
   const std::string report = md.str();
   std::ofstream(fs::path(dir) / "report.md") << report;
   write_study_h5(study, cells, results, dir, report);

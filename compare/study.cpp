@@ -149,6 +149,10 @@ void read_run_settings(const TableReader& r, Study& s) {
   s.max_cells = static_cast<std::size_t>(r.integer("max_cells").value_or(100000));
   s.checkpoint_every_s = r.number("checkpoint_every_s", s.checkpoint_every_s);
   if (s.checkpoint_every_s < 0) r.fail("checkpoint_every_s", "must be >= 0 (0: no checkpoints)");
+  s.figures = r.string("figures").value_or(s.figures);
+  if (s.figures != "plot_study.py" && s.figures != "plot_knob.py")
+    r.fail("figures", "must be \"plot_study.py\" (the paper's figures) or \"plot_knob.py\" (a mill against its knobs), got \"" +
+                          s.figures + "\"");
 }
 
 /// The restitution: fixed, or the coverage model (which needs powder masses), and the coverage
@@ -219,7 +223,7 @@ Study load_study(const std::string& path, bool quick, const std::vector<std::str
   const std::vector<std::string> keys{"name", "engines", "diameters_mm", "charge_ratios", "powder_masses_g",
                                       "total_masses_g", "seeds", "duration_s", "warmup_s", "proportionality_tolerance",
                                       "restitution", "restitution_model", "restitution_range", "reading", "quick",
-                                      "max_cells", "checkpoint_every_s"};
+                                      "max_cells", "checkpoint_every_s", "figures"};
   TableReader r(st, "study", ctx, keys);
   const toml::table* qt = config::subtable(*st, "quick", path);
   TableReader q(qt, "study.quick", ctx, {"duration_s", "warmup_s", "diameters_mm", "readings", "reading", "seeds"});

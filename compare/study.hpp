@@ -47,6 +47,9 @@ struct Study {
   RestitutionModel restitution_model = RestitutionModel::fixed;
   double restitution = 0.7, e_min = 0.5, e_max = 0.8;
   std::size_t max_cells = 100000;  ///< a grid larger than this is refused
+  /// The figures' script in scripts/ that `millsim compare` runs on the study's folder:
+  /// plot_study.py (the paper's figures) or plot_knob.py (a mill against its knobs).
+  std::string figures = "plot_study.py";
   double checkpoint_every_s = 0.1; ///< each cell checkpoints this often (simulated s), so a killed study resumes mid-cell; 0 = off
 };
 

@@ -137,6 +137,8 @@ TEST_CASE("study validation: a grid too large, an unknown reading, a missing mas
             .find("unknown reading") != std::string::npos);
   CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\nengines = [\"hard\"]\n" + reading).find("unknown engine") !=
         std::string::npos);
+  CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\nfigures = \"plot.py\"\n" + reading).find("plot_knob.py") !=
+        std::string::npos);
   // Seeds are whole numbers >= 0, in the study and in its quick tables alike.
   CHECK(err("[study]\ndiameters_mm = [1]\ntotal_masses_g = [1]\nseeds = [1.5]\n" + reading).find("study.seeds") !=
         std::string::npos);

@@ -1,0 +1,93 @@
+#!/usr/bin/python3
+"""Draw a planetary-mill study against its knobs (configs/planetary_study.toml): E_d, the
+specific power and the stress frequency against the speed ratio, one line per disc speed and
+ball load, both engines; and the stress-energy distribution (the impact-energy spectrum) of
+each speed ratio at one disc speed and load.
+
+Usage: scripts/plot_knob.py DIR [--rpm 400] [--balls 50]
+DIR holds study.h5 written by `millsim compare`; its readings are named k<ratio>_rpm<speed>.
+Writes DIR/knob_Ed.png/.pdf and DIR/knob_spectra.png/.pdf. Error bars are one standard error
+(block averages). Needs Debian's python3-h5py and python3-matplotlib: run it with /usr/bin/python3.
+"""
+import argparse
+import os
+import re
+
+import h5py
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+plt.rcParams.update({"font.size": 9, "legend.fontsize": 7, "savefig.dpi": 200, "axes.grid": True, "grid.alpha": 0.25,
+                     "pdf.fonttype": 42})
+STYLE = {"soft": dict(ls="-", marker="o"), "event": dict(ls="--", marker="s")}
+NAME = re.compile(r"^k([+-]?[0-9.]+)_rpm([0-9.]+)$")
+
+
+def text(ds):
+    return [x.decode() if isinstance(x, bytes) else str(x) for x in ds[()]]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir")
+    ap.add_argument("--rpm", type=float, default=400.0, help="disc speed of the spectra panel [rpm]")
+    ap.add_argument("--balls", type=int, default=50, help="ball count of the spectra panel")
+    a = ap.parse_args()
+    with h5py.File(os.path.join(a.dir, "study.h5"), "r") as f:
+        c = f["cells"]
+        reading, engine = text(c["reading"]), text(c["engine"])
+        cols = {k: c[k][()] for k in ("E_d_W", "E_d_stderr_W", "collision_rate_per_s", "collision_rate_stderr_per_s",
+                                      "n_balls", "ball_mass_g", "energy_fraction")}
+        edges = c["energy_edges_J"][()]
+    knobs = [NAME.match(r) for r in reading]
+    if not any(knobs):
+        raise SystemExit(f"{a.dir}: no reading is named k<ratio>_rpm<speed> (configs/planetary_study.toml)")
+    k = np.array([float(m.group(1)) if m else np.nan for m in knobs])
+    rpm = np.array([float(m.group(2)) if m else np.nan for m in knobs])
+    engine = np.array(engine)
+    balls = cols["n_balls"].astype(int)
+
+    fig, ax = plt.subplots(1, 3, figsize=(10, 3.4))
+    for e in ("soft", "event"):
+        for s in sorted(set(rpm[~np.isnan(rpm)])):
+            for n in sorted(set(balls)):
+                m = (engine == e) & (rpm == s) & (balls == n)
+                if not m.any():
+                    continue
+                o = np.argsort(k[m])
+                kw = dict(STYLE[e], ms=3, label=f"{e}, {s:g} rpm, {n} balls")
+                ax[0].errorbar(k[m][o], cols["E_d_W"][m][o], yerr=cols["E_d_stderr_W"][m][o], **kw)
+                ax[1].plot(k[m][o], (cols["E_d_W"] / (1e-3 * cols["ball_mass_g"]))[m][o], **kw)
+                ax[2].errorbar(k[m][o], cols["collision_rate_per_s"][m][o], yerr=cols["collision_rate_stderr_per_s"][m][o], **kw)
+    for x, label in zip(ax, ("E_d (W)", "specific power (W per kg of balls)", "stress frequency (real impacts/s)")):
+        x.set_xlabel("speed ratio k (the makers' 1 : k)")
+        x.set_ylabel(label)
+        x.set_yscale("log")
+    ax[0].legend(ncol=1, fontsize=5)
+    fig.tight_layout()
+    for ext in ("png", "pdf"):
+        fig.savefig(os.path.join(a.dir, f"knob_Ed.{ext}"))
+
+    fig, ax = plt.subplots(figsize=(5, 3.4))
+    centres = np.sqrt(edges[1:] * np.maximum(edges[:-1], edges[1] * 1e-3))
+    for e in ("soft", "event"):
+        for kk in sorted(set(k[~np.isnan(k)])):
+            m = (engine == e) & (rpm == a.rpm) & (balls == a.balls) & (k == kk)
+            if m.any():
+                ax.plot(centres, cols["energy_fraction"][m][0], ls=STYLE[e]["ls"], label=f"{e}, k = {kk:g}")
+    ax.set_xscale("log")
+    ax.set_xlabel("energy dissipated per real impact (J)")
+    ax.set_ylabel("share of real impacts per bin")
+    ax.set_title(f"stress-energy distribution, {a.rpm:g} rpm, {a.balls} balls", fontsize=9)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    for ext in ("png", "pdf"):
+        fig.savefig(os.path.join(a.dir, f"knob_spectra.{ext}"))
+    print(f"figures: {a.dir}/knob_Ed.png, {a.dir}/knob_spectra.png")
+
+
+if __name__ == "__main__":
+    main()
