@@ -236,7 +236,7 @@ TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs 
           doctest::test_suite("slow/event_driven/event_engine")) {
   // The balls pile into a sliding bed on the low side of the tilted vial, where the first TC rule
   // dissipated 0.74 of the soft engine's E_d and the pure pair rule collapsed (docs/model.md §5.6).
-  // Soft reference, the full study's cell (same scene, seed and window, 0.2-1.0 s): 2.557 +-
+  // Soft reference, the full study's cell (same scene, seed and window, 0.2-1.0 s): 2.586 +-
   // 0.018 W (millsim run configs/spex8000_literal.toml --engine soft --set
   // motion.precession.rate_rpm=0 --set balls.diameter_mm=2.36 --set balls.total_mass_g=12.5
   // --duration 1 --warmup 0.2). docs/model.md claims the engines within 3 % in these beds.
@@ -247,7 +247,7 @@ TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs 
   REQUIRE(s.balls.count == 231);
   EventDrivenEngine eng(s);
   RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);  // throws on a collapse or a ball outside
-  const double E_d = r.summary.E_d_W, soft = 2.557, soft_err = 0.018;
+  const double E_d = r.summary.E_d_W, soft = 2.586, soft_err = 0.018;
   MESSAGE("dense bed: E_d = " << E_d << " +- " << r.summary.E_d_stderr_W << " W (soft " << soft << " +- " << soft_err << " W), "
                               << r.summary.events << " events, " << r.summary.engine_value("tc_elastic_impacts") << " TC-elastic");
   CHECK(E_d == doctest::Approx(soft).epsilon(0.03));
