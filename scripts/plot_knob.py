@@ -50,34 +50,39 @@ def main():
     engine = np.array(engine)
     balls = cols["n_balls"].astype(int)
 
-    fig, ax = plt.subplots(1, 3, figsize=(10, 3.4))
+    fig, ax = plt.subplots(1, 3, figsize=(10, 3.6))
+    combos = [(s, n) for s in sorted(set(rpm[~np.isnan(rpm)])) for n in sorted(set(balls))]
+    colour = {c: plt.cm.tab10(i % 10) for i, c in enumerate(combos)}  # one colour per cell, both engines
     for e in ("soft", "event"):
-        for s in sorted(set(rpm[~np.isnan(rpm)])):
-            for n in sorted(set(balls)):
-                m = (engine == e) & (rpm == s) & (balls == n)
-                if not m.any():
-                    continue
-                o = np.argsort(k[m])
-                kw = dict(STYLE[e], ms=3, label=f"{e}, {s:g} rpm, {n} balls")
-                ax[0].errorbar(k[m][o], cols["E_d_W"][m][o], yerr=cols["E_d_stderr_W"][m][o], **kw)
-                ax[1].plot(k[m][o], (cols["E_d_W"] / (1e-3 * cols["ball_mass_g"]))[m][o], **kw)
-                ax[2].errorbar(k[m][o], cols["collision_rate_per_s"][m][o], yerr=cols["collision_rate_stderr_per_s"][m][o], **kw)
+        for s, n in combos:
+            m = (engine == e) & (rpm == s) & (balls == n)
+            if not m.any():
+                continue
+            o = np.argsort(k[m])
+            kw = dict(STYLE[e], ms=3, color=colour[(s, n)], label=f"{s:g} rpm, {n} balls" if e == "soft" else None)
+            ax[0].errorbar(k[m][o], cols["E_d_W"][m][o], yerr=cols["E_d_stderr_W"][m][o], **kw)
+            ax[1].plot(k[m][o], (cols["E_d_W"] / (1e-3 * cols["ball_mass_g"]))[m][o], **kw)
+            ax[2].errorbar(k[m][o], cols["collision_rate_per_s"][m][o], yerr=cols["collision_rate_stderr_per_s"][m][o], **kw)
     for x, label in zip(ax, ("E_d (W)", "specific power (W per kg of balls)", "stress frequency (real impacts/s)")):
         x.set_xlabel("speed ratio k (the makers' 1 : k)")
         x.set_ylabel(label)
         x.set_yscale("log")
-    ax[0].legend(ncol=1, fontsize=5)
+    ax[0].legend(ncol=1, fontsize=5, title="solid: soft, dashed: event", title_fontsize=5)
     fig.tight_layout()
     for ext in ("png", "pdf"):
         fig.savefig(os.path.join(a.dir, f"knob_Ed.{ext}"))
 
     fig, ax = plt.subplots(figsize=(5, 3.4))
     centres = np.sqrt(edges[1:] * np.maximum(edges[:-1], edges[1] * 1e-3))
+    ratios = sorted(set(k[~np.isnan(k)]))
     for e in ("soft", "event"):
-        for kk in sorted(set(k[~np.isnan(k)])):
+        for i, kk in enumerate(ratios):
             m = (engine == e) & (rpm == a.rpm) & (balls == a.balls) & (k == kk)
             if m.any():
-                ax.plot(centres, cols["energy_fraction"][m][0], ls=STYLE[e]["ls"], label=f"{e}, k = {kk:g}")
+                ax.plot(centres, cols["energy_fraction"][m][0], ls=STYLE[e]["ls"], color=plt.cm.viridis(i / max(1, len(ratios) - 1)),
+                        label=f"k = {kk:g}" if e == "soft" else None)
+    ax.text(0.02, 0.97, "solid: soft, dashed: event; the first bin holds the real\nimpacts that dissipate (almost) nothing",
+            transform=ax.transAxes, va="top", fontsize=6)
     ax.set_xscale("log")
     ax.set_xlabel("energy dissipated per real impact (J)")
     ax.set_ylabel("share of real impacts per bin")
