@@ -130,7 +130,7 @@ using SpringsFn = void (*)(std::size_t, TangentialSpring* const*, const double* 
 }
 #endif
 
-bool use_avx2(LoopCopy copy) { return millsim::use_avx2(copy, "soft engine loops"); }
+bool pair_loops_avx2(LoopCopy copy) { return millsim::use_avx2(copy, "soft engine pair loops"); }
 
 TouchFn pick_touching(bool avx2) {
 #if MILLSIM_HAS_AVX2_COPY
@@ -166,16 +166,16 @@ SpringsFn pick_springs(bool avx2, const TangentialLaw& law) {
 
 std::size_t pairs_touching(std::size_t count, const std::int32_t* reach, const std::int32_t* states, const double* x,
                            double contact, std::int32_t* touching, LoopCopy copy) {
-  return pick_touching(use_avx2(copy))(count, reach, states, x, contact * contact, touching);
+  return pick_touching(pair_loops_avx2(copy))(count, reach, states, x, contact * contact, touching);
 }
 
 void pair_normals(std::size_t count, const std::int32_t* touching, const std::int32_t* pairs, const double* x, double* dist,
                   double* const* n, LoopCopy copy) {
-  pick_normals(use_avx2(copy))(count, touching, pairs, x, dist, n);
+  pick_normals(pair_loops_avx2(copy))(count, touching, pairs, x, dist, n);
 }
 
 void update_springs(TangentialBatch& batch, const TangentialLaw& law, LoopCopy copy) {
-  const bool avx2 = use_avx2(copy);  // checked for an empty batch too
+  const bool avx2 = pair_loops_avx2(copy);  // checked for an empty batch too
   if (batch.size_ == 0) return;
   const double* n[3] = {batch.n_[0].data(), batch.n_[1].data(), batch.n_[2].data()};
   const double* ds[3] = {batch.ds_[0].data(), batch.ds_[1].data(), batch.ds_[2].data()};

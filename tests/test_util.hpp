@@ -18,6 +18,9 @@ inline Scene scene_from(const std::string& toml, const std::vector<std::string>&
   return load_scene_string(toml, "test.toml", overrides).scene;
 }
 
+/// Ball b of an array of 3 coordinates per ball (the sweeps' flat arrays).
+inline Vec3 ball_at(const std::vector<double>& a, std::size_t b) { return {a[3 * b], a[3 * b + 1], a[3 * b + 2]}; }
+
 /// A number as TOML text, exactly (round-trips through the loader).
 inline std::string fmt(double x) {
   char b[40];

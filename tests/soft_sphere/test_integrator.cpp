@@ -5,6 +5,8 @@
 
 #include "core/cavity.hpp"
 
+#include "test_util.hpp"
+
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -114,8 +116,6 @@ TEST_CASE("kick_and_drift: the AVX2 copy gives the baseline's bits") {
 }
 
 namespace {
-/// Ball b of an array of 3 coordinates per ball.
-Vec3 ball_at(const std::vector<double>& a, std::size_t b) { return {a[3 * b], a[3 * b + 1], a[3 * b + 2]}; }
 
 /// Balls scattered through and around a vial of radius 10 mm and length 30 mm (centre c, a
 /// tilted unit axis a; the balls' radius 1 mm), every fifth with a wall slot taken; x_list
@@ -158,7 +158,7 @@ TEST_CASE("scan_drifted: the balls with a wall slot taken or not clear_of_walls,
     std::vector<std::int32_t> want;
     std::size_t slot_only = 0;
     for (std::size_t b = 0; b < balls; ++b) {
-      const Vec3 p = ball_at(sc.x, b), q = ball_at(sc.x_build, b);
+      const Vec3 p = test::ball_at(sc.x, b), q = test::ball_at(sc.x_build, b);
       want_max = std::max(want_max, (p - q).squaredNorm());
       const bool slot = sc.slots[3 * b] >= 0 || sc.slots[3 * b + 1] >= 0 || sc.slots[3 * b + 2] >= 0;
       const bool clear = clear_of_walls(sc.c, sc.a, p, sc.side_free, sc.cap_free);

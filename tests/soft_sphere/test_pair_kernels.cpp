@@ -3,6 +3,8 @@
 // the AVX2 copies giving the baseline's bits.
 #include "soft_sphere/pair_kernels.hpp"
 
+#include "test_util.hpp"
+
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -20,8 +22,6 @@ using namespace millsim;
 using namespace millsim::soft;
 
 namespace {
-/// Ball b of an array of 3 coordinates per ball.
-Vec3 ball_at(const std::vector<double>& a, std::size_t b) { return {a[3 * b], a[3 * b + 1], a[3 * b + 2]}; }
 /// Balls in a 6 mm box of radius 1 mm (contact at 2 mm) and a pair list over all of them, every
 /// seventh pair holding a contact state; one ball at NaN.
 struct PairScene {
@@ -62,7 +62,7 @@ TEST_CASE("pairs_touching: the pairs within reach closer than contact (a NaN dis
     std::size_t close = 0, state_only = 0, nan = 0, out_of_reach = 0;
     for (std::size_t k = 0; k < sc.count(); ++k) {
       const std::int32_t* p = &sc.pairs[3 * k];
-      const Vec3 a = ball_at(sc.x, static_cast<std::size_t>(p[0])), b = ball_at(sc.x, static_cast<std::size_t>(p[1]));
+      const Vec3 a = test::ball_at(sc.x, static_cast<std::size_t>(p[0])), b = test::ball_at(sc.x, static_cast<std::size_t>(p[1]));
       const double d2 = (a - b).squaredNorm();  // the pair stage's own expression
       const bool is_close = d2 < 0.002 * 0.002, is_nan = std::isnan(d2), listed = k % 5 != 1;
       if (listed && (is_close || is_nan || p[2] >= 0)) want.push_back(static_cast<std::int32_t>(k));
