@@ -2,6 +2,7 @@
 
 #include "core/number_text.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -27,13 +28,52 @@ std::string vec(const Vec3& v) {
 constexpr double kDeg = 180.0 / std::numbers::pi;
 }  // namespace
 
+namespace {
+/// A bound on |c(t)| of the translation alone: its amplitudes summed [m].
+double translation_reach_m(const Scene& s) {
+  double r = 0;
+  for (const auto& t : s.translation) r += std::fabs(t.amplitude_m);
+  return r;
+}
+}  // namespace
+
 double wall_speed_bound_m_s(const Scene& s) {
   const double omega = vibration_rad_s(s.frequency_hz);
   double v = 0;
   for (const auto& t : s.translation) v += std::fabs(t.amplitude_m) * t.harmonic * omega;
   const Precession& p = s.precession;
   const double rate = std::fabs(p.rate_rad_s) * (p.spin ? 1.0 : std::fabs(std::sin(p.tilt_rad)));
-  return v + rate * std::hypot(s.vial.radius_m, 0.5 * s.vial.length_m);
+  const double farthest = std::hypot(s.vial.radius_m, 0.5 * s.vial.length_m);
+  v += rate * farthest;
+  // The swing turns the whole jar about its pivot: a wall point is at most the pivot's distance
+  // from the origin, the translation's reach and the farthest point from the jar's centre away.
+  if (s.swing.on()) v += s.swing.amplitude_rad * omega * (s.swing.pivot_m.norm() + translation_reach_m(s) + farthest);
+  return v;
+}
+
+double fastest_motion_hz(const Scene& s) {
+  double fastest = 0;
+  for (const auto& t : s.translation) fastest = std::max(fastest, t.harmonic * s.frequency_hz);
+  if (s.swing.on()) fastest = std::max(fastest, s.frequency_hz);
+  return std::max(fastest, std::fabs(s.precession.rate_rad_s) / (2 * std::numbers::pi));
+}
+
+double motion_period_s(const Scene& s) {
+  const double f = s.frequency_hz > 0 && (!s.translation.empty() || s.swing.on())
+                       ? s.frequency_hz
+                       : std::fabs(s.precession.rate_rad_s) / (2 * std::numbers::pi);
+  return f > 0 ? 1 / f : 0.0;
+}
+
+Vec3 centre_reach_m(const Scene& s) {
+  Vec3 reach = Vec3::Zero();
+  for (const auto& t : s.translation) reach += t.amplitude_m * t.axis.cwiseAbs();
+  if (s.swing.on()) {
+    // c = p + Rot(theta) (c_b - p) is at most 2 sin(theta0 / 2) |c_b - p| from the unswung c_b.
+    const double chord = 2 * std::sin(0.5 * std::min(s.swing.amplitude_rad, std::numbers::pi));
+    reach = Vec3::Constant(reach.norm() + chord * (s.swing.pivot_m.norm() + translation_reach_m(s)));
+  }
+  return reach;
 }
 
 double impact_speed_scale_m_s(const Scene& s) {
@@ -57,6 +97,10 @@ void write_motion(std::ostringstream& o, const Scene& s) {
                                         num(60 * s.frequency_hz) + " rpm"
                                   : "\nrate_rpm = " + num(s.precession.rate_rad_s * 60.0 / (2 * std::numbers::pi)))
     << "\nphase_deg = " << num(s.precession.phase_rad * kDeg) << "\nspin = " << (s.precession.spin ? "true" : "false") << "\n";
+  // Written only when on: a scene without it keeps its text, which is a study cell's key.
+  if (s.swing.on())
+    o << "\n[motion.swing]\npivot_mm = " << vec(1e3 * s.swing.pivot_m) << "\naxis = " << vec(s.swing.axis)
+      << "\namplitude_deg = " << num(s.swing.amplitude_rad * kDeg) << "\nphase_deg = " << num(s.swing.phase_rad * kDeg) << "\n";
 }
 
 void write_rest(std::ostringstream& o, const Scene& s) {
@@ -93,6 +137,9 @@ std::string scene_to_toml(const Scene& s) {
   if (s.planetary.on) {  // the makers' terms, which the translation and precession are made from
     o << "\n[motion.planetary]\ndisc_rpm = " << num(s.planetary.disc_rpm) << "\nspeed_ratio = " << num(s.planetary.speed_ratio)
       << "\nsun_radius_mm = " << num(1e3 * s.planetary.sun_radius_m) << "\n";
+  } else if (s.mixer.on) {
+    o << "\n[motion.mixer]\nfrequency_hz = " << num(s.mixer.frequency_hz) << "\narm_length_mm = " << num(s.mixer.arm_length_mm)
+      << "\namplitude_mm = " << num(s.mixer.amplitude_mm) << "\n";
   } else {
     write_motion(o, s);
   }

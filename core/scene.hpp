@@ -50,6 +50,34 @@ struct PlanetaryMotion {
   double jar_spin_rad_s() const { return (1.0 + speed_ratio) * disc_rad_s(); }
 };
 
+/// A swing of the whole jar about a fixed pivot axis by a harmonic angle (docs/model.md §2):
+/// theta(t) = amplitude sin(2 pi f t + phase), f the motion's frequency_hz. Composed after the
+/// translation and the precession: a lab point x of the jar they place goes to
+/// pivot + Rot(axis, theta) (x - pivot). A mixer mill's arm ([motion.mixer]) is such a swing.
+struct Swing {
+  Vec3 pivot_m = Vec3::Zero();  ///< a point on the pivot axis, lab frame [m]
+  Vec3 axis{0, 0, 1};           ///< the pivot axis, unit, lab frame
+  double amplitude_rad = 0.0;   ///< theta0 [rad], >= 0; 0: no swing
+  double phase_rad = 0.0;       ///< [rad]
+  bool on() const { return amplitude_rad > 0; }
+};
+
+/// A mixer mill's motion in its makers' terms ([motion.mixer], docs/model.md §2): the jar lies
+/// horizontal (its axis along the lab's x) at the end of an arm that swings about a vertical
+/// pivot axis (the lab's z through (0, -arm_length, 0)); its centre moves on an arc of half-length
+/// amplitude about the origin, tangent to the jar's axis, at frequency_hz. When on, the scene's
+/// frequency, swing and precession (the jar's orientation, tilt 0 and no rate) are derived from it.
+struct MixerMotion {
+  bool on = false;
+  double frequency_hz = 0.0;   ///< [Hz] (3 - 30 on the Retsch MM 400)
+  /// From the pivot axis to the jar's centre, and the jar centre's half arc (the swing's
+  /// amplitude x the arm) [mm], as the scene gives them (the scene file's unit, so that the
+  /// scene written back reads back to the bit).
+  double arm_length_mm = 0.0, amplitude_mm = 0.0;
+  double arm_length_m() const { return 1e-3 * arm_length_mm; }
+  double amplitude_m() const { return 1e-3 * amplitude_mm; }
+};
+
 struct VialGeometry {
   double radius_m = 0.019;   ///< inner radius R_v [m]
   double length_m = 0.057;   ///< inner length L_v [m]
@@ -148,6 +176,8 @@ struct Scene {
   std::vector<TranslationTerm> translation;  ///< sum of harmonic terms
   Precession precession;
   PlanetaryMotion planetary;                 ///< on: translation and precession derived from it
+  Swing swing;                               ///< after the translation and precession; off by default
+  MixerMotion mixer;                         ///< on: frequency, swing and precession derived from it
   Balls balls;
   Material material;
   double powder_mass_kg = 0.0;               ///< m_p [kg]; 0 = no powder given
@@ -165,8 +195,18 @@ struct Scene {
 
 /// A bound on the speed of any point of the vial's wall [m/s]: the translation terms' peak
 /// speeds A h omega summed, plus the largest angular rate (the precession rate with spin, its
-/// rate x sin(tilt) for the wobble) times the wall's farthest point from the centre.
+/// rate x sin(tilt) for the wobble) times the wall's farthest point from the centre, plus the
+/// swing's peak rate theta0 2 pi f times the wall's farthest point from the pivot axis.
 double wall_speed_bound_m_s(const Scene& s);
+/// The largest frequency in the jar's motion [Hz]: the translation's harmonics, the swing's f and
+/// the precession's rate / 2 pi; 0 for a still jar.
+double fastest_motion_hz(const Scene& s);
+/// The period of the motion's error blocks [s] (whole periods, docs/impact_statistics.md): 1/f of
+/// the translation or swing, else of the precession; 0 for a still jar.
+double motion_period_s(const Scene& s);
+/// A bound on the jar centre's distance from its place at t = 0, per lab axis [m]: where the
+/// event engine's cell grid must reach.
+Vec3 centre_reach_m(const Scene& s);
 /// The vibration's angular frequency 2 pi f [rad/s]: the translation's, and the locked
 /// precession's rate, one expression so the two are the same double.
 inline double vibration_rad_s(double frequency_hz) { return 2 * std::numbers::pi * frequency_hz; }

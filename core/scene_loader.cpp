@@ -154,17 +154,65 @@ void read_planetary(const toml::table& t, const LoadContext& ctx, Scene& s) {
   s.precession.spin = true;  // a rigid rotation about the jar's own axis
 }
 
+/// [motion.mixer] into the scene: the makers' terms, and the frequency, swing (about the lab's z
+/// through (0, -arm, 0), amplitude = the half arc / arm) and precession (the jar's axis along the
+/// lab's x, no rate) they make (docs/model.md §2).
+void read_mixer(const toml::table& t, const LoadContext& ctx, Scene& s) {
+  TableReader r(&t, "motion.mixer", ctx, {"frequency_hz", "arm_length_mm", "amplitude_mm"});
+  MixerMotion& mx = s.mixer;
+  mx.on = true;
+  mx.frequency_hz = r.required_number("frequency_hz");
+  if (!(mx.frequency_hz > 0)) r.fail("frequency_hz", "must be > 0 (got " + fmt(mx.frequency_hz) + ")");
+  const double arm_mm = r.required_number("arm_length_mm"), amp_mm = r.required_number("amplitude_mm");
+  if (!(arm_mm > 0)) r.fail("arm_length_mm", "must be > 0 (got " + fmt(arm_mm) + ")");
+  if (!(amp_mm > 0)) r.fail("amplitude_mm", "must be > 0 (got " + fmt(amp_mm) + ")");
+  if (amp_mm > std::numbers::pi * arm_mm)
+    r.fail("amplitude_mm", "is a half arc of " + fmt(amp_mm / arm_mm * 180 / std::numbers::pi) +
+                               " degrees about the pivot: it must be at most 180 (amplitude_mm <= pi x arm_length_mm)");
+  mx.arm_length_mm = arm_mm;
+  mx.amplitude_mm = amp_mm;
+  s.frequency_hz = mx.frequency_hz;
+  s.swing = Swing{Vec3(0, -mx.arm_length_m(), 0), Vec3::UnitZ(), amp_mm / arm_mm, 0.0};
+  s.precession = Precession{};
+  s.precession.cone_axis = Vec3::UnitX();  // the jar lies along the arc's tangent at the origin
+}
+
+/// [motion.swing] into the scene (after the translation and precession, docs/model.md §2).
+void read_swing(const toml::table& t, const LoadContext& ctx, Scene& s) {
+  TableReader r(&t, "motion.swing", ctx, {"pivot_mm", "axis", "amplitude_deg", "phase_deg"});
+  const auto pivot = r.vector3("pivot_mm", false);
+  if (!pivot) r.fail("pivot_mm", "is required: a point on the pivot axis, [x, y, z] in mm");
+  s.swing.pivot_m = 1e-3 * *pivot;
+  if (auto axis = r.vector3("axis", true)) {
+    if (axis->norm() == 0) r.fail("axis", "must not be the zero vector");
+    s.swing.axis = axis->normalized();
+  }
+  const double amp = r.required_number("amplitude_deg");
+  if (!(amp > 0 && amp <= 180)) r.fail("amplitude_deg", "must be in (0, 180] degrees (got " + fmt(amp) + ")");
+  s.swing.amplitude_rad = amp * kDegToRad;
+  s.swing.phase_rad = r.number("phase_deg", 0.0) * kDegToRad;
+  if (!(s.frequency_hz > 0)) r.fail("amplitude_deg", "needs [motion] frequency_hz > 0: the swing runs at it");
+}
+
 /// The [motion] section into the scene (keys and units: configs/README.md).
 void read_motion(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
   const std::string& file = ctx.file;
   Scene& s = out.scene;
   const toml::table* mt = subtable(root, "motion", file);
-  TableReader r(mt, "motion", ctx, {"frequency_hz", "translation", "precession", "planetary"});
+  TableReader r(mt, "motion", ctx, {"frequency_hz", "translation", "precession", "planetary", "mixer", "swing"});
+  if (r.node("planetary") && r.node("mixer")) r.fail("mixer", "does not go with [motion.planetary]: a jar is in one mill");
   if (const toml::table* pl = mt ? subtable(*mt, "planetary", file) : nullptr) {
-    for (const char* key : {"frequency_hz", "translation", "precession"})
+    for (const char* key : {"frequency_hz", "translation", "precession", "swing"})
       if (r.node(key))
         r.fail(key, "does not go with [motion.planetary], which sets the jar's whole motion (the disc's turn and the jar's spin)");
     read_planetary(*pl, ctx, s);
+    return;
+  }
+  if (const toml::table* mx = mt ? subtable(*mt, "mixer", file) : nullptr) {
+    for (const char* key : {"frequency_hz", "translation", "precession", "swing"})
+      if (r.node(key))
+        r.fail(key, "does not go with [motion.mixer], which sets the jar's whole motion (the arm's swing and the jar's pose)");
+    read_mixer(*mx, ctx, s);
     return;
   }
   s.frequency_hz = r.number("frequency_hz", 0.0);
@@ -193,6 +241,7 @@ void read_motion(const toml::table& root, const LoadContext& ctx, LoadedScene& o
   s.precession.rate_rad_s = s.precession.rate_locked ? vibration_rad_s(s.frequency_hz) : p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
   s.precession.phase_rad = p.number("phase_deg", 0.0) * kDegToRad;
   s.precession.spin = p.boolean("spin").value_or(false);
+  if (const toml::table* sw = mt ? subtable(*mt, "swing", file) : nullptr) read_swing(*sw, ctx, s);
   if (s.frequency_hz == 0)
     for (const auto& t : s.translation)
       if (t.amplitude_m > 0)

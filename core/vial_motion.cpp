@@ -15,7 +15,8 @@ Mat3 rotation_about(const Vec3& u, double angle) {
   return a.cos * Mat3::Identity() + a.sin * ux + (1 - a.cos) * (u * u.transpose());
 }
 
-VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& p)
+VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& p,
+                       const Swing& swing)
     : omega0_(vibration_rad_s(frequency_hz)),
       k_(p.cone_axis.normalized()),
       tilt_(p.tilt_rad),
@@ -45,6 +46,51 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
   axis_par_ = k_.dot(a0) * k_;
   axis_perp_ = a0 - axis_par_;
   axis_kxp_ = k_.cross(axis_perp_);
+  axis_rate_bound_ = std::fabs(rate_) * std::sin(tilt_);
+  axis_accel_bound_ = rate_ * rate_ * std::sin(tilt_);
+  swing_ = swing;
+  swing_.axis = swing.axis.normalized();
+  swing_w_ = omega0_;
+  swings_ = swing.on() && omega0_ > 0;
+  if (swings_) {
+    // c = p + R_s (c_b - p): c' = R_s c_b' + theta' u x (c - p) and
+    // c'' = R_s c_b'' + 2 theta' u x (R_s c_b') + theta'' u x (c - p) + theta'^2 u x (u x (c - p)),
+    // with |c - p| <= |p| + the translation's reach (docs/model.md §2).
+    double reach = 0;
+    for (const TranslationTerm& t : translation) reach += std::fabs(t.amplitude_m);
+    const double arm = swing_.pivot_m.norm() + reach;
+    const double s1 = swing_.amplitude_rad * swing_w_, s2 = swing_.amplitude_rad * swing_w_ * swing_w_;
+    max_acceleration_ += 2 * s1 * max_speed_ + (s2 + s1 * s1) * arm;
+    max_speed_ += s1 * arm;
+    axis_accel_bound_ += 2 * s1 * axis_rate_bound_ + s2 + s1 * s1;
+    axis_rate_bound_ += s1;
+    translates_ |= arm > 0;
+  }
+}
+
+VialMotion::SwingState VialMotion::swing_at(double t) const {
+  const SinCos a = sin_cos(swing_w_ * t + swing_.phase_rad);
+  const double theta0 = swing_.amplitude_rad;
+  return {theta0 * swing_w_ * a.cos, -theta0 * swing_w_ * swing_w_ * a.sin, rotation_about(swing_.axis, theta0 * a.sin)};
+}
+
+VialState VialMotion::at(double t) const {
+  VialState b = base_at(t);
+  if (!swings_) return b;
+  const SwingState sw = swing_at(t);
+  const Vec3& u = swing_.axis;
+  VialState s;
+  const Vec3 arm = sw.rotation * (b.centre - swing_.pivot_m), vel_b = sw.rotation * b.velocity;
+  s.centre = swing_.pivot_m + arm;
+  s.velocity = vel_b + sw.rate * u.cross(arm);
+  s.acceleration = sw.rotation * b.acceleration + 2 * sw.rate * u.cross(vel_b) + sw.accel * u.cross(arm) +
+                   (sw.rate * sw.rate) * u.cross(u.cross(arm));
+  s.rotation = sw.rotation * b.rotation;
+  s.axis = sw.rotation * b.axis;
+  const Vec3 omega_b = sw.rotation * b.omega;
+  s.omega = sw.rate * u + omega_b;
+  s.omega_dot = sw.accel * u + sw.rate * u.cross(omega_b) + sw.rotation * b.omega_dot;
+  return s;
 }
 
 // c(t) = sum of axis A sin(h w t + phase) and its two derivatives (docs/model.md §2), one
@@ -65,7 +111,7 @@ void VialMotion::translation(double t, Vec3& centre, Vec3& velocity, Vec3* accel
   }
 }
 
-VialState VialMotion::at(double t) const {
+VialState VialMotion::base_at(double t) const {
   VialState s;
   translation(t, s.centre, s.velocity, &s.acceleration);
   const double phi = this->phi(t);
@@ -94,8 +140,13 @@ Vec3 rotated(const Vec3& u, double c, double s, const Vec3& v) { return c * v + 
 
 Vec3 VialMotion::to_body(const Vec3& p, double t) const {
   // Q^T (p - c), with Q as in at(): Q^T = [Rot(e_z, phi cos(alpha))] Q_tilt^T Rot(k, -phi),
-  // applied right to left to the one vector.
+  // applied right to left to the one vector, after the swing's inverse.
   Vec3 d = p;
+  if (swings_) {
+    const SinCos a = sin_cos(swing_w_ * t + swing_.phase_rad);
+    const SinCos th = sin_cos(swing_.amplitude_rad * a.sin);
+    d = swing_.pivot_m + rotated(swing_.axis, th.cos, -th.sin, p - swing_.pivot_m);
+  }
   for (const Harmonic& h : harmonics_) {
     const SinCos wt = sin_cos(h.w * t);
     d -= centre_part(h, wt.sin, wt.cos);
@@ -111,6 +162,16 @@ Vec3 VialMotion::to_body(const Vec3& p, double t) const {
 }
 
 void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const {
+  base_velocities(t, centre, velocity, omega);
+  if (!swings_) return;
+  const SwingState sw = swing_at(t);
+  const Vec3 arm = sw.rotation * (centre - swing_.pivot_m);
+  centre = swing_.pivot_m + arm;
+  velocity = sw.rotation * velocity + sw.rate * swing_.axis.cross(arm);
+  omega = sw.rate * swing_.axis + sw.rotation * omega;
+}
+
+void VialMotion::base_velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const {
   translation(t, centre, velocity, nullptr);
   if (spin_) {
     omega = rate_ * k_;
@@ -124,6 +185,18 @@ void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega)
 }
 
 VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
+  AxisFrame f = base_axis_frame(t);
+  if (!swings_) return f;
+  const SwingState sw = swing_at(t);
+  const Vec3 arm = sw.rotation * (f.centre - swing_.pivot_m);
+  f.centre = swing_.pivot_m + arm;
+  f.velocity = sw.rotation * f.velocity + sw.rate * swing_.axis.cross(arm);
+  f.axis = sw.rotation * f.axis;
+  f.axis_rate = sw.rotation * f.axis_rate + sw.rate * swing_.axis.cross(f.axis);
+  return f;
+}
+
+VialMotion::AxisFrame VialMotion::base_axis_frame(double t) const {
   AxisFrame f;
   translation(t, f.centre, f.velocity, nullptr);
   // a(t) = Rot(k, phi) a0 = (k.a0) k + cos(phi) a0_perp + sin(phi) k x a0_perp: the same for

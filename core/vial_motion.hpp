@@ -29,8 +29,9 @@ struct VialState {
 
 class VialMotion {
  public:
-  VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& precession);
-  explicit VialMotion(const Scene& s) : VialMotion(s.frequency_hz, s.translation, s.precession) {}
+  VialMotion(double frequency_hz, std::vector<TranslationTerm> translation, const Precession& precession,
+             const Swing& swing = Swing{});
+  explicit VialMotion(const Scene& s) : VialMotion(s.frequency_hz, s.translation, s.precession, s.swing) {}
 
   VialState at(double t) const;
   /// Lab point p in the body frame at t: at(t).to_body(p) to round-off, by rotating the one
@@ -46,12 +47,14 @@ class VialMotion {
     Vec3 centre, velocity, axis, axis_rate;
   };
   AxisFrame axis_frame(double t) const;
-  /// Bounds over all time: |da/dt| = |phi'| sin(alpha), |d2a/dt2| = phi'^2 sin(alpha).
-  double axis_rate_bound() const { return std::fabs(rate_) * std::sin(tilt_); }
-  double axis_accel_bound() const { return rate_ * rate_ * std::sin(tilt_); }
+  /// Bounds over all time: |da/dt| = |phi'| sin(alpha), |d2a/dt2| = phi'^2 sin(alpha); with a
+  /// swing of peak rate s1 = theta0 w and peak angular acceleration s2 = theta0 w^2, a = R_s a_b
+  /// adds s1 to the first and 2 s1 |a_b'| + s2 + s1^2 to the second.
+  double axis_rate_bound() const { return axis_rate_bound_; }
+  double axis_accel_bound() const { return axis_accel_bound_; }
 
   bool translates() const { return translates_; }
-  bool rotates() const { return rate_ != 0.0 && (spin_ || tilt_ != 0.0); }
+  bool rotates() const { return (rate_ != 0.0 && (spin_ || tilt_ != 0.0)) || swings_; }
   bool is_still() const { return !translates() && !rotates(); }
   /// Upper bound of |c''| over all time [m/s^2] (sum over the terms of A w^2).
   double max_acceleration() const { return max_acceleration_; }
@@ -61,6 +64,16 @@ class VialMotion {
  private:
   /// c(t), c'(t) and, where `acceleration` is not null, c''(t).
   void translation(double t, Vec3& centre, Vec3& velocity, Vec3* acceleration) const;
+  /// The motion before the swing (translation and precession): at(), velocities(), axis_frame().
+  VialState base_at(double t) const;
+  void base_velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega) const;
+  AxisFrame base_axis_frame(double t) const;
+  /// The swing at t: theta, theta', theta'' and Rot(u, theta).
+  struct SwingState {
+    double rate, accel;
+    Mat3 rotation;
+  };
+  SwingState swing_at(double t) const;
   /// The terms of one harmonic together: their sum is sin_part sin(w t) + cos_part cos(w t)
   /// (A sin(w t + phase) = A cos(phase) sin(w t) + A sin(phase) cos(w t)), one sincos and two
   /// vector terms however many terms share w.
@@ -82,6 +95,10 @@ class VialMotion {
   double cos_tilt_;  ///< cos(tilt_), once: the wobble's spin-back rate factor, needed at every impact (to_body)
   bool spin_;
   bool translates_;
+  bool swings_;
+  Swing swing_;
+  double swing_w_;  ///< 2 pi f of the swing [rad/s]
+  double axis_rate_bound_, axis_accel_bound_;
   Mat3 q_tilt_;
   Vec3 axis_par_, axis_perp_, axis_kxp_;  // a(t) = par + cos(phi) perp + sin(phi) k x perp
 };

@@ -7,8 +7,7 @@
 namespace millsim::event {
 
 CellGrid::CellGrid(const Scene& scene, double r, std::uint32_t n) {
-  Vec3 reach = Vec3::Zero();
-  for (const auto& t : scene.translation) reach += t.amplitude_m * t.axis.cwiseAbs();
+  const Vec3 reach = centre_reach_m(scene);
   const double rb = std::hypot(scene.vial.radius_m, 0.5 * scene.vial.length_m);
   cell_size_ = 2 * r * 1.0001;
   long total = 1;

@@ -16,9 +16,7 @@ JarWalls::JarWalls(const Scene& scene, std::uint32_t balls, double r, const Vec3
   tol_m_ = scene.event.root_tolerance * r;
   g_ = g;
   // Prediction horizon for the moving jar: an eighth of the fastest motion's period.
-  double fastest = 0;
-  for (const auto& t : scene.translation) fastest = std::max(fastest, t.harmonic * scene.frequency_hz);
-  fastest = std::max(fastest, std::fabs(scene.precession.rate_rad_s) / (2 * M_PI));
+  const double fastest = fastest_motion_hz(scene);
   horizon_s_ = fastest > 0 ? 0.125 / fastest : kNever;
   // A lattice step of 1/256 of the horizon: a few hundred events share one frame, and the arcs
   // are extended back by a small fraction of a contact's worth of flight.

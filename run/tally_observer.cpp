@@ -4,11 +4,8 @@ namespace millsim {
 
 TallyObserver::TallyObserver(const Scene& scene, const Engine& engine) {
   // Error blocks of whole motion periods (the translation's base frequency, or the precession).
-  const double f_motion = scene.frequency_hz > 0 && !scene.translation.empty()
-                              ? scene.frequency_hz
-                              : std::fabs(scene.precession.rate_rad_s) / (2 * M_PI);
   tallies_ = std::make_unique<Tallies>(scene.run.warmup_s, scene.run.duration_s, engine.short_contact_s(),
-                                       f_motion > 0 ? 1 / f_motion : 0.0, SpectrumSettings{}, real_impact_speed_m_s(scene));
+                                       motion_period_s(scene), SpectrumSettings{}, real_impact_speed_m_s(scene));
 }
 
 void TallyObserver::finish(const RunContext& ctx, RunOutcome& out) {

@@ -237,6 +237,45 @@ TEST_CASE("[motion.planetary]: the makers' terms make the translation and the sp
   CHECK(has(error_of(planetary, {"motion.planetary.ratio=-2"}), "ratio"));  // an unknown key, named
 }
 
+TEST_CASE("[motion.mixer]: the makers' terms make the frequency, the arm's swing and the jar's pose; [motion.swing] composes") {
+  const std::string mixer = std::string(kBase) + "[motion.mixer]\nfrequency_hz = 25\narm_length_mm = 100\namplitude_mm = 9\n";
+  const Scene s = load_scene_string(mixer, "scene.toml").scene;
+  CHECK(s.mixer.on);
+  CHECK(s.frequency_hz == 25.0);
+  CHECK(s.swing.on());
+  CHECK(s.swing.amplitude_rad == doctest::Approx(0.09).epsilon(1e-15));  // 9 mm of arc on a 100 mm arm
+  CHECK((s.swing.pivot_m - Vec3(0, -0.1, 0)).norm() < 1e-17);
+  CHECK((s.swing.axis - Vec3::UnitZ()).norm() == 0.0);
+  CHECK((s.precession.cone_axis - Vec3::UnitX()).norm() == 0.0);  // the jar along the arc's tangent
+  CHECK(s.precession.rate_rad_s == 0.0);
+  CHECK(s.translation.empty());
+  const std::string text = scene_to_toml(s);
+  CHECK(has(text, "[motion.mixer]"));
+  CHECK_FALSE(has(text, "[motion.swing]"));
+  const Scene b = load_scene_string(text, "resolved.toml").scene;
+  CHECK(scene_to_toml(b) == text);
+  CHECK(b.swing.amplitude_rad == s.swing.amplitude_rad);
+  CHECK(has(error_of(mixer, {"motion.frequency_hz=10"}), "does not go with [motion.mixer]"));
+  CHECK(has(error_of(mixer, {"motion.mixer.frequency_hz=0"}), "motion.mixer.frequency_hz"));
+  CHECK(has(error_of(mixer, {"motion.mixer.amplitude_mm=400"}), "at most 180"));
+  CHECK(has(error_of(std::string(kBase) + "[motion.mixer]\nfrequency_hz = 25\namplitude_mm = 9\n"), "arm_length_mm"));
+  CHECK(has(error_of(mixer + "[motion.planetary]\ndisc_rpm = 300\nsun_radius_mm = 70.5\n"), "a jar is in one mill"));
+  // The general swing, after a translation: written back as it was read.
+  const std::string swing = std::string(kBase) +
+                            "[motion]\nfrequency_hz = 10\n[[motion.translation]]\naxis = \"x\"\namplitude_mm = 5\n"
+                            "[motion.swing]\npivot_mm = [0, 0, 80]\naxis = \"y\"\namplitude_deg = 12\nphase_deg = 30\n";
+  const Scene w = load_scene_string(swing, "scene.toml").scene;
+  CHECK(w.swing.amplitude_rad == doctest::Approx(12 * M_PI / 180));
+  CHECK((w.swing.pivot_m - Vec3(0, 0, 0.08)).norm() < 1e-17);
+  const std::string wtext = scene_to_toml(w);
+  CHECK(has(wtext, "[motion.swing]"));
+  CHECK(scene_to_toml(load_scene_string(wtext, "resolved.toml").scene) == wtext);
+  CHECK(has(error_of(swing, {"motion.swing.amplitude_deg=0"}), "must be in (0, 180]"));
+  CHECK(has(error_of(std::string(kBase) + "[motion.swing]\npivot_mm = [0, 0, 80]\namplitude_deg = 12\n"), "frequency_hz > 0"));
+  // A scene without a swing writes none: its text (a study cell's key) is unchanged.
+  CHECK_FALSE(has(scene_to_toml(load_scene_string(kBase, "scene.toml").scene), "swing"));
+}
+
 TEST_CASE("[powder] milling_time_min: minutes in, seconds inside, written back only when given; it needs a powder mass") {
   const Scene s = load_scene_string(std::string(kBase) + "[powder]\nmass_g = 5\nmilling_time_min = 90\n", "scene.toml").scene;
   CHECK(s.milling_time_s == 5400.0);

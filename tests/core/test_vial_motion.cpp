@@ -203,3 +203,41 @@ TEST_CASE("planetary mill: the jar's centre goes round the disc's axis at Omega,
   }
   CHECK(fastest <= wall_speed_bound_m_s(s));
 }
+
+TEST_CASE("mixer mill: the jar swings on an arc about its pivot, its axis along the arc's tangent; with other motions composed") {
+  const Scene s = test::scene_from("[vial]\ndiameter_mm = 26\nlength_mm = 55\n[motion.mixer]\nfrequency_hz = 25\n"
+                                   "arm_length_mm = 100\namplitude_mm = 9\n[balls]\ndiameter_mm = 10\ncount = 1\n");
+  const VialMotion vm(s);
+  CHECK(vm.translates());
+  CHECK(vm.rotates());
+  const double w = 2 * M_PI * 25, theta0 = 0.09, arm = 0.1;
+  for (double t : {0.0, 0.0031, 0.01, 0.0377}) {
+    const VialState v = vm.at(t);
+    const double theta = theta0 * std::sin(w * t);
+    // the centre on the arm's circle about (0, -arm, 0), at angle theta from +y; the axis turned as much
+    CHECK((v.centre - (Vec3(0, -arm, 0) + arm * Vec3(-std::sin(theta), std::cos(theta), 0))).norm() < 1e-16);
+    CHECK((v.axis - Vec3(std::cos(theta), std::sin(theta), 0)).norm() < 1e-15);
+    CHECK((v.omega - theta0 * w * std::cos(w * t) * Vec3::UnitZ()).norm() < 1e-12);
+  }
+  check_against_finite_differences(vm);
+  // The bounds the wall search uses: the arc's speed theta0 w arm and the axis's rate theta0 w.
+  CHECK(vm.max_speed() == doctest::Approx(theta0 * w * arm).epsilon(1e-14));
+  CHECK(vm.axis_rate_bound() == doctest::Approx(theta0 * w).epsilon(1e-14));
+  double fastest = 0;
+  for (double t = 0; t < 0.04; t += 1e-5) {
+    const VialState v = vm.at(t);
+    for (const Vec3& body : {Vec3(0.013, 0, 0.0275), Vec3(0, -0.013, -0.0275)})
+      fastest = std::max(fastest, v.wall_velocity(v.centre + v.rotation * body).norm());
+  }
+  CHECK(fastest <= wall_speed_bound_m_s(s));
+  CHECK(fastest >= 0.9 * theta0 * w * arm);
+  // A swing after a translation and a wobbling precession: the composition's derivatives.
+  const Swing sw{Vec3(0.01, 0.0, 0.08), Vec3(0.0, 0.6, 0.8), 0.2, 0.4};
+  Precession p;
+  p.cone_axis = Vec3::UnitX(), p.tilt_rad = 0.26, p.rate_rad_s = 2 * M_PI * 17.6;
+  for (bool spin : {false, true}) {
+    p.spin = spin;
+    CAPTURE(spin);
+    check_against_finite_differences(VialMotion(17.6, {{Vec3::UnitX(), 0.025, 1, 0.0}, {Vec3::UnitY(), 0.006, 1, 0.5 * M_PI}}, p, sw));
+  }
+}

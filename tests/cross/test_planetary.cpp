@@ -55,7 +55,7 @@ Scene planetary(double psi0, double k = 0, double sun_radius = kSunRadius, doubl
                           "[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 0.6\nwarmup_s = 0\n");
 }
 
-struct Swing {
+struct PendulumSwing {
   double period_s, amplitude_rad;
   bool circulates;  ///< psi went round: the ball was carried round with the jar
 };
@@ -63,7 +63,7 @@ struct Swing {
 /// The ball's angle from the direction away from the disc, sampled every 0.1 ms over 0.6 s: the
 /// mean period between its downward zero crossings, its largest |angle| after 0.15 s, and
 /// whether it went round.
-Swing swing_of(EngineKind kind, const Scene& s) {
+PendulumSwing swing_of(EngineKind kind, const Scene& s) {
   auto eng = make_engine(kind, s);
   const VialMotion motion(s);
   test::Collect sink;
@@ -96,7 +96,7 @@ TEST_CASE("a ball rolling on the wall of a jar fixed to the sun disc swings with
   for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
     const std::string name = engine_name(kind);
     CAPTURE(name);
-    const Swing w = swing_of(kind, s);
+    const PendulumSwing w = swing_of(kind, s);
     MESSAGE(name << ": period " << w.period_s << " s, amplitude " << w.amplitude_rad * 180 / M_PI << " deg");
     CHECK_FALSE(w.circulates);
     CHECK(w.period_s == test::rel(period, 2e-3));  // measured within 1e-5 in both
@@ -111,8 +111,8 @@ TEST_CASE("above the critical speed ratio the jar carries the ball round, below 
   for (EngineKind kind : {EngineKind::soft, EngineKind::event}) {
     const std::string name = engine_name(kind);
     CAPTURE(name);
-    const Swing below = swing_of(kind, planetary(M_PI / 2, 0.98 * k_c, R, 1.0));
-    const Swing above = swing_of(kind, planetary(M_PI / 2, 1.02 * k_c, R, 1.0));
+    const PendulumSwing below = swing_of(kind, planetary(M_PI / 2, 0.98 * k_c, R, 1.0));
+    const PendulumSwing above = swing_of(kind, planetary(M_PI / 2, 1.02 * k_c, R, 1.0));
     MESSAGE(name << ": at 0.98 k_c it rocks to " << below.amplitude_rad * 180 / M_PI << " deg (the closed form: "
                  << std::acos(-0.98 * 0.98) * 180 / M_PI << "), at 1.02 k_c carried round: " << above.circulates);
     CHECK_FALSE(below.circulates);
