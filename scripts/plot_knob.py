@@ -1,11 +1,12 @@
 #!/usr/bin/python3
-"""Draw a planetary-mill study against its knobs (configs/planetary_study.toml): E_d, the
-specific power and the stress frequency against the speed ratio, one line per disc speed and
-ball load, both engines; and the stress-energy distribution (the impact-energy spectrum) of
-each speed ratio at one disc speed and load.
+"""Draw a mill study against its knob: E_d, the specific power and the stress frequency against
+the knob, one line per ball load (and disc speed), both engines; and the stress-energy
+distribution (the impact-energy spectrum) at each knob value for one load (and disc speed).
+The knob is the speed ratio for a planetary mill (configs/planetary_study.toml, readings named
+k<ratio>_rpm<speed>) and the frequency for a mixer mill (configs/mixer_study.toml, f<hz>hz).
 
-Usage: scripts/plot_knob.py DIR [--rpm 400] [--balls 50]
-DIR holds study.h5 written by `millsim compare`; its readings are named k<ratio>_rpm<speed>.
+Usage: scripts/plot_knob.py DIR [--rpm 400] [--balls N]
+DIR holds study.h5 written by `millsim compare`. --balls defaults to the middle load.
 Writes DIR/knob_Ed.png/.pdf and DIR/knob_spectra.png/.pdf. Error bars are one standard error
 (block averages). Needs Debian's python3-h5py and python3-matplotlib: run it with /usr/bin/python3.
 """
@@ -23,7 +24,12 @@ import numpy as np  # noqa: E402
 plt.rcParams.update({"font.size": 9, "legend.fontsize": 7, "savefig.dpi": 200, "axes.grid": True, "grid.alpha": 0.25,
                      "pdf.fonttype": 42})
 STYLE = {"soft": dict(ls="-", marker="o"), "event": dict(ls="--", marker="s")}
-NAME = re.compile(r"^k([+-]?[0-9.]+)_rpm([0-9.]+)$")
+# Each mill's readings: the name's pattern, the knob's axis label, and whether a second knob
+# (the planetary disc speed) splits the lines.
+KNOBS = [
+    (re.compile(r"^k([+-]?[0-9.]+)_rpm([0-9.]+)$"), "speed ratio k (the makers' 1 : k)", "rpm"),
+    (re.compile(r"^f([0-9.]+)hz$"), "frequency (Hz)", None),
+]
 
 
 def text(ds):
@@ -34,7 +40,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir")
     ap.add_argument("--rpm", type=float, default=400.0, help="disc speed of the spectra panel [rpm]")
-    ap.add_argument("--balls", type=int, default=50, help="ball count of the spectra panel")
+    ap.add_argument("--balls", type=int, default=None, help="ball count of the spectra panel (default: the middle load)")
     a = ap.parse_args()
     with h5py.File(os.path.join(a.dir, "study.h5"), "r") as f:
         c = f["cells"]
@@ -42,13 +48,26 @@ def main():
         cols = {k: c[k][()] for k in ("E_d_W", "E_d_stderr_W", "collision_rate_per_s", "collision_rate_stderr_per_s",
                                       "n_balls", "ball_mass_g", "energy_fraction")}
         edges = c["energy_edges_J"][()]
-    knobs = [NAME.match(r) for r in reading]
-    if not any(knobs):
-        raise SystemExit(f"{a.dir}: no reading is named k<ratio>_rpm<speed> (configs/planetary_study.toml)")
+    for pattern, xlabel, second in KNOBS:
+        knobs = [pattern.match(r) for r in reading]
+        if any(knobs):
+            break
+    else:
+        raise SystemExit(f"{a.dir}: no reading is named k<ratio>_rpm<speed> or f<hz>hz (configs/planetary_study.toml, "
+                         "configs/mixer_study.toml)")
     k = np.array([float(m.group(1)) if m else np.nan for m in knobs])
-    rpm = np.array([float(m.group(2)) if m else np.nan for m in knobs])
+    # the second knob, or one value for every cell (a mill with one knob)
+    rpm = np.array([(float(m.group(2)) if second else 0.0) if m else np.nan for m in knobs])
     engine = np.array(engine)
     balls = cols["n_balls"].astype(int)
+    loads = sorted(set(balls))
+    if a.balls is None:
+        a.balls = loads[len(loads) // 2]
+    if not second:
+        a.rpm = 0.0
+
+    def series(s, n):
+        return f"{s:g} rpm, {n} balls" if second else f"{n} ball{'s' if n != 1 else ''}"
 
     fig, ax = plt.subplots(1, 3, figsize=(10, 3.6))
     combos = [(s, n) for s in sorted(set(rpm[~np.isnan(rpm)])) for n in sorted(set(balls))]
@@ -59,12 +78,12 @@ def main():
             if not m.any():
                 continue
             o = np.argsort(k[m])
-            kw = dict(STYLE[e], ms=3, color=colour[(s, n)], label=f"{s:g} rpm, {n} balls" if e == "soft" else None)
+            kw = dict(STYLE[e], ms=3, color=colour[(s, n)], label=series(s, n) if e == "soft" else None)
             ax[0].errorbar(k[m][o], cols["E_d_W"][m][o], yerr=cols["E_d_stderr_W"][m][o], **kw)
             ax[1].plot(k[m][o], (cols["E_d_W"] / (1e-3 * cols["ball_mass_g"]))[m][o], **kw)
             ax[2].errorbar(k[m][o], cols["collision_rate_per_s"][m][o], yerr=cols["collision_rate_stderr_per_s"][m][o], **kw)
     for x, label in zip(ax, ("E_d (W)", "specific power (W per kg of balls)", "stress frequency (real impacts/s)")):
-        x.set_xlabel("speed ratio k (the makers' 1 : k)")
+        x.set_xlabel(xlabel)
         x.set_ylabel(label)
         x.set_yscale("log")
     ax[0].legend(ncol=1, fontsize=5, title="solid: soft, dashed: event", title_fontsize=5)
@@ -80,13 +99,13 @@ def main():
             m = (engine == e) & (rpm == a.rpm) & (balls == a.balls) & (k == kk)
             if m.any():
                 ax.plot(centres, cols["energy_fraction"][m][0], ls=STYLE[e]["ls"], color=plt.cm.viridis(i / max(1, len(ratios) - 1)),
-                        label=f"k = {kk:g}" if e == "soft" else None)
+                        label=(f"k = {kk:g}" if second else f"{kk:g} Hz") if e == "soft" else None)
     ax.text(0.02, 0.97, "solid: soft, dashed: event; the first bin holds the real\nimpacts that dissipate (almost) nothing",
             transform=ax.transAxes, va="top", fontsize=6)
     ax.set_xscale("log")
     ax.set_xlabel("energy dissipated per real impact (J)")
     ax.set_ylabel("share of real impacts per bin")
-    ax.set_title(f"stress-energy distribution, {a.rpm:g} rpm, {a.balls} balls", fontsize=9)
+    ax.set_title(f"stress-energy distribution, {series(a.rpm, a.balls)}", fontsize=9)
     ax.legend(fontsize=6)
     fig.tight_layout()
     for ext in ("png", "pdf"):
