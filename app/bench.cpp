@@ -167,8 +167,8 @@ void time_window(const BenchArgs& a, const Scene& s, bool soft, int rep, Measure
   }
 }
 
-/// The engine's table over the bench cells: the SPEX scene's two, and the planetary mill's
-/// densest shipped cell when its scene sits beside the SPEX scene. With several thread counts
+/// The engine's table over the bench cells: the SPEX scene's two, and the planetary and mixer
+/// mills' densest shipped cells when their scenes sit beside the SPEX scene. With several thread counts
 /// (soft), one engine per count, their windows alternating.
 void bench_engine(const BenchArgs& a, EngineKind kind) {
   struct BenchCell {
@@ -180,6 +180,9 @@ void bench_engine(const BenchArgs& a, EngineKind kind) {
   if (const std::string pm = (std::filesystem::path(a.scene).parent_path() / "planetary_pm100.toml").string();
       std::filesystem::exists(pm))
     cells.push_back({"PM 100, 100 balls", pm, {"balls.count=100"}});
+  if (const std::string mm = (std::filesystem::path(a.scene).parent_path() / "mixer_mm400.toml").string();
+      std::filesystem::exists(mm))
+    cells.push_back({"MM 400, 4 balls", mm, {"balls.count=4"}});
   const bool soft = kind == EngineKind::soft;
   if (soft)
     std::printf("soft-sphere   %-17s %6s %7s %12s %10s %14s %14s %9s %12s\n", "cell", "balls", "threads", "ns/ball-step",

@@ -459,7 +459,7 @@ int cmd_render(const RenderArgs& a) {
 /// `millsim bench`: its flags into `a`.
 CLI::App* add_bench_command(CLI::App& app, millsim::BenchArgs& a) {
   CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
-  bench->add_option("--scene", a.scene, "SPEX scene the benchmark cells are derived from (the planetary cell: planetary_pm100.toml beside it)")->capture_default_str();
+  bench->add_option("--scene", a.scene, "SPEX scene the benchmark cells are derived from (the planetary and mixer cells: planetary_pm100.toml and mixer_mm400.toml beside it)")->capture_default_str();
   bench->add_option("--engine", a.engines, "soft | event | both")->capture_default_str();
   bench->add_option("--simulate", a.simulate_s, "simulated seconds per measurement after warm-up")->capture_default_str();
   bench->add_option("--warmup", a.warmup_s, "simulated warm-up seconds before timing")->capture_default_str();
