@@ -73,7 +73,59 @@ inline double max_wall_overlap(const CavityCoords& cc, double r, double R, doubl
   return std::fmax(r + cc.rho - R, r + std::fabs(cc.xi) - half_L);
 }
 
-/// Cavity volume pi R^2 L [m^3].
-inline double cavity_volume(double R, double L) { return M_PI * R * R * L; }
+/// The rounded jar (VialGeometry::fillet_m) as a ball of radius r sees it: its centre stays
+/// within tube = f - r of the core cylinder (radius a = R - f, half-length b = L/2 - f). Only
+/// where f > r (rounded_for): a ball no larger than the fillet touches it; a larger one meets
+/// the side and the cap before the fillet (its nearest point to the rim, at (R - 0.29 r,
+/// L/2 - 0.29 r) in the corner, is outside the fillet's solid when f < r), so the flat walls
+/// bound it.
+struct RoundedLimits {
+  double core_radius;       ///< a = R - f [m]
+  double core_half_length;  ///< b = L/2 - f [m]
+  double tube;              ///< f - r [m]
+};
+inline bool rounded_for(const VialGeometry& v, double r) { return v.fillet_m > r; }
+inline RoundedLimits rounded_limits(const VialGeometry& v, double r) {
+  return {v.radius_m - v.fillet_m, 0.5 * v.length_m - v.fillet_m, v.fillet_m - r};
+}
+
+/// Overlap of a ball with the rounded wall, one smooth surface from side to cap (>0:
+/// penetrating): the centre's distance from the core, minus the tube. `normal` gets the unit
+/// normal towards the centre (from the core's nearest point), zero deep inside the core. On the
+/// straight side (|xi| <= b) it is wall_depth's side, on a cap's flat part (rho <= a) its cap.
+inline double rounded_overlap(const CavityCoords& cc, const Vec3& axis, const RoundedLimits& k, Vec3& normal) {
+  const double u = std::fmax(cc.rho - k.core_radius, 0.0), w = std::fmax(std::fabs(cc.xi) - k.core_half_length, 0.0);
+  const double dist = std::hypot(u, w);
+  normal = Vec3::Zero();
+  if (dist > 0) {
+    if (u > 0) normal -= (u / (dist * cc.rho)) * cc.radial;
+    if (w > 0) normal -= (std::copysign(w, cc.xi) / dist) * axis;
+  }
+  return dist - k.tube;
+}
+
+/// Which part of the rounded wall a contact belongs to, for the impact record (its kind and wall
+/// id), from the axial coordinate xi of the ball's centre or of the contact point (|xi| passes b
+/// at the same place for both, the normal being radial there): the side where |xi| <= b (the
+/// straight part), else the cap on xi's side (its flat part and the fillet).
+inline int rounded_wall_part(double xi, const RoundedLimits& k) {
+  return std::fabs(xi) <= k.core_half_length ? kWallSide : (xi < 0 ? kWallCapMinus : kWallCapPlus);
+}
+
+/// Largest overlap of a ball of radius r with the jar's walls, whatever its shape (<= 0: inside).
+inline double max_wall_overlap(const CavityCoords& cc, const Vec3& axis, double r, const VialGeometry& v) {
+  if (!rounded_for(v, r)) return max_wall_overlap(cc, r, v.radius_m, 0.5 * v.length_m);
+  Vec3 n;
+  return rounded_overlap(cc, axis, rounded_limits(v, r), n);
+}
+
+/// Cavity volume of the rounded jar [m^3] by Steiner's formula for the core cylinder K
+/// (radius a, length h) grown by f: V + S f + M f^2 + 4/3 pi f^3, S = 2 pi a^2 + 2 pi a h its
+/// surface, M = pi h + pi^2 a its integrated mean curvature. f = 0: pi R^2 L; a = 0: the capsule.
+inline double cavity_volume(const VialGeometry& v) {
+  const double f = v.fillet_m, a = v.radius_m - f, h = v.length_m - 2 * f;
+  return M_PI * a * a * h + (2 * M_PI * a * a + 2 * M_PI * a * h) * f + (M_PI * h + M_PI * M_PI * a) * f * f +
+         4.0 / 3.0 * M_PI * f * f * f;
+}
 
 }  // namespace millsim

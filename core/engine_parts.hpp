@@ -88,12 +88,12 @@ class ScopedStopwatch {
 /// whose centre lies further than tolerance_m outside the cavity shrunk by radius_m, naming the
 /// engine, the ball, the time and the likely cause (likely_cause() is called only then).
 template <class Cause>
-void check_balls_inside(const char* engine_label, const VialState& vial, double R, double half_L, std::span<const Vec3> x,
+void check_balls_inside(const char* engine_label, const VialState& vial, const VialGeometry& shape, std::span<const Vec3> x,
                         std::span<const Vec3> v, std::span<const Vec3> w, double radius_m, double tolerance_m, double t,
                         Cause&& likely_cause) {
   for (std::size_t i = 0; i < x.size(); ++i) {
     const bool finite = x[i].allFinite() && v[i].allFinite() && w[i].allFinite();
-    const double out = finite ? max_wall_overlap(cavity_coords(vial.centre, vial.axis, x[i]), radius_m, R, half_L) : 0.0;
+    const double out = finite ? max_wall_overlap(cavity_coords(vial.centre, vial.axis, x[i]), vial.axis, radius_m, shape) : 0.0;
     if (finite && out <= tolerance_m) continue;
     std::ostringstream o;
     o << engine_label << " engine: ball " << i;

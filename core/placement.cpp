@@ -14,16 +14,18 @@ namespace millsim {
 
 double fill_fraction(const Scene& s) {
   const double vb = 4.0 / 3.0 * M_PI * std::pow(s.balls.radius_m, 3);
-  return s.balls.count * vb / cavity_volume(s.vial.radius_m, s.vial.length_m);
+  return s.balls.count * vb / cavity_volume(s.vial);
 }
 
 namespace {
 
 /// Sites of an HCP lattice of spacing s in the body frame, each with clearance `margin` + r
-/// from every wall.
-std::vector<Vec3> lattice_sites(double s, double r, double margin, double R, double L) {
+/// from every wall (for a rounded jar, from its fillets too).
+std::vector<Vec3> lattice_sites(double s, double r, double margin, const VialGeometry& vial) {
   std::vector<Vec3> sites;
+  const double R = vial.radius_m, L = vial.length_m;
   const double rmax = R - r - margin, zmax = 0.5 * L - r - margin;
+  const bool rounded = rounded_for(vial, r + margin);
   if (rmax < 0 || zmax < 0) return sites;
   const double h = s * std::sqrt(2.0 / 3.0), row = s * std::sqrt(3.0) / 2.0;
   const int nz = static_cast<int>(std::floor(2 * zmax / h + 1e-12)) + 1;
@@ -34,7 +36,11 @@ std::vector<Vec3> lattice_sites(double s, double r, double margin, double R, dou
     for (int j = -nxy; j <= nxy; ++j)
       for (int i = -nxy; i <= nxy; ++i) {
         const double x = (i + 0.5 * (j & 1)) * s + ox, y = j * row + oy;
-        if (x * x + y * y <= rmax * rmax) sites.emplace_back(x, y, z0 + k * h);
+        if (x * x + y * y > rmax * rmax) continue;
+        const Vec3 site(x, y, z0 + k * h);
+        if (rounded && max_wall_overlap(cavity_coords(Vec3::Zero(), Vec3::UnitZ(), site), Vec3::UnitZ(), r + margin, vial) > 0)
+          continue;  // in a rounded rim's corner
+        sites.push_back(site);
       }
   }
   return sites;
@@ -48,7 +54,7 @@ struct RngDeleter {
 
 BallSetup place_balls(const Scene& scene, const VialMotion& motion) {
   const VialState v0 = motion.at(0.0);
-  const double r = scene.balls.radius_m, R = scene.vial.radius_m, L = scene.vial.length_m;
+  const double r = scene.balls.radius_m;
   const int n = scene.balls.count;
   BallSetup out;
   out.position.reserve(n);
@@ -56,7 +62,7 @@ BallSetup place_balls(const Scene& scene, const VialMotion& motion) {
     for (int i = 0; i < n; ++i) {
       const auto& b = scene.balls.explicit_init[i];
       const Vec3 x = v0.centre + b.position_m;
-      const double ov = max_wall_overlap(cavity_coords(v0.centre, v0.axis, x), r, R, 0.5 * L);
+      const double ov = max_wall_overlap(cavity_coords(v0.centre, v0.axis, x), v0.axis, r, scene.vial);
       if (ov > 1e-12 * r) {
         std::ostringstream o;
         o << scene.source_name << ": balls.at[" << i << "] pokes " << ov * 1e3 << " mm out of the cavity";
@@ -81,7 +87,7 @@ BallSetup place_balls(const Scene& scene, const VialMotion& motion) {
   double jitter = 0;
   for (double f = 3.0; f > 1.0; f = std::fmax(1.0 + 1e-9, 1.0 + (f - 1.0) * 0.97)) {
     const double sc = d * f, jc = 0.499 * (sc - d);
-    auto cand = lattice_sites(sc, r, jc, R, L);
+    auto cand = lattice_sites(sc, r, jc, scene.vial);
     if (static_cast<int>(cand.size()) >= n) {
       sites = std::move(cand);
       jitter = jc;

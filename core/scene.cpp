@@ -134,6 +134,9 @@ void write_rest(std::ostringstream& o, const Scene& s) {
 std::string scene_to_toml(const Scene& s) {
   std::ostringstream o;
   o << "[vial]\ndiameter_mm = " << num(2e3 * s.vial.radius_m) << "\nlength_mm = " << num(1e3 * s.vial.length_m) << "\n";
+  // Written only when not the flat cylinder: a scene without it keeps its text (a study cell's key).
+  if (s.vial.is_capsule()) o << "shape = \"capsule\"\n";
+  else if (s.vial.fillet_m > 0) o << "shape = \"rounded\"\nfillet_mm = " << num(1e3 * s.vial.fillet_m) << "\n";
   if (s.planetary.on) {  // the makers' terms, which the translation and precession are made from
     o << "\n[motion.planetary]\ndisc_rpm = " << num(s.planetary.disc_rpm) << "\nspeed_ratio = " << num(s.planetary.speed_ratio)
       << "\nsun_radius_mm = " << num(1e3 * s.planetary.sun_radius_m) << "\n";

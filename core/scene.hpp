@@ -78,9 +78,15 @@ struct MixerMotion {
   double amplitude_m() const { return 1e-3 * amplitude_mm; }
 };
 
+/// The jar's inner shape (docs/model.md §1): a cylinder of radius R and length L whose cap-side
+/// rims are rounded with a fillet of radius f, 0 <= f <= min(R, L/2): the points within f of the
+/// core cylinder of radius R - f and length L - 2f. f = 0 is the flat-capped cylinder (the
+/// default), f = R the capsule (hemispherical ends; L is then its whole inner length).
 struct VialGeometry {
   double radius_m = 0.019;   ///< inner radius R_v [m]
-  double length_m = 0.057;   ///< inner length L_v [m]
+  double length_m = 0.057;   ///< inner length L_v [m], end to end
+  double fillet_m = 0.0;     ///< the rims' fillet radius f [m]; 0: flat caps, sharp rims
+  bool is_capsule() const { return fillet_m > 0 && fillet_m == radius_m; }
 };
 
 struct Material {

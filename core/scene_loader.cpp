@@ -123,12 +123,29 @@ TranslationTerm read_translation(const toml::table& t, const std::string& path, 
 void read_vial(const toml::table& root, const LoadContext& ctx, LoadedScene& out) {
   const std::string& file = ctx.file;
   Scene& s = out.scene;
-  TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm"});
+  TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm", "shape", "fillet_mm"});
   double d = r.number("diameter_mm", 38.0), l = r.number("length_mm", 57.0);
   if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
   if (l <= 0) r.fail("length_mm", "must be > 0 (got " + fmt(l) + ")");
   s.vial.radius_m = 0.5e-3 * d;
   s.vial.length_m = 1e-3 * l;
+  // The shape (docs/model.md §1): "cylinder" (flat caps), "rounded" (rims with a fillet of
+  // fillet_mm) or "capsule" (hemispherical ends, the fillet the radius; length_mm end to end).
+  const std::string shape = r.string("shape").value_or("cylinder");
+  if (shape == "cylinder") {
+    if (r.has("fillet_mm")) r.fail("fillet_mm", "goes with shape = \"rounded\" (a cylinder's rims are sharp)");
+  } else if (shape == "capsule") {
+    if (r.has("fillet_mm")) r.fail("fillet_mm", "is the radius in a capsule: leave it out");
+    if (l < d) r.fail("length_mm", "is " + fmt(l) + " mm: a capsule's length, end to end, must be at least its diameter (" + fmt(d) + " mm)");
+    s.vial.fillet_m = s.vial.radius_m;
+  } else if (shape == "rounded") {
+    const double f = r.required_number("fillet_mm");
+    if (!(f > 0 && f <= 0.5 * d && f <= 0.5 * l))
+      r.fail("fillet_mm", "must be in (0, " + fmt(std::min(0.5 * d, 0.5 * l)) + "] mm, at most the radius and half the length (got " + fmt(f) + ")");
+    s.vial.fillet_m = 1e-3 * f;
+  } else {
+    r.fail("shape", "must be \"cylinder\", \"rounded\" or \"capsule\" (got \"" + shape + "\")");
+  }
 }
 
 /// [motion.planetary] into the scene: the makers' terms, and the translation (the jar centre's

@@ -258,7 +258,8 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   ++collisions_;
   const double work = c.impulse.dot(u);  // the wall's work J.u (docs/model.md §5.1)
   wall_work_ += work;
-  record(impact_record(c, approach, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, wall, tc != TcChange::none, work,
+  record(impact_record(c, approach, t, touch.part == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap, i, touch.part,
+                       tc != TcChange::none, work,
                        walls_.to_body(p, t)),
          *sink_);
 }
@@ -273,7 +274,7 @@ void EventDrivenEngine::advance_to(double t_end, ImpactSink& sink) {
     o << "a missed wall contact (event_driven.root_tolerance = " << scene_.event.root_tolerance << ")";
     return o.str();
   };
-  check_balls_inside("event-driven", walls_.motion().at(time_), scene_.vial.radius_m, 0.5 * scene_.vial.length_m, b.position, b.velocity,
+  check_balls_inside("event-driven", walls_.motion().at(time_), scene_.vial, b.position, b.velocity,
                      b.spin, r_, 1e-6 * r_, time_, cause);
 }
 

@@ -13,11 +13,14 @@ JarWalls::JarWalls(const Scene& scene, std::uint32_t balls, double r, const Vec3
   radius_ = scene.vial.radius_m;
   half_length_ = 0.5 * scene.vial.length_m;
   lim_ = {radius_ - r, half_length_ - r};
+  if (rounded_for(scene.vial, r)) lim_.rounded = true, lim_.rim = rounded_limits(scene.vial, r);
   tol_m_ = scene.event.root_tolerance * r;
   g_ = g;
-  // Prediction horizon for the moving jar: an eighth of the fastest motion's period.
+  // Prediction horizon for the moving jar: an eighth of the fastest motion's period. A still
+  // rounded jar has no closed form: the moving jar's search serves it, in windows of 10 ms
+  // (a ball at rest on its wall is re-checked a hundred times a second).
   const double fastest = fastest_motion_hz(scene);
-  horizon_s_ = fastest > 0 ? 0.125 / fastest : kNever;
+  horizon_s_ = fastest > 0 ? 0.125 / fastest : lim_.rounded ? 0.01 : kNever;
   // A lattice step of 1/256 of the horizon: a few hundred events share one frame, and the arcs
   // are extended back by a small fraction of a contact's worth of flight.
   frame_lattice_s_ = horizon_s_ / 256;
@@ -28,7 +31,7 @@ JarWalls::JarWalls(const Scene& scene, std::uint32_t balls, double r, const Vec3
 WallNext JarWalls::next(std::uint32_t i, std::uint64_t arc_count, double t_now, const BallArc& arc, double before) {
   Cache& wc = cache_[i];
   if (wc.count != arc_count) wc = Cache{arc_count, t_now, WallHit{}};
-  if (!moving_) {
+  if (!moving_ && !lim_.rounded) {
     if (wc.hit.t == kNever && wc.searched_to != kNever) {
       wc.hit = predict_wall_still(still_.centre, still_.axis, lim_, arc, g_, t_now);
       wc.searched_to = kNever;  // the closed form is complete
@@ -66,13 +69,13 @@ WallTouch JarWalls::touch(Vec3& x, int wall, double t) {
   const Vec3 axis = moving_ ? motion_.axis_frame(t).axis : still_.axis;
   const CavityCoords cc = cavity_coords(centre, axis, x);
   Vec3 n;
-  const double overlap = wall_overlap(cc, axis, r_, radius_, half_length_, wall, n);
+  const double overlap = lim_.rounded ? rounded_overlap(cc, axis, lim_.rim, n) : wall_overlap(cc, axis, r_, radius_, half_length_, wall, n);
   if (overlap > tol_m_) {  // beyond the finder's tolerance: put the ball back on the wall, and count it
     x += overlap * n;
     ++counts.corrections;
   }
   const Vec3 p = x - r_ * n;
-  return {n, p, u_c + omega.cross(p - centre)};
+  return {n, p, u_c + omega.cross(p - centre), lim_.rounded ? rounded_wall_part(cc.xi, lim_.rim) : wall};
 }
 
 const VialMotion::AxisFrame& JarWalls::lattice_frame(double t, double& t_k) {

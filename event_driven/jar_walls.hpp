@@ -23,9 +23,11 @@ struct WallNext {
 };
 
 /// A ball touching a wall at t: the wall's unit normal (from the wall to the ball's centre), the
-/// contact point [m] and the wall's velocity there [m/s].
+/// contact point [m] and the wall's velocity there [m/s], and the wall the impact record names
+/// (a rounded jar's one surface is named by the part touched, rounded_wall_part).
 struct WallTouch {
   Vec3 n, point, wall_velocity;
+  int part;
 };
 
 class JarWalls {

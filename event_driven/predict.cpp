@@ -108,6 +108,21 @@ void wall_gaps(const VialMotion::AxisFrame& f, const CavityLimits& lim, const Ve
                double rate[3]) {
   const Vec3 d = x - f.centre, dd = v - f.velocity;
   const double xi = d.dot(f.axis), xi_rate = dd.dot(f.axis) + d.dot(f.axis_rate);
+  if (lim.rounded) {
+    // tube^2 - u^2 - w^2 with u = (rho - a)+, w = (|xi| - b)+: the squared distance from the core
+    // cylinder against the tube's (core/cavity.hpp), one smooth wall. u u' = (1 - a / rho) (rho^2)' / 2
+    // (no division at the capsule's a = 0), w w' = w sign(xi) xi'.
+    const double rho2 = d.squaredNorm() - xi * xi, rho2_rate = 2.0 * (d.dot(dd) - xi * xi_rate);
+    const double rho = std::sqrt(std::max(rho2, 0.0)), a = lim.rim.core_radius;
+    const double u = std::max(rho - a, 0.0), w = std::max(std::fabs(xi) - lim.rim.core_half_length, 0.0);
+    const double uu_rate = rho > a ? (1 - a / rho) * 0.5 * rho2_rate : 0.0;
+    const double ww_rate = w > 0 ? w * (xi < 0 ? -xi_rate : xi_rate) : 0.0;
+    gap[0] = lim.rim.tube * lim.rim.tube - u * u - w * w;
+    rate[0] = -2.0 * (uu_rate + ww_rate);
+    gap[1] = gap[2] = kNever;
+    rate[1] = rate[2] = 0.0;
+    return;
+  }
   gap[0] = lim.side * lim.side - (d.squaredNorm() - xi * xi);
   rate[0] = -2.0 * (d.dot(dd) - xi * xi_rate);
   gap[1] = lim.cap + xi;
@@ -148,7 +163,8 @@ GapCurvature::GapCurvature(const VialMotion& motion, const CavityLimits& lim, co
       w1(motion.axis_rate_bound()),
       w2(motion.axis_accel_bound()),
       D(std::hypot(lim.side, lim.cap)),  // |x - c| while the ball is inside
-      max_speed(motion.max_speed()) {}
+      max_speed(motion.max_speed()),
+      tube(lim.rounded ? lim.rim.tube : -1.0) {}
 
 double wall_free_until(const GapCurvature& bounds, const VialMotion::AxisFrame& frame, double t_k, const CavityLimits& lim,
                        const BallArc& arc, const Vec3& g, double t_to, double tol_m) {

@@ -3,6 +3,7 @@
 // against the still vial in closed form (polynomials), against the moving vial by a root
 // finder that provably returns the earliest contact. Pure functions of the ball's arc and the
 // vial motion, so a test can compare them with brute force.
+#include "core/cavity.hpp"
 #include "core/scene.hpp"
 #include "core/vial_motion.hpp"
 
@@ -48,10 +49,14 @@ inline double ball_ball_time(const Vec3& dx, const Vec3& dv, double sigma) {
   return p.meets() ? p.time() : kNever;
 }
 
-/// The cavity as the ball centre sees it: free region |xi| <= h, rho <= s.
+/// The cavity as the ball centre sees it: free region |xi| <= h, rho <= s; in a jar whose
+/// rounded rims the ball touches (core/cavity.hpp, rounded_for), also within `rim.tube` of the
+/// core cylinder, and that one smooth surface is the only wall (wall 0; the caps' gaps are +inf).
 struct CavityLimits {
   double side;  ///< R - r [m]
   double cap;   ///< L/2 - r [m]
+  bool rounded = false;
+  RoundedLimits rim{};
 };
 
 struct WallHit {
@@ -80,9 +85,9 @@ WallHit predict_wall_moving(const VialMotion& motion, const CavityLimits& lim, c
                             double t_from, double t_to, double tol_m);
 
 /// Each gap's contact tolerance for a tolerance tol_m [m] on the ball's centre: [0] side (in
-/// the squared gap's units, 2 (R - r) tol_m), [1] and [2] caps (tol_m).
+/// the squared gap's units, 2 (R - r) tol_m; rounded, 2 tube tol_m), [1] and [2] caps (tol_m).
 inline void gap_tolerances(const CavityLimits& lim, double tol_m, double tol[3]) {
-  tol[0] = 2 * lim.side * tol_m;
+  tol[0] = 2 * (lim.rounded ? lim.rim.tube : lim.side) * tol_m;
   tol[1] = tol[2] = tol_m;
 }
 
@@ -92,6 +97,7 @@ inline void gap_tolerances(const CavityLimits& lim, double tol_m, double tol[3])
 /// caps [m/s^2]. One definition for the root finder and for wall_free_until.
 struct GapCurvature {
   double gnorm = 0, A = 0, w1 = 0, w2 = 0, D = 0, max_speed = 0;
+  double tube = -1;  ///< the rounded wall's tube f - r [m]; < 0: flat walls
   GapCurvature() = default;
   GapCurvature(const VialMotion& motion, const CavityLimits& lim, const Vec3& g);
   void curvature(double speed, double window, double M[3]) const {
@@ -99,6 +105,15 @@ struct GapCurvature {
     const double M_cap = A + 2 * V * w1 + D * w2;
     M[0] = 2 * (V * V + D * A) + 2 * ((V + D * w1) * (V + D * w1) + D * M_cap);
     M[1] = M[2] = M_cap;
+    if (tube >= 0) {
+      // The rounded gap tube^2 - u^2 - w^2, u = (rho - a)+, w = (|xi| - b)+ (docs/model.md §5.3):
+      // |(w^2)''| = |2 w'^2 + 2 w xi''| <= 2 (V + D w1)^2 + 2 tube M_cap (w <= tube inside), and
+      // (u^2)'' = (rho^2)'' - 2 a rho'' with 2 a |rho''| <= (a / rho) |(rho^2)''| + 2 a rho'^2 / rho
+      // <= M[0] + 2 |d_perp'|^2, |d_perp'| <= 2 (V + D w1): |(u^2)''| <= 2 M[0] + 8 (V + D w1)^2.
+      const double s = V + D * w1;
+      M[0] = 2 * M[0] + 10 * s * s + 2 * tube * M_cap;
+      M[1] = M[2] = 0;  // the caps' gaps are +inf
+    }
   }
 };
 

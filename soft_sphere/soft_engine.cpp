@@ -71,6 +71,12 @@ SoftSphereEngine::SoftSphereEngine(const Scene& scene)
   inv_inertia_ = 1.0 / scene.balls.inertia_kg_m2();
   R_ = scene.vial.radius_m;
   half_L_ = 0.5 * scene.vial.length_m;
+  vial_ = scene.vial;
+  rounded_ = rounded_for(vial_, r_);
+  rounded_lim_ = rounded_limits(vial_, r_);
+  // A ball in the end zones beyond the straight side may touch a rounded rim however far from
+  // the caps: the scan lists them all, and the wall stage measures each.
+  cap_free_ = rounded_ ? std::fmin(half_L_ - r_, rounded_lim_.core_half_length) : half_L_ - r_;
   gravity_ = scene.gravity_m_s2;
   const double e = scene.material.restitution;
   // One ball size: K1 from the ball radius for ball-ball and ball-wall contacts (docs/model.md §4.2),
@@ -237,7 +243,7 @@ double SoftSphereEngine::list_near_wall(std::size_t begin, std::size_t end, cons
   const DriftScan scan = scan_drifted(
       end - begin, balls_.x[0].data() + 3 * begin, lists_.watch_build() ? balls_.x_at_build[0].data() + 3 * begin : nullptr,
       lists_.x_at_list()[0].data() + 3 * begin, lists_.slack() * lists_.slack(), &balls_.wall_contact[3 * begin], centre, axis,
-      R_ - r_, half_L_ - r_, static_cast<std::int32_t>(begin), log.near_wall.data(), loop_copy_);
+      R_ - r_, cap_free_, static_cast<std::int32_t>(begin), log.near_wall.data(), loop_copy_);
   log.near_wall_count = scan.near;
   log.beyond_reach = scan.beyond;
   return scan.max_disp2;
@@ -406,10 +412,17 @@ void SoftSphereEngine::wall_forces(const VialFrame vial, double t, MemberLog& me
     const std::int32_t i = near_wall[e];
     std::int32_t* slot = &balls_.wall_contact[3 * static_cast<std::size_t>(i)];
     const CavityCoords& cc = frames[e].cc;
-    for (int wall = 0; wall < 3; ++wall) {
-      const double delta = wall_depth(cc, r_, R_, half_L_, wall);
-      if (delta <= 0 && slot[wall] < 0) continue;
-      const Vec3 n = wall == kWallSide ? frames[e].side_normal : wall_normal(cc, vial.axis, wall);
+    for (int wall = 0; wall < (rounded_ ? 1 : 3); ++wall) {
+      Vec3 n;
+      double delta;
+      if (rounded_) {
+        delta = rounded_overlap(cc, vial.axis, rounded_lim_, n);  // the one smooth surface, slot 0
+        if (delta <= 0 && slot[wall] < 0) continue;
+      } else {
+        delta = wall_depth(cc, r_, R_, half_L_, wall);
+        if (delta <= 0 && slot[wall] < 0) continue;
+        n = wall == kWallSide ? frames[e].side_normal : wall_normal(cc, vial.axis, wall);  // only where it touches
+      }
       const auto where = static_cast<std::int32_t>(-1 - (3 * static_cast<std::int64_t>(i) + wall));
       if (slot[wall] < 0) log.changes.push_back({where, static_cast<std::int32_t>(log.fresh.size())});
       ContactState& c = slot[wall] >= 0 ? pool_[slot[wall]] : log.fresh.emplace_back();
@@ -428,12 +441,23 @@ void SoftSphereEngine::wall_forces(const VialFrame vial, double t, MemberLog& me
   }
   if constexpr (kFriction) update_springs(log.springs, tangential_, loop_copy_);
   for (const StageLog::Touch& touch : log.touches) {
-    const std::int32_t i = touch.a, wall = touch.b;
-    const Vec3 F = close_contact<kFriction, kMovingVial>(touch, t, wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                                         balls_.id[i], wall, log);
+    const std::int32_t i = touch.a;
+    ImpactKind kind;
+    std::int32_t wall;
+    wall_part(*touch.c, touch.b, kind, wall);
+    const Vec3 F = close_contact<kFriction, kMovingVial>(touch, t, kind, balls_.id[i], wall, log);
     f[i] += F;
     if constexpr (kFriction) tq[i] += r_ * touch.n.cross(touch.c->spring.force);
   }
+}
+
+void SoftSphereEngine::wall_part(const ContactState& c, int wall, ImpactKind& kind, std::int32_t& j) const {
+  if (rounded_) {
+    // Where it was first touched, the contact point's z in the vial frame (along the axis).
+    wall = rounded_wall_part(c.contact_body.z(), rounded_lim_);
+  }
+  kind = wall == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap;
+  j = wall;
 }
 
 void SoftSphereEngine::apply_logs() {
@@ -534,7 +558,7 @@ void SoftSphereEngine::check_state(double t) const {
   };
   // Centres must stay inside the cavity (radius 0): a ball's own overlap with a wall is its contact.
   const BallsView b = balls();  // by ball number, so that the message names the ball
-  check_balls_inside("soft-sphere", motion_.at(t), R_, half_L_, b.position, b.velocity, b.spin, 0.0, 0.0, t, cause);
+  check_balls_inside("soft-sphere", motion_.at(t), vial_, b.position, b.velocity, b.spin, 0.0, 0.0, t, cause);
 }
 
 void SoftSphereEngine::advance_to(double t_end, ImpactSink& sink) {
@@ -565,9 +589,12 @@ void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
   for (std::size_t i = 0; i < n_; ++i)
     for (int w = 0; w < 3; ++w) {
       const std::int32_t s = balls_.wall_contact[3 * i + w];
-      if (s >= 0 && pool_[s].open)
-        pending_.push(impact_of(pool_[s], t, w == kWallSide ? ImpactKind::ball_side : ImpactKind::ball_cap,
-                                balls_.id[i], w, kImpactOpenAtEnd));
+      if (s >= 0 && pool_[s].open) {
+        ImpactKind kind;
+        std::int32_t wall;
+        wall_part(pool_[s], w, kind, wall);
+        pending_.push(impact_of(pool_[s], t, kind, balls_.id[i], wall, kImpactOpenAtEnd));
+      }
     }
   pending_.flush(sink);
 }

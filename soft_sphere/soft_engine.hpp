@@ -186,6 +186,15 @@ class SoftSphereEngine final : public Engine {
   std::size_t n_;
   double r_, m_, inv_m_, inv_inertia_, dt_;
   double R_, half_L_;
+  VialGeometry vial_;
+  /// A jar whose rounded rims this ball size touches (rounded_for): one smooth wall surface,
+  /// contact slot 0 (the caps' slots stay free), its part for the impact record from where it
+  /// was first touched (rounded_wall_part).
+  bool rounded_ = false;
+  RoundedLimits rounded_lim_{};
+  double cap_free_ = 0;  ///< the near-wall scan's axial clearance: L/2 - r, or the straight part's b when rounded
+  /// The impact record's kind and wall id of contact c in slot `wall`.
+  void wall_part(const ContactState& c, int wall, ImpactKind& kind, std::int32_t& j) const;
   Vec3 gravity_;
   Vec3 still_centre_, still_axis_;  ///< the vial when it does not move
   NormalLaw normal_;

@@ -16,11 +16,14 @@ using namespace millsim::event;
 
 namespace {
 
-/// Smallest distance-like gap over the three walls (m): side R-r-rho, caps h -+ xi.
+/// Smallest distance-like gap over the three walls (m): side R-r-rho, caps h -+ xi; for a
+/// rounded jar, the tube less the centre's distance from the core cylinder (core/cavity.hpp).
 double min_gap(const VialMotion& vm, const CavityLimits& lim, const BallArc& arc, const Vec3& g, double t) {
   const auto f = vm.axis_frame(t);
   const Vec3 d = arc.position(t, g) - f.centre;
   const double xi = d.dot(f.axis), rho = std::sqrt(std::max(0.0, d.squaredNorm() - xi * xi));
+  if (lim.rounded)
+    return lim.rim.tube - std::hypot(std::max(rho - lim.rim.core_radius, 0.0), std::max(std::fabs(xi) - lim.rim.core_half_length, 0.0));
   return std::min({lim.side - rho, lim.cap - xi, lim.cap + xi});
 }
 
@@ -51,16 +54,27 @@ struct Setup {
       : scene(load_scene_file(test::source_path(cfg), sets).scene),
         vm(scene),
         lim{scene.vial.radius_m - scene.balls.radius_m, 0.5 * scene.vial.length_m - scene.balls.radius_m},
-        r(scene.balls.radius_m) {}
+        r(scene.balls.radius_m) {
+    if (rounded_for(scene.vial, r)) lim.rounded = true, lim.rim = rounded_limits(scene.vial, r);
+  }
 };
 
 }  // namespace
 
 TEST_CASE("moving-vial root finder returns the earliest contact (random, grazing and near-tangent arcs)") {
-  // Both readings of the paper's kinematics (the axis geometry differs; spin does not change it).
-  for (const std::string cfg : {"configs/spex8000.toml", "configs/spex8000_literal.toml"}) {
+  // Both readings of the paper's kinematics (the axis geometry differs; spin does not change it),
+  // and the swinging mixer mill's jar as a capsule and with rounded rims.
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"configs/spex8000.toml", {}},
+      {"configs/spex8000_literal.toml", {}},
+      {"configs/mixer_mm400.toml", {}},
+      {"configs/spex8000.toml", {"vial.shape=\"rounded\"", "vial.fillet_mm=6"}},
+      {"configs/mixer_mm400.toml", {"vial.shape=\"capsule\"", "vial.length_mm=55", "vial.diameter_mm=26"}},
+      {"configs/mixer_mm400.toml", {"vial.shape=\"rounded\"", "vial.fillet_mm=8"}}};
+  for (const auto& [cfg, sets] : cases) {
     CAPTURE(cfg);
-    Setup s(cfg, {});
+    CAPTURE(sets.size() > 0 ? sets[0] : std::string());
+    Setup s(cfg, sets);
     const Vec3 g = s.scene.gravity_m_s2;
     const double tol = 1e-9 * s.r;
     std::mt19937_64 rng(99);
@@ -157,10 +171,15 @@ TEST_CASE("near the cap-side edge the root finder returns the wall hit first, ne
 TEST_CASE("wall_free_until proves a wall-free time from an earlier frame, never past a contact") {
   // Random arcs (interior, near a wall, grazing), each started at t0 and proved from the vial's
   // frame at an earlier t_k along the arc extended back: no wall may be touched before the
-  // returned time (brute force), and the interior balls must get a proof.
-  for (const std::string cfg : {"configs/spex8000.toml", "configs/spex8000_literal.toml"}) {
+  // returned time (brute force), and the interior balls must get a proof. The paper's two
+  // readings, and the swinging capsule.
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"configs/spex8000.toml", {}},
+      {"configs/spex8000_literal.toml", {}},
+      {"configs/mixer_mm400.toml", {"vial.shape=\"capsule\"", "vial.length_mm=55", "vial.diameter_mm=26"}}};
+  for (const auto& [cfg, sets] : cases) {
     CAPTURE(cfg);
-    Setup s(cfg, {});
+    Setup s(cfg, sets);
     const Vec3 g = s.scene.gravity_m_s2;
     const double tol = 1e-9 * s.r;
     const GapCurvature bounds(s.vm, s.lim, g);
