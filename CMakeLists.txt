@@ -130,7 +130,7 @@ if(MILLSIM_TESTS)
     tests/event_driven/test_neighbour_scan.cpp tests/event_driven/test_cell_grid.cpp
     tests/event_driven/test_scheduler.cpp tests/event_driven/test_tc_rule.cpp tests/event_driven/test_jar_walls.cpp tests/soft_sphere/test_kernels_avx2.cpp
     tests/cross/test_cross_engine.cpp tests/cross/test_extremes.cpp tests/compare/test_fits.cpp tests/compare/test_study.cpp
-    tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp tests/cross/test_planetary.cpp tests/cross/test_mixer.cpp)
+    tests/compare/test_tradeoff.cpp tests/cross/test_checkpoint.cpp tests/cross/test_golden.cpp tests/cross/test_planetary.cpp tests/cross/test_mixer.cpp tests/core/test_cavity.cpp tests/cross/test_jar_shapes.cpp)
   # The suites test the engines' insides too: they see every folder.
   target_link_libraries(millsim_tests PRIVATE millsim_compare millsim_engines millsim_soft millsim_event millsim_version
     doctest::doctest ${HDF5_C_LIBRARIES})

@@ -237,6 +237,29 @@ TEST_CASE("[motion.planetary]: the makers' terms make the translation and the sp
   CHECK(has(error_of(planetary, {"motion.planetary.ratio=-2"}), "ratio"));  // an unknown key, named
 }
 
+TEST_CASE("[vial] shape: the cylinder by default, rounded rims with their fillet, the capsule; written back only when not the cylinder") {
+  const Scene flat = load_scene_string(kBase, "scene.toml").scene;
+  CHECK(flat.vial.fillet_m == 0.0);
+  CHECK_FALSE(has(scene_to_toml(flat), "shape"));
+  const Scene rounded = load_scene_string(kBase, "scene.toml", {"vial.shape=\"rounded\"", "vial.fillet_mm=6"}).scene;
+  CHECK(rounded.vial.fillet_m == doctest::Approx(0.006).epsilon(1e-15));
+  CHECK_FALSE(rounded.vial.is_capsule());
+  const Scene capsule = load_scene_string(kBase, "scene.toml", {"vial.shape=\"capsule\""}).scene;
+  CHECK(capsule.vial.fillet_m == capsule.vial.radius_m);
+  CHECK(capsule.vial.is_capsule());
+  for (const Scene* s : {&rounded, &capsule}) {
+    const std::string text = scene_to_toml(*s);
+    CHECK(has(text, "shape = "));
+    CHECK(scene_to_toml(load_scene_string(text, "resolved.toml").scene) == text);
+  }
+  CHECK(has(error_of(kBase, {"vial.shape=\"rounded\""}), "fillet_mm"));
+  CHECK(has(error_of(kBase, {"vial.shape=\"rounded\"", "vial.fillet_mm=20"}), "at most the radius"));
+  CHECK(has(error_of(kBase, {"vial.fillet_mm=3"}), "goes with shape = \"rounded\""));
+  CHECK(has(error_of(kBase, {"vial.shape=\"capsule\"", "vial.fillet_mm=3"}), "is the radius in a capsule"));
+  CHECK(has(error_of(kBase, {"vial.shape=\"capsule\"", "vial.length_mm=30"}), "at least its diameter"));
+  CHECK(has(error_of(kBase, {"vial.shape=\"egg\""}), "must be \"cylinder\", \"rounded\" or \"capsule\""));
+}
+
 TEST_CASE("[motion.mixer]: the makers' terms make the frequency, the arm's swing and the jar's pose; [motion.swing] composes") {
   const std::string mixer = std::string(kBase) + "[motion.mixer]\nfrequency_hz = 25\narm_length_mm = 100\namplitude_mm = 9\n";
   const Scene s = load_scene_string(mixer, "scene.toml").scene;
