@@ -12,6 +12,11 @@
 // and the impact speed against the end v_n = (1 + kappa) u. Of its two roots the one with the
 // larger u attracts the other (an iterated map of the exact 1-D motion shows it).
 //
+// The jar has rounded rims (6 mm, so the ball meets them; the ends' flat parts, 8 mm in radius,
+// carry the orbit): a capsule's ends would focus the ball like two concave mirrors of radius
+// R - r = 9 mm, 30 mm apart, an unstable resonator (stable only below 2 (R - r)), and the
+// orbit along its axis would not last.
+//
 // The closed form is the hard-sphere limit. A soft contact lasts t_c and the end accelerates by
 // up to A w^2 meanwhile, which moves the orbit by about A w^2 t_c / u; the balls here are ten
 // times stiffer than steel (t_c = 11 us, the shift 1e-3), so that both engines meet 1e-3.
@@ -63,7 +68,7 @@ TEST_CASE("mixer mill: a ball moving along the jar's axis settles on the period-
   const double x0 = X(t_last) + (from_plus ? 0.5 : -0.5) * l + v0 * (0 - t_last);
   REQUIRE(std::fabs(x0) < 0.5 * l);  // in flight at t = 0
   const Scene s = test::scene_from(
-      "[vial]\ndiameter_mm = 28\nlength_mm = 40\n[motion.mixer]\nfrequency_hz = 25\narm_length_mm = 1e6\n"
+      "[vial]\ndiameter_mm = 28\nlength_mm = 40\nshape = \"rounded\"\nfillet_mm = 6\n[motion.mixer]\nfrequency_hz = 25\narm_length_mm = 1e6\n"
       "amplitude_mm = 9\n[balls]\ndiameter_mm = 10\n[[balls.at]]\nposition_mm = [" + fmt(1e3 * x0) +
       ", 0, 0]\nvelocity_m_s = [" + fmt(v0) + ", 0, 0]\n[material]\nyoungs_modulus_gpa = 2000\nfriction = 0\n"
       "restitution = 0.7\n[gravity]\nvector_m_s2 = [0, 0, 0]\n[run]\nduration_s = 1.0\nwarmup_s = 0\n");
