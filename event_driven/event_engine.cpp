@@ -328,10 +328,17 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
   o << "event-driven engine: inelastic collapse at t = " << t << " s: ball " << i << " had " << kCollapseCollisions
     << " collisions in a row, each within " << collapse_gap_s_ << " s of the last (the last with "
     << (partner >= 0 ? "ball " + std::to_string(partner)
-                     : std::string(-1 - partner == kWallSide ? "the side wall" : -1 - partner == kWallCapMinus ? "the -a cap" : "the +a cap"))
-    << "); the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
-    << (scene_.event.tc_model ? "true" : "false") << ", tc_scale = " << scene_.event.tc_scale
-    << "): with constant restitution a ball resting on or riding a wall collides infinitely often (docs/model.md §5.5)"
+        : walls_.rounded() ? std::string("the jar's rounded wall")
+                           : std::string(-1 - partner == kWallSide ? "the side wall" : -1 - partner == kWallCapMinus ? "the -a cap" : "the +a cap"));
+  if (scene_.event.tc_model && scene_.event.tc_scale >= 1)
+    o << "); with the TC model on (tc_scale = " << scene_.event.tc_scale
+      << ") this is chatter the guard keeps elastic but cannot space out: a ball sliding along a wall that curves in its "
+         "direction of travel, or squeezed between a ball and a wall (docs/enduring_contacts.md)";
+  else
+    o << "); the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
+      << (scene_.event.tc_model ? "true" : "false") << ", tc_scale = " << scene_.event.tc_scale
+      << "): with constant restitution a ball resting on or riding a wall collides infinitely often (docs/model.md §5.5)";
+  o
     << (t == 0 ? "; at t = 0 it may also be a ball set down exactly touching a wall or a ball with no approach "
                  "speed, which hard spheres cannot hold: start it a little apart"
                : "");

@@ -36,6 +36,8 @@ class JarWalls {
   JarWalls(const Scene& scene, std::uint32_t balls, double r, const Vec3& g);
 
   bool moving() const { return moving_; }
+  /// The jar's rounded rims are within the balls' reach: one smooth wall (core/cavity.hpp).
+  bool rounded() const { return lim_.rounded; }
   const VialMotion& motion() const { return motion_; }
   /// The moving jar's prediction horizon [s] (an eighth of its fastest motion's period), 0 still.
   double horizon_s() const { return moving_ ? horizon_s_ : 0.0; }
