@@ -178,6 +178,8 @@ if(MILLSIM_TESTS)
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/install_render.sh ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.study_figures_by_total_mass
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/study_figures.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
+  add_test(NAME cli.mill_studies_run_and_draw_their_knobs
+    COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/mill_studies.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   add_test(NAME cli.bad_input_messages
     COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/bad_input.sh $<TARGET_FILE:millsim> ${CMAKE_BINARY_DIR}/cli_out)
   # Every CLI test carries the label "cli" and a time limit: a hung run fails, it does not stall

@@ -28,14 +28,11 @@ std::string vec(const Vec3& v) {
 constexpr double kDeg = 180.0 / std::numbers::pi;
 }  // namespace
 
-namespace {
-/// A bound on |c(t)| of the translation alone: its amplitudes summed [m].
-double translation_reach_m(const Scene& s) {
+double translation_reach_m(const std::vector<TranslationTerm>& terms) {
   double r = 0;
-  for (const auto& t : s.translation) r += std::fabs(t.amplitude_m);
+  for (const auto& t : terms) r += std::fabs(t.amplitude_m);
   return r;
 }
-}  // namespace
 
 double wall_speed_bound_m_s(const Scene& s) {
   const double omega = vibration_rad_s(s.frequency_hz);
@@ -47,7 +44,7 @@ double wall_speed_bound_m_s(const Scene& s) {
   v += rate * farthest;
   // The swing turns the whole jar about its pivot: a wall point is at most the pivot's distance
   // from the origin, the translation's reach and the farthest point from the jar's centre away.
-  if (s.swing.on()) v += s.swing.amplitude_rad * omega * (s.swing.pivot_m.norm() + translation_reach_m(s) + farthest);
+  if (s.swing.on()) v += s.swing.amplitude_rad * omega * (s.swing.pivot_m.norm() + translation_reach_m(s.translation) + farthest);
   return v;
 }
 
@@ -71,7 +68,7 @@ Vec3 centre_reach_m(const Scene& s) {
   if (s.swing.on()) {
     // c = p + Rot(theta) (c_b - p) is at most 2 sin(theta0 / 2) |c_b - p| from the unswung c_b.
     const double chord = 2 * std::sin(0.5 * std::min(s.swing.amplitude_rad, std::numbers::pi));
-    reach = Vec3::Constant(reach.norm() + chord * (s.swing.pivot_m.norm() + translation_reach_m(s)));
+    reach = Vec3::Constant(reach.norm() + chord * (s.swing.pivot_m.norm() + translation_reach_m(s.translation)));
   }
   return reach;
 }

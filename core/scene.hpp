@@ -204,6 +204,9 @@ struct Scene {
 /// rate x sin(tilt) for the wobble) times the wall's farthest point from the centre, plus the
 /// swing's peak rate theta0 2 pi f times the wall's farthest point from the pivot axis.
 double wall_speed_bound_m_s(const Scene& s);
+/// A bound on |c(t)| of the translation alone, its amplitudes summed [m] (the swing's arm reaches
+/// that much further than its pivot's distance).
+double translation_reach_m(const std::vector<TranslationTerm>& terms);
 /// The largest frequency in the jar's motion [Hz]: the translation's harmonics, the swing's f and
 /// the precession's rate / 2 pi; 0 for a still jar.
 double fastest_motion_hz(const Scene& s);

@@ -56,9 +56,7 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
     // c = p + R_s (c_b - p): c' = R_s c_b' + theta' u x (c - p) and
     // c'' = R_s c_b'' + 2 theta' u x (R_s c_b') + theta'' u x (c - p) + theta'^2 u x (u x (c - p)),
     // with |c - p| <= |p| + the translation's reach (docs/model.md §2).
-    double reach = 0;
-    for (const TranslationTerm& t : translation) reach += std::fabs(t.amplitude_m);
-    const double arm = swing_.pivot_m.norm() + reach;
+    const double arm = swing_.pivot_m.norm() + translation_reach_m(translation);
     const double s1 = swing_.amplitude_rad * swing_w_, s2 = swing_.amplitude_rad * swing_w_ * swing_w_;
     max_acceleration_ += 2 * s1 * max_speed_ + (s2 + s1 * s1) * arm;
     max_speed_ += s1 * arm;
@@ -66,6 +64,12 @@ VialMotion::VialMotion(double frequency_hz, std::vector<TranslationTerm> transla
     axis_rate_bound_ += s1;
     translates_ |= arm > 0;
   }
+}
+
+void VialMotion::swing_centre(const SwingState& sw, Vec3& centre, Vec3& velocity) const {
+  const Vec3 arm = sw.rotation * (centre - swing_.pivot_m);
+  centre = swing_.pivot_m + arm;
+  velocity = sw.rotation * velocity + sw.rate * swing_.axis.cross(arm);
 }
 
 VialMotion::SwingState VialMotion::swing_at(double t) const {
@@ -79,10 +83,9 @@ VialState VialMotion::at(double t) const {
   if (!swings_) return b;
   const SwingState sw = swing_at(t);
   const Vec3& u = swing_.axis;
-  VialState s;
-  const Vec3 arm = sw.rotation * (b.centre - swing_.pivot_m), vel_b = sw.rotation * b.velocity;
-  s.centre = swing_.pivot_m + arm;
-  s.velocity = vel_b + sw.rate * u.cross(arm);
+  VialState s = b;
+  swing_centre(sw, s.centre, s.velocity);
+  const Vec3 arm = s.centre - swing_.pivot_m, vel_b = sw.rotation * b.velocity;
   s.acceleration = sw.rotation * b.acceleration + 2 * sw.rate * u.cross(vel_b) + sw.accel * u.cross(arm) +
                    (sw.rate * sw.rate) * u.cross(u.cross(arm));
   s.rotation = sw.rotation * b.rotation;
@@ -165,9 +168,7 @@ void VialMotion::velocities(double t, Vec3& centre, Vec3& velocity, Vec3& omega)
   base_velocities(t, centre, velocity, omega);
   if (!swings_) return;
   const SwingState sw = swing_at(t);
-  const Vec3 arm = sw.rotation * (centre - swing_.pivot_m);
-  centre = swing_.pivot_m + arm;
-  velocity = sw.rotation * velocity + sw.rate * swing_.axis.cross(arm);
+  swing_centre(sw, centre, velocity);
   omega = sw.rate * swing_.axis + sw.rotation * omega;
 }
 
@@ -188,9 +189,7 @@ VialMotion::AxisFrame VialMotion::axis_frame(double t) const {
   AxisFrame f = base_axis_frame(t);
   if (!swings_) return f;
   const SwingState sw = swing_at(t);
-  const Vec3 arm = sw.rotation * (f.centre - swing_.pivot_m);
-  f.centre = swing_.pivot_m + arm;
-  f.velocity = sw.rotation * f.velocity + sw.rate * swing_.axis.cross(arm);
+  swing_centre(sw, f.centre, f.velocity);
   f.axis = sw.rotation * f.axis;
   f.axis_rate = sw.rotation * f.axis_rate + sw.rate * swing_.axis.cross(f.axis);
   return f;

@@ -74,6 +74,9 @@ class VialMotion {
     Mat3 rotation;
   };
   SwingState swing_at(double t) const;
+  /// The swing applied to the unswung centre and its velocity: c = p + R_s (c_b - p),
+  /// c' = R_s c_b' + theta' u x (c - p).
+  void swing_centre(const SwingState& sw, Vec3& centre, Vec3& velocity) const;
   /// The terms of one harmonic together: their sum is sin_part sin(w t) + cos_part cos(w t)
   /// (A sin(w t + phase) = A cos(phase) sin(w t) + A sin(phase) cos(w t)), one sincos and two
   /// vector terms however many terms share w.

@@ -286,20 +286,31 @@ TEST_CASE("elastic gas (e = 1, mu = 0, no gravity, still vial): energy drift bou
   CHECK(d80 < 0.5 * d40);
 }
 
-TEST_CASE("the energy ledger closes within 2e-4 of the wall work on the SPEX and planetary scenes over 0.1 s (docs/model.md §8)") {
-  // Measured 5.2e-5 (SPEX) and 1.1e-5 (planetary, balls rolling on a wall at 13 g). Before the
-  // spring's work was booked with the force the balls felt (tangential_update), the planetary
-  // scene missed 7e-3 and a dense bed 8e-3, halving with each doubling of the steps per contact.
-  for (const char* config : {"configs/spex8000.toml", "configs/planetary_pm100.toml"}) {
+TEST_CASE("the energy ledger closes within 2e-4 of the wall work on the SPEX, planetary and mixer scenes (docs/model.md §8)") {
+  // Measured 5.2e-5 (SPEX) and 1.1e-5 (planetary, balls rolling on a wall at 13 g) over 0.1 s;
+  // the mixer's four balls over 0.5 s, in its flat-ended jar and in a capsule (one smooth wall,
+  // core/cavity.hpp). Before the spring's work was booked with the force the balls felt
+  // (tangential_update), the planetary scene missed 7e-3 and a dense bed 8e-3, halving with
+  // each doubling of the steps per contact.
+  const std::vector<std::pair<const char*, std::vector<std::string>>> cases = {
+      {"configs/spex8000.toml", {"run.duration_s=0.1"}},
+      {"configs/planetary_pm100.toml", {"run.duration_s=0.1"}},
+      {"configs/mixer_mm400.toml", {"run.duration_s=0.5", "balls.count=4"}},
+      {"configs/mixer_mm400.toml",
+       {"run.duration_s=0.5", "balls.count=4", "vial.shape=\"capsule\"", "vial.diameter_mm=26", "vial.length_mm=55"}}};
+  for (const auto& [config, sets] : cases) {
     CAPTURE(config);
-    const Scene s = load_scene_file(test::source_path(config), {"run.duration_s=0.1", "run.warmup_s=0.02"}).scene;
+    CAPTURE(sets.back());
+    std::vector<std::string> all = sets;
+    all.push_back("run.warmup_s=0.02");
+    const Scene s = load_scene_file(test::source_path(config), all).scene;
     SoftSphereEngine eng(s);
     RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
     const double rel = r.summary.ledger_residual_rel;
     MESSAGE(config << " ledger residual over 0.1 s: " << rel);
     CHECK(rel < 2e-4);
     CHECK(r.summary.ledger_wall_work_J > 0);
-    CHECK(r.summary.impacts > 1000);
+    CHECK(r.summary.impacts > (s.balls.count > 10 ? 1000 : 100));
   }
 }
 
