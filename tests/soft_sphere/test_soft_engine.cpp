@@ -307,7 +307,7 @@ TEST_CASE("the energy ledger closes within 2e-4 of the wall work on the SPEX, pl
     SoftSphereEngine eng(s);
     RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
     const double rel = r.summary.ledger_residual_rel;
-    MESSAGE(config << " ledger residual over 0.1 s: " << rel);
+    MESSAGE(std::string(config) << " (" << sets.back() << ") ledger residual: " << rel);
     CHECK(rel < 2e-4);
     CHECK(r.summary.ledger_wall_work_J > 0);
     CHECK(r.summary.impacts > (s.balls.count > 10 ? 1000 : 100));
