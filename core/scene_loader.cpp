@@ -124,9 +124,7 @@ void read_vial(const toml::table& root, const LoadContext& ctx, LoadedScene& out
   const std::string& file = ctx.file;
   Scene& s = out.scene;
   TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm", "shape", "fillet_mm"});
-  double d = r.number("diameter_mm", 38.0), l = r.number("length_mm", 57.0);
-  if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
-  if (l <= 0) r.fail("length_mm", "must be > 0 (got " + fmt(l) + ")");
+  const double d = r.positive("diameter_mm", 38.0), l = r.positive("length_mm", 57.0);
   s.vial.radius_m = 0.5e-3 * d;
   s.vial.length_m = 1e-3 * l;
   // The shape (docs/model.md §1): "cylinder" (flat caps), "rounded" (rims with a fillet of
@@ -158,9 +156,7 @@ void read_planetary(const toml::table& t, const LoadContext& ctx, Scene& s) {
   pl.disc_rpm = r.required_number("disc_rpm");
   if (!(pl.disc_rpm > 0)) r.fail("disc_rpm", "must be > 0 (got " + fmt(pl.disc_rpm) + "); the disc turns about +z");
   pl.speed_ratio = r.number("speed_ratio", -2.0);
-  const double radius_mm = r.required_number("sun_radius_mm");
-  if (!(radius_mm > 0)) r.fail("sun_radius_mm", "must be > 0 (got " + fmt(radius_mm) + ")");
-  pl.sun_radius_m = 1e-3 * radius_mm;
+  pl.sun_radius_m = 1e-3 * r.required_positive("sun_radius_mm");
   s.frequency_hz = pl.disc_rpm / 60.0;
   // c(t) = R (cos(Omega t), sin(Omega t), 0): x = R sin(Omega t + 90 deg), y = R sin(Omega t).
   s.translation = {TranslationTerm{Vec3::UnitX(), pl.sun_radius_m, 1, 0.5 * std::numbers::pi},
@@ -178,11 +174,8 @@ void read_mixer(const toml::table& t, const LoadContext& ctx, Scene& s) {
   TableReader r(&t, "motion.mixer", ctx, {"frequency_hz", "arm_length_mm", "amplitude_mm"});
   MixerMotion& mx = s.mixer;
   mx.on = true;
-  mx.frequency_hz = r.required_number("frequency_hz");
-  if (!(mx.frequency_hz > 0)) r.fail("frequency_hz", "must be > 0 (got " + fmt(mx.frequency_hz) + ")");
-  const double arm_mm = r.required_number("arm_length_mm"), amp_mm = r.required_number("amplitude_mm");
-  if (!(arm_mm > 0)) r.fail("arm_length_mm", "must be > 0 (got " + fmt(arm_mm) + ")");
-  if (!(amp_mm > 0)) r.fail("amplitude_mm", "must be > 0 (got " + fmt(amp_mm) + ")");
+  mx.frequency_hz = r.required_positive("frequency_hz");
+  const double arm_mm = r.required_positive("arm_length_mm"), amp_mm = r.required_positive("amplitude_mm");
   if (amp_mm > std::numbers::pi * arm_mm)
     r.fail("amplitude_mm", "is a half arc of " + fmt(amp_mm / arm_mm * 180 / std::numbers::pi) +
                                " degrees about the pivot: it must be at most 180 (amplitude_mm <= pi x arm_length_mm)");

@@ -73,6 +73,9 @@ class TableReader {
     if (!x) fail(key, "is missing: it has no default and must be given");
     return *x;
   }
+  /// A number that must be > 0, given (required_positive) or with a default.
+  double required_positive(const std::string& key) const { return positive_or_fail(key, required_number(key)); }
+  double positive(const std::string& key, double def) const { return positive_or_fail(key, number(key, def)); }
   std::optional<std::int64_t> integer(const std::string& key) const {
     const toml::node* n = node(key);
     if (!n) return std::nullopt;
@@ -154,6 +157,11 @@ class TableReader {
   }
 
  private:
+  double positive_or_fail(const std::string& key, double x) const {
+    if (!(x > 0)) fail(key, "must be > 0 (got " + fmt(x) + ")");
+    return x;
+  }
+
   static std::string type_name(const toml::node& n) {
     switch (n.type()) {
       case toml::node_type::string: return "a string";
