@@ -418,7 +418,7 @@ void read_event_driven(const toml::table& root, const LoadContext& ctx, LoadedSc
   const std::string& file = ctx.file;
   Scene& s = out.scene;
   TableReader r(subtable(root, "event_driven", file), "event_driven", ctx,
-                {"tangential_restitution", "tc_model", "tc_scale", "tc_rule", "tc_smooth_fraction", "root_tolerance"});
+                {"tangential_restitution", "tc_model", "tc_scale", "tc_rule", "tc_smooth_fraction", "root_tolerance", "wall_hold"});
   s.event.tangential_restitution = r.number("tangential_restitution", s.event.tangential_restitution);
   if (s.event.tangential_restitution < -1 || s.event.tangential_restitution > 1)
     r.fail("tangential_restitution", "must be in [-1, 1] (got " + fmt(s.event.tangential_restitution) + ")");
@@ -427,6 +427,8 @@ void read_event_driven(const toml::table& root, const LoadContext& ctx, LoadedSc
     r.fail("tc_rule", "must be \"pair\" or \"ball\" (got \"" + *rule + "\")");
   s.event.tc_scale = r.number("tc_scale", default_tc_scale(s.event.tc_rule));  // the window follows the rule
   if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
+  s.event.wall_hold = r.number("wall_hold", 0.0);
+  if (!(s.event.wall_hold >= 0)) r.fail("wall_hold", "must be >= 0 (wall contact durations; 0 is off; got " + fmt(s.event.wall_hold) + ")");
   s.event.tc_smooth_fraction = r.number("tc_smooth_fraction", s.event.tc_smooth_fraction);
   if (!(s.event.tc_smooth_fraction >= 0 && s.event.tc_smooth_fraction <= 1))
     r.fail("tc_smooth_fraction", "must be in [0, 1] (a fraction of the contact duration; got " + fmt(s.event.tc_smooth_fraction) + ")");

@@ -9,6 +9,20 @@
 
 namespace millsim::event {
 
+/// The wall hold's departure (docs/enduring_contacts.md): the ball's velocity against the wall
+/// after a collision, g_out (n from the wall to the ball), turned towards n in the plane of n and
+/// its tangential part so that it leaves at v_min with |g_out| kept (the wall's frame keeps the
+/// ball's kinetic energy; the tangential part pays for the normal). Unchanged when it leaves at
+/// v_min or faster, or when its tangential part cannot pay (a ball at rest on the wall).
+inline Vec3 hold_departure(const Vec3& g_out, const Vec3& n, double v_min) {
+  const double gn = g_out.dot(n);
+  if (!(gn < v_min)) return g_out;
+  const Vec3 gt = g_out - gn * n;
+  const double gt2 = gt.squaredNorm(), need = v_min * v_min - gn * gn;
+  if (!(gt2 > need)) return g_out;
+  return std::sqrt(1 - need / gt2) * gt + v_min * n;
+}
+
 struct CollisionInput {
   Vec3 n;               ///< unit normal from j (or the wall) towards i
   Vec3 g;               ///< contact-point relative velocity of i against j (docs/model.md §4.5) [m/s]

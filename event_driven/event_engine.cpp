@@ -69,6 +69,9 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   const double tc = scene.event.tc_model ? scene.event.tc_scale : 0.0;
   tc_ball_ball_ = tc * contact_ball_ball_;
   tc_ball_wall_ = tc * wall_contact_s;
+  hold_s_ = scene.event.tc_model ? scene.event.wall_hold * wall_contact_s : 0.0;
+  wall_curvature_radius_ = walls_.rounded() ? walls_.rim_tube() : scene.vial.radius_m - r_;
+  load_bound_ = walls_.motion().max_acceleration() + g_.norm();
   collapse_gap_s_ = kCollapseGapOverContact * contact_ball_ball_;
   if (tc_ball_ball_ > 0) collapse_gap_s_ = std::min(collapse_gap_s_, 0.1 * tc_ball_ball_);
   friction_ = scene.material.friction > 0;
@@ -250,7 +253,22 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
                     scene_.material.friction, scene_.event.tangential_restitution};
   const TcChange tc = tc_change(i, -1 - wall, t);
   count_rapid(i, t, -1 - wall);
-  const CollisionResult c = tc_collide(in, tc);
+  CollisionResult c = tc_collide(in, tc);
+  if (hold_s_ > 0 && tc != TcChange::none) {
+    // The wall hold (docs/enduring_contacts.md): leave at least at the speed that keeps the ball
+    // off the wall for hold_s_ under the largest load it can feel here, the centripetal load of
+    // its slide along the wall's tightest curvature, the jar's acceleration and gravity. The
+    // turn keeps the ball's speed against the wall; its impulse's work J.u is the wall's.
+    const Vec3 g_out = g_centres + c.dv_i;
+    const Vec3 gt = g_out - g_out.dot(n) * n;
+    const double load = gt.squaredNorm() / wall_curvature_radius_ + load_bound_;
+    const Vec3 turn = hold_departure(g_out, n, 0.5 * load * hold_s_) - g_out;
+    if (turn.squaredNorm() > 0) {
+      c.dv_i += turn;
+      c.impulse += m_ * turn;
+      ++wall_holds_;
+    }
+  }
   hot_[i].v0 += c.dv_i;
   if (friction_) w_[i] += c.dw_i;
   ++hot_[i].count;
@@ -346,9 +364,10 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
 }
 
 // The checkpoint part's name. It changes when the state's layout or the TC rule does (the LRU
-// pair memory, the guard of a contact duration), so a checkpoint of an earlier build is refused
-// by name rather than read into another layout or resumed under another rule.
-constexpr const char* kStateTag = "event_driven/2";
+// pair memory, the guard of a contact duration, the wall hold's count), so a checkpoint of an
+// earlier build is refused by name rather than read into another layout or resumed under
+// another rule.
+constexpr const char* kStateTag = "event_driven/3";
 
 // Checkpoint: the balls, the TC memories, the wall predictions, the scheduler's events and
 // the cell lists (scheduler.hpp and cell_grid.hpp say why each restores exactly).
@@ -356,8 +375,8 @@ void EventDrivenEngine::save_state(StateWriter& out) const {
   out.tag(kStateTag);
   out.put(time_);
   const JarWalls::Counts& wc = walls_.counts;
-  for (std::uint64_t c : {events_, collisions_, stale_, cell_moves_, rechecks_, tc_elastic_, wc.corrections, wc.root_iterations,
-                          wc.root_searches, wc.proofs})
+  for (std::uint64_t c : {events_, collisions_, stale_, cell_moves_, rechecks_, tc_elastic_, wall_holds_, wc.corrections,
+                          wc.root_iterations, wc.root_searches, wc.proofs})
     out.put(c);
   for (double x : {tc_undissipated_, wall_work_, dissipated_, wall_time_}) out.put(x);
   out.put(hot_);
@@ -386,8 +405,8 @@ void EventDrivenEngine::load_state(StateReader& in) {
   in.tag(kStateTag);
   in.get(time_);
   JarWalls::Counts& wc = walls_.counts;
-  for (std::uint64_t* c : {&events_, &collisions_, &stale_, &cell_moves_, &rechecks_, &tc_elastic_, &wc.corrections,
-                           &wc.root_iterations, &wc.root_searches, &wc.proofs})
+  for (std::uint64_t* c : {&events_, &collisions_, &stale_, &cell_moves_, &rechecks_, &tc_elastic_, &wall_holds_,
+                           &wc.corrections, &wc.root_iterations, &wc.root_searches, &wc.proofs})
     in.get(*c);
   for (double* x : {&tc_undissipated_, &wall_work_, &dissipated_, &wall_time_}) in.get(*x);
   in.get_sized(hot_, n_, "the balls");
@@ -474,6 +493,7 @@ std::vector<std::pair<std::string, double>> EventDrivenEngine::numerical_setting
           {"tc_smooth_fraction", tc_rule_ == TcRule::pair ? tc_smooth_fraction_ : 1.0},  // ball rule: all of t_c
           {"tc_ball_ball_s", tc_ball_ball_},
           {"tc_ball_wall_s", tc_ball_wall_},
+          {"wall_holds", static_cast<double>(wall_holds_)},
           {"root_tolerance", scene_.event.root_tolerance},
           {"prediction_horizon_s", walls_.horizon_s()},
           {"cell_grid", use_cells_ ? 1.0 : 0.0}};

@@ -89,3 +89,19 @@ TEST_CASE("oblique impact on a wall: sticking gives v_t' = 3/7 v_t and r w' = 10
 }
 
 TEST_SUITE_END();
+
+TEST_CASE("the wall hold's departure leaves at v_min with the speed against the wall kept, and only where it can") {
+  const Vec3 n(0, 0, 1);
+  // A ball skimming the wall: 2 m/s along it, leaving at 1e-5 m/s; turned to leave at 1 mm/s.
+  const Vec3 g(2.0, 0.3, 1e-5);
+  const Vec3 h = hold_departure(g, n, 1e-3);
+  CHECK(h.dot(n) == doctest::Approx(1e-3).epsilon(1e-12));
+  CHECK(h.norm() == doctest::Approx(g.norm()).epsilon(1e-15));                        // the wall frame keeps its energy
+  CHECK(((h - h.dot(n) * n).normalized() - Vec3(2.0, 0.3, 0).normalized()).norm() < 1e-15);  // the slide's direction kept
+  // Already leaving fast enough: unchanged; approaching (a repeat still closing): turned as well.
+  CHECK(hold_departure(Vec3(2.0, 0.0, 2e-3), n, 1e-3) == Vec3(2.0, 0.0, 2e-3));
+  CHECK(hold_departure(Vec3(2.0, 0.0, -1e-4), n, 1e-3).dot(n) == doctest::Approx(1e-3).epsilon(1e-12));
+  // At rest on the wall there is no tangential motion to pay with: unchanged (no energy made).
+  CHECK(hold_departure(Vec3(1e-4, 0.0, 1e-6), n, 1e-3) == Vec3(1e-4, 0.0, 1e-6));
+  CHECK(hold_departure(Vec3::Zero(), n, 1e-3) == Vec3::Zero());
+}

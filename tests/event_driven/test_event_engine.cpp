@@ -256,4 +256,32 @@ TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs 
   CHECK(r.summary.E_d_tangential_W > 0.8 * E_d);
 }
 
+TEST_CASE("the wall hold lets four balls rolling together in the mixer's jar run where the guard alone stops them") {
+  // configs/mixer_mm400.toml at 5 Hz (0.9 g: the balls roll and hop in the jar's bottom), four
+  // balls, seed 4: without the hold a ball's chatter against the curved side stops the run on
+  // the collapse guard at 0.47 s; with a hold of one contact duration it runs to the end, the
+  // ledger closed to round-off (docs/enduring_contacts.md).
+  const std::vector<std::string> sets = {"balls.count=4", "motion.mixer.frequency_hz=5", "run.seed=4", "run.duration_s=1", "run.warmup_s=0.1"};
+  {
+    const Scene s = load_scene_file(test::source_path("configs/mixer_mm400.toml"), sets).scene;
+    EventDrivenEngine eng(s);
+    test::Collect sink;
+    bool stopped = false;
+    try {
+      eng.advance_to(1.0, sink);
+    } catch (const std::runtime_error& e) {
+      stopped = std::string(e.what()).find("inelastic collapse") != std::string::npos;
+    }
+    CHECK(stopped);
+  }
+  std::vector<std::string> held = sets;
+  held.push_back("event_driven.wall_hold=1");
+  const Scene s = load_scene_file(test::source_path("configs/mixer_mm400.toml"), held).scene;
+  EventDrivenEngine eng(s);
+  RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
+  MESSAGE("with the hold: E_d " << r.summary.E_d_W << " W, ledger " << r.summary.ledger_residual_rel);
+  CHECK(r.summary.ledger_residual_rel < 1e-12);
+  CHECK(r.summary.impacts > 100);
+}
+
 TEST_SUITE_END();
