@@ -351,7 +351,8 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
   if (scene_.event.tc_model && scene_.event.tc_scale >= 1)
     o << "); with the TC model on (tc_scale = " << scene_.event.tc_scale
       << ") this is chatter the guard keeps elastic but cannot space out: a ball sliding along a wall that curves in its "
-         "direction of travel, or squeezed between a ball and a wall (docs/enduring_contacts.md)";
+         "direction of travel, or squeezed between a ball and a wall (docs/enduring_contacts.md)"
+      << (scene_.event.wall_hold > 0 ? "" : "; event_driven.wall_hold = 1 gives such chatter a time scale of its own");
   else
     o << "); the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
       << (scene_.event.tc_model ? "true" : "false") << ", tc_scale = " << scene_.event.tc_scale
