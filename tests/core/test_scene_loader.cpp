@@ -260,6 +260,18 @@ TEST_CASE("[vial] shape: the cylinder by default, rounded rims with their fillet
   CHECK(has(error_of(kBase, {"vial.shape=\"egg\""}), "must be \"cylinder\", \"rounded\" or \"capsule\""));
 }
 
+TEST_CASE("event_driven.wall_hold: off by default and not written; given, written back; negative refused") {
+  const Scene off = load_scene_string(kBase, "scene.toml").scene;
+  CHECK(off.event.wall_hold == 0.0);
+  CHECK_FALSE(has(scene_to_toml(off), "wall_hold"));
+  const Scene on = load_scene_string(kBase, "scene.toml", {"event_driven.wall_hold=1.5"}).scene;
+  CHECK(on.event.wall_hold == 1.5);
+  const std::string text = scene_to_toml(on);
+  CHECK(has(text, "wall_hold = 1.5"));
+  CHECK(scene_to_toml(load_scene_string(text, "resolved.toml").scene) == text);
+  CHECK(has(error_of(kBase, {"event_driven.wall_hold=-1"}), "must be >= 0"));
+}
+
 TEST_CASE("[motion.mixer]: the makers' terms make the frequency, the arm's swing and the jar's pose; [motion.swing] composes") {
   const std::string mixer = std::string(kBase) + "[motion.mixer]\nfrequency_hz = 25\narm_length_mm = 100\namplitude_mm = 9\n";
   const Scene s = load_scene_string(mixer, "scene.toml").scene;
