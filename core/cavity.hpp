@@ -89,12 +89,22 @@ inline RoundedLimits rounded_limits(const VialGeometry& v, double r) {
   return {v.radius_m - v.fillet_m, 0.5 * v.length_m - v.fillet_m, v.fillet_m - r};
 }
 
+/// How far a centre at (rho, xi) lies beyond the core cylinder, radially (u = (rho - a)+) and
+/// axially (w = (|xi| - b)+): its distance from the core is hypot(u, w). One computation for
+/// the overlap below and the event engine's gap (event_driven/predict.cpp).
+struct RoundedExcess {
+  double u, w;
+};
+inline RoundedExcess rounded_excess(double rho, double xi, const RoundedLimits& k) {
+  return {std::fmax(rho - k.core_radius, 0.0), std::fmax(std::fabs(xi) - k.core_half_length, 0.0)};
+}
+
 /// Overlap of a ball with the rounded wall, one smooth surface from side to cap (>0:
 /// penetrating): the centre's distance from the core, minus the tube. `normal` gets the unit
 /// normal towards the centre (from the core's nearest point), zero deep inside the core. On the
 /// straight side (|xi| <= b) it is wall_depth's side, on a cap's flat part (rho <= a) its cap.
 inline double rounded_overlap(const CavityCoords& cc, const Vec3& axis, const RoundedLimits& k, Vec3& normal) {
-  const double u = std::fmax(cc.rho - k.core_radius, 0.0), w = std::fmax(std::fabs(cc.xi) - k.core_half_length, 0.0);
+  const auto [u, w] = rounded_excess(cc.rho, cc.xi, k);
   const double dist = std::hypot(u, w);
   normal = Vec3::Zero();
   if (dist > 0) {

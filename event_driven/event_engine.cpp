@@ -70,7 +70,6 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   tc_ball_ball_ = tc * contact_ball_ball_;
   tc_ball_wall_ = tc * wall_contact_s;
   hold_s_ = scene.event.tc_model ? scene.event.wall_hold * wall_contact_s : 0.0;
-  wall_curvature_radius_ = walls_.rounded() ? walls_.rim_tube() : scene.vial.radius_m - r_;
   load_bound_ = walls_.motion().max_acceleration() + g_.norm();
   collapse_gap_s_ = kCollapseGapOverContact * contact_ball_ball_;
   if (tc_ball_ball_ > 0) collapse_gap_s_ = std::min(collapse_gap_s_, 0.1 * tc_ball_ball_);
@@ -261,7 +260,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
     // turn keeps the ball's speed against the wall; its impulse's work J.u is the wall's.
     const Vec3 g_out = g_centres + c.dv_i;
     const Vec3 gt = g_out - g_out.dot(n) * n;
-    const double load = gt.squaredNorm() / wall_curvature_radius_ + load_bound_;
+    const double load = gt.squaredNorm() / walls_.tightest_radius() + load_bound_;
     const Vec3 turn = hold_departure(g_out, n, 0.5 * load * hold_s_) - g_out;
     if (turn.squaredNorm() > 0) {
       c.dv_i += turn;
@@ -470,6 +469,7 @@ EngineCounters EventDrivenEngine::counters() const {
              {"cell_crossings", static_cast<double>(cell_moves_)},
              {"rechecks", static_cast<double>(rechecks_)},
              {"tc_elastic_impacts", static_cast<double>(tc_elastic_)},
+             {"wall_holds", static_cast<double>(wall_holds_)},
              {"tc_undissipated_J", tc_undissipated_},
              {"wall_position_corrections", static_cast<double>(wc.corrections)},
              {"wall_root_searches", static_cast<double>(wc.root_searches)},
@@ -494,7 +494,7 @@ std::vector<std::pair<std::string, double>> EventDrivenEngine::numerical_setting
           {"tc_smooth_fraction", tc_rule_ == TcRule::pair ? tc_smooth_fraction_ : 1.0},  // ball rule: all of t_c
           {"tc_ball_ball_s", tc_ball_ball_},
           {"tc_ball_wall_s", tc_ball_wall_},
-          {"wall_holds", static_cast<double>(wall_holds_)},
+          {"wall_hold", hold_s_ > 0 ? scene_.event.wall_hold : 0.0},
           {"root_tolerance", scene_.event.root_tolerance},
           {"prediction_horizon_s", walls_.horizon_s()},
           {"cell_grid", use_cells_ ? 1.0 : 0.0}};

@@ -82,12 +82,11 @@ class EventDrivenEngine final : public Engine {
   std::uint32_t n_;
   double r_, m_, inv_m_, inv_inertia_;
   Vec3 g_;
-  double contact_ball_ball_, contact_ball_wall_;
-  /// The wall hold (EventDrivenSettings::wall_hold): its time [s] (0: off), the wall's smallest
-  /// radius of curvature for the ball's centre [m], the jar's acceleration bound plus |g| [m/s^2],
-  /// and how often it turned a ball.
-  double hold_s_ = 0, wall_curvature_radius_ = 0, load_bound_ = 0;
-  std::uint64_t wall_holds_ = 0;  ///< Walton-Braun contact durations of a ball pair, a ball and a wall [s]
+  double contact_ball_ball_, contact_ball_wall_;  ///< Walton-Braun contact durations of a ball pair, a ball and a wall [s]
+  /// The wall hold (EventDrivenSettings::wall_hold): its time [s] (0: off), the jar's
+  /// acceleration bound plus |g| [m/s^2], and how often it turned a ball.
+  double hold_s_ = 0, load_bound_ = 0;
+  std::uint64_t wall_holds_ = 0;
   double tc_ball_ball_, tc_ball_wall_;  ///< TC windows: tc_scale x contact duration, 0 with TC off
   bool friction_, use_cells_;
   JarWalls walls_;

@@ -38,8 +38,9 @@ class JarWalls {
   bool moving() const { return moving_; }
   /// The jar's rounded rims are within the balls' reach: one smooth wall (core/cavity.hpp).
   bool rounded() const { return lim_.rounded; }
-  /// The rounded wall's tube f - r, the smallest radius of curvature the ball's centre meets [m].
-  double rim_tube() const { return lim_.rim.tube; }
+  /// The smallest radius of curvature of the surface the ball's centre moves on against the
+  /// walls [m]: the rounded wall's tube f - r, else the side's R - r (the caps are flat).
+  double tightest_radius() const { return lim_.rounded ? lim_.rim.tube : lim_.side; }
   const VialMotion& motion() const { return motion_; }
   /// The moving jar's prediction horizon [s] (an eighth of its fastest motion's period), 0 still.
   double horizon_s() const { return moving_ ? horizon_s_ : 0.0; }

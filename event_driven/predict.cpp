@@ -114,7 +114,7 @@ void wall_gaps(const VialMotion::AxisFrame& f, const CavityLimits& lim, const Ve
     // (no division at the capsule's a = 0), w w' = w sign(xi) xi'.
     const double rho2 = d.squaredNorm() - xi * xi, rho2_rate = 2.0 * (d.dot(dd) - xi * xi_rate);
     const double rho = std::sqrt(std::max(rho2, 0.0)), a = lim.rim.core_radius;
-    const double u = std::max(rho - a, 0.0), w = std::max(std::fabs(xi) - lim.rim.core_half_length, 0.0);
+    const auto [u, w] = rounded_excess(rho, xi, lim.rim);
     const double uu_rate = rho > a ? (1 - a / rho) * 0.5 * rho2_rate : 0.0;
     const double ww_rate = w > 0 ? w * (xi < 0 ? -xi_rate : xi_rate) : 0.0;
     gap[0] = lim.rim.tube * lim.rim.tube - u * u - w * w;
