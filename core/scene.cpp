@@ -126,7 +126,7 @@ void write_rest(std::ostringstream& o, const Scene& s) {
     << "\ntc_smooth_fraction = " << num(s.event.tc_smooth_fraction)
     << "\nroot_tolerance = " << num(s.event.root_tolerance) << "\n";
   // Written only when on: a scene without it keeps its text, which is a study cell's key.
-  if (s.event.wall_hold > 0) o << "wall_hold = " << num(s.event.wall_hold) << "\n";
+  o << "wall_hold = " << num(s.event.wall_hold) << "\n";
 }
 }  // namespace
 

@@ -165,12 +165,13 @@ struct EventDrivenSettings {
   /// and smooth: the guard against collapse in packed clusters [-], in [0, 1].
   double tc_smooth_fraction = 0.03;
   double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]
-  /// The wall hold (docs/enduring_contacts.md), in wall contact durations [-], >= 0; 0 (the
-  /// default): off. After a collision with a wall that the TC model changed (a repeat within the
-  /// window, or the guard), a ball leaving slower than the speed that keeps it off the wall for
-  /// this long under the largest load it can feel there is turned, its speed against the wall
-  /// kept, to leave at that speed: chatter along a wall then has a time scale of its own.
-  double wall_hold = 0.0;
+  /// The wall hold (docs/enduring_contacts.md), in wall contact durations [-], >= 0; default 1,
+  /// 0: off. After a collision with a wall that the TC model changed (a repeat within the window,
+  /// or the guard), a ball leaving slower than the speed that keeps it off the wall for this long
+  /// under the load it feels there (measured: the jar's acceleration, the wall's curvature under
+  /// the ball's slide, gravity) is turned, its speed against the wall kept, to leave at that
+  /// speed: chatter along a wall then has the contact's time scale, not the window's.
+  double wall_hold = 1.0;
 };
 
 struct RunSettings {

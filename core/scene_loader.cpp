@@ -427,8 +427,9 @@ void read_event_driven(const toml::table& root, const LoadContext& ctx, LoadedSc
     r.fail("tc_rule", "must be \"pair\" or \"ball\" (got \"" + *rule + "\")");
   s.event.tc_scale = r.number("tc_scale", default_tc_scale(s.event.tc_rule));  // the window follows the rule
   if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
-  s.event.wall_hold = r.number("wall_hold", 0.0);
-  if (!(s.event.wall_hold >= 0)) r.fail("wall_hold", "must be >= 0 (wall contact durations; 0 is off; got " + fmt(s.event.wall_hold) + ")");
+  s.event.wall_hold = r.number("wall_hold", EventDrivenSettings{}.wall_hold);
+  if (!(s.event.wall_hold >= 0) || !std::isfinite(s.event.wall_hold))
+    r.fail("wall_hold", "must be >= 0 and finite (wall contact durations; 0 is off; got " + fmt(s.event.wall_hold) + ")");
   s.event.tc_smooth_fraction = r.number("tc_smooth_fraction", s.event.tc_smooth_fraction);
   if (!(s.event.tc_smooth_fraction >= 0 && s.event.tc_smooth_fraction <= 1))
     r.fail("tc_smooth_fraction", "must be in [0, 1] (a fraction of the contact duration; got " + fmt(s.event.tc_smooth_fraction) + ")");

@@ -70,7 +70,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   tc_ball_ball_ = tc * contact_ball_ball_;
   tc_ball_wall_ = tc * wall_contact_s;
   hold_s_ = scene.event.tc_model ? scene.event.wall_hold * wall_contact_s : 0.0;
-  load_bound_ = walls_.motion().max_acceleration() + g_.norm();
+  real_impact_m_s_ = real_impact_speed_m_s(scene);
   collapse_gap_s_ = kCollapseGapOverContact * contact_ball_ball_;
   if (tc_ball_ball_ > 0) collapse_gap_s_ = std::min(collapse_gap_s_, 0.1 * tc_ball_ball_);
   friction_ = scene.material.friction > 0;
@@ -182,7 +182,7 @@ void EventDrivenEngine::record(const Impact& im, ImpactSink& sink) {
   if (pending_.full()) pending_.flush(sink);
 }
 
-TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t) {
+TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, double t, double approach_m_s) {
   const bool ball = partner >= 0;
   const double other_last = ball ? t_last_collision_[static_cast<std::size_t>(partner)] : -kNever;
   const double contact_s = ball ? contact_ball_ball_ : contact_ball_wall_;
@@ -193,6 +193,8 @@ TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, dou
                                       partner, t)
                          : pair_memory_[i].meet(partner, t);
   in.since_pair = t - met;
+  in.approach_m_s = approach_m_s;
+  in.real_impact_m_s = real_impact_m_s_;
   return pair_rule(in);
 }
 
@@ -222,7 +224,7 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   const Approach approach = approach_of(n, g_centres, g);
   CollisionInput in{n, g, inv_m_, inv_m_, r_, r_, inv_inertia_, inv_inertia_, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
-  const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t);
+  const TcChange tc = tc_change(i, static_cast<std::int32_t>(j), t, -approach.g_n);
   count_rapid(i, t, static_cast<std::int32_t>(j));
   count_rapid(j, t, static_cast<std::int32_t>(i));
   const CollisionResult c = tc_collide(in, tc);
@@ -250,18 +252,21 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   const Approach approach = approach_of(n, g_centres, g);
   CollisionInput in{n, g, inv_m_, 0.0, r_, 0.0, inv_inertia_, 0.0, scene_.material.restitution,
                     scene_.material.friction, scene_.event.tangential_restitution};
-  const TcChange tc = tc_change(i, -1 - wall, t);
+  const TcChange tc = tc_change(i, -1 - wall, t, -approach.g_n);
   count_rapid(i, t, -1 - wall);
   CollisionResult c = tc_collide(in, tc);
   if (hold_s_ > 0 && tc != TcChange::none) {
     // The wall hold (docs/enduring_contacts.md): leave at least at the speed that keeps the ball
-    // off the wall for hold_s_ under the largest load it can feel here, the centripetal load of
-    // its slide along the wall's tightest curvature, the jar's acceleration and gravity. The
-    // turn keeps the ball's speed against the wall; its impulse's work J.u is the wall's.
+    // off the wall for hold_s_ under the load it feels here and now. The load is measured, not
+    // bounded: a flight of hold_s_ along the wall (its normal speed 0) ends through it by
+    // a_n hold_s_^2 / 2, a_n the wall's acceleration towards the ball, its curvature under the
+    // ball's slide and gravity together; leaving at a_n hold_s_ / 2 brings it back after hold_s_.
+    // The turn keeps the ball's speed against the wall; its impulse's work J.u is the wall's.
     const Vec3 g_out = g_centres + c.dv_i;
-    const Vec3 gt = g_out - g_out.dot(n) * n;
-    const double load = gt.squaredNorm() / walls_.tightest_radius() + load_bound_;
-    const Vec3 turn = hold_departure(g_out, n, 0.5 * load * hold_s_) - g_out;
+    const Vec3 slide = g_out - g_out.dot(n) * n;
+    const Vec3 x_end = hot_[i].x0 + (u + slide) * hold_s_ + (0.5 * hold_s_ * hold_s_) * g_;
+    const double v_min = std::max(0.0, walls_.overlap(x_end, wall, t + hold_s_)) / hold_s_;
+    const Vec3 turn = hold_departure(g_out, n, v_min) - g_out;
     if (turn.squaredNorm() > 0) {
       c.dv_i += turn;
       c.impulse += m_ * turn;
@@ -351,7 +356,7 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
     o << "); with the TC model on (tc_scale = " << scene_.event.tc_scale
       << ") this is chatter the guard keeps elastic but cannot space out: a ball sliding along a wall that curves in its "
          "direction of travel, or squeezed between a ball and a wall (docs/enduring_contacts.md)"
-      << (scene_.event.wall_hold > 0 ? "" : "; event_driven.wall_hold = 1 gives such chatter a time scale of its own");
+      << (scene_.event.wall_hold > 0 ? "" : "; event_driven.wall_hold = 1 (the default) gives such chatter a time scale of its own");
   else
     o << "); the likely cause is the TC model switched off or too short a t_c (event_driven.tc_model = "
       << (scene_.event.tc_model ? "true" : "false") << ", tc_scale = " << scene_.event.tc_scale
@@ -364,10 +369,10 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
 }
 
 // The checkpoint part's name. It changes when the state's layout or the TC rule does (the LRU
-// pair memory, the guard of a contact duration, the wall hold's count), so a checkpoint of an
-// earlier build is refused by name rather than read into another layout or resumed under
-// another rule.
-constexpr const char* kStateTag = "event_driven/3";
+// pair memory, the guard of a contact duration, the wall hold's count, a real impact never kept
+// elastic), so a checkpoint of an earlier build is refused by name rather than read into another
+// layout or resumed under another rule.
+constexpr const char* kStateTag = "event_driven/4";
 
 // Checkpoint: the balls, the TC memories, the wall predictions, the scheduler's events and
 // the cell lists (scheduler.hpp and cell_grid.hpp say why each restores exactly).

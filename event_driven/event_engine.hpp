@@ -74,7 +74,7 @@ class EventDrivenEngine final : public Engine {
   /// What the TC model does to ball i meeting `partner` (j, or -1 - wall) at t (docs/model.md
   /// §5.5, §5.6, tc_rule.hpp); updates the pair memory of both balls (of i alone for a wall), so
   /// the rule reads the pair's last meeting whichever ball owns the event.
-  TcChange tc_change(std::uint32_t i, std::int32_t partner, double t);
+  TcChange tc_change(std::uint32_t i, std::int32_t partner, double t, double approach_m_s);
   /// The collision operator with the TC model's change applied, and its tallies.
   CollisionResult tc_collide(CollisionInput in, TcChange tc);
 
@@ -83,9 +83,9 @@ class EventDrivenEngine final : public Engine {
   double r_, m_, inv_m_, inv_inertia_;
   Vec3 g_;
   double contact_ball_ball_, contact_ball_wall_;  ///< Walton-Braun contact durations of a ball pair, a ball and a wall [s]
-  /// The wall hold (EventDrivenSettings::wall_hold): its time [s] (0: off), the jar's
-  /// acceleration bound plus |g| [m/s^2], and how often it turned a ball.
-  double hold_s_ = 0, load_bound_ = 0;
+  /// The wall hold (EventDrivenSettings::wall_hold): its time [s] (0: off), and how often it
+  /// turned a ball; the scene's real-impact speed [m/s], which the pair rule never keeps elastic.
+  double hold_s_ = 0, real_impact_m_s_ = 0;
   std::uint64_t wall_holds_ = 0;
   double tc_ball_ball_, tc_ball_wall_;  ///< TC windows: tc_scale x contact duration, 0 with TC off
   bool friction_, use_cells_;

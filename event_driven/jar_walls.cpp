@@ -78,6 +78,15 @@ WallTouch JarWalls::touch(Vec3& x, int wall, double t) {
   return {n, p, u_c + omega.cross(p - centre), lim_.rounded ? rounded_wall_part(cc.xi, lim_.rim) : wall};
 }
 
+double JarWalls::overlap(const Vec3& x, int wall, double t) const {
+  const VialMotion::AxisFrame f = moving_ ? motion_.axis_frame(t) : VialMotion::AxisFrame{still_.centre, Vec3::Zero(), still_.axis, Vec3::Zero()};
+  const Vec3& centre = f.centre;
+  const Vec3& axis = f.axis;
+  const CavityCoords cc = cavity_coords(centre, axis, x);
+  Vec3 n;
+  return lim_.rounded ? rounded_overlap(cc, axis, lim_.rim, n) : wall_overlap(cc, axis, r_, radius_, half_length_, wall, n);
+}
+
 const VialMotion::AxisFrame& JarWalls::lattice_frame(double t, double& t_k) {
   auto k = static_cast<std::int64_t>(std::floor(t / frame_lattice_s_));
   if (static_cast<double>(k) * frame_lattice_s_ > t) --k;  // the division's rounding: never after t

@@ -38,9 +38,6 @@ class JarWalls {
   bool moving() const { return moving_; }
   /// The jar's rounded rims are within the balls' reach: one smooth wall (core/cavity.hpp).
   bool rounded() const { return lim_.rounded; }
-  /// The smallest radius of curvature of the surface the ball's centre moves on against the
-  /// walls [m]: the rounded wall's tube f - r, else the side's R - r (the caps are flat).
-  double tightest_radius() const { return lim_.rounded ? lim_.rim.tube : lim_.side; }
   const VialMotion& motion() const { return motion_; }
   /// The moving jar's prediction horizon [s] (an eighth of its fastest motion's period), 0 still.
   double horizon_s() const { return moving_ ? horizon_s_ : 0.0; }
@@ -53,6 +50,10 @@ class JarWalls {
   /// The contact of a ball at x with `wall` at t. A centre beyond the finder's tolerance
   /// through the wall is put back on it (x changes) and counted.
   WallTouch touch(Vec3& x, int wall, double t);
+
+  /// How far a ball centred at x is through `wall` at t [m] (negative: apart from it). Read at a
+  /// free flight's end it measures the load the ball feels against the wall there (the wall hold).
+  double overlap(const Vec3& x, int wall, double t) const;
 
   /// A lab point in the jar's body frame at t.
   Vec3 to_body(const Vec3& p, double t) const { return moving_ ? motion_.to_body(p, t) : still_.to_body(p); }

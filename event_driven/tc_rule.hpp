@@ -62,6 +62,11 @@ struct TcInputs {
   double since_any;   ///< since either ball's last collision with anyone
   double window_s;    ///< t_c = tc_scale x the pair's contact duration; 0: TC off
   double guard_s;     ///< tc_smooth_fraction x the pair's contact duration
+  double approach_m_s = 0;  ///< the centres' normal approach speed [m/s]
+  /// The scene's real-impact speed v_real (real_impact_speed_m_s, core/scene.hpp) [m/s]: a return
+  /// at least this fast is a real impact, not the contact going on. +inf: any return within the
+  /// window is the contact going on.
+  double real_impact_m_s = std::numeric_limits<double>::infinity();
 };
 
 /// The pair rule (docs/model.md §5.6). Symmetric in the pair: it reads only the pair's own last
@@ -69,15 +74,17 @@ struct TcInputs {
 /// 1. Guard: within guard_s of either ball's last collision: elastic and smooth. A cluster whose
 ///    collisions come that fast cannot lose energy through them, so it cannot collapse. The guard
 ///    is a fraction of the contact duration, so a longer window does not widen it.
-/// 2. Enduring contact: the same pair met within the window: the contact going on, elastic.
-/// 3. Else an impact.
-/// A rule that also made a fast return within the window a new impact (inelastic) was tried: it
-/// drained a ball skimming along the side wall into chatter too fine to follow, which stopped
-/// two literal 2.36 mm cells of the full study on the collapse guard (docs/enduring_contacts.md).
+/// 2. Enduring contact: the same pair met within the window and returns slower than v_real: the
+///    contact going on, elastic.
+/// 3. Else an impact, a return at v_real or faster included: a real impact (is_real_impact,
+///    core/impact.hpp) is always an impact, with e, mu and beta0, so the chatter the window keeps
+///    elastic stays below v_real at every window and the collision rate does not grow with it.
+///    A ball whose fast returns drain its normal speed while it skims a wall is kept from
+///    collapse by the wall hold (EventDrivenSettings::wall_hold).
 inline TcChange pair_rule(const TcInputs& in) {
   if (!(in.window_s > 0)) return TcChange::none;
   if (in.since_any < in.guard_s) return TcChange::elastic_smooth;
-  return in.since_pair < in.window_s ? TcChange::elastic : TcChange::none;
+  return in.since_pair < in.window_s && in.approach_m_s < in.real_impact_m_s ? TcChange::elastic : TcChange::none;
 }
 
 /// The first rule shipped (tc_rule = "ball"): elastic and smooth if either ball collided with

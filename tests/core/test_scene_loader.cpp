@@ -260,10 +260,15 @@ TEST_CASE("[vial] shape: the cylinder by default, rounded rims with their fillet
   CHECK(has(error_of(kBase, {"vial.shape=\"egg\""}), "must be \"cylinder\", \"rounded\" or \"capsule\""));
 }
 
-TEST_CASE("event_driven.wall_hold: off by default and not written; given, written back; negative refused") {
-  const Scene off = load_scene_string(kBase, "scene.toml").scene;
+TEST_CASE("event_driven.wall_hold: one contact duration by default, written back; 0 turns it off; negative refused") {
+  const Scene dflt = load_scene_string(kBase, "scene.toml").scene;
+  CHECK(dflt.event.wall_hold == 1.0);
+  CHECK(has(scene_to_toml(dflt), "wall_hold = 1"));
+  const Scene off = load_scene_string(kBase, "scene.toml", {"event_driven.wall_hold=0"}).scene;
   CHECK(off.event.wall_hold == 0.0);
-  CHECK_FALSE(has(scene_to_toml(off), "wall_hold"));
+  const std::string off_text = scene_to_toml(off);
+  CHECK(has(off_text, "wall_hold = 0"));  // written even when off, so the resolved scene runs the same
+  CHECK(load_scene_string(off_text, "resolved.toml").scene.event.wall_hold == 0.0);
   const Scene on = load_scene_string(kBase, "scene.toml", {"event_driven.wall_hold=1.5"}).scene;
   CHECK(on.event.wall_hold == 1.5);
   const std::string text = scene_to_toml(on);

@@ -256,32 +256,43 @@ TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs 
   CHECK(r.summary.E_d_tangential_W > 0.8 * E_d);
 }
 
-TEST_CASE("the wall hold lets four balls rolling together in the mixer's jar run where the guard alone stops them") {
-  // configs/mixer_mm400.toml at 5 Hz (0.9 g: the balls roll and hop in the jar's bottom), four
-  // balls, seed 4: without the hold a ball's chatter against the curved side stops the run on
-  // the collapse guard at 0.47 s; with a hold of one contact duration it runs to the end, the
-  // ledger closed to round-off (docs/enduring_contacts.md).
-  const std::vector<std::string> sets = {"balls.count=4", "motion.mixer.frequency_hz=5", "run.seed=4", "run.duration_s=1", "run.warmup_s=0.1"};
-  {
-    const Scene s = load_scene_file(test::source_path("configs/mixer_mm400.toml"), sets).scene;
-    EventDrivenEngine eng(s);
-    test::Collect sink;
-    bool stopped = false;
-    try {
-      eng.advance_to(1.0, sink);
-    } catch (const std::runtime_error& e) {
-      stopped = std::string(e.what()).find("inelastic collapse") != std::string::npos;
-    }
-    CHECK(stopped);
-  }
-  std::vector<std::string> held = sets;
-  held.push_back("event_driven.wall_hold=1");
-  const Scene s = load_scene_file(test::source_path("configs/mixer_mm400.toml"), held).scene;
+namespace {
+// configs/mixer_mm400.toml with a capsule jar (26 x 55 mm) at 3 Hz (0.3 g: the balls roll in the
+// jar's round bottom), four balls, seed 2: without the hold a ball's chatter against the wall,
+// curved in its direction of travel, stops the run on the collapse guard at 0.37 s; with the
+// default hold of one contact duration it runs to the end, the ledger closed to round-off
+// (docs/enduring_contacts.md).
+Scene rolling_capsule(double wall_hold) {
+  return load_scene_file(test::source_path("configs/mixer_mm400.toml"),
+                         {"balls.count=4", "motion.mixer.frequency_hz=3", "vial.shape=\"capsule\"", "vial.diameter_mm=26", "vial.length_mm=55",
+                          "run.seed=2", "run.duration_s=0.6", "run.warmup_s=0.1", "event_driven.wall_hold=" + std::to_string(wall_hold)})
+      .scene;
+}
+}  // namespace
+
+TEST_CASE("the wall hold (the default) lets four balls rolling together in a capsule run to the end, the ledger closed") {
+  const Scene s = rolling_capsule(1.0);
+  REQUIRE(s.event.wall_hold == load_scene_file(test::source_path("configs/mixer_mm400.toml"), {}).scene.event.wall_hold);
   EventDrivenEngine eng(s);
   RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
   MESSAGE("with the hold: E_d " << r.summary.E_d_W << " W, ledger " << r.summary.ledger_residual_rel);
   CHECK(r.summary.ledger_residual_rel < 1e-12);
   CHECK(r.summary.impacts > 100);
+  CHECK(counter(eng.counters(), "wall_holds") > 0);
+}
+
+TEST_CASE("without the wall hold the same capsule run stops on the collapse guard" * doctest::test_suite("slow/event_driven/event_engine")) {
+  // 5 s in Release: the chatter runs 100 000 collisions within the guard's gap before the stop.
+  EventDrivenEngine eng(rolling_capsule(0.0));
+  test::Collect sink;
+  std::string what;
+  try {
+    eng.advance_to(0.6, sink);
+  } catch (const std::runtime_error& e) {
+    what = e.what();
+  }
+  CHECK(what.find("inelastic collapse") != std::string::npos);
+  CHECK(what.find("event_driven.wall_hold = 1 (the default)") != std::string::npos);
 }
 
 TEST_SUITE_END();

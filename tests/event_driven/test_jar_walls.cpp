@@ -7,6 +7,8 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 TEST_SUITE_BEGIN("unit/event_driven/jar_walls");
 
 using namespace millsim;
@@ -41,6 +43,27 @@ TEST_CASE("jar walls, still: the next contact is the closed form's, found once p
   CHECK(t.n.dot(radial) == doctest::Approx(-1.0).epsilon(1e-12));  // from the wall towards the centre
   CHECK((t.point - (x + r * radial)).norm() < 1e-15);
   CHECK(t.wall_velocity.norm() == 0.0);
+}
+
+TEST_CASE("jar walls: a free flight's overlap at its end measures the load against the wall (the wall hold)") {
+  // A ball on the side wall of a still jar, sliding round it at v with no gravity: after tau
+  // along the tangent its centre is through the wall by sqrt(side^2 + (v tau)^2) - side, to
+  // leading order a_n tau^2 / 2 with the centripetal a_n = v^2 / side (the hold then leaves at
+  // a_n tau / 2). Gravity along the outward normal adds g tau^2 / 2; apart from the wall, < 0.
+  const Scene s = test::scene_from("[balls]\ndiameter_mm = 4.76\ncount = 1\n[gravity]\nvector_m_s2 = [0.0, 0.0, 0.0]\n");
+  const double r = s.balls.radius_m;
+  JarWalls walls(s, 1, r, s.gravity_m_s2);
+  const VialState v = walls.motion().at(0.0);
+  const double side = s.vial.radius_m - r, speed = 2.0, tau = 1e-5;
+  const Vec3 radial = v.axis.unitOrthogonal().normalized(), along = v.axis.cross(radial);
+  const Vec3 x = v.centre + side * radial;
+  CHECK(std::fabs(walls.overlap(x, 0, 0.0)) < 1e-15);  // on the wall
+  const Vec3 x_end = x + speed * tau * along;
+  const double a_n = speed * speed / side;
+  CHECK(walls.overlap(x_end, 0, tau) == doctest::Approx(0.5 * a_n * tau * tau).epsilon(1e-6));
+  const double g = 300.0;  // a load along the wall's outward normal, as gravity or the jar's acceleration gives
+  CHECK(walls.overlap(x_end + 0.5 * g * tau * tau * radial, 0, tau) == doctest::Approx(0.5 * (a_n + g) * tau * tau).epsilon(1e-6));
+  CHECK(walls.overlap(v.centre, 0, 0.0) == doctest::Approx(-side).epsilon(1e-12));  // at the axis: a side away
 }
 
 TEST_CASE("jar walls, moving: a contact within the horizon is the search's, else a re-check at the horizon; one search per arc") {

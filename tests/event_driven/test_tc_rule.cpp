@@ -62,4 +62,18 @@ TEST_CASE("the pair rule: guard, enduring contact, and TC off") {
   CHECK(ball_rule({INFINITY, 1.5 * window, window, guard}) == TcChange::none);
 }
 
+TEST_CASE("the pair rule never keeps a real impact elastic: a return at v_real or faster is an impact") {
+  const double t_contact = 1e-5, window = 10 * t_contact, guard = 0.03 * t_contact, v_real = 0.05;
+  auto rule = [&](double since_pair, double since_any, double approach) {
+    return pair_rule({since_pair, since_any, window, guard, approach, v_real});
+  };
+  CHECK(rule(5 * t_contact, 5 * t_contact, 0.049) == TcChange::elastic);  // chatter below v_real: the contact going on
+  CHECK(rule(5 * t_contact, 5 * t_contact, 0.05) == TcChange::none);      // a return at v_real: a real impact
+  CHECK(rule(0.5 * t_contact, 0.5 * t_contact, 3.0) == TcChange::none);   // however soon it comes back
+  CHECK(rule(11 * t_contact, 11 * t_contact, 0.001) == TcChange::none);   // after the window, slow or not
+  CHECK(rule(5 * t_contact, 0.02 * t_contact, 3.0) == TcChange::elastic_smooth);  // the guard still comes first
+  // Without a real-impact speed (the default input) every return within the window is elastic.
+  CHECK(pair_rule({5 * t_contact, 5 * t_contact, window, guard, 3.0}) == TcChange::elastic);
+}
+
 TEST_SUITE_END();
