@@ -69,7 +69,7 @@ WallTouch JarWalls::touch(Vec3& x, int wall, double t) {
   const Vec3 axis = moving_ ? motion_.axis_frame(t).axis : still_.axis;
   const CavityCoords cc = cavity_coords(centre, axis, x);
   Vec3 n;
-  const double overlap = lim_.rounded ? rounded_overlap(cc, axis, lim_.rim, n) : wall_overlap(cc, axis, r_, radius_, half_length_, wall, n);
+  const double overlap = overlap_of(cc, axis, wall, n);
   if (overlap > tol_m_) {  // beyond the finder's tolerance: put the ball back on the wall, and count it
     x += overlap * n;
     ++counts.corrections;
@@ -79,11 +79,13 @@ WallTouch JarWalls::touch(Vec3& x, int wall, double t) {
 }
 
 double JarWalls::overlap(const Vec3& x, int wall, double t) const {
-  const VialMotion::AxisFrame f = moving_ ? motion_.axis_frame(t) : VialMotion::AxisFrame{still_.centre, Vec3::Zero(), still_.axis, Vec3::Zero()};
-  const Vec3& centre = f.centre;
-  const Vec3& axis = f.axis;
-  const CavityCoords cc = cavity_coords(centre, axis, x);
   Vec3 n;
+  if (!moving_) return overlap_of(cavity_coords(still_.centre, still_.axis, x), still_.axis, wall, n);
+  const VialMotion::AxisFrame f = motion_.axis_frame(t);
+  return overlap_of(cavity_coords(f.centre, f.axis, x), f.axis, wall, n);
+}
+
+double JarWalls::overlap_of(const CavityCoords& cc, const Vec3& axis, int wall, Vec3& n) const {
   return lim_.rounded ? rounded_overlap(cc, axis, lim_.rim, n) : wall_overlap(cc, axis, r_, radius_, half_length_, wall, n);
 }
 

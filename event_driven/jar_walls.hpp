@@ -73,6 +73,9 @@ class JarWalls {
   /// The moving jar on a lattice of times k * frame_lattice_s_, one frame remembered: the start
   /// of wall_free_until's proof (a pure function of the time, so runs and restarts agree).
   const VialMotion::AxisFrame& lattice_frame(double t, double& t_k);
+  /// A ball at cavity coordinates cc through `wall` [m], and the wall's normal towards it: the
+  /// rounded jar's one smooth wall, else the cylinder's part `wall` (core/cavity.hpp).
+  double overlap_of(const CavityCoords& cc, const Vec3& axis, int wall, Vec3& n) const;
 
   VialMotion motion_;
   VialState still_;  ///< the jar when it does not move
