@@ -192,7 +192,7 @@ RunAttributes read_run_attributes(hid_t f, const std::string& path) {
 }
 }  // namespace
 
-RunIdentity read_run_file_identity(const std::string& path) { return read_run_attributes(open_for_reading(path), path).identity; }
+RunAttributes read_run_file_attributes(const std::string& path) { return read_run_attributes(open_for_reading(path), path); }
 
 namespace {
 /// Every scalar of `group` (numbers and text), in name order; empty when the group is absent.

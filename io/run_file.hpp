@@ -42,9 +42,11 @@ struct ResumePoint {
 /// core/impact_fields.inl: the README's table is this text.
 std::string impact_fields_markdown();
 
-/// The run a run file belongs to (its root attributes), read without changing the file (in SWMR
-/// read mode, so the file of a killed run opens too). Throws for a file that is not a run file.
-RunIdentity read_run_file_identity(const std::string& path);
+/// A run file's root attributes (the run it belongs to, when and how it was made), read without
+/// changing the file (in SWMR read mode, so the file of a killed run opens too) and without its
+/// groups, so a run killed while writing its /summary still resumes. Throws for a file that is
+/// not a run file.
+RunAttributes read_run_file_attributes(const std::string& path);
 
 /// What a run file holds, for `millsim info`: its root attributes, its tables' sizes, and its
 /// /summary and /failure groups (empty when absent: a run that did not finish has none).

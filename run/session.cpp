@@ -44,11 +44,14 @@ Session::Session(Engine& engine, const Scene& scene, const std::string& run_file
   const RunIdentity run = identity_of(engine, scene);
   if (resume) {
     if (auto why = identity_mismatch(run, resume->identity, checkpoint_path_)) throw std::invalid_argument(*why);
-    if (auto why = identity_mismatch(resume->identity, read_run_file_identity(run_file), "it"))
+    // The file's attributes only: a run killed while writing its /summary left that group
+    // unreadable, and the resume rewrites it.
+    const RunAttributes in_file = read_run_file_attributes(run_file);
+    if (auto why = identity_mismatch(resume->identity, in_file.identity, "it"))
       throw std::runtime_error(run_file + ": cannot resume into this file: " + *why);
     ResumePoint at = resume->resume_point();
     at.frame_capacity = frames_in_run(scene.run.duration_s, resume->frames_every_s);
-    const bool kept = read_run_file_info(run_file).attrs.impacts_kept;
+    const bool kept = in_file.impacts_kept;
     if (options.keep_impacts && *options.keep_impacts != kept)
       throw std::runtime_error(run_file + ": cannot resume into this file: it was run " + (kept ? "with" : "without") +
                                " its impact table, this run " + (*options.keep_impacts ? "keeps" : "drops") + " it");

@@ -12,6 +12,7 @@
 #include "test_util.hpp"
 
 #include <doctest/doctest.h>
+#include <hdf5.h>
 
 #include <algorithm>
 
@@ -233,9 +234,34 @@ TEST_CASE("resuming into a run file of another scene, engine or version is refus
         std::string::npos);
   file_of(run);
   CHECK(resume_error(run, 10).find("fewer than the 10 the checkpoint had written") != std::string::npos);
-  const RunIdentity left = read_run_file_identity(path);  // the refusals changed nothing
+  const RunIdentity left = read_run_file_attributes(path).identity;  // the refusals changed nothing
   CHECK(left.scene_toml == run.scene_toml);
   CHECK(left.engine == run.engine);
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("a run killed while writing its /summary resumes: the resume reads the file's attributes, not its groups") {
+  // A SIGKILL in the instant the summary is written can leave /summary holding a link to nothing
+  // (the kill-during-frames CLI test met it once in a dozen runs). Made here by hand: the run
+  // file's reader for `millsim info` reports the broken group, the resume does not read it.
+  const Scene s = test::spex_scene({"run.duration_s=0.2"});
+  auto e = make_engine(EngineKind::soft, s);
+  const RunIdentity run = identity_of(*e, s);
+  const std::string path = temp("millsim_killed_in_summary.h5");
+  { H5RunWriter w(path, RunAttributes{run, "", 1}); }
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    REQUIRE(f >= 0);
+    const hid_t g = H5Gcreate2(f, "summary", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    REQUIRE(g >= 0);
+    REQUIRE(H5Lcreate_soft("/nowhere", g, "E_d_W", H5P_DEFAULT, H5P_DEFAULT) >= 0);
+    H5Gclose(g);
+    H5Fclose(f);
+  }
+  CHECK(error_of([&] { (void)read_run_file_info(path); }).find("/summary") != std::string::npos);
+  RunCheckpoint c;
+  c.identity = run;
+  CHECK(error_of([&] { Session session(*e, s, path, &c); }).empty());
   std::filesystem::remove(path);
 }
 
