@@ -84,9 +84,10 @@ class EventDrivenEngine final : public Engine {
   Vec3 g_;
   double contact_ball_ball_, contact_ball_wall_;  ///< Walton-Braun contact durations of a ball pair, a ball and a wall [s]
   /// The wall hold (EventDrivenSettings::wall_hold): its time [s] (0: off), and how often it
-  /// turned a ball; the scene's real-impact speed [m/s], which the pair rule never keeps elastic.
-  double hold_s_ = 0, real_impact_m_s_ = 0;
+  /// turned a ball.
+  double hold_s_ = 0;
   std::uint64_t wall_holds_ = 0;
+  double real_impact_m_s_ = 0;  ///< the scene's real-impact speed [m/s]: the pair rule never keeps a return this fast elastic
   double tc_ball_ball_, tc_ball_wall_;  ///< TC windows: tc_scale x contact duration, 0 with TC off
   bool friction_, use_cells_;
   JarWalls walls_;

@@ -66,7 +66,7 @@ WallTouch JarWalls::touch(Vec3& x, int wall, double t) {
   Vec3 centre, u_c, omega;
   if (moving_) motion_.velocities(t, centre, u_c, omega);
   else centre = still_.centre, u_c.setZero(), omega.setZero();
-  const Vec3 axis = moving_ ? motion_.axis_frame(t).axis : still_.axis;
+  const Vec3 axis = frame_at(t).axis;
   const CavityCoords cc = cavity_coords(centre, axis, x);
   Vec3 n;
   const double overlap = overlap_of(cc, axis, wall, n);
@@ -79,10 +79,13 @@ WallTouch JarWalls::touch(Vec3& x, int wall, double t) {
 }
 
 double JarWalls::overlap(const Vec3& x, int wall, double t) const {
+  const VialMotion::AxisFrame f = frame_at(t);
   Vec3 n;
-  if (!moving_) return overlap_of(cavity_coords(still_.centre, still_.axis, x), still_.axis, wall, n);
-  const VialMotion::AxisFrame f = motion_.axis_frame(t);
   return overlap_of(cavity_coords(f.centre, f.axis, x), f.axis, wall, n);
+}
+
+VialMotion::AxisFrame JarWalls::frame_at(double t) const {
+  return moving_ ? motion_.axis_frame(t) : VialMotion::AxisFrame{still_.centre, Vec3::Zero(), still_.axis, Vec3::Zero()};
 }
 
 double JarWalls::overlap_of(const CavityCoords& cc, const Vec3& axis, int wall, Vec3& n) const {

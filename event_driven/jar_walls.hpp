@@ -73,6 +73,8 @@ class JarWalls {
   /// The moving jar on a lattice of times k * frame_lattice_s_, one frame remembered: the start
   /// of wall_free_until's proof (a pure function of the time, so runs and restarts agree).
   const VialMotion::AxisFrame& lattice_frame(double t, double& t_k);
+  /// The jar's centre and axis at t (the still jar's whatever t).
+  VialMotion::AxisFrame frame_at(double t) const;
   /// A ball at cavity coordinates cc through `wall` [m], and the wall's normal towards it: the
   /// rounded jar's one smooth wall, else the cylinder's part `wall` (core/cavity.hpp).
   double overlap_of(const CavityCoords& cc, const Vec3& axis, int wall, Vec3& n) const;
