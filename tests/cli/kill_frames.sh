@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Kills aimed at the frames: an event run writing frames every 0.005 s (simulated) and a
-# checkpoint every 0.05 s, killed by SIGKILL 24 times, at points spread over the whole run (the
+# Kills aimed at the frames: an event run of 2 s (simulated) writing frames every 0.005 s and a
+# checkpoint every 0.05 s, killed by SIGKILL 24 times, at points spread over its first second (the
 # k-th once the checkpoint passes 0.05 + 0.9 k / 24 s, then after k mod 6 x 7 ms of wall time,
-# so the kills fall at every phase between two checkpoints, inside frame writes too). Each killed
+# so the kills fall at every phase between two checkpoints, inside frame writes too). The second
+# second is room for the delay: the event engine runs a simulated second in about 0.15 s here, so
+# 35 ms of delay reach 0.2 s past the checkpoint, and with a 1 s run the last kills landed after
+# its end. Each killed
 # run is resumed with `millsim run --resume` and must equal the uninterrupted run bit for bit:
 # impacts, frames, series, spectra and summary (wall time aside).
 #   tests/cli/kill_frames.sh build/millsim out
@@ -22,7 +25,7 @@ sys.path.insert(0, sys.argv[5])
 import h5py
 from signal_when import finished
 
-args = [millsim, "run", scene, "--engine", "event", "--duration", "1.0", "--warmup", "0.1", "--frames-every", "0.005", "--quiet"]
+args = [millsim, "run", scene, "--engine", "event", "--duration", "2.0", "--warmup", "0.1", "--frames-every", "0.005", "--quiet"]
 ref = os.path.join(out, "ref.h5")
 subprocess.run(args + ["-o", ref], check=True)
 
