@@ -9,6 +9,17 @@
 
 namespace millsim::event {
 
+/// The wall hold's departure speed [m/s] (docs/enduring_contacts.md): the normal speed that
+/// brings a ball under load back to the wall after hold_s, from the overlap a flight of hold_s
+/// along the wall ends with (a_n hold_s^2 / 2 gives a_n hold_s / 2), but never above half the
+/// scene's real-impact speed v_real. The chord's return stands for the contact going on, so it
+/// must come back slower than a real impact under any load: a heavier load makes the chord
+/// shorter (v_real / a_n), not faster. v_real <= 0 (a scene with none): no cap.
+inline double hold_departure_speed(double overlap_end_m, double hold_s, double real_impact_m_s) {
+  const double v = std::fmax(0.0, overlap_end_m) / hold_s;
+  return real_impact_m_s > 0 ? std::fmin(v, 0.5 * real_impact_m_s) : v;
+}
+
 /// The wall hold's departure (docs/enduring_contacts.md): the ball's velocity against the wall
 /// after a collision, g_out (n from the wall to the ball), turned towards n in the plane of n and
 /// its tangential part so that it leaves at v_min with |g_out| kept (the wall's frame keeps the

@@ -260,12 +260,13 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
     // off the wall for hold_s_ under the load it feels here and now. The load is measured, not
     // bounded: a flight of hold_s_ along the wall (its normal speed 0) ends through it by
     // a_n hold_s_^2 / 2, a_n the wall's acceleration towards the ball, its curvature under the
-    // ball's slide and gravity together; leaving at a_n hold_s_ / 2 brings it back after hold_s_.
+    // ball's slide and gravity together; leaving at a_n hold_s_ / 2 brings it back after hold_s_,
+    // at most at half the real-impact speed (hold_departure_speed: sooner under a heavier load).
     // The turn keeps the ball's speed against the wall; its impulse's work J.u is the wall's.
     const Vec3 g_out = g_centres + c.dv_i;
     const Vec3 slide = g_out - g_out.dot(n) * n;
     const Vec3 x_end = hot_[i].x0 + (u + slide) * hold_s_ + (0.5 * hold_s_ * hold_s_) * g_;
-    const double v_min = std::max(0.0, walls_.overlap(x_end, wall, t + hold_s_)) / hold_s_;
+    const double v_min = hold_departure_speed(walls_.overlap(x_end, wall, t + hold_s_), hold_s_, real_impact_m_s_);
     const Vec3 turn = hold_departure(g_out, n, v_min) - g_out;
     if (turn.squaredNorm() > 0) {
       c.dv_i += turn;

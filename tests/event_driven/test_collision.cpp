@@ -105,3 +105,22 @@ TEST_CASE("the wall hold's departure leaves at v_min with the speed against the 
   CHECK(hold_departure(Vec3(1e-4, 0.0, 1e-6), n, 1e-3) == Vec3(1e-4, 0.0, 1e-6));
   CHECK(hold_departure(Vec3::Zero(), n, 1e-3) == Vec3::Zero());
 }
+
+TEST_CASE("the wall hold's departure speed brings the ball back after the hold under a light load, and never as a real impact") {
+  // A flight of tau = 30 us along the wall ends 1e-10 m into it: a_n = 2 d / tau^2 = 0.22 m/s^2;
+  // leaving at d / tau = a_n tau / 2 it comes back after tau.
+  const double tau = 30e-6, v_real = 0.0184;
+  CHECK(hold_departure_speed(1e-10, tau, v_real) == doctest::Approx(1e-10 / tau).epsilon(1e-15));
+  // A ball sliding round a capsule's end at 3 m/s, 8 mm from its centre: a_n = 1125 m/s^2; the
+  // chord of tau would come back at a_n tau / 2 = 1.7 cm/s, at v_real nearly. Capped at half of
+  // it, the ball comes back after 2 v / a_n = v_real / a_n (16 us), at v_real / 2.
+  const double a_n = 3.0 * 3.0 / 0.008, d = 0.5 * a_n * tau * tau;
+  const double v = hold_departure_speed(d, tau, v_real);
+  CHECK(v == 0.5 * v_real);
+  CHECK(2 * v / a_n == doctest::Approx(v_real / a_n).epsilon(1e-15));
+  CHECK(2 * v / a_n < tau);
+  // A scene with no real-impact speed (a still jar without gravity): no cap. The flight ends off
+  // the wall (the wall pulls away faster than the ball falls): no push.
+  CHECK(hold_departure_speed(d, tau, 0.0) == doctest::Approx(d / tau).epsilon(1e-15));
+  CHECK(hold_departure_speed(-1e-9, tau, v_real) == 0.0);
+}

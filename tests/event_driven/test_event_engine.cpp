@@ -281,6 +281,25 @@ TEST_CASE("the wall hold (the default) lets four balls rolling together in a cap
   CHECK(counter(eng.counters(), "wall_holds") > 0);
 }
 
+TEST_CASE("a ball riding a capsule's wall round its ends is one enduring contact: the hold's chords are not real impacts") {
+  // configs/mixer_mm400.toml with the capsule at 25 Hz, one ball, seed 2: the ball slides along
+  // the side wall from end to end and up each end, pressed by up to v^2 / (R - r) ~ 1000 m/s^2.
+  // A chord of one contact duration would come back at ~2 cm/s, above v_real (1.8 cm/s), and so
+  // count 4 700 real impacts per s over the scene's window, 0.4-2 s (the soft engine: 191 on this
+  // seed); capped at v_real / 2 the chords stay below it, and the real impacts are few.
+  const Scene s = load_scene_file(test::source_path("configs/mixer_mm400.toml"),
+                                  {"balls.count=1", "motion.mixer.frequency_hz=25", "vial.shape=\"capsule\"", "vial.diameter_mm=26",
+                                   "vial.length_mm=55", "run.seed=2"})
+                      .scene;
+  EventDrivenEngine eng(s);
+  RunOutcome r = run_engine(eng, s, RunOptions{}, nullptr);
+  MESSAGE("riding ball: E_d " << r.summary.E_d_W << " W, real impacts " << r.summary.collision_rate_per_s << " per s, holds "
+                              << counter(eng.counters(), "wall_holds"));
+  CHECK(counter(eng.counters(), "wall_holds") > 0);
+  CHECK(r.summary.collision_rate_per_s < 300);
+  CHECK(r.summary.ledger_residual_rel < 1e-12);
+}
+
 TEST_CASE("without the wall hold the same capsule run stops on the collapse guard" * doctest::test_suite("slow/event_driven/event_engine")) {
   // 5 s in Release: the chatter runs 100 000 collisions within the guard's gap before the stop.
   EventDrivenEngine eng(rolling_capsule(0.0));
