@@ -7,8 +7,10 @@ k<ratio>_rpm<speed>) and the frequency for a mixer mill (configs/mixer_study.tom
 
 Usage: scripts/plot_knob.py DIR [--rpm 400] [--balls N]
 DIR holds study.h5 written by `millsim compare`. --balls defaults to the middle load.
-Writes DIR/knob_Ed.png/.pdf and DIR/knob_spectra.png/.pdf. Error bars are one standard error
-(block averages). Needs Debian's python3-h5py and python3-matplotlib: run it with /usr/bin/python3.
+Writes DIR/knob_Ed.png/.pdf and DIR/knob_spectra.png/.pdf. A study over several seeds is drawn
+as the mean over its seeds, its error bars the seeds' standard error; over one seed the error
+bars are one standard error of the block averages. Needs Debian's python3-h5py and
+python3-matplotlib: run it with /usr/bin/python3.
 """
 import argparse
 import os
@@ -34,6 +36,18 @@ KNOBS = [
 
 def text(ds):
     return [x.decode() if isinstance(x, bytes) else str(x) for x in ds[()]]
+
+
+def over_seeds(x, values, stderr=None):
+    """Per knob value (sorted): the mean of `values` over the cells at it (the seeds), and its
+    standard error: the seeds' spread over sqrt(n) for n > 1, else the cell's own `stderr`."""
+    ks = np.unique(x)
+    mean = np.array([values[x == v].mean(axis=0) for v in ks])
+    err = None
+    if stderr is not None:
+        err = np.array([values[x == v].std(ddof=1) / np.sqrt((x == v).sum()) if (x == v).sum() > 1 else stderr[x == v][0]
+                        for v in ks])
+    return ks, mean, err
 
 
 def main():
@@ -77,11 +91,11 @@ def main():
             m = (engine == e) & (rpm == s) & (balls == n)
             if not m.any():
                 continue
-            o = np.argsort(k[m])
             kw = dict(STYLE[e], ms=3, color=colour[(s, n)], label=series(s, n) if e == "soft" else None)
-            ax[0].errorbar(k[m][o], cols["E_d_W"][m][o], yerr=cols["E_d_stderr_W"][m][o], **kw)
-            ax[1].plot(k[m][o], (cols["E_d_W"] / (1e-3 * cols["ball_mass_g"]))[m][o], **kw)
-            ax[2].errorbar(k[m][o], cols["collision_rate_per_s"][m][o], yerr=cols["collision_rate_stderr_per_s"][m][o], **kw)
+            x, E_d, E_d_err = over_seeds(k[m], cols["E_d_W"][m], cols["E_d_stderr_W"][m])
+            ax[0].errorbar(x, E_d, yerr=E_d_err, **kw)
+            ax[1].plot(*over_seeds(k[m], (cols["E_d_W"] / (1e-3 * cols["ball_mass_g"]))[m])[:2], **kw)
+            ax[2].errorbar(*over_seeds(k[m], cols["collision_rate_per_s"][m], cols["collision_rate_stderr_per_s"][m]), **kw)
     for x, label in zip(ax, ("E_d (W)", "specific power (W per kg of balls)", "stress frequency (real impacts/s)")):
         x.set_xlabel(xlabel)
         x.set_ylabel(label)
@@ -98,7 +112,7 @@ def main():
         for i, kk in enumerate(ratios):
             m = (engine == e) & (rpm == a.rpm) & (balls == a.balls) & (k == kk)
             if m.any():
-                ax.plot(centres, cols["energy_fraction"][m][0], ls=STYLE[e]["ls"], color=plt.cm.viridis(i / max(1, len(ratios) - 1)),
+                ax.plot(centres, cols["energy_fraction"][m].mean(axis=0), ls=STYLE[e]["ls"], color=plt.cm.viridis(i / max(1, len(ratios) - 1)),
                         label=(f"k = {kk:g}" if second else f"{kk:g} Hz") if e == "soft" else None)
     ax.text(0.02, 0.97, "solid: soft, dashed: event; the first bin holds the real\nimpacts that dissipate (almost) nothing",
             transform=ax.transAxes, va="top", fontsize=6)
