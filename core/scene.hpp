@@ -170,7 +170,8 @@ struct EventDrivenSettings {
   /// or the guard), a ball leaving slower than the speed that keeps it off the wall for this long
   /// under the load it feels there (measured: the jar's acceleration, the wall's curvature under
   /// the ball's slide, gravity) is turned, its speed against the wall kept, to leave at that
-  /// speed: chatter along a wall then has the contact's time scale, not the window's.
+  /// speed, at most half the real-impact speed (a heavier load makes the chord shorter): chatter
+  /// along a wall then has the contact's time scale, not the window's, and is never a real impact.
   double wall_hold = 1.0;
 };
 
