@@ -117,7 +117,6 @@ TEST_CASE("the wall hold's departure speed brings the ball back after the hold u
   const double a_n = 3.0 * 3.0 / 0.008, d = 0.5 * a_n * tau * tau;
   const double v = hold_departure_speed(d, tau, v_real);
   CHECK(v == 0.5 * v_real);
-  CHECK(2 * v / a_n == doctest::Approx(v_real / a_n).epsilon(1e-15));
   CHECK(2 * v / a_n < tau);
   // A scene with no real-impact speed (a still jar without gravity): no cap. The flight ends off
   // the wall (the wall pulls away faster than the ball falls): no push.
