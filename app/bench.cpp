@@ -167,7 +167,7 @@ void time_window(const BenchArgs& a, const Scene& s, bool soft, int rep, Measure
   }
 }
 
-/// The engine's table over the bench cells: the SPEX scene's two, and the planetary and mixer
+/// The engine's table over the bench cells: the SPEX scene's four, and the planetary and mixer
 /// mills' densest shipped cells when their scenes sit beside the SPEX scene. With several thread counts
 /// (soft), one engine per count, their windows alternating.
 void bench_engine(const BenchArgs& a, EngineKind kind) {
@@ -175,8 +175,12 @@ void bench_engine(const BenchArgs& a, EngineKind kind) {
     std::string label, scene;
     std::vector<std::string> sets;
   };
+  // The SPEX vial also with the mills' ball counts (100 of 4.76 mm; 4 of 10 mm), so that the
+  // cost per ball-step compares at an equal number of balls, where a step's fixed part weighs alike.
   std::vector<BenchCell> cells{{"2.36 mm / 50 g", a.scene, {"balls.diameter_mm=2.36", "balls.total_mass_g=50"}},
-                               {"4.76 mm / 25 g", a.scene, {"balls.diameter_mm=4.76", "balls.total_mass_g=25"}}};
+                               {"4.76 mm / 25 g", a.scene, {"balls.diameter_mm=4.76", "balls.total_mass_g=25"}},
+                               {"SPEX, 100 balls", a.scene, {"balls.diameter_mm=4.76", "balls.count=100"}},
+                               {"SPEX, 4 x 10 mm", a.scene, {"balls.diameter_mm=10", "balls.count=4"}}};
   if (const std::string pm = (std::filesystem::path(a.scene).parent_path() / "planetary_pm100.toml").string();
       std::filesystem::exists(pm))
     cells.push_back({"PM 100, 100 balls", pm, {"balls.count=100"}});
