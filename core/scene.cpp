@@ -124,9 +124,8 @@ void write_rest(std::ostringstream& o, const Scene& s) {
     << "\ntc_model = " << (s.event.tc_model ? "true" : "false") << "\ntc_scale = " << num(s.event.tc_scale)
     << "\ntc_rule = \"" << tc_rule_name(s.event.tc_rule) << "\""
     << "\ntc_smooth_fraction = " << num(s.event.tc_smooth_fraction)
-    << "\nroot_tolerance = " << num(s.event.root_tolerance) << "\n";
-  // Written only when on: a scene without it keeps its text, which is a study cell's key.
-  o << "wall_hold = " << num(s.event.wall_hold) << "\n";
+    << "\nroot_tolerance = " << num(s.event.root_tolerance)
+    << "\nwall_hold = " << num(s.event.wall_hold) << "\n";  // written when 0 too: the resolved scene runs the same
 }
 }  // namespace
 
