@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>  // Vec3::cross
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -145,10 +146,13 @@ inline bool parse_tc_rule(const std::string& name, TcRule& out) {
   else return false;
   return true;
 }
-/// Each rule's default tc_scale, its measured choice (docs/enduring_contacts.md): 10 for the
-/// pair rule (within 3 % of the soft engine's E_d in dense beds at a fifth of the events of 1),
-/// 1 for the ball rule (as first shipped).
-inline double default_tc_scale(TcRule r) { return r == TcRule::pair ? 10.0 : 1.0; }
+/// Each rule's default tc_scale (docs/enduring_contacts.md): for the pair rule +inf, no window:
+/// a return slower than the real-impact speed is the contact going on however late it comes, so
+/// the rule has no numerical time scale (a finite tc_scale restricts it to returns within t_c);
+/// 1 for the ball rule (as first shipped), which needs a finite window.
+inline double default_tc_scale(TcRule r) {
+  return r == TcRule::pair ? std::numeric_limits<double>::infinity() : 1.0;
+}
 
 /// Numerical and model settings of the event-driven engine (docs/model.md §5).
 struct EventDrivenSettings {
@@ -157,7 +161,8 @@ struct EventDrivenSettings {
   /// Walton friction with K_T0 = 2/7 K1 (measured, see configs/README.md).
   double tangential_restitution = 0.54;
   bool tc_model = true;           ///< TC model against inelastic collapse (docs/model.md §5.5)
-  /// t_c = tc_scale x Walton-Braun contact duration of the pair [-]; default_tc_scale(tc_rule).
+  /// t_c = tc_scale x Walton-Braun contact duration of the pair [-], > 0, or +inf (TOML `inf`):
+  /// no window; default_tc_scale(tc_rule).
   double tc_scale = default_tc_scale(TcRule::pair);
   TcRule tc_rule = TcRule::pair;  ///< which collisions TC makes elastic
   /// Pair rule: a collision within this fraction of the pair's contact duration (not of t_c: the
@@ -166,8 +171,8 @@ struct EventDrivenSettings {
   double tc_smooth_fraction = 0.03;
   double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]
   /// The wall hold (docs/enduring_contacts.md), in wall contact durations [-], >= 0; default 1,
-  /// 0: off. After a collision with a wall that the TC model changed (a repeat within the window,
-  /// or the guard), a ball leaving slower than the speed that keeps it off the wall for this long
+  /// 0: off. After a collision with a wall that the TC model changed (a return slower than the
+  /// real-impact speed, or the guard), a ball leaving slower than the speed that keeps it off the wall for this long
   /// under the load it feels there (measured: the jar's acceleration, the wall's curvature under
   /// the ball's slide, gravity) is turned, its speed against the wall kept, to leave at that
   /// speed, at most half the real-impact speed (a heavier load makes the chord shorter): chatter

@@ -425,8 +425,11 @@ void read_event_driven(const toml::table& root, const LoadContext& ctx, LoadedSc
   s.event.tc_model = r.boolean("tc_model").value_or(true);
   if (auto rule = r.string("tc_rule"); rule && !parse_tc_rule(*rule, s.event.tc_rule))
     r.fail("tc_rule", "must be \"pair\" or \"ball\" (got \"" + *rule + "\")");
-  s.event.tc_scale = r.number("tc_scale", default_tc_scale(s.event.tc_rule));  // the window follows the rule
-  if (s.event.tc_scale < 0) r.fail("tc_scale", "must be >= 0 (got " + fmt(s.event.tc_scale) + ")");
+  s.event.tc_scale = r.number_or_inf("tc_scale", default_tc_scale(s.event.tc_rule));  // the window follows the rule
+  if (!(s.event.tc_scale >= 0))
+    r.fail("tc_scale", "must be >= 0 (contact durations; inf: no window; got " + fmt(s.event.tc_scale) + ")");
+  if (s.event.tc_rule == TcRule::ball && std::isinf(s.event.tc_scale))
+    r.fail("tc_scale", "must be finite with tc_rule = \"ball\" (its window makes every collision within it elastic)");
   s.event.wall_hold = r.number("wall_hold", EventDrivenSettings{}.wall_hold);
   if (!(s.event.wall_hold >= 0) || !std::isfinite(s.event.wall_hold))
     r.fail("wall_hold", "must be >= 0 and finite (wall contact durations; 0 is off; got " + fmt(s.event.wall_hold) + ")");

@@ -68,6 +68,16 @@ class TableReader {
     return x;
   }
   double number(const std::string& key, double def) const { return number(key).value_or(def); }
+  /// A number that may also be +inf (TOML `inf`, for a setting whose infinite value means "none");
+  /// NaN and -inf fail.
+  double number_or_inf(const std::string& key, double def) const {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    if (!n->is_number()) fail(key, "must be a number, got " + type_name(*n));
+    const double x = *n->value<double>();
+    if (!(std::isfinite(x) || x > 0)) fail(key, "must be a finite number or inf, got " + fmt(x));
+    return x;
+  }
   double required_number(const std::string& key) const {
     auto x = number(key);
     if (!x) fail(key, "is missing: it has no default and must be given");

@@ -97,7 +97,8 @@ class EventDrivenEngine final : public Engine {
   // Colder per-ball state.
   std::vector<Vec3> w_;
   std::vector<double> t_last_collision_;
-  std::vector<PairMemory> pair_memory_;  ///< pair-wise TC rule only
+  std::vector<PairMemory> pair_memory_;  ///< pair-wise TC rule with a finite window only
+  bool pair_windowed_ = false;           ///< the pair rule with a finite window (needs pair_memory_)
   TcRule tc_rule_;
   double tc_smooth_fraction_;
 

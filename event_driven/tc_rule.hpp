@@ -3,6 +3,7 @@
 // the pair memory and the decision, pure, so that a unit test can call them with numbers. The
 // engine only gathers the times and applies what the rule returns.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -60,7 +61,7 @@ inline double meet_pair(PairMemory& a, std::int32_t a_id, PairMemory& b, std::in
 struct TcInputs {
   double since_pair;  ///< since this pair (or ball and wall) last met; +inf if never (or forgotten)
   double since_any;   ///< since either ball's last collision with anyone
-  double window_s;    ///< t_c = tc_scale x the pair's contact duration; 0: TC off
+  double window_s;    ///< t_c = tc_scale x the pair's contact duration; 0: TC off; +inf: no window
   double guard_s;     ///< tc_smooth_fraction x the pair's contact duration
   double approach_m_s = 0;  ///< the centres' normal approach speed [m/s]
   /// The scene's real-impact speed v_real (real_impact_speed_m_s, core/scene.hpp) [m/s]: a return
@@ -74,8 +75,9 @@ struct TcInputs {
 /// 1. Guard: within guard_s of either ball's last collision: elastic and smooth. A cluster whose
 ///    collisions come that fast cannot lose energy through them, so it cannot collapse. The guard
 ///    is a fraction of the contact duration, so a longer window does not widen it.
-/// 2. Enduring contact: the same pair met within the window and returns slower than v_real: the
-///    contact going on, elastic.
+/// 2. Enduring contact: a return slower than v_real is the contact going on, elastic. With no
+///    window (window_s = +inf, the default) that is all; a finite window asks besides that the
+///    same pair met within it.
 /// 3. Else an impact, a return at v_real or faster included: a real impact (is_real_impact,
 ///    core/impact.hpp) is always an impact, with e, mu and beta0, so the chatter the window keeps
 ///    elastic stays below v_real at every window and the collision rate does not grow with it.
@@ -84,7 +86,8 @@ struct TcInputs {
 inline TcChange pair_rule(const TcInputs& in) {
   if (!(in.window_s > 0)) return TcChange::none;
   if (in.since_any < in.guard_s) return TcChange::elastic_smooth;
-  return in.since_pair < in.window_s && in.approach_m_s < in.real_impact_m_s ? TcChange::elastic : TcChange::none;
+  const bool within = std::isinf(in.window_s) || in.since_pair < in.window_s;
+  return within && in.approach_m_s < in.real_impact_m_s ? TcChange::elastic : TcChange::none;
 }
 
 /// The first rule shipped (tc_rule = "ball"): elastic and smooth if either ball collided with

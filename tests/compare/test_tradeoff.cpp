@@ -7,6 +7,8 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -56,7 +58,8 @@ TEST_CASE("tradeoff settings parse from engine:key=value lists and bad ones are 
   // the rule, and the window it defaults to
   CHECK(parse_setting("event:rule=ball").tc_rule == TcRule::ball);
   CHECK(parse_setting("event:rule=ball").tc_scale == 1);
-  CHECK(parse_setting("event:tol=1e-6").tc_scale == 10);
+  CHECK(std::isinf(parse_setting("event:tol=1e-6").tc_scale));  // the pair rule: no window
+  CHECK(parse_setting("event:tol=1e-6").overrides().at(2) == "event_driven.tc_scale=inf");
   CHECK(parse_setting("event:rule=ball,tc=3").overrides() ==
         std::vector<std::string>{"event_driven.tc_model=true", "event_driven.tc_rule=ball", "event_driven.tc_scale=3",
                                  "event_driven.root_tolerance=1.0000000000000001e-09"});

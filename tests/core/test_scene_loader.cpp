@@ -5,6 +5,7 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <string>
 
 TEST_SUITE_BEGIN("unit/core/scene_loader");
@@ -170,10 +171,11 @@ TEST_CASE("other motion and placement rules") {
             "overlaps balls.at[0]"));
 }
 
-TEST_CASE("the TC rule: pair by default with t_c x 10, ball with t_c x 1, bad values named") {
+TEST_CASE("the TC rule: pair by default with no window, ball with t_c x 1, bad values named") {
   const Scene pair = load_scene_string(kBase, "scene.toml").scene;
   CHECK(pair.event.tc_rule == TcRule::pair);
-  CHECK(pair.event.tc_scale == 10);
+  CHECK(std::isinf(pair.event.tc_scale));
+  CHECK(load_scene_string(kBase, "scene.toml", {"event_driven.tc_scale=10"}).scene.event.tc_scale == 10);
   CHECK(pair.event.tc_smooth_fraction == doctest::Approx(0.03));
   const Scene ball = load_scene_string(kBase, "scene.toml", {"event_driven.tc_rule=ball"}).scene;
   CHECK(ball.event.tc_rule == TcRule::ball);
@@ -181,9 +183,16 @@ TEST_CASE("the TC rule: pair by default with t_c x 10, ball with t_c x 1, bad va
   CHECK(load_scene_string(kBase, "scene.toml", {"event_driven.tc_rule=ball", "event_driven.tc_scale=3"}).scene.event.tc_scale == 3);
   CHECK(has(error_of(kBase, {"event_driven.tc_rule=per_ball"}), "tc_rule must be \"pair\" or \"ball\" (got \"per_ball\")"));
   CHECK(has(error_of(kBase, {"event_driven.tc_smooth_fraction=2"}), "tc_smooth_fraction must be in [0, 1]"));
+  CHECK(has(error_of(kBase, {"event_driven.tc_scale=nan"}), "tc_scale must be a finite number or inf, got nan"));
+  CHECK(has(error_of(kBase, {"event_driven.tc_scale=-1"}), "tc_scale must be >= 0"));
+  CHECK(has(error_of(kBase, {"event_driven.tc_rule=ball", "event_driven.tc_scale=inf"}),
+            "tc_scale must be finite with tc_rule = \"ball\""));
   // the resolved scene text carries the rule, so a checkpoint or cache of the other rule never matches
   CHECK(scene_to_toml(pair).find("tc_rule = \"pair\"") != std::string::npos);
   CHECK(scene_to_toml(ball).find("tc_rule = \"ball\"") != std::string::npos);
+  // and the window, no window written as TOML's inf, read back as it was
+  CHECK(scene_to_toml(pair).find("tc_scale = inf") != std::string::npos);
+  CHECK(std::isinf(load_scene_string(scene_to_toml(pair), "resolved.toml").scene.event.tc_scale));
 }
 
 TEST_CASE("a ball load on the command line replaces the file's, and an empty --set value unsets a key") {

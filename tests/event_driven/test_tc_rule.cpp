@@ -76,4 +76,16 @@ TEST_CASE("the pair rule never keeps a real impact elastic: a return at v_real o
   CHECK(pair_rule({5 * t_contact, 5 * t_contact, window, guard, 3.0}) == TcChange::elastic);
 }
 
+TEST_CASE("the pair rule with no window (the default): below v_real the contact going on, whenever it comes") {
+  const double t_contact = 1e-5, guard = 0.03 * t_contact, v_real = 0.05;
+  auto rule = [&](double since_pair, double since_any, double approach) {
+    return pair_rule({since_pair, since_any, INFINITY, guard, approach, v_real});
+  };
+  CHECK(rule(1e3 * t_contact, 1e3 * t_contact, 0.049) == TcChange::elastic);  // long after the last meeting
+  CHECK(rule(INFINITY, INFINITY, 0.001) == TcChange::elastic);                 // a pair never met (no memory kept)
+  CHECK(rule(INFINITY, INFINITY, 0.05) == TcChange::none);                     // at v_real: a real impact
+  CHECK(rule(0.5 * t_contact, 0.5 * t_contact, 3.0) == TcChange::none);        // however soon it comes back
+  CHECK(rule(INFINITY, 0.02 * t_contact, 3.0) == TcChange::elastic_smooth);    // the guard still comes first
+}
+
 TEST_SUITE_END();
