@@ -258,14 +258,16 @@ TEST_CASE("a dense bed (literal reading, tilt fixed, 231 balls of 2.36 mm) runs 
 
 namespace {
 // configs/mixer_mm400.toml with a capsule jar (26 x 55 mm) at 3 Hz (0.3 g: the balls roll in the
-// jar's round bottom), four balls, seed 2: without the hold a ball's chatter against the wall,
-// curved in its direction of travel, stops the run on the collapse guard at 0.37 s; with the
-// default hold of one contact duration it runs to the end, the ledger closed to round-off
-// (docs/enduring_contacts.md).
-Scene rolling_capsule(double wall_hold) {
+// jar's round bottom), four balls, seed 2: with a window of 10 contact durations and without the
+// hold a ball's chatter against the wall, curved in its direction of travel, stops the run on the
+// collapse guard at 0.37 s (with no window, the default, it runs, at 2.6 M events where the hold
+// takes 64 k); with the default hold of one contact duration it runs to the end, the ledger
+// closed to round-off (docs/enduring_contacts.md).
+Scene rolling_capsule(double wall_hold, const std::string& tc_scale = "inf") {
   return load_scene_file(test::source_path("configs/mixer_mm400.toml"),
                          {"balls.count=4", "motion.mixer.frequency_hz=3", "vial.shape=\"capsule\"", "vial.diameter_mm=26", "vial.length_mm=55",
-                          "run.seed=2", "run.duration_s=0.6", "run.warmup_s=0.1", "event_driven.wall_hold=" + std::to_string(wall_hold)})
+                          "run.seed=2", "run.duration_s=0.6", "run.warmup_s=0.1", "event_driven.wall_hold=" + std::to_string(wall_hold),
+                          "event_driven.tc_scale=" + tc_scale})
       .scene;
 }
 }  // namespace
@@ -300,9 +302,10 @@ TEST_CASE("a ball riding a capsule's wall round its ends is one enduring contact
   CHECK(r.summary.ledger_residual_rel < 1e-12);
 }
 
-TEST_CASE("without the wall hold the same capsule run stops on the collapse guard" * doctest::test_suite("slow/event_driven/event_engine")) {
+TEST_CASE("with a window of 10 and without the wall hold the same capsule run stops on the collapse guard" *
+          doctest::test_suite("slow/event_driven/event_engine")) {
   // 5 s in Release: the chatter runs 100 000 collisions within the guard's gap before the stop.
-  EventDrivenEngine eng(rolling_capsule(0.0));
+  EventDrivenEngine eng(rolling_capsule(0.0, "10"));
   test::Collect sink;
   std::string what;
   try {
