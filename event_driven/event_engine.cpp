@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -80,6 +81,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   w_ = std::move(setup.spin);
   if (!friction_) std::fill(w_.begin(), w_.end(), Vec3::Zero());  // spin plays no part without friction
   t_last_collision_.assign(n_, -kNever);
+  last_partner_.assign(n_, std::numeric_limits<std::int32_t>::min());
   tc_rule_ = scene.event.tc_rule;
   tc_smooth_fraction_ = scene.event.tc_smooth_fraction;
   // The pair memory serves a finite window only: with none, no return needs its pair's last meeting.
@@ -238,6 +240,7 @@ void EventDrivenEngine::collide_balls(std::uint32_t i, std::uint32_t j, double t
   ++hot_[i].count;
   ++hot_[j].count;
   t_last_collision_[i] = t_last_collision_[j] = t;
+  last_partner_[i] = static_cast<std::int32_t>(j), last_partner_[j] = static_cast<std::int32_t>(i);
   ++collisions_;
   record(impact_record(c, approach, t, ImpactKind::ball_ball, i, static_cast<std::int32_t>(j), tc != TcChange::none, 0.0,
                        walls_.to_body(hot_[j].x0 + r_ * n, t)),
@@ -259,9 +262,11 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   const TcChange tc = tc_change(i, -1 - wall, t, -approach.g_n);
   count_rapid(i, t, -1 - wall);
   CollisionResult c = tc_collide(in, tc);
-  if (hold_s_ > 0 && tc != TcChange::none) {
-    // The wall hold (docs/enduring_contacts.md): leave at least at the speed that keeps the ball
-    // off the wall for hold_s_ under the load it feels here and now. The load is measured, not
+  if (hold_s_ > 0 && tc != TcChange::none && last_partner_[i] == -1 - wall) {
+    // The wall hold (docs/enduring_contacts.md), for chatter only: a collision the TC rule changed
+    // whose ball last collided with this same wall. A ball arriving from a flight, or from
+    // another ball, is not held. Leave at least at the speed that keeps the ball off the wall for
+    // hold_s_ under the load it feels here and now. The load is measured, not
     // bounded: a flight of hold_s_ along the wall (its normal speed 0) ends through it by
     // a_n hold_s_^2 / 2, a_n the wall's acceleration towards the ball, its curvature under the
     // ball's slide and gravity together; leaving at a_n hold_s_ / 2 brings it back after hold_s_,
@@ -282,6 +287,7 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   if (friction_) w_[i] += c.dw_i;
   ++hot_[i].count;
   t_last_collision_[i] = t;
+  last_partner_[i] = -1 - wall;
   ++collisions_;
   const double work = c.impulse.dot(u);  // the wall's work J.u (docs/model.md §5.1)
   wall_work_ += work;
@@ -375,9 +381,9 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
 
 // The checkpoint part's name. It changes when the state's layout or the TC rule does (the LRU
 // pair memory, the guard of a contact duration, the wall hold's count, a real impact never kept
-// elastic), so a checkpoint of an earlier build is refused by name rather than read into another
+// elastic, no window by default with each ball's last partner for the hold), so a checkpoint of an earlier build is refused by name rather than read into another
 // layout or resumed under another rule.
-constexpr const char* kStateTag = "event_driven/4";
+constexpr const char* kStateTag = "event_driven/5";
 
 // Checkpoint: the balls, the TC memories, the wall predictions, the scheduler's events and
 // the cell lists (scheduler.hpp and cell_grid.hpp say why each restores exactly).
@@ -392,6 +398,7 @@ void EventDrivenEngine::save_state(StateWriter& out) const {
   out.put(hot_);
   out.put(w_);
   out.put(t_last_collision_);
+  out.put(last_partner_);
   out.put(pair_memory_);
   out.put(rapid_);
   walls_.save(out);
@@ -422,6 +429,7 @@ void EventDrivenEngine::load_state(StateReader& in) {
   in.get_sized(hot_, n_, "the balls");
   in.get_sized(w_, n_, "the spins");
   in.get_sized(t_last_collision_, n_, "the last collision times");
+  in.get_sized(last_partner_, n_, "the last partners");
   in.get_sized(pair_memory_, pair_windowed_ ? n_ : 0, "the TC pair memory");
   in.get_sized(rapid_, n_, "the collapse counters");
   walls_.load(in);

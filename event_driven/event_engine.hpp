@@ -97,6 +97,7 @@ class EventDrivenEngine final : public Engine {
   // Colder per-ball state.
   std::vector<Vec3> w_;
   std::vector<double> t_last_collision_;
+  std::vector<std::int32_t> last_partner_;  ///< each ball's last collision partner: ball j, wall w as -1 - w; INT32_MIN none
   std::vector<PairMemory> pair_memory_;  ///< pair-wise TC rule with a finite window only
   bool pair_windowed_ = false;           ///< the pair rule with a finite window (needs pair_memory_)
   TcRule tc_rule_;
