@@ -287,8 +287,9 @@ std::vector<Cell> expand_cells(const Study& s) {
                             engine_name(eng));
               throw ConfigError(rd.where + " (reading \"" + rd.name + "\", " + buf + "): " + err.what());
             }
-            c.key = stable_hash(std::string("millsim ") + kVersion + "\nengine " + engine_name(eng) + "\n" +
-                                scene_to_toml(c.scene));
+            // The engine's model tag in the key: a cell an earlier model computed is run again.
+            c.key = stable_hash(std::string("millsim ") + kVersion + "\nengine " + engine_name(eng) + " " +
+                                engine_model_tag(eng) + "\n" + scene_to_toml(c.scene));
             std::snprintf(buf, sizeof buf, "%s_%s_d%g_mb%g_mp%g_s%llu", rd.name.c_str(), engine_name(eng), d,
                           l.ball_mass_g, l.powder_mass_g, static_cast<unsigned long long>(seed));
             c.label = buf;

@@ -15,6 +15,10 @@ EngineKind parse_engine_kind(const std::string& name) {
 
 const char* engine_name(EngineKind k) { return k == EngineKind::soft ? "soft" : "event"; }
 
+const char* engine_model_tag(EngineKind k) {
+  return k == EngineKind::soft ? soft::SoftSphereEngine::kModelTag : event::EventDrivenEngine::kModelTag;
+}
+
 std::vector<std::string> validate_scene(EngineKind kind, const Scene& scene) {
   switch (kind) {
     case EngineKind::soft: return soft::SoftSphereEngine::validate(scene);

@@ -379,16 +379,11 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
   throw std::runtime_error(o.str());
 }
 
-// The checkpoint part's name. It changes when the state's layout or the TC rule does (the LRU
-// pair memory, the guard of a contact duration, the wall hold's count, a real impact never kept
-// elastic, no window by default with each ball's last partner for the hold), so a checkpoint of an earlier build is refused by name rather than read into another
-// layout or resumed under another rule.
-constexpr const char* kStateTag = "event_driven/5";
 
 // Checkpoint: the balls, the TC memories, the wall predictions, the scheduler's events and
 // the cell lists (scheduler.hpp and cell_grid.hpp say why each restores exactly).
 void EventDrivenEngine::save_state(StateWriter& out) const {
-  out.tag(kStateTag);
+  out.tag(kModelTag);
   out.put(time_);
   const JarWalls::Counts& wc = walls_.counts;
   for (std::uint64_t c : {events_, collisions_, stale_, cell_moves_, rechecks_, tc_elastic_, wall_holds_, wc.corrections,
@@ -419,7 +414,7 @@ void EventDrivenEngine::save_state(StateWriter& out) const {
 
 void EventDrivenEngine::load_state(StateReader& in) {
   if (!pending_.empty()) throw std::logic_error("event engine: load_state with impacts pending");
-  in.tag(kStateTag);
+  in.tag(kModelTag);
   in.get(time_);
   JarWalls::Counts& wc = walls_.counts;
   for (std::uint64_t* c : {&events_, &collisions_, &stale_, &cell_moves_, &rechecks_, &tc_elastic_, &wall_holds_,

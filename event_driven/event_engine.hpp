@@ -31,6 +31,11 @@ class EventDrivenEngine final : public Engine {
   /// The engine's checks of a scene (make_engine.hpp's validate_scene): balls too soft for
   /// hard spheres (std::invalid_argument); warnings (none yet).
   static std::vector<std::string> validate(const Scene& scene);
+  /// The checkpoint part's name, which is also the model's: it changes when the state's layout or
+  /// the TC rule does (the LRU pair memory, the guard of a contact duration, the wall hold's count,
+  /// a real impact never kept elastic, no window by default with each ball's last partner for the
+  /// hold), so a checkpoint or a study cell of an earlier build is refused rather than reused.
+  static constexpr const char* kModelTag = "event_driven/5";
 
   const char* name() const override { return "event"; }
   double time() const override { return time_; }

@@ -603,7 +603,7 @@ void SoftSphereEngine::flush_open_impacts(ImpactSink& sink) {
 // free list and the pair list in its order: the order of contacts fixes the order of the force
 // sums, and a resumed run must add them in the same order to stay bit-identical.
 void SoftSphereEngine::save_state(StateWriter& out) const {
-  out.tag("soft_sphere");
+  out.tag(kModelTag);
   out.put(step_);
   out.put(rebuilds_);
   for (double x : {wall_work_, dissipated_closed_, wall_time_}) out.put(x);
@@ -617,7 +617,7 @@ void SoftSphereEngine::save_state(StateWriter& out) const {
 void SoftSphereEngine::load_state(StateReader& in) {
   if (!pending_.empty()) throw std::logic_error("soft engine: load_state with impacts pending");
   half_kick_pending_ = false;  // advance_to leaves none, and a checkpoint is taken between its calls
-  in.tag("soft_sphere");
+  in.tag(kModelTag);
   in.get(step_);
   in.get(rebuilds_);
   for (double* x : {&wall_work_, &dissipated_closed_, &wall_time_}) in.get(*x);

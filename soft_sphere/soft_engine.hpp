@@ -29,6 +29,9 @@ class SoftSphereEngine final : public Engine {
   /// The engine's checks of a scene (make_engine.hpp's validate_scene): time-step stability
   /// (ConfigError naming the key), softness and run length (std::invalid_argument); warnings.
   static std::vector<std::string> validate(const Scene& scene);
+  /// The checkpoint part's name, which is also the model's: a change of the state's layout or of
+  /// the contact model changes it, so a checkpoint or a study cell of an earlier build is refused.
+  static constexpr const char* kModelTag = "soft_sphere";
 
   const char* name() const override { return "soft"; }
   double time() const override { return static_cast<double>(step_) * dt_; }
