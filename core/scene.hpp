@@ -172,7 +172,8 @@ struct EventDrivenSettings {
   double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]
   /// The wall hold (docs/enduring_contacts.md), in wall contact durations [-], >= 0; default 1,
   /// 0: off. After a collision with a wall that the TC model changed (a return slower than the
-  /// real-impact speed, or the guard), a ball leaving slower than the speed that keeps it off the wall for this long
+  /// real-impact speed, or the guard) and that follows the ball's last collision with the same
+  /// wall (chatter), a ball leaving slower than the speed that keeps it off the wall this long
   /// under the load it feels there (measured: the jar's acceleration, the wall's curvature under
   /// the ball's slide, gravity) is turned, its speed against the wall kept, to leave at that
   /// speed, at most half the real-impact speed (a heavier load makes the chord shorter): chatter

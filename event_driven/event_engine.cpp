@@ -264,12 +264,12 @@ void EventDrivenEngine::collide_wall(std::uint32_t i, int wall, double t) {
   CollisionResult c = tc_collide(in, tc);
   if (hold_s_ > 0 && tc != TcChange::none && last_partner_[i] == -1 - wall) {
     // The wall hold (docs/enduring_contacts.md), for chatter only: a collision the TC rule changed
-    // whose ball last collided with this same wall. A ball arriving from a flight, or from
-    // another ball, is not held. Leave at least at the speed that keeps the ball off the wall for
-    // hold_s_ under the load it feels here and now. The load is measured, not
-    // bounded: a flight of hold_s_ along the wall (its normal speed 0) ends through it by
-    // a_n hold_s_^2 / 2, a_n the wall's acceleration towards the ball, its curvature under the
-    // ball's slide and gravity together; leaving at a_n hold_s_ / 2 brings it back after hold_s_,
+    // whose ball last collided with this same wall (a ball arriving from a flight or from another
+    // ball is not held). Leave at least at the speed that keeps the ball off the wall for hold_s_
+    // under the load it feels here and now. The load is measured, not bounded: a flight of
+    // hold_s_ along the wall (its normal speed 0) ends through it by a_n hold_s_^2 / 2, a_n the
+    // wall's acceleration towards the ball, its curvature under the ball's slide and gravity
+    // together; leaving at a_n hold_s_ / 2 brings it back after hold_s_,
     // at most at half the real-impact speed (hold_departure_speed: sooner under a heavier load).
     // The turn keeps the ball's speed against the wall; its impulse's work J.u is the wall's.
     const Vec3 g_out = g_centres + c.dv_i;
@@ -378,7 +378,6 @@ void EventDrivenEngine::count_rapid(std::uint32_t i, double t, std::int32_t part
                : "");
   throw std::runtime_error(o.str());
 }
-
 
 // Checkpoint: the balls, the TC memories, the wall predictions, the scheduler's events and
 // the cell lists (scheduler.hpp and cell_grid.hpp say why each restores exactly).
