@@ -168,7 +168,9 @@ struct EventDrivenSettings {
   /// Pair rule: a collision within this fraction of the pair's contact duration (not of t_c: the
   /// guard does not grow with tc_scale) of either ball's last collision with anyone is elastic
   /// and smooth: the guard against collapse in packed clusters [-], in [0, 1].
-  double tc_smooth_fraction = 0.03;
+  /// 0.003: the results converge as the guard shrinks (docs/enduring_contacts.md, "The guard"),
+  /// and 0.03 was not converged where the collisions come fast (a planetary mill at 650 rpm).
+  double tc_smooth_fraction = 0.003;
   double root_tolerance = 1e-9;   ///< wall-contact root tolerance, relative to the ball radius [-]
   /// The wall hold (docs/enduring_contacts.md), in wall contact durations [-], >= 0; default 1,
   /// 0: off. After a collision with a wall that the TC model changed (a return slower than the

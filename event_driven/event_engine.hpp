@@ -34,8 +34,8 @@ class EventDrivenEngine final : public Engine {
   /// The checkpoint part's name, which is also the model's: it changes when the state's layout or
   /// the TC rule does (the LRU pair memory, the guard of a contact duration, the wall hold's count,
   /// a real impact never kept elastic, no window by default with each ball's last partner for the
-  /// hold), so a checkpoint or a study cell of an earlier build is refused rather than reused.
-  static constexpr const char* kModelTag = "event_driven/5";
+  /// hold, the guard of 0.003 contact durations), so a checkpoint or a study cell of an earlier build is refused rather than reused.
+  static constexpr const char* kModelTag = "event_driven/6";
 
   const char* name() const override { return "event"; }
   double time() const override { return time_; }

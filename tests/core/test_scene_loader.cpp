@@ -176,7 +176,7 @@ TEST_CASE("the TC rule: pair by default with no window, ball with t_c x 1, bad v
   CHECK(pair.event.tc_rule == TcRule::pair);
   CHECK(std::isinf(pair.event.tc_scale));
   CHECK(load_scene_string(kBase, "scene.toml", {"event_driven.tc_scale=10"}).scene.event.tc_scale == 10);
-  CHECK(pair.event.tc_smooth_fraction == doctest::Approx(0.03));
+  CHECK(pair.event.tc_smooth_fraction == doctest::Approx(0.003));
   const Scene ball = load_scene_string(kBase, "scene.toml", {"event_driven.tc_rule=ball"}).scene;
   CHECK(ball.event.tc_rule == TcRule::ball);
   CHECK(ball.event.tc_scale == 1);  // the first rule as it was shipped

@@ -175,7 +175,7 @@ TEST_CASE("a checkpoint of another engine, another ball count, or cut short is r
 
   auto event = make_engine(EngineKind::event, s);
   StateReader r1(w.bytes());
-  CHECK(error_of([&] { event->load_state(r1); }).find("expected part 'event_driven/5', found 'soft_sphere'") != std::string::npos);
+  CHECK(error_of([&] { event->load_state(r1); }).find("expected part 'event_driven/6', found 'soft_sphere'") != std::string::npos);
 
   auto fewer = make_engine(EngineKind::soft, test::spex_scene({"balls.total_mass_g=1.4"}));
   StateReader r2(w.bytes());

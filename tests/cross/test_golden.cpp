@@ -42,9 +42,9 @@ TEST_CASE("golden impact logs: each engine's log on two shipped scenes is bit fo
   };
   const Case cases[] = {
       {EngineKind::soft, "configs/spex8000.toml", 0.05, 1644, "49ae69f8ae26e292"},
-      {EngineKind::event, "configs/spex8000.toml", 0.05, 1248, "944450cad5c44d22"},
+      {EngineKind::event, "configs/spex8000.toml", 0.05, 1322, "2c1d16d5bd76ea5c"},
       {EngineKind::soft, "configs/spex8000_literal.toml", 0.05, 3325, "86caba7c66757592"},
-      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2125, "99415078bc15f151"},
+      {EngineKind::event, "configs/spex8000_literal.toml", 0.05, 2147, "5212d3c5a0475ecf"},
   };
   for (const Case& c : cases) {
     CAPTURE(engine_name(c.kind));
