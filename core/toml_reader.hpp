@@ -60,23 +60,17 @@ class TableReader {
   }
 
   std::optional<double> number(const std::string& key) const {
-    const toml::node* n = node(key);
-    if (!n) return std::nullopt;
-    if (!n->is_number()) fail(key, "must be a number, got " + type_name(*n));
-    double x = *n->value<double>();
-    if (!std::isfinite(x)) fail(key, "must be a finite number, got " + fmt(x));
+    const std::optional<double> x = any_number(key);
+    if (x && !std::isfinite(*x)) fail(key, "must be a finite number, got " + fmt(*x));
     return x;
   }
   double number(const std::string& key, double def) const { return number(key).value_or(def); }
   /// A number that may also be +inf (TOML `inf`, for a setting whose infinite value means "none");
   /// NaN and -inf fail.
   double number_or_inf(const std::string& key, double def) const {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    if (!n->is_number()) fail(key, "must be a number, got " + type_name(*n));
-    const double x = *n->value<double>();
-    if (!(std::isfinite(x) || x > 0)) fail(key, "must be a finite number or inf, got " + fmt(x));
-    return x;
+    const std::optional<double> x = any_number(key);
+    if (x && !(std::isfinite(*x) || *x > 0)) fail(key, "must be a finite number or inf, got " + fmt(*x));
+    return x.value_or(def);
   }
   double required_number(const std::string& key) const {
     auto x = number(key);
@@ -167,6 +161,13 @@ class TableReader {
   }
 
  private:
+  /// The key's value as a double, any value (NaN and infinities included); fails if it is not a number.
+  std::optional<double> any_number(const std::string& key) const {
+    const toml::node* n = node(key);
+    if (!n) return std::nullopt;
+    if (!n->is_number()) fail(key, "must be a number, got " + type_name(*n));
+    return *n->value<double>();
+  }
   double positive_or_fail(const std::string& key, double x) const {
     if (!(x > 0)) fail(key, "must be > 0 (got " + fmt(x) + ")");
     return x;

@@ -85,8 +85,7 @@ EventDrivenEngine::EventDrivenEngine(const Scene& scene)
   tc_rule_ = scene.event.tc_rule;
   tc_smooth_fraction_ = scene.event.tc_smooth_fraction;
   // The pair memory serves a finite window only: with none, no return needs its pair's last meeting.
-  pair_windowed_ = tc_rule_ == TcRule::pair && std::isfinite(tc_ball_ball_) && tc_ball_ball_ > 0;
-  if (pair_windowed_) pair_memory_.assign(n_, PairMemory{});
+  if (tc_rule_ == TcRule::pair && std::isfinite(tc_ball_ball_) && tc_ball_ball_ > 0) pair_memory_.assign(n_, PairMemory{});
   rapid_.assign(n_, 0);
   radius_.assign(n_, r_);
   mass_.assign(n_, m_);
@@ -193,7 +192,7 @@ TcChange EventDrivenEngine::tc_change(std::uint32_t i, std::int32_t partner, dou
   TcInputs in{kNever, std::min(t - t_last_collision_[i], t - other_last), ball ? tc_ball_ball_ : tc_ball_wall_,
               tc_smooth_fraction_ * contact_s};
   if (tc_rule_ == TcRule::ball) return ball_rule(in);
-  if (pair_windowed_) {
+  if (pair_windowed()) {
     const double met = ball ? meet_pair(pair_memory_[i], static_cast<std::int32_t>(i),
                                         pair_memory_[static_cast<std::size_t>(partner)], partner, t)
                            : pair_memory_[i].meet(partner, t);
@@ -424,7 +423,7 @@ void EventDrivenEngine::load_state(StateReader& in) {
   in.get_sized(w_, n_, "the spins");
   in.get_sized(t_last_collision_, n_, "the last collision times");
   in.get_sized(last_partner_, n_, "the last partners");
-  in.get_sized(pair_memory_, pair_windowed_ ? n_ : 0, "the TC pair memory");
+  in.get_sized(pair_memory_, pair_windowed() ? n_ : 0, "the TC pair memory");
   in.get_sized(rapid_, n_, "the collapse counters");
   walls_.load(in);
   std::vector<Event> events;

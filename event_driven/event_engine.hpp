@@ -104,7 +104,8 @@ class EventDrivenEngine final : public Engine {
   std::vector<double> t_last_collision_;
   std::vector<std::int32_t> last_partner_;  ///< each ball's last collision partner: ball j, wall w as -1 - w; INT32_MIN none
   std::vector<PairMemory> pair_memory_;  ///< pair-wise TC rule with a finite window only
-  bool pair_windowed_ = false;           ///< the pair rule with a finite window (needs pair_memory_)
+  /// The pair rule with a finite window, the one TC rule that reads pair_memory_ (kept only then).
+  bool pair_windowed() const { return !pair_memory_.empty(); }
   TcRule tc_rule_;
   double tc_smooth_fraction_;
 
