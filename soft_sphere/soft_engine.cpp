@@ -176,26 +176,28 @@ void SoftSphereEngine::record_opening(ContactState& c, double delta, double delt
 }
 
 template <bool kFriction>
-std::int32_t SoftSphereEngine::queue_spring(ContactState& c, const Vec3& n, const Vec3& g, double gn, double N, StageLog& log) {
+std::int32_t SoftSphereEngine::queue_spring(ContactState& c, const Vec3& n, const Vec3& g, double gn, double N,
+                                            TangentialBatch& springs) {
   if constexpr (kFriction) {
     // Updated while the contact presses (N > 0), and once more at N = 0, where the cap mu N
     // zeroes it (docs/model.md §4.4); its slip this step is the tangential part of g dt.
     if (N > 0 || c.spring.force.squaredNorm() > 0)
-      return static_cast<std::int32_t>(log.springs.add(c.spring, n, (g - gn * n) * dt_, N));
+      return static_cast<std::int32_t>(springs.add(c.spring, n, (g - gn * n) * dt_, N));
   } else {
-    (void)c, (void)n, (void)g, (void)gn, (void)N, (void)log;
+    (void)c, (void)n, (void)g, (void)gn, (void)N, (void)springs;
   }
   return -1;
 }
 
 template <bool kFriction, bool kWallWork>
-[[gnu::always_inline]] inline Vec3 SoftSphereEngine::close_contact(const StageLog::Touch& touch, double t, ImpactKind kind,
-                                                                   std::int32_t i, std::int32_t j, StageLog& log) {
+[[gnu::always_inline]] inline Vec3 SoftSphereEngine::close_contact(const StageLog::Touch& touch, const TangentialBatch& springs,
+                                                                   double t, ImpactKind kind, std::int32_t i, std::int32_t j,
+                                                                   StageLog& log) {
   ContactState& c = *touch.c;
   Vec3 F = touch.N * touch.n;
   if constexpr (kFriction) {
     if (touch.spring >= 0) {
-      c.tangential_work += log.springs.work(static_cast<std::size_t>(touch.spring));
+      c.tangential_work += springs.work(static_cast<std::size_t>(touch.spring));
       F -= c.spring.force;
     }
   }
@@ -272,14 +274,14 @@ SoftSphereEngine::VialFrame SoftSphereEngine::vial_frame(double t) const {
   return f;
 }
 
-// Stage 4a: ball-ball contact forces over pairs [begin, end) of the pair list, in two passes:
-// pairs_touching (soft_sphere/integrator) lists the pairs that touch or hold a contact state,
-// four at a time and without a branch (in a bed, whether a listed pair touches is a coin toss),
-// and the second resolves those. A pair without a contact state that comes into contact starts
-// from a fresh state in the log, and one whose contact ends frees its slot through the log
-// (StageLog: slots change after the stages).
-template <bool kFriction, bool kSplit>
-void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t, MemberLog& member) {
+// Stage 4a: the ball-ball contacts over pairs [begin, end) of the pairs within reach, their
+// first half: pairs_touching (soft_sphere/pair_kernels) lists the pairs that touch or hold a
+// contact state, four at a time and without a branch (in a bed, whether a listed pair touches
+// is a coin toss), and the loop below opens those. A pair without a contact state that comes
+// into contact starts from a fresh state in the log, and one whose contact ends frees its slot
+// through the log (StageLog: slots change after the stages).
+template <bool kFriction>
+void SoftSphereEngine::pair_touches(std::size_t begin, std::size_t end, double t, MemberLog& member) {
   StageLog& log = member.pairs;
   const double contact = 2 * r_;
   const Vec3 no_wall = Vec3::Zero();
@@ -287,8 +289,6 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   const Vec3* __restrict x = balls_.x.data();
   const Vec3* __restrict v = balls_.v.data();
   const Vec3* __restrict w = balls_.w.data();
-  Vec3* __restrict f = balls_.f.data();
-  Vec3* __restrict tq = balls_.tq.data();
   static_assert(sizeof(ContactPair) == 3 * sizeof(std::int32_t) && offsetof(ContactPair, j) == 4,
                 "pair_normals reads the pairs' balls with a stride of 3 int32");
   if (begin == end) return;  // no pair within reach (nor, then, any pair's state to point at)
@@ -304,10 +304,10 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   double* const normal[3] = {member.touch_n[0].data(), member.touch_n[1].data(), member.touch_n[2].data()};
   pair_normals(count, member.touching.data(), &lists_.pairs().data()->i, balls_.x[0].data(), member.touch_dist.data(), normal,
                loop_copy_);
-  // Pass 1: each touching pair's slot changes and normal force, its spring queued. The fresh
-  // states are addressed until the stage ends: room for all is made first.
+  // Each touching pair's slot changes and normal force, its spring queued. The fresh states are
+  // addressed until the stages end: room for all is made first.
   log.fresh.reserve(log.fresh.size() + count);
-  log.springs.reserve(count);
+  member.springs.reserve(count);
   for (std::size_t e = 0; e < count; ++e) {
     const auto k = static_cast<std::size_t>(member.touching[e]);
     const ContactPair& p = lists_.pairs()[k];
@@ -321,17 +321,30 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
     const double delta = contact - dist;
     const double gn = g.dot(n);
     const double N = open_contact(c, delta, n, g, gn, g_centres, x[p.j], 0.5 * dist, t);
-    const std::int32_t spring = queue_spring<kFriction>(c, n, g, gn, N, log);
+    const std::int32_t spring = queue_spring<kFriction>(c, n, g, gn, N, member.springs);
     log.touches.push_back({&c, n, no_wall, N, delta, gn, spring, static_cast<std::int32_t>(k), 0});
     if (delta <= 0) log.changes.push_back({static_cast<std::int32_t>(k), -1});  // a fresh contact has delta > 0
   }
-  // Pass 2: the springs, together.
-  if constexpr (kFriction) update_springs(log.springs, tangential_, loop_copy_);
-  // Pass 3: forces, torques, impacts closed, in pair order.
+}
+
+// Stage 4c: the springs of both stages' contacts, together (the member's one batch).
+template <bool kFriction>
+void SoftSphereEngine::spring_updates(MemberLog& member) {
+  if constexpr (kFriction) update_springs(member.springs, tangential_, loop_copy_);
+  else (void)member;
+}
+
+// Stage 4d: the ball-ball contacts' second half: forces, torques, impacts closed, in pair order.
+template <bool kFriction, bool kSplit>
+void SoftSphereEngine::pair_forces(double t, MemberLog& member) {
+  StageLog& log = member.pairs;
+  Vec3* __restrict f = balls_.f.data();
+  Vec3* __restrict tq = balls_.tq.data();
   for (const StageLog::Touch& touch : log.touches) {
     const auto k = static_cast<std::size_t>(touch.a);
     const ContactPair& p = lists_.pairs()[k];
-    const Vec3 F = close_contact<kFriction, false>(touch, t, ImpactKind::ball_ball, first_id(p), second_id(p), log);
+    const Vec3 F =
+        close_contact<kFriction, false>(touch, member.springs, t, ImpactKind::ball_ball, first_id(p), second_id(p), log);
     Vec3 torque = Vec3::Zero();
     if constexpr (kFriction) torque = r_ * touch.n.cross(touch.c->spring.force);  // tau = (-r n) x F_t, F_t = -S (docs/model.md §4.4)
     if constexpr (kSplit) {
@@ -361,7 +374,7 @@ void SoftSphereEngine::pair_forces(std::size_t begin, std::size_t end, double t,
   }
 }
 
-// Stage 4b, with threads: the pair terms of the member's shared balls [begin, end) of
+// Stage 4e, with threads: the pair terms of the member's shared balls [begin, end) of
 // part_.shared_balls summed in pair order (the order the one-thread pair stage adds them in; the
 // other balls' pair forces are in balls_.f already), their entries zero again for the next step.
 template <bool kFriction>
@@ -384,18 +397,15 @@ void SoftSphereEngine::shared_sums(std::size_t begin, std::size_t end) {
   }
 }
 
-// Stage 4c: the wall contacts (side, cap -a, cap +a) of the balls kick_drift found near a wall
-// (MemberLog::near_wall), after the pair sums. The second half kick waits for the next
-// kick_drift (or finish_half_kick).
+// Stage 4b: the wall contacts (side, cap -a, cap +a) of the balls kick_drift found near a wall
+// (MemberLog::near_wall), their first half as pair_touches'.
 template <bool kFriction, bool kMovingVial>
-void SoftSphereEngine::wall_forces(const VialFrame vial, double t, MemberLog& member) {
+void SoftSphereEngine::wall_touches(const VialFrame vial, double t, MemberLog& member) {
   const std::span<const std::int32_t> near_wall(member.near_wall.data(), member.near_wall_count);
   // Unaliased pointers, as in kick_drift (the contact law touches none of these arrays).
   const Vec3* __restrict x = balls_.x.data();
   const Vec3* __restrict v = balls_.v.data();
-  Vec3* __restrict f = balls_.f.data();
   const Vec3* __restrict w = balls_.w.data();
-  Vec3* __restrict tq = balls_.tq.data();
   // Each ball's place in the vial and side normal first, in a short loop of their own: the
   // square root and divisions of one ball then overlap with the next ball's, where inside the
   // contact loop below they would wait on each other.
@@ -404,10 +414,10 @@ void SoftSphereEngine::wall_forces(const VialFrame vial, double t, MemberLog& me
     const CavityCoords cc = cavity_coords(vial.centre, vial.axis, x[near_wall[e]]);
     frames[e] = {cc, wall_normal(cc, vial.axis, kWallSide)};
   }
-  // The passes of pair_forces: normal forces and slot changes, the springs, the forces.
+  // As pair_touches: normal forces and slot changes, the springs queued.
   StageLog& log = member.walls;
   log.fresh.reserve(log.fresh.size() + 3 * near_wall.size());
-  log.springs.reserve(3 * near_wall.size());
+  member.springs.reserve(3 * near_wall.size());
   for (std::size_t e = 0; e < near_wall.size(); ++e) {
     const std::int32_t i = near_wall[e];
     std::int32_t* slot = &balls_.wall_contact[3 * static_cast<std::size_t>(i)];
@@ -434,18 +444,26 @@ void SoftSphereEngine::wall_forces(const VialFrame vial, double t, MemberLog& me
       if constexpr (kFriction) g -= r_ * w[i].cross(n);
       const double gn = g.dot(n);
       const double N = open_contact(c, delta, n, g, gn, g_centres, x[i], along_n, t);
-      const std::int32_t spring = queue_spring<kFriction>(c, n, g, gn, N, log);
+      const std::int32_t spring = queue_spring<kFriction>(c, n, g, gn, N, member.springs);
       log.touches.push_back({&c, n, u, N, delta, gn, spring, i, wall});
       if (delta <= 0) log.changes.push_back({where, -1});
     }
   }
-  if constexpr (kFriction) update_springs(log.springs, tangential_, loop_copy_);
+}
+
+// Stage 4f: the wall contacts' second half, after the pair sums (shared_sums). The second half
+// kick waits for the next kick_drift (or finish_half_kick).
+template <bool kFriction, bool kMovingVial>
+void SoftSphereEngine::wall_forces(double t, MemberLog& member) {
+  StageLog& log = member.walls;
+  Vec3* __restrict f = balls_.f.data();
+  Vec3* __restrict tq = balls_.tq.data();
   for (const StageLog::Touch& touch : log.touches) {
     const std::int32_t i = touch.a;
     ImpactKind kind;
     std::int32_t wall;
     wall_part(*touch.c, touch.b, kind, wall);
-    const Vec3 F = close_contact<kFriction, kMovingVial>(touch, t, kind, balls_.id[i], wall, log);
+    const Vec3 F = close_contact<kFriction, kMovingVial>(touch, member.springs, t, kind, balls_.id[i], wall, log);
     f[i] += F;
     if constexpr (kFriction) tq[i] += r_ * touch.n.cross(touch.c->spring.force);
   }
@@ -479,7 +497,7 @@ void SoftSphereEngine::apply_logs() {
     log.clear();
   };
   for (MemberLog& m : logs_) apply(m.pairs);  // the pair stage's order: all pairs, then all walls
-  for (MemberLog& m : logs_) apply(m.walls);
+  for (MemberLog& m : logs_) apply(m.walls), m.springs.clear();
 }
 
 template <bool kFriction, bool kMovingVial>
@@ -513,19 +531,28 @@ void SoftSphereEngine::step() {
   } else if (beyond_reach) {  // a ball left its slack: the pairs within reach listed again
     list_within_reach(max_disp2);
   }
+  // Stage 4: the contacts. Each member's touches (its pairs, then its balls' walls), its springs
+  // in one batch, its pair forces; then, after the pair sums of the shared balls, its wall forces.
+  auto touches = [&](unsigned k, std::size_t pair_begin, std::size_t pair_end) {
+    pair_touches<kFriction>(pair_begin, pair_end, t, logs_[k]);
+    wall_touches<kFriction, kMovingVial>(vial, t, logs_[k]);
+    spring_updates<kFriction>(logs_[k]);
+  };
   if (split) {
     auto pairs = [&](unsigned k) {
-      pair_forces<kFriction, true>(lists_.reach_split()[k], lists_.reach_split()[k + 1], t, logs_[k]);
+      touches(k, lists_.reach_split()[k], lists_.reach_split()[k + 1]);
+      pair_forces<kFriction, true>(t, logs_[k]);
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
       shared_sums<kFriction>(part_.shared_begin(k), part_.shared_end(k));
-      wall_forces<kFriction, kMovingVial>(vial, t, logs_[k]);
+      wall_forces<kFriction, kMovingVial>(t, logs_[k]);
     };
     team_->run(balls);
   } else {
-    pair_forces<kFriction, false>(0, lists_.reach().size(), t, logs_[0]);
-    wall_forces<kFriction, kMovingVial>(vial, t, logs_[0]);
+    touches(0, 0, lists_.reach().size());
+    pair_forces<kFriction, false>(t, logs_[0]);
+    wall_forces<kFriction, kMovingVial>(t, logs_[0]);
   }
   apply_logs();
 }

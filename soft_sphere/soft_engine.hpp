@@ -80,22 +80,19 @@ class SoftSphereEngine final : public Engine {
     std::vector<ContactState> fresh;  ///< new contacts' states, given pool slots afterwards
     std::vector<Impact> closed;
     std::vector<double> wall_work;  ///< dW of every wall contact this step [J], ball order
-    /// The stage's contacts this step, in order, between its passes: the normal force and
-    /// the opening (open_contact), the springs (update_springs on `springs`), the forces and
-    /// the closing (close_contact).
+    /// The stage's contacts this step, in order, between its halves: the normal force and
+    /// the opening (open_contact), the springs (update_springs on the member's `springs`), the
+    /// forces and the closing (close_contact).
     struct Touch {
       ContactState* c;
       Vec3 n;                  ///< unit normal, from ball j (or the wall) to ball i
       Vec3 wall_u;             ///< the wall's velocity at the contact point [m/s] (zero for a pair)
       double N, delta, gn;     ///< normal force [N], overlap [m], normal relative speed g.n [m/s]
-      std::int32_t spring;     ///< the contact's entry in `springs`, -1 if its spring is not updated
+      std::int32_t spring;     ///< the contact's entry in the member's `springs`, -1 if its spring is not updated
       std::int32_t a, b;       ///< the pair's index k (b unused), or ball slot i and wall
     };
     std::vector<Touch> touches;
-    TangentialBatch springs;
-    void clear() {
-      changes.clear(), fresh.clear(), closed.clear(), wall_work.clear(), touches.clear(), springs.clear();
-    }
+    void clear() { changes.clear(), fresh.clear(), closed.clear(), wall_work.clear(), touches.clear(); }
   };
   struct NearBall {
     CavityCoords cc;
@@ -103,6 +100,11 @@ class SoftSphereEngine final : public Engine {
   };
   struct MemberLog {
     StageLog pairs, walls;
+    /// The tangential springs of both stages' contacts this step, updated together between the
+    /// touches and the forces (spring_updates): one batch, so one short scalar tail a step
+    /// where two stages' batches left two (Walton's step is a chain of roots and divisions, and
+    /// a tail of one to three springs costs about one chain).
+    TangentialBatch springs;
     double max_disp2 = 0;
     bool beyond_reach = false;  ///< a ball of the member moved more than the pair lists' slack since the listing
     /// The member's balls that need the wall stage this step (a wall contact, or closer to a
@@ -120,11 +122,12 @@ class SoftSphereEngine final : public Engine {
   };
   /// One time step: vial_frame, kick_drift (the previous step's second half kick, this step's
   /// first, the drift, the balls near a wall), the neighbour list (number_in_space at a
-  /// rebuild), pair_forces, with threads shared_sums (the pairs' sums of the shared balls), wall_forces,
-  /// apply_logs. The stages over balls and pairs run on the team, each member on its own
-  /// contiguous range. The second half kick of a step waits for the next step's kick_drift
-  /// (one sweep over the balls instead of two; the same operations in the same order), and
-  /// advance_to gives it with finish_half_kick() before it returns.
+  /// rebuild), pair_touches, wall_touches, spring_updates, pair_forces, with threads
+  /// shared_sums (the pairs' sums of the shared balls), wall_forces, apply_logs. The stages over
+  /// balls and pairs run on the team, each member on its own contiguous range. The second half
+  /// kick of a step waits for the next step's kick_drift (one sweep over the balls instead of
+  /// two; the same operations in the same order), and advance_to gives it with
+  /// finish_half_kick() before it returns.
   template <bool kFriction, bool kMovingVial>
   void step();
   /// kPendingKick: the last step's second half kick is still due (every step of advance_to
@@ -139,19 +142,33 @@ class SoftSphereEngine final : public Engine {
   double list_near_wall(std::size_t begin, std::size_t end, const Vec3& centre, const Vec3& axis, MemberLog& log);
   template <bool kMovingVial>
   VialFrame vial_frame(double t) const;
-  /// kSplit (threads): a pair's force and torque on a shared ball into its entry
-  /// (ThreadPartition), summed per ball later in pair order (shared_sums); on any other ball
-  /// straight into its force and torque (the same sums in the same order).
+  /// The first half of the pair stage over pairs [begin, end) of the pairs within reach: the
+  /// pairs that touch or hold a contact state, their normal forces and slot changes, their
+  /// springs queued in member.springs.
+  template <bool kFriction>
+  void pair_touches(std::size_t begin, std::size_t end, double t, MemberLog& member);
+  /// The same for the wall contacts (side, cap -a, cap +a, or the one rounded surface) of the
+  /// member's near-wall balls (MemberLog::near_wall). The vial by value: each member reads its
+  /// own copy, not a line of the caller's stack that the caller keeps writing (the loop
+  /// reloads it for every ball).
+  template <bool kFriction, bool kMovingVial>
+  void wall_touches(const VialFrame vial, double t, MemberLog& member);
+  /// Both stages' springs, together (update_springs).
+  template <bool kFriction>
+  void spring_updates(MemberLog& member);
+  /// The second half of the pair stage: the forces and torques of the member's touching pairs,
+  /// impacts closed, in pair order. kSplit (threads): a pair's force and torque on a shared
+  /// ball into its entry (ThreadPartition), summed per ball later in pair order (shared_sums);
+  /// on any other ball straight into its force and torque (the same sums in the same order).
   template <bool kFriction, bool kSplit>
-  void pair_forces(std::size_t begin, std::size_t end, double t, MemberLog& member);
+  void pair_forces(double t, MemberLog& member);
   /// With threads: the pair terms of shared balls [begin, end) (ThreadPartition), summed in pair order.
   template <bool kFriction>
   void shared_sums(std::size_t begin, std::size_t end);
-  /// The wall contacts of the member's near-wall balls (MemberLog::near_wall). The vial by
-  /// value: each member reads its own copy, not a line of the caller's stack that the caller
-  /// keeps writing (the loop reloads it for every ball).
+  /// The second half of the wall stage, after the pair sums: forces, torques, the walls' work,
+  /// impacts closed.
   template <bool kFriction, bool kMovingVial>
-  void wall_forces(const VialFrame vial, double t, MemberLog& member);
+  void wall_forces(double t, MemberLog& member);
   /// The members' logs in order: slots, impacts, dissipation and wall work (StageLog).
   void apply_logs();
   /// A contact's first half in a step: the normal force (returned) and, where the impact
@@ -163,15 +180,16 @@ class SoftSphereEngine final : public Engine {
   /// open_contact's rare part: the first-touch record of an impact that opens this step.
   [[gnu::noinline]] void record_opening(ContactState& c, double delta, double delta_max_before, const Vec3& n, const Vec3& g,
                                         double gn, const Vec3& g_centres, const Vec3& anchor, double along_n, double t);
-  /// The contact's spring into log.springs if it is to be updated this step (friction, and a
+  /// The contact's spring into `springs` if it is to be updated this step (friction, and a
   /// normal force or a spring force left): its entry, else -1.
   template <bool kFriction>
-  std::int32_t queue_spring(ContactState& c, const Vec3& n, const Vec3& g, double gn, double N, StageLog& log);
+  std::int32_t queue_spring(ContactState& c, const Vec3& n, const Vec3& g, double gn, double N, TangentialBatch& springs);
   /// Its second half, after the springs: the contact force on ball i (returned), the spring's
   /// work (touch.spring >= 0), the wall's work term into log.wall_work (kWallWork), and the
   /// impact into log.closed where it closes.
   template <bool kFriction, bool kWallWork>
-  Vec3 close_contact(const StageLog::Touch& touch, double t, ImpactKind kind, std::int32_t i, std::int32_t j, StageLog& log);
+  Vec3 close_contact(const StageLog::Touch& touch, const TangentialBatch& springs, double t, ImpactKind kind, std::int32_t i,
+                     std::int32_t j, StageLog& log);
   Impact impact_of(const ContactState& c, double t_close, ImpactKind kind, std::int32_t i, std::int32_t j,
                    std::uint32_t extra_flags) const;
   void rebuild_neighbors();
