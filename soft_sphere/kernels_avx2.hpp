@@ -91,76 +91,102 @@ using V = __m256d;
   for (int c = 0; c < 3; ++c) v[c] = pick(keep, v[c], _mm256_and_pd(rotate, mul(p[c], scale)));
 }
 
-/// tangential_update for four springs (walton, gamma = 1/3).
-[[gnu::target("avx2")]] inline void walton_four(TangentialSpring* const* spring, const V* n, const V* ds, V N, double mu,
-                                         double kt0, double* work) {
+/// tangential_update for 4 G springs (walton, gamma = 1/3): G groups of four lanes, spring
+/// 4 g + l in lane l of group g. Each step of the law is written for every group before the
+/// next step, so the groups' chains of roots and divisions run side by side: Walton's step is
+/// such a chain, and two groups written one after the other wait for each other (the first's
+/// few hundred operations fill the CPU's window before the second's start), where side by
+/// side they cost about one chain. n, ds: the groups' unit normals and slips; N: their normal
+/// forces; work: 4 G values.
+template <int G>
+[[gnu::target("avx2")]] inline void walton_lanes(TangentialSpring* const* spring, const V (*n)[3], const V (*ds)[3], const V* N,
+                                                 double mu, double kt0, double* work) {
   static_assert(sizeof(TangentialSpring) == 10 * sizeof(double) && offsetof(TangentialSpring, force) == 0 &&
                     offsetof(TangentialSpring, reversal) == 3 * sizeof(double) &&
                     offsetof(TangentialSpring, last_dir) == 6 * sizeof(double) &&
                     offsetof(TangentialSpring, normal_prev) == 9 * sizeof(double),
-                "walton_four reads a spring as 10 consecutive doubles");
-  double* s[4];
-  for (int l = 0; l < 4; ++l) s[l] = spring[l]->force.data();
-  // The springs' 10 doubles (force, reversal, last_dir, normal_prev), lane l from spring l.
-  V a0 = _mm256_loadu_pd(s[0]), a1 = _mm256_loadu_pd(s[1]), a2 = _mm256_loadu_pd(s[2]), a3 = _mm256_loadu_pd(s[3]);
-  V b0 = _mm256_loadu_pd(s[0] + 4), b1 = _mm256_loadu_pd(s[1] + 4), b2 = _mm256_loadu_pd(s[2] + 4),
-    b3 = _mm256_loadu_pd(s[3] + 4);
-  transpose(a0, a1, a2, a3);
-  transpose(b0, b1, b2, b3);
-  const __m128d c0 = _mm_loadu_pd(s[0] + 8), c1 = _mm_loadu_pd(s[1] + 8), c2 = _mm_loadu_pd(s[2] + 8),
-                c3 = _mm_loadu_pd(s[3] + 8);
-  V F[3] = {a0, a1, a2}, R[3] = {a3, b0, b1}, L[3] = {b2, b3, _mm256_set_m128d(_mm_unpacklo_pd(c2, c3), _mm_unpacklo_pd(c0, c1))};
-  const V P = _mm256_set_m128d(_mm_unpackhi_pd(c2, c3), _mm_unpackhi_pd(c0, c1));
+                "walton_lanes reads a spring as 10 consecutive doubles");
+  double* s[G][4];
+  V F[G][3], R[G][3], L[G][3], P[G];
+  for (int g = 0; g < G; ++g) {
+    for (int l = 0; l < 4; ++l) s[g][l] = spring[4 * g + l]->force.data();
+    // The springs' 10 doubles (force, reversal, last_dir, normal_prev), lane l from spring l.
+    V a0 = _mm256_loadu_pd(s[g][0]), a1 = _mm256_loadu_pd(s[g][1]), a2 = _mm256_loadu_pd(s[g][2]),
+      a3 = _mm256_loadu_pd(s[g][3]);
+    V b0 = _mm256_loadu_pd(s[g][0] + 4), b1 = _mm256_loadu_pd(s[g][1] + 4), b2 = _mm256_loadu_pd(s[g][2] + 4),
+      b3 = _mm256_loadu_pd(s[g][3] + 4);
+    transpose(a0, a1, a2, a3);
+    transpose(b0, b1, b2, b3);
+    const __m128d c0 = _mm_loadu_pd(s[g][0] + 8), c1 = _mm_loadu_pd(s[g][1] + 8), c2 = _mm_loadu_pd(s[g][2] + 8),
+                  c3 = _mm_loadu_pd(s[g][3] + 8);
+    F[g][0] = a0, F[g][1] = a1, F[g][2] = a2;
+    R[g][0] = a3, R[g][1] = b0, R[g][2] = b1;
+    L[g][0] = b2, L[g][1] = b3, L[g][2] = _mm256_set_m128d(_mm_unpacklo_pd(c2, c3), _mm_unpacklo_pd(c0, c1));
+    P[g] = _mm256_set_m128d(_mm_unpackhi_pd(c2, c3), _mm_unpackhi_pd(c0, c1));
+  }
 
   const V zero = _mm256_setzero_pd(), one = set1(1.0);
-  const V s_old[3] = {F[0], F[1], F[2]};  // the force the balls felt over the step
-  onto_plane(F, n);
-  onto_plane(R, n);
-  const V ratio = div(N, P);
-  const V had = _mm256_cmp_pd(P, zero, _CMP_GT_OQ);  // normal_prev > 0
-  const V r_scale = pick(had, ratio, one);
-  const V f_scale = pick(_mm256_and_pd(had, _mm256_cmp_pd(ratio, one, _CMP_LT_OQ)), ratio, one);
-  for (int c = 0; c < 3; ++c) R[c] = mul(R[c], r_scale), F[c] = mul(F[c], f_scale);
-  const V limit = mul(set1(mu), N);
-  const V ds_n = dot3(ds, n);
-  V t[3];
-  for (int c = 0; c < 3; ++c) t[c] = sub(ds[c], mul(ds_n, n[c]));
-  const V ds2 = dot3(t, t);
-  const V moved = _mm256_cmp_pd(ds2, zero, _CMP_GT_OQ);  // ds2 > 0: the spring loads
-  const V reversed = _mm256_cmp_pd(dot3(L, t), zero, _CMP_LT_OQ);
-  V R_new[3];
-  for (int c = 0; c < 3; ++c) R_new[c] = pick(reversed, F[c], R[c]);
-  const V star_ds = dot3(R_new, t);
-  const V room_ds = sub(mul(limit, _mm256_sqrt_pd(ds2)), star_ds);
-  V x = pick(_mm256_cmp_pd(room_ds, zero, _CMP_GT_OQ), div(sub(dot3(F, t), star_ds), room_ds), one);
-  x = pick(_mm256_cmp_pd(x, zero, _CMP_LT_OQ), zero, pick(_mm256_cmp_pd(x, one, _CMP_GT_OQ), one, x));
-  const V k = mul(set1(kt0), cube_root(sub(one, x)));
-  for (int c = 0; c < 3; ++c) {
-    F[c] = pick(moved, add(F[c], mul(k, t[c])), F[c]);
-    R[c] = pick(moved, R_new[c], R[c]);
-    L[c] = pick(moved, t[c], L[c]);
+  V s_old[G][3];  // the force the balls felt over the step
+  for (int g = 0; g < G; ++g)
+    for (int c = 0; c < 3; ++c) s_old[g][c] = F[g][c];
+  for (int g = 0; g < G; ++g) onto_plane(F[g], n[g]), onto_plane(R[g], n[g]);
+  V limit[G], t[G][3], ds2[G], moved[G], R_new[G][3], x[G], k[G];
+  for (int g = 0; g < G; ++g) {
+    const V ratio = div(N[g], P[g]);
+    const V had = _mm256_cmp_pd(P[g], zero, _CMP_GT_OQ);  // normal_prev > 0
+    const V r_scale = pick(had, ratio, one);
+    const V f_scale = pick(_mm256_and_pd(had, _mm256_cmp_pd(ratio, one, _CMP_LT_OQ)), ratio, one);
+    for (int c = 0; c < 3; ++c) R[g][c] = mul(R[g][c], r_scale), F[g][c] = mul(F[g][c], f_scale);
   }
-  const V s2 = dot3(F, F);
-  const V cap = pick(_mm256_cmp_pd(s2, mul(limit, limit), _CMP_GT_OQ), div(limit, _mm256_sqrt_pd(s2)), one);
-  for (int c = 0; c < 3; ++c) F[c] = mul(F[c], cap);
-  V sum[3];
-  for (int c = 0; c < 3; ++c) sum[c] = add(s_old[c], F[c]);
-  _mm256_storeu_pd(work, mul(set1(0.5), dot3(sum, t)));
+  for (int g = 0; g < G; ++g) {
+    limit[g] = mul(set1(mu), N[g]);
+    const V ds_n = dot3(ds[g], n[g]);
+    for (int c = 0; c < 3; ++c) t[g][c] = sub(ds[g][c], mul(ds_n, n[g][c]));
+    ds2[g] = dot3(t[g], t[g]);
+    moved[g] = _mm256_cmp_pd(ds2[g], zero, _CMP_GT_OQ);  // ds2 > 0: the spring loads
+    const V reversed = _mm256_cmp_pd(dot3(L[g], t[g]), zero, _CMP_LT_OQ);
+    for (int c = 0; c < 3; ++c) R_new[g][c] = pick(reversed, F[g][c], R[g][c]);
+  }
+  for (int g = 0; g < G; ++g) {
+    const V star_ds = dot3(R_new[g], t[g]);
+    const V room_ds = sub(mul(limit[g], _mm256_sqrt_pd(ds2[g])), star_ds);
+    x[g] = pick(_mm256_cmp_pd(room_ds, zero, _CMP_GT_OQ), div(sub(dot3(F[g], t[g]), star_ds), room_ds), one);
+    x[g] = pick(_mm256_cmp_pd(x[g], zero, _CMP_LT_OQ), zero, pick(_mm256_cmp_pd(x[g], one, _CMP_GT_OQ), one, x[g]));
+  }
+  for (int g = 0; g < G; ++g) k[g] = mul(set1(kt0), cube_root(sub(one, x[g])));
+  for (int g = 0; g < G; ++g)
+    for (int c = 0; c < 3; ++c) {
+      F[g][c] = pick(moved[g], add(F[g][c], mul(k[g], t[g][c])), F[g][c]);
+      R[g][c] = pick(moved[g], R_new[g][c], R[g][c]);
+      L[g][c] = pick(moved[g], t[g][c], L[g][c]);
+    }
+  for (int g = 0; g < G; ++g) {
+    const V s2 = dot3(F[g], F[g]);
+    const V cap = pick(_mm256_cmp_pd(s2, mul(limit[g], limit[g]), _CMP_GT_OQ), div(limit[g], _mm256_sqrt_pd(s2)), one);
+    for (int c = 0; c < 3; ++c) F[g][c] = mul(F[g][c], cap);
+  }
+  for (int g = 0; g < G; ++g) {
+    V sum[3];
+    for (int c = 0; c < 3; ++c) sum[c] = add(s_old[g][c], F[g][c]);
+    _mm256_storeu_pd(work + 4 * g, mul(set1(0.5), dot3(sum, t[g])));
+  }
 
   // Back: the same transposes the other way, normal_prev = N.
-  a0 = F[0], a1 = F[1], a2 = F[2], a3 = R[0];
-  b0 = R[1], b1 = R[2], b2 = L[0], b3 = L[1];
-  transpose(a0, a1, a2, a3);
-  transpose(b0, b1, b2, b3);
-  const V A[4] = {a0, a1, a2, a3}, B[4] = {b0, b1, b2, b3};
-  const __m128d l2_lo = _mm256_castpd256_pd128(L[2]), l2_hi = _mm256_extractf128_pd(L[2], 1);
-  const __m128d p_lo = _mm256_castpd256_pd128(N), p_hi = _mm256_extractf128_pd(N, 1);
-  const __m128d C[4] = {_mm_unpacklo_pd(l2_lo, p_lo), _mm_unpackhi_pd(l2_lo, p_lo), _mm_unpacklo_pd(l2_hi, p_hi),
-                        _mm_unpackhi_pd(l2_hi, p_hi)};
-  for (int l = 0; l < 4; ++l) {
-    _mm256_storeu_pd(s[l], A[l]);
-    _mm256_storeu_pd(s[l] + 4, B[l]);
-    _mm_storeu_pd(s[l] + 8, C[l]);
+  for (int g = 0; g < G; ++g) {
+    V a0 = F[g][0], a1 = F[g][1], a2 = F[g][2], a3 = R[g][0];
+    V b0 = R[g][1], b1 = R[g][2], b2 = L[g][0], b3 = L[g][1];
+    transpose(a0, a1, a2, a3);
+    transpose(b0, b1, b2, b3);
+    const V A[4] = {a0, a1, a2, a3}, B[4] = {b0, b1, b2, b3};
+    const __m128d l2_lo = _mm256_castpd256_pd128(L[g][2]), l2_hi = _mm256_extractf128_pd(L[g][2], 1);
+    const __m128d p_lo = _mm256_castpd256_pd128(N[g]), p_hi = _mm256_extractf128_pd(N[g], 1);
+    const __m128d C[4] = {_mm_unpacklo_pd(l2_lo, p_lo), _mm_unpackhi_pd(l2_lo, p_lo), _mm_unpacklo_pd(l2_hi, p_hi),
+                          _mm_unpackhi_pd(l2_hi, p_hi)};
+    for (int l = 0; l < 4; ++l) {
+      _mm256_storeu_pd(s[g][l], A[l]);
+      _mm256_storeu_pd(s[g][l] + 4, B[l]);
+      _mm_storeu_pd(s[g][l] + 8, C[l]);
+    }
   }
 }
 }  // namespace v4

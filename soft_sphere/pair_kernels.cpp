@@ -117,16 +117,49 @@ using SpringsFn = void (*)(std::size_t, TangentialSpring* const*, const double* 
   normals_rest(e, count, touching, pairs, x, dist, n);
 }
 
+// Entries [e, e + 4) of a batch's normals, slips and normal forces as one group of lanes.
+[[gnu::target("avx2")]] inline void group_of_four(std::size_t e, const double* const* n, const double* const* ds,
+                                                  const double* normal, __m256d (&n4)[3], __m256d (&ds4)[3], __m256d& N4) {
+  for (int c = 0; c < 3; ++c) n4[c] = _mm256_loadu_pd(n[c] + e), ds4[c] = _mm256_loadu_pd(ds[c] + e);
+  N4 = _mm256_loadu_pd(normal + e);
+}
+
+// Eight springs at a time, two groups side by side (walton_lanes), and the last five to seven
+// as eight, the lanes beyond them idle: in a pressed bed a step's batch holds five to eight
+// springs, whose chains then overlap where a group and a scalar tail waited for each other.
+// Four left take one group; one to three, tangential_update (three scalar chains overlap).
 [[gnu::target("avx2")]] void springs_avx2(std::size_t count, TangentialSpring* const* spring, const double* const* n,
                                           const double* const* ds, const double* normal, const TangentialLaw& law,
                                           double* work) {
   std::size_t e = 0;
-  for (; e + 4 <= count; e += 4) {
-    const __m256d n4[3] = {_mm256_loadu_pd(n[0] + e), _mm256_loadu_pd(n[1] + e), _mm256_loadu_pd(n[2] + e)};
-    const __m256d ds4[3] = {_mm256_loadu_pd(ds[0] + e), _mm256_loadu_pd(ds[1] + e), _mm256_loadu_pd(ds[2] + e)};
-    v4::walton_four(spring + e, n4, ds4, _mm256_loadu_pd(normal + e), law.mu, law.kt0, work + e);
+  __m256d n4[2][3], ds4[2][3], N4[2];
+  for (; e + 8 <= count; e += 8) {
+    group_of_four(e, n, ds, normal, n4[0], ds4[0], N4[0]);
+    group_of_four(e + 4, n, ds, normal, n4[1], ds4[1], N4[1]);
+    v4::walton_lanes<2>(spring + e, n4, ds4, N4, law.mu, law.kt0, work + e);
   }
-  springs_rest(e, count, spring, n, ds, normal, law, work);
+  const std::size_t left = count - e;
+  if (left >= 5) {
+    // Lanes beyond the batch: zero normal, slip and force on an idle spring at rest, which
+    // the law leaves at rest (no slip: no load; no normal force before: no scaling), read
+    // with masked loads (nothing past the batch's entries is touched).
+    TangentialSpring idle[3];
+    TangentialSpring* group[8];
+    for (std::size_t l = 0; l < 8; ++l) group[l] = l < left ? spring[e + l] : &idle[l - left];
+    const __m256i real = _mm256_cmpgt_epi64(_mm256_set1_epi64x(static_cast<long long>(left - 4)), _mm256_setr_epi64x(0, 1, 2, 3));
+    group_of_four(e, n, ds, normal, n4[0], ds4[0], N4[0]);
+    for (int c = 0; c < 3; ++c)
+      n4[1][c] = _mm256_maskload_pd(n[c] + e + 4, real), ds4[1][c] = _mm256_maskload_pd(ds[c] + e + 4, real);
+    N4[1] = _mm256_maskload_pd(normal + e + 4, real);
+    double w8[8];
+    v4::walton_lanes<2>(group, n4, ds4, N4, law.mu, law.kt0, w8);
+    for (std::size_t l = 0; l < left; ++l) work[e + l] = w8[l];
+  } else if (left == 4) {
+    group_of_four(e, n, ds, normal, n4[0], ds4[0], N4[0]);
+    v4::walton_lanes<1>(spring + e, n4, ds4, N4, law.mu, law.kt0, work + e);
+  } else {
+    springs_rest(e, count, spring, n, ds, normal, law, work);
+  }
 }
 #endif
 

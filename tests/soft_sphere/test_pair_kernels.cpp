@@ -154,7 +154,7 @@ TEST_CASE("update_springs: tangential_update for every entry; the AVX2 copy give
     return;
   }
   std::size_t slid = 0, reversed_or_softened = 0;
-  for (const std::size_t count : {1u, 3u, 4u, 5u, 8u, 131u}) {
+  for (const std::size_t count : {1u, 3u, 4u, 5u, 6u, 7u, 8u, 12u, 13u, 131u}) {
     SpringScene a(count), b(count);
     a.run(400, walton, LoopCopy::baseline, 11 + static_cast<unsigned>(count));
     b.run(400, walton, LoopCopy::avx2, 11 + static_cast<unsigned>(count));
