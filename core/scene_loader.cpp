@@ -5,6 +5,7 @@
 #include "core/vial_motion.hpp"
 
 #include "core/toml_reader.hpp"
+#include "core/units.hpp"
 
 #include <toml++/toml.h>
 
@@ -35,7 +36,10 @@ namespace {
 
 using namespace config;
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+/// v / |v|, or v itself where it is a unit vector to round-off (|v|^2 within 1e-14 of 1): the
+/// resolved scene writes the axis used, and reading that back must give its bits, where
+/// normalizing a normalized vector again can move it by an ulp.
+Vec3 unit_axis(const Vec3& v) { return std::fabs(v.squaredNorm() - 1.0) <= 1e-14 ? v : Vec3(v.normalized()); }
 
 /// Apply one "section.key=value" override to the parsed document.
 void apply_override(toml::table& root, const std::string& spec, LoadContext& ctx) {
@@ -108,11 +112,11 @@ TranslationTerm read_translation(const toml::table& t, const std::string& path, 
   auto axis = r.vector3("axis", true);
   if (!axis) r.fail("axis", "is missing: give the lab direction of this term, e.g. \"x\" or [1, 0, 0]");
   if (axis->norm() == 0) r.fail("axis", "must not be the zero vector");
-  term.axis = axis->normalized();
+  term.axis = unit_axis(*axis);
   double amp = r.required_number("amplitude_mm");
   if (amp < 0) r.fail("amplitude_mm", "must be >= 0 (got " + fmt(amp) + "; flip the phase by 180 deg instead)");
-  term.amplitude_m = amp * 1e-3;
-  term.phase_rad = r.number("phase_deg", 0.0) * kDegToRad;
+  term.amplitude_m = units::mm(amp);
+  term.phase_rad = units::deg(r.number("phase_deg", 0.0));
   auto h = r.integer("harmonic").value_or(1);
   if (h < 1 || h > 1000) r.fail("harmonic", "must be a whole number from 1 to 1000 (got " + std::to_string(h) + ")");
   term.harmonic = static_cast<int>(h);
@@ -125,8 +129,8 @@ void read_vial(const toml::table& root, const LoadContext& ctx, LoadedScene& out
   Scene& s = out.scene;
   TableReader r(subtable(root, "vial", file), "vial", ctx, {"diameter_mm", "length_mm", "shape", "fillet_mm"});
   const double d = r.positive("diameter_mm", 38.0), l = r.positive("length_mm", 57.0);
-  s.vial.radius_m = 0.5e-3 * d;
-  s.vial.length_m = 1e-3 * l;
+  s.vial.radius_m = units::radius_of_diameter_mm(d);
+  s.vial.length_m = units::mm(l);
   // The shape (docs/model.md §1): "cylinder" (flat caps), "rounded" (rims with a fillet of
   // fillet_mm) or "capsule" (hemispherical ends, the fillet the radius; length_mm end to end).
   const std::string shape = r.string("shape").value_or("cylinder");
@@ -140,7 +144,7 @@ void read_vial(const toml::table& root, const LoadContext& ctx, LoadedScene& out
     const double f = r.required_number("fillet_mm");
     if (!(f > 0 && f <= 0.5 * d && f <= 0.5 * l))
       r.fail("fillet_mm", "must be in (0, " + fmt(std::min(0.5 * d, 0.5 * l)) + "] mm, at most the radius and half the length (got " + fmt(f) + ")");
-    s.vial.fillet_m = 1e-3 * f;
+    s.vial.fillet_m = units::mm(f);
   } else {
     r.fail("shape", "must be \"cylinder\", \"rounded\" or \"capsule\" (got \"" + shape + "\")");
   }
@@ -156,7 +160,7 @@ void read_planetary(const toml::table& t, const LoadContext& ctx, Scene& s) {
   pl.disc_rpm = r.required_number("disc_rpm");
   if (!(pl.disc_rpm > 0)) r.fail("disc_rpm", "must be > 0 (got " + fmt(pl.disc_rpm) + "); the disc turns about +z");
   pl.speed_ratio = r.number("speed_ratio", -2.0);
-  pl.sun_radius_m = 1e-3 * r.required_positive("sun_radius_mm");
+  pl.sun_radius_m = units::mm(r.required_positive("sun_radius_mm"));
   s.frequency_hz = pl.disc_rpm / 60.0;
   // c(t) = R (cos(Omega t), sin(Omega t), 0): x = R sin(Omega t + 90 deg), y = R sin(Omega t).
   s.translation = {TranslationTerm{Vec3::UnitX(), pl.sun_radius_m, 1, 0.5 * std::numbers::pi},
@@ -192,15 +196,15 @@ void read_swing(const toml::table& t, const LoadContext& ctx, Scene& s) {
   TableReader r(&t, "motion.swing", ctx, {"pivot_mm", "axis", "amplitude_deg", "phase_deg"});
   const auto pivot = r.vector3("pivot_mm", false);
   if (!pivot) r.fail("pivot_mm", "is required: a point on the pivot axis, [x, y, z] in mm");
-  s.swing.pivot_m = 1e-3 * *pivot;
+  s.swing.pivot_m = pivot->unaryExpr([](double v) { return units::mm(v); });
   if (auto axis = r.vector3("axis", true)) {
     if (axis->norm() == 0) r.fail("axis", "must not be the zero vector");
-    s.swing.axis = axis->normalized();
+    s.swing.axis = unit_axis(*axis);
   }
   const double amp = r.required_number("amplitude_deg");
   if (!(amp > 0 && amp <= 180)) r.fail("amplitude_deg", "must be in (0, 180] degrees (got " + fmt(amp) + ")");
-  s.swing.amplitude_rad = amp * kDegToRad;
-  s.swing.phase_rad = r.number("phase_deg", 0.0) * kDegToRad;
+  s.swing.amplitude_rad = units::deg(amp);
+  s.swing.phase_rad = units::deg(r.number("phase_deg", 0.0));
   if (!(s.frequency_hz > 0)) r.fail("amplitude_deg", "needs [motion] frequency_hz > 0: the swing runs at it");
 }
 
@@ -239,17 +243,17 @@ void read_motion(const toml::table& root, const LoadContext& ctx, LoadedScene& o
   TableReader p(pt, "motion.precession", ctx, {"axis", "tilt_deg", "rate_rpm", "phase_deg", "spin"});
   if (auto axis = p.vector3("axis", true)) {
     if (axis->norm() == 0) p.fail("axis", "must not be the zero vector");
-    s.precession.cone_axis = axis->normalized();
+    s.precession.cone_axis = unit_axis(*axis);
   }
   double tilt = p.number("tilt_deg", 0.0);
   if (tilt < 0 || tilt > 90) p.fail("tilt_deg", "must be in [0, 90] degrees (got " + fmt(tilt) + ")");
-  s.precession.tilt_rad = tilt * kDegToRad;
+  s.precession.tilt_rad = units::deg(tilt);
   // No rate_rpm: the rotation runs at the vibration's frequency, as the paper's mill does (one
   // motor drives both); 2 pi f is the translation's own angular frequency to the bit, so the
   // two stay in phase however long the run (docs/model.md §2).
   s.precession.rate_locked = !p.node("rate_rpm");
-  s.precession.rate_rad_s = s.precession.rate_locked ? vibration_rad_s(s.frequency_hz) : p.number("rate_rpm", 0.0) * 2 * std::numbers::pi / 60.0;
-  s.precession.phase_rad = p.number("phase_deg", 0.0) * kDegToRad;
+  s.precession.rate_rad_s = s.precession.rate_locked ? vibration_rad_s(s.frequency_hz) : units::rpm(p.number("rate_rpm", 0.0));
+  s.precession.phase_rad = units::deg(p.number("phase_deg", 0.0));
   s.precession.spin = p.boolean("spin").value_or(false);
   if (const toml::table* sw = mt ? subtable(*mt, "swing", file) : nullptr) read_swing(*sw, ctx, s);
   if (s.frequency_hz == 0)
@@ -267,7 +271,7 @@ void read_balls(const toml::table& root, const LoadContext& ctx, LoadedScene& ou
   TableReader r(bt, "balls", ctx, {"diameter_mm", "total_mass_g", "count", "density_kg_m3", "at"});
   double d = r.required_number("diameter_mm");
   if (d <= 0) r.fail("diameter_mm", "must be > 0 (got " + fmt(d) + ")");
-  s.balls.radius_m = 0.5e-3 * d;
+  s.balls.radius_m = units::radius_of_diameter_mm(d);
   s.balls.density_kg_m3 = r.number("density_kg_m3", 7860.0);
   if (s.balls.density_kg_m3 <= 0) r.fail("density_kg_m3", "must be > 0 (got " + fmt(s.balls.density_kg_m3) + ")");
   if (s.balls.density_kg_m3 < 100 || s.balls.density_kg_m3 > 25000)
@@ -294,7 +298,7 @@ void read_balls(const toml::table& root, const LoadContext& ctx, LoadedScene& ou
       BallInit init;
       auto pos = b.vector3("position_mm", false);
       if (!pos) b.fail("position_mm", "is missing: give the ball centre relative to the vial centre at t = 0, lab axes");
-      init.position_m = *pos * 1e-3;
+      init.position_m = pos->unaryExpr([](double v) { return units::mm(v); });
       init.velocity_m_s = b.vector3("velocity_m_s", false).value_or(Vec3::Zero());
       init.spin_rad_s = b.vector3("spin_rad_s", false).value_or(Vec3::Zero());
       s.balls.explicit_init.push_back(init);
@@ -332,7 +336,7 @@ void read_material(const toml::table& root, const LoadContext& ctx, LoadedScene&
   if (E < 1e-3 || E > 1e4)
     out.warnings.push_back(r.at("youngs_modulus_gpa") + ": material.youngs_modulus_gpa = " + fmt(E) +
                            " GPa is outside every real material (1e-3 to 1e4 GPa; steel is 200): a value in Pa or MPa?");
-  s.material.youngs_modulus_pa = E * 1e9;
+  s.material.youngs_modulus_pa = units::gpa(E);
   s.material.friction = r.number("friction", 0.4);
   if (s.material.friction < 0) r.fail("friction", "must be >= 0 (got " + fmt(s.material.friction) + ")");
   s.material.restitution = r.number("restitution", 0.7);
@@ -347,11 +351,11 @@ void read_powder(const toml::table& root, const LoadContext& ctx, LoadedScene& o
   TableReader r(subtable(root, "powder", file), "powder", ctx, {"mass_g", "milling_time_min"});
   double mp = r.number("mass_g", 0.0);
   if (mp < 0) r.fail("mass_g", "must be >= 0 (got " + fmt(mp) + ")");
-  s.powder_mass_kg = mp * 1e-3;
+  s.powder_mass_kg = units::gram(mp);
   const double minutes = r.number("milling_time_min", 0.0);
   if (minutes < 0) r.fail("milling_time_min", "must be >= 0 (got " + fmt(minutes) + "; 0: not given)");
   if (minutes > 0 && mp == 0) r.fail("milling_time_min", "needs powder.mass_g: the energy dose is per gram of powder");
-  s.milling_time_s = 60.0 * minutes;
+  s.milling_time_s = units::minute(minutes);
 }
 
 /// The [gravity] section into the scene (keys and units: configs/README.md).
@@ -408,7 +412,7 @@ void read_statistics(const toml::table& root, const LoadContext& ctx, LoadedScen
   const std::string& file = ctx.file;
   Scene& s = out.scene;
   TableReader r(subtable(root, "statistics", file), "statistics", ctx, {"real_impact_speed_mm_s"});
-  s.real_impact_speed_set_m_s = 1e-3 * r.number("real_impact_speed_mm_s", 0.0);
+  s.real_impact_speed_set_m_s = units::mm(r.number("real_impact_speed_mm_s", 0.0));
   if (!(s.real_impact_speed_set_m_s >= 0) || !std::isfinite(s.real_impact_speed_set_m_s))
     r.fail("real_impact_speed_mm_s", "must be >= 0 (0: derived from the scene; got " + fmt(1e3 * s.real_impact_speed_set_m_s) + ")");
 }

@@ -14,8 +14,8 @@ namespace millsim {
 struct RunCheckpoint {
   RunIdentity identity;
   /// How the scene was built (`millsim run`: the scene file's text, its name and the --set
-  /// overrides), so a resume rebuilds it bit for bit; scene_toml's mm and degrees do not
-  /// round-trip exactly. Empty when the caller rebuilds the scene itself (a study cell).
+  /// overrides), so a resume rebuilds it as it was built, and says which file and overrides it
+  /// came from. Empty when the caller rebuilds the scene itself (a study cell).
   std::string scene_source_name, scene_source_toml;
   std::vector<std::string> scene_overrides;
   double time_s = 0;                ///< simulated time of the state [s]

@@ -1,4 +1,5 @@
 // Scene loading and validation: every rule has a test that checks its message.
+#include "core/number_text.hpp"
 #include "core/placement.hpp"
 #include "core/scene_loader.hpp"
 #include "test_util.hpp"
@@ -6,6 +7,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <string>
 
 TEST_SUITE_BEGIN("unit/core/scene_loader");
@@ -59,12 +62,70 @@ TEST_CASE("the shipped SPEX scene loads with the paper's numbers in SI") {
   CHECK(s.powder_mass_kg == doctest::Approx(5e-3));
 }
 
-TEST_CASE("the resolved scene written as TOML loads back to the same scene") {
-  const Scene a = load_scene_file(test::source_path("configs/spex8000.toml")).scene;
+namespace {
+
+/// Every double of a scene that the loader converts from a file's unit (mm, degrees, rpm, GPa,
+/// g, min, mm/s) or normalizes (the axes), and the ball count.
+std::vector<double> converted_values(const Scene& s) {
+  std::vector<double> v{s.vial.radius_m, s.vial.length_m, s.vial.fillet_m, s.balls.radius_m, static_cast<double>(s.balls.count),
+                        s.precession.tilt_rad, s.precession.rate_rad_s, s.precession.phase_rad, s.swing.amplitude_rad,
+                        s.swing.phase_rad, s.planetary.sun_radius_m, s.material.youngs_modulus_pa, s.powder_mass_kg,
+                        s.milling_time_s, s.real_impact_speed_set_m_s, s.frequency_hz};
+  for (const Vec3* a : {&s.precession.cone_axis, &s.swing.axis, &s.swing.pivot_m}) v.insert(v.end(), a->data(), a->data() + 3);
+  for (const TranslationTerm& t : s.translation) {
+    v.insert(v.end(), t.axis.data(), t.axis.data() + 3);
+    v.push_back(t.amplitude_m), v.push_back(t.phase_rad);
+  }
+  for (const BallInit& b : s.balls.explicit_init) v.insert(v.end(), b.position_m.data(), b.position_m.data() + 3);
+  return v;
+}
+
+/// Whether the scene's resolved text loads back to the same doubles, bit for bit (and writes
+/// the same text again).
+bool round_trips(const Scene& a) {
   const std::string text = scene_to_toml(a);
   const Scene b = load_scene_string(text, "resolved.toml").scene;
-  CHECK(scene_to_toml(b) == text);
-  CHECK(b.balls.count == a.balls.count);
+  const std::vector<double> va = converted_values(a), vb = converted_values(b);
+  return scene_to_toml(b) == text && va.size() == vb.size() && std::memcmp(va.data(), vb.data(), va.size() * sizeof(double)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("the resolved scene written as TOML loads back to the same scene, bit for bit") {
+  for (const char* file : {"spex8000.toml", "spex8000_literal.toml", "planetary_pm100.toml", "mixer_mm400.toml",
+                           "binary_head_on.toml", "drop_on_floor.toml"}) {
+    CAPTURE(file);
+    CHECK(round_trips(load_scene_file(test::source_path(std::string("configs/") + file)).scene));
+  }
+  // The values whose naive conversion back to mm or degrees is an ulp off: 2e3 x (0.5e-3 x 2.36)
+  // is 2.3600000000000003, which reads back 4e-19 m from the radius.
+  const Scene odd = load_scene_file(test::source_path("configs/spex8000.toml"),
+                                    {"balls.diameter_mm=2.36", "balls.total_mass_g=12.5", "vial.length_mm=57.3",
+                                     "motion.precession.rate_rpm=1500", "motion.precession.tilt_deg=37.3",
+                                     "material.youngs_modulus_gpa=193.7", "powder.mass_g=3.3", "powder.milling_time_min=7.7",
+                                     "statistics.real_impact_speed_mm_s=44.1", "motion.precession.axis=[1.0, 2.0, 3.0]"})
+                        .scene;
+  CHECK(round_trips(odd));
+  CHECK(has(scene_to_toml(odd), "diameter_mm = 2.36\n"));
+  CHECK(has(scene_to_toml(odd), "rate_rpm = 1500.0\n"));
+  // Random values with two to six decimals: every one reads back to its bits.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  auto decimals = [&](double lo, double hi, int places) {
+    const double scale = std::pow(10.0, places);
+    return shortest_text(std::round((lo + (hi - lo) * u(rng)) * scale) / scale);
+  };
+  for (int k = 0; k < 200; ++k) {
+    const std::vector<std::string> sets{"balls.diameter_mm=" + decimals(1, 6, 2 + k % 5), "balls.count=3",
+                                        "vial.diameter_mm=" + decimals(30, 60, 2 + k % 5),
+                                        "motion.precession.tilt_deg=" + decimals(1, 80, 2 + k % 5),
+                                        "motion.precession.rate_rpm=" + decimals(100, 3000, 2 + k % 5),
+                                        "motion.precession.phase_deg=" + decimals(0, 360, 2 + k % 5),
+                                        "motion.precession.axis=[" + decimals(-1, 1, 3) + ", " + decimals(-1, 1, 3) + ", 1.0]",
+                                        "material.youngs_modulus_gpa=" + decimals(50, 400, 2 + k % 5)};
+    CAPTURE(sets);
+    CHECK(round_trips(load_scene_file(test::source_path("configs/spex8000.toml"), sets).scene));
+  }
 }
 
 TEST_CASE("--set overrides a key and goes through the same validation") {

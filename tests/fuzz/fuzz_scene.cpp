@@ -4,8 +4,8 @@
 //   even: the rest is a scene file;
 //   odd:  the rest is lines of --set overrides applied to the shipped SPEX 8000 scene.
 // A scene that loads must load again from its scene_to_toml text (the text every run file
-// stores). That text is not an exact round trip: its mm and degrees can move a value by an ulp,
-// which is why a resume rebuilds the scene from the original source (RunCheckpoint).
+// stores). That its values read back to the same bits (unit_text) the unit tests hold
+// (tests/core/test_scene_loader.cpp), over the shipped scenes and random values.
 #include "core/scene_loader.hpp"
 
 #include <cstddef>
