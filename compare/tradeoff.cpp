@@ -34,7 +34,8 @@ std::string pct(double x, const char* format = "%+.2f") {
 std::string NumericalSetting::label() const {
   if (engine == EngineKind::soft)
     return "soft n=" + g(steps_per_contact) + (stiffness_scale != 1 ? " K1x" + g(stiffness_scale) : "");
-  return std::string("event ") + tc_rule_name(tc_rule) + " tc x" + g(tc_scale) + " tol " + g(root_tolerance);
+  const std::string window = std::isinf(tc_scale) ? " no window" : " tc x" + g(tc_scale);
+  return std::string("event ") + tc_rule_name(tc_rule) + window + " tol " + g(root_tolerance);
 }
 
 std::vector<std::string> NumericalSetting::overrides() const {
@@ -82,7 +83,9 @@ NumericalSetting parse_setting(const std::string& spec) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used != text.size() || !std::isfinite(value)) value = NAN;
+      // inf only as the pair rule's window (no window, its default): the scene loader refuses
+      // it for the ball rule and names the key.
+      if (used != text.size() || !(std::isfinite(value) || (key == "tc" && value == INFINITY))) value = NAN;
     }
     if (std::isnan(value))
       throw ConfigError("setting \"" + spec + "\": \"" + item + "\" must be key=number");
@@ -104,10 +107,11 @@ std::vector<NumericalSetting> default_ladder() {
   for (double n : {10, 15, 20, 30, 40, 60, 100, 200}) l.push_back({EngineKind::soft, n, 1, 1, 1e-9});
   for (double k : {0.01, 0.1}) l.push_back({EngineKind::soft, 40, k, 1, 1e-9});
   // The event engine: the TC model as first shipped (per ball, t_c x1), then the pair rule
-  // (docs/model.md §5.6) over its window, TC off (collapses in a bed) and two root tolerances.
+  // (docs/model.md §5.6) over its window, TC off (collapses in a bed) to none (the default),
+  // and two root tolerances at the default.
   l.push_back({EngineKind::event, 40, 1, 1.0, 1e-9, TcRule::ball});
-  for (double tc : {0.0, 1.0, 3.0, 10.0, 30.0}) l.push_back({EngineKind::event, 40, 1, tc, 1e-9, TcRule::pair});
-  for (double tol : {1e-6, 1e-12}) l.push_back({EngineKind::event, 40, 1, 10.0, tol, TcRule::pair});
+  for (double tc : {0.0, 1.0, 3.0, 10.0, 30.0, double(INFINITY)}) l.push_back({EngineKind::event, 40, 1, tc, 1e-9, TcRule::pair});
+  for (double tol : {1e-6, 1e-12}) l.push_back({EngineKind::event, 40, 1, INFINITY, tol, TcRule::pair});
   return l;
 }
 

@@ -21,17 +21,19 @@ struct NumericalSetting {
   double steps_per_contact = 40, stiffness_scale = 1;   // soft
   double tc_scale = default_tc_scale(TcRule::pair), root_tolerance = 1e-9;  // event
   TcRule tc_rule = TcRule::pair;                                             // event
-  std::string label() const;                            ///< "soft n=40", "event pair tc x10 tol 1e-9"
+  std::string label() const;                            ///< "soft n=40", "event pair tc x10 tol 1e-9", "event pair no window tol 1e-9"
   std::vector<std::string> overrides() const;           ///< the scene keys it sets (--set form)
   bool operator==(const NumericalSetting&) const = default;
 };
 
-/// "soft:n=200", "soft:n=40,k_scale=0.1", "event:tc=1,tol=1e-12", "event:rule=ball" (omitted
-/// keys take the defaults above; tc defaults to the rule's, 10 for pair and 1 for ball). Throws ConfigError naming the bad part.
+/// "soft:n=200", "soft:n=40,k_scale=0.1", "event:tc=1,tol=1e-12", "event:tc=inf", "event:rule=ball"
+/// (omitted keys take the defaults above; tc defaults to the rule's, inf (no window) for pair and
+/// 1 for ball). Throws ConfigError naming the bad part.
 NumericalSetting parse_setting(const std::string& spec);
 
 /// The default ladder: soft n in {10, 15, 20, 30, 40, 60, 100, 200}, soft K1 x {0.01, 0.1} at
-/// n = 40; event TC x {0, 0.1, 1, 10} at tolerance 1e-9, tolerance {1e-6, 1e-12} at TC x 1.
+/// n = 40; event: the ball rule at TC x 1, the pair rule at TC x {0, 1, 3, 10, 30} and with no
+/// window (the default) at tolerance 1e-9, tolerance {1e-6, 1e-12} with no window.
 std::vector<NumericalSetting> default_ladder();
 
 struct TradeoffRow {

@@ -7,6 +7,8 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+
 #include <cmath>
 
 #include <filesystem>
@@ -68,9 +70,18 @@ TEST_CASE("tradeoff settings parse from engine:key=value lists and bad ones are 
   CHECK(message_of("soft:tc=1").find("unknown key \"tc\"") != std::string::npos);
   CHECK(message_of("event:tol=abc").find("\"tol=abc\" must be key=number") != std::string::npos);
   CHECK(message_of("soft:n=nan").find("must be key=number") != std::string::npos);
+  // inf only as a window, and said so in the label
+  CHECK(std::isinf(parse_setting("event:tc=inf").tc_scale));
+  CHECK(parse_setting("event:tc=inf").label() == "event pair no window tol 1e-09");
+  CHECK(parse_setting("event:tc=3").label() == "event pair tc x3 tol 1e-09");
+  CHECK(message_of("event:tol=inf").find("\"tol=inf\" must be key=number") != std::string::npos);
+  CHECK(message_of("event:tc=-inf").find("must be key=number") != std::string::npos);
   // The ladder: 8 steps-per-contact values, 2 stiffness scales, the first TC rule, the pair rule
-  // at 5 windows (TC off among them), 2 tolerances.
-  CHECK(default_ladder().size() == 18);
+  // at 5 windows (TC off among them) and with none (the default), 2 tolerances at the default.
+  const std::vector<NumericalSetting> ladder = default_ladder();
+  CHECK(ladder.size() == 19);
+  const NumericalSetting shipped = parse_setting("event:");
+  CHECK(std::count(ladder.begin(), ladder.end(), shipped) == 1);  // the engine's defaults are on it
 }
 
 TEST_CASE("tradeoff errors are relative to the reference, with the combined uncertainty") {
