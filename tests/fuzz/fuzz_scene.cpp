@@ -4,8 +4,8 @@
 //   even: the rest is a scene file;
 //   odd:  the rest is lines of --set overrides applied to the shipped SPEX 8000 scene.
 // A scene that loads must load again from its scene_to_toml text (the text every run file
-// stores). That its values read back to the same bits (unit_text) the unit tests hold
-// (tests/core/test_scene_loader.cpp), over the shipped scenes and random values.
+// stores). That its values also read back to the same bits (unit_text) is held by the unit
+// tests (tests/core/test_scene_loader.cpp), over the shipped scenes and random values.
 #include "core/scene_loader.hpp"
 
 #include <cstddef>
