@@ -330,8 +330,11 @@ void SoftSphereEngine::pair_touches(std::size_t begin, std::size_t end, double t
 // Stage 4c: the springs of both stages' contacts, together (the member's one batch).
 template <bool kFriction>
 void SoftSphereEngine::spring_updates(MemberLog& member) {
-  if constexpr (kFriction) update_springs(member.springs, tangential_, loop_copy_);
-  else (void)member;
+  if constexpr (kFriction) {
+    if (member.springs.size() > 0) update_springs(member.springs, tangential_, loop_copy_);
+  } else {
+    (void)member;
+  }
 }
 
 // Stage 4d: the ball-ball contacts' second half: forces, torques, impacts closed, in pair order.
@@ -551,8 +554,8 @@ void SoftSphereEngine::step() {
     team_->run(balls);
   } else {
     touches(0, 0, lists_.reach().size());
-    pair_forces<kFriction, false>(t, logs_[0]);
-    wall_forces<kFriction, kMovingVial>(t, logs_[0]);
+    if (!logs_[0].pairs.touches.empty()) pair_forces<kFriction, false>(t, logs_[0]);
+    if (!logs_[0].walls.touches.empty()) wall_forces<kFriction, kMovingVial>(t, logs_[0]);
   }
   apply_logs();
 }
