@@ -536,6 +536,7 @@ void SoftSphereEngine::step() {
   }
   // Stage 4: the contacts. Each member's touches (its pairs, then its balls' walls), its springs
   // in one batch, its pair forces; then, after the pair sums of the shared balls, its wall forces.
+  // A force stage with no touches is not entered (with few balls, most steps).
   auto touches = [&](unsigned k, std::size_t pair_begin, std::size_t pair_end) {
     pair_touches<kFriction>(pair_begin, pair_end, t, logs_[k]);
     wall_touches<kFriction, kMovingVial>(vial, t, logs_[k]);
@@ -544,12 +545,12 @@ void SoftSphereEngine::step() {
   if (split) {
     auto pairs = [&](unsigned k) {
       touches(k, lists_.reach_split()[k], lists_.reach_split()[k + 1]);
-      pair_forces<kFriction, true>(t, logs_[k]);
+      if (!logs_[k].pairs.touches.empty()) pair_forces<kFriction, true>(t, logs_[k]);
     };
     team_->run(pairs);
     auto balls = [&](unsigned k) {
       shared_sums<kFriction>(part_.shared_begin(k), part_.shared_end(k));
-      wall_forces<kFriction, kMovingVial>(t, logs_[k]);
+      if (!logs_[k].walls.touches.empty()) wall_forces<kFriction, kMovingVial>(t, logs_[k]);
     };
     team_->run(balls);
   } else {
