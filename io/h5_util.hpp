@@ -55,8 +55,9 @@ T read_number_attribute(hid_t obj, const char* name, const std::string& path, co
 }
 
 /// File access for run files: the latest format, which SWMR needs (and which stores
-/// attributes of any size). `clear_flags` lets a run reopen its own file after a kill (the
-/// superblock still marks it open for writing, as `h5clear -s` would clear it).
+/// attributes of any size). `clear_flags` opens a file whose superblock still marks it open for
+/// writing after a kill: for writing it clears the mark (as `h5clear -s` would), read-only it
+/// passes over it and leaves the file as it is.
 H5Plist run_file_access(bool clear_flags);
 
 /// Rows of a dataset (its first dimension).

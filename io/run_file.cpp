@@ -141,7 +141,7 @@ namespace {
 /// A run file opened for reading what was flushed: in SWMR read mode when its writer was killed
 /// while streaming (the file's index may reach past its recorded end); a writer killed after
 /// streaming, while writing the summary, left a consistent file still marked open for writing,
-/// whose mark is cleared to open it.
+/// which is opened read-only past its mark (the mark stays: the file is not changed).
 H5File open_for_reading(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   // A SWMR reader retries metadata whose checksum fails, waiting for a writer to finish it
@@ -149,7 +149,7 @@ H5File open_for_reading(const std::string& path) {
   H5Plist fapl(H5Pcreate(H5P_FILE_ACCESS));
   H5Pset_metadata_read_attempts(fapl, 1);
   H5File f(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl));
-  if (!f.valid()) f.reset(H5Fopen(path.c_str(), H5F_ACC_RDWR, run_file_access(true)));
+  if (!f.valid()) f.reset(H5Fopen(path.c_str(), H5F_ACC_RDONLY, run_file_access(true)));
   if (!f.valid()) throw std::runtime_error(path + ": cannot open the run file (missing, or not HDF5)");
   if (H5Lexists(f, "impacts", H5P_DEFAULT) <= 0) throw std::runtime_error(path + ": has no /impacts table (not a millsim run file)");
   return f;

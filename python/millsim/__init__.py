@@ -65,7 +65,19 @@ def _open_h5(path):
     try:
         return h5py.File(path, "r")
     except OSError:  # a killed run's file is still marked open for writing
-        return h5py.File(path, "r", swmr=True)
+        pass
+    try:
+        return h5py.File(path, "r", swmr=True)  # killed while streaming: in SWMR mode, readable as it is
+    except OSError as e:
+        if "not already open for SWMR writing" not in str(e):
+            raise
+        # Killed after streaming, while the summary was written (docs/usage.md, crash safety):
+        # consistent, but marked open for writing outside SWMR mode, which HDF5 will not open.
+        raise OSError(
+            f"{path}: the run was killed while writing its summary, and HDF5 still marks the file open for "
+            f"writing; clear the mark with `h5clear -s {path}` to read what it holds, or finish the run with "
+            f"`millsim run --resume {path}`"
+        ) from e
 
 
 def _columns(group):

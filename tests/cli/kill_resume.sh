@@ -35,14 +35,26 @@ PY
 
 killed_file_readable() {  # reference.h5 killed.h5 checkpoint.h5
   "$py" - "$1" "$2" "$3" <<'PY'
-import sys, h5py
+import shutil, subprocess, sys, h5py
 ref = h5py.File(sys.argv[1], "r")["impacts"]
-with h5py.File(sys.argv[2], "r", swmr=True) as f:   # the writer died in SWMR mode
-    imp = f["impacts"][:]
+how = "in SWMR mode"
+try:
+    with h5py.File(sys.argv[2], "r", swmr=True) as f:   # the writer died in SWMR mode
+        imp = f["impacts"][:]
+except OSError as e:
+    # The writer died after streaming, while writing the summary: the file is marked open for
+    # writing outside SWMR mode; its copy, the mark cleared, reads (docs/usage.md, crash safety).
+    assert "not already open for SWMR writing" in str(e), str(e)
+    copy = sys.argv[2] + ".cleared.h5"
+    shutil.copy(sys.argv[2], copy)
+    subprocess.run(["h5clear", "-s", copy], check=True)
+    with h5py.File(copy, "r") as f:
+        imp = f["impacts"][:]
+    how = "while writing its summary (read after h5clear -s)"
 n_ckpt = int(h5py.File(sys.argv[3], "r").attrs["impacts_in_file"])
 assert len(imp) >= n_ckpt, (len(imp), n_ckpt)
 assert imp.tobytes() == ref[:len(imp)].tobytes(), "the flushed impacts are not the reference's first ones"
-print(f"    after SIGKILL: {len(imp)} impacts readable (checkpoint holds {n_ckpt}), identical to the reference's first")
+print(f"    after SIGKILL {how}: {len(imp)} impacts readable (checkpoint holds {n_ckpt}), identical to the reference's first")
 PY
 }
 

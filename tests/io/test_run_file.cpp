@@ -7,9 +7,16 @@
 #include <doctest/doctest.h>
 #include <hdf5.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <csignal>
 #include <cstddef>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
 #include <vector>
 
 TEST_SUITE_BEGIN("unit/io/run_file");
@@ -177,6 +184,53 @@ TEST_CASE("the links written after streaming fit the root group's header, so a k
   H5Fclose(f);
   CHECK(read_scalar(path, "summary/E_d_W") == 2.5);
   CHECK(read_impacts(path).size() == 300);
+}
+
+TEST_CASE("a run killed after streaming, while its summary is written, resumes from the file as it was left") {
+  // Between end_streaming and the file's close the file is out of SWMR mode and marked open for
+  // writing: a kill there leaves a file HDF5 opens neither for SWMR reading nor plainly
+  // (docs/usage.md, crash safety). The writer dies in a child process, as under SIGKILL.
+  const std::string path = (std::filesystem::temp_directory_path() / "millsim_test_killed_after_streaming.h5").string();
+  const auto v = sample(200);
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    auto* w = new H5RunWriter(path, RunAttributes{{"test", "soft", ""}, "now", 1}, 64);
+    w->begin_streaming();
+    w->consume(v);  // 3 full chunks flushed, 8 impacts still buffered
+    w->end_streaming();  // flushes the 8: 200 rows
+    kill(getpid(), SIGKILL);
+    _exit(1);  // not reached
+  }
+  int status = 0;
+  REQUIRE(waitpid(child, &status, 0) == child);
+  REQUIRE((WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL));
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // the two refusals below print no HDF5 error stack
+  hid_t plain = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t swmr = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+  CHECK(plain < 0);  // the state the case is about
+  CHECK(swmr < 0);
+  if (plain >= 0) H5Fclose(plain);
+  if (swmr >= 0) H5Fclose(swmr);
+  // Read as it was left, and not changed by the reading (the mark stays for h5clear to clear).
+  const auto bytes = [&path] {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string before = bytes();
+  const RunFileInfo info = read_run_file_info(path);
+  CHECK(info.attrs.identity.engine == "soft");
+  CHECK(info.impacts == 200);
+  CHECK(info.summary.items.empty());
+  CHECK(bytes() == before);
+  // Resumed from a checkpoint that had 192 impacts in the file: the file holds those, then the rest.
+  auto w = H5RunWriter::resume(path, ResumePoint{192, 0, 0}, 64);
+  w->consume(std::span<const Impact>(v.data() + 192, 8));
+  w->close();
+  const auto rows = read_impacts(path);
+  REQUIRE(rows.size() == 200);
+  CHECK(rows[191].i == 191);
+  CHECK(rows.back().i == 199);
 }
 
 TEST_CASE("an unwritable output path fails with the path and a reason") {

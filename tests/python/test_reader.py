@@ -2,6 +2,8 @@
    test_reader.py RUN.h5 WORKDIR   (millsim importable: installed, or PYTHONPATH=python)"""
 import os
 import shutil
+import signal
+import subprocess
 import sys
 
 import h5py
@@ -72,6 +74,18 @@ try:
     raise AssertionError("a run without a summary has no window")
 except ValueError as e:
     assert "did not finish" in str(e)
+
+# A file killed after streaming (marked open for writing, not in SWMR mode): the error names
+# h5clear and --resume. Made by a process that writes a file as HDF5's latest format and dies
+# without closing it.
+marked = os.path.join(work, "killed_after_streaming.h5")
+script = f"import h5py, os, signal; f = h5py.File({marked!r}, 'w', libver='latest'); f['impacts'] = [1.0]; f.flush(); os.kill(os.getpid(), signal.SIGKILL)"
+assert subprocess.run([sys.executable, "-c", script]).returncode == -signal.SIGKILL
+try:
+    millsim.open(marked)
+    raise AssertionError("a file marked open for writing outside SWMR mode opened")
+except OSError as e:
+    assert f"h5clear -s {marked}" in str(e) and f"millsim run --resume {marked}" in str(e), str(e)
 
 try:
     import pandas  # noqa: F401
