@@ -146,6 +146,7 @@ struct Measured {
   CountSink sink;
   std::vector<double> rate;  // ns per ball-step (soft) or events per second (event)
   double best_wall_per_sim = 1e300, impacts_per_s = 0, tc_share = 0;
+  double contact_steps = 0, ball_steps = 0;  // soft, over the timed windows: contacts handled per ball-step
 };
 
 /// One timed window of m's engine, into its figures.
@@ -158,7 +159,10 @@ void time_window(const BenchArgs& a, const Scene& s, bool soft, int rep, Measure
   const EngineCounters c1 = m.engine->counters();
   m.best_wall_per_sim = std::min(m.best_wall_per_sim, wall / a.simulate_s);
   if (soft) {
-    m.rate.push_back(1e9 * wall / (static_cast<double>(c1.steps - c0.steps) * s.balls.count));
+    const double ball_steps = static_cast<double>(c1.steps - c0.steps) * s.balls.count;
+    m.rate.push_back(1e9 * wall / ball_steps);
+    for (const char* key : {"ball_ball_contact_steps", "wall_contact_steps"}) m.contact_steps += extra(c1, key) - extra(c0, key);
+    m.ball_steps += ball_steps;
   } else {
     m.rate.push_back(static_cast<double>(c1.events - c0.events) / wall);
     m.impacts_per_s = static_cast<double>(m.sink.n - imp0) / wall;
@@ -175,22 +179,28 @@ void bench_engine(const BenchArgs& a, EngineKind kind) {
     std::string label, scene;
     std::vector<std::string> sets;
   };
-  // The SPEX vial also with the mills' ball counts (100 of 4.76 mm; 4 of 10 mm), so that the
-  // cost per ball-step compares at an equal number of balls, where a step's fixed part weighs alike.
+  // The SPEX vial also with the mills' ball counts (100 of 4.76 mm; 4 and 2 of 10 mm), so that the
+  // cost per ball-step compares at an equal number of balls, where a step's fixed part weighs alike;
+  // the mills as shipped and at their densest shipped cells.
   std::vector<BenchCell> cells{{"2.36 mm / 50 g", a.scene, {"balls.diameter_mm=2.36", "balls.total_mass_g=50"}},
                                {"4.76 mm / 25 g", a.scene, {"balls.diameter_mm=4.76", "balls.total_mass_g=25"}},
                                {"SPEX, 100 balls", a.scene, {"balls.diameter_mm=4.76", "balls.count=100"}},
-                               {"SPEX, 4 x 10 mm", a.scene, {"balls.diameter_mm=10", "balls.count=4"}}};
+                               {"SPEX, 4 x 10 mm", a.scene, {"balls.diameter_mm=10", "balls.count=4"}},
+                               {"SPEX, 2 x 10 mm", a.scene, {"balls.diameter_mm=10", "balls.count=2"}}};
   if (const std::string pm = (std::filesystem::path(a.scene).parent_path() / "planetary_pm100.toml").string();
-      std::filesystem::exists(pm))
+      std::filesystem::exists(pm)) {
+    cells.push_back({"PM 100, shipped", pm, {}});
     cells.push_back({"PM 100, 100 balls", pm, {"balls.count=100"}});
+  }
   if (const std::string mm = (std::filesystem::path(a.scene).parent_path() / "mixer_mm400.toml").string();
-      std::filesystem::exists(mm))
+      std::filesystem::exists(mm)) {
+    cells.push_back({"MM 400, shipped", mm, {}});
     cells.push_back({"MM 400, 4 balls", mm, {"balls.count=4"}});
+  }
   const bool soft = kind == EngineKind::soft;
   if (soft)
-    std::printf("soft-sphere   %-17s %6s %7s %12s %10s %14s %14s %9s %12s\n", "cell", "balls", "threads", "ns/ball-step",
-                "median", "wall s/sim s", "steps/contact", "speed-up", "peak RSS MB");
+    std::printf("soft-sphere   %-17s %6s %7s %12s %10s %14s %14s %16s %9s %12s\n", "cell", "balls", "threads", "ns/ball-step",
+                "median", "wall s/sim s", "steps/contact", "contacts/b-step", "speed-up", "peak RSS MB");
   else
     std::printf("event-driven  %-17s %6s %12s %10s %14s %12s %10s %12s\n", "cell", "balls", "Mevents/s", "median",
                 "wall s/sim s", "impacts/s", "TC share", "peak RSS MB");
@@ -213,9 +223,9 @@ void bench_engine(const BenchArgs& a, EngineKind kind) {
         double spc = 0;
         for (const auto& [key, v] : m.engine->numerical_settings())
           if (key == "steps_per_ball_ball_contact") spc = v;
-        std::printf("              %-17s %6d %7u %12.1f %10.1f %14.2f %14.1f %9.2f %12.1f\n", c.label.c_str(), s.balls.count,
-                    counts[k], m.rate.front(), median, m.best_wall_per_sim, spc, runs[0].rate.front() / m.rate.front(),
-                    peak_rss_mb());
+        std::printf("              %-17s %6d %7u %12.1f %10.1f %14.2f %14.1f %16.4f %9.2f %12.1f\n", c.label.c_str(),
+                    s.balls.count, counts[k], m.rate.front(), median, m.best_wall_per_sim, spc, m.contact_steps / m.ball_steps,
+                    runs[0].rate.front() / m.rate.front(), peak_rss_mb());
       } else {
         std::printf("              %-17s %6d %12.2f %10.2f %14.3f %12.3g %10.3f %12.1f\n", c.label.c_str(), s.balls.count,
                     1e-6 * m.rate.back(), 1e-6 * median, m.best_wall_per_sim, m.impacts_per_s, m.tc_share, peak_rss_mb());

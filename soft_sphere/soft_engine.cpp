@@ -558,6 +558,7 @@ void SoftSphereEngine::step() {
     if (!logs_[0].pairs.touches.empty()) pair_forces<kFriction, false>(t, logs_[0]);
     if (!logs_[0].walls.touches.empty()) wall_forces<kFriction, kMovingVial>(t, logs_[0]);
   }
+  for (const MemberLog& m : logs_) pair_contact_steps_ += m.pairs.touches.size(), wall_contact_steps_ += m.walls.touches.size();
   apply_logs();
 }
 
@@ -637,6 +638,8 @@ void SoftSphereEngine::save_state(StateWriter& out) const {
   out.tag(kModelTag);
   out.put(step_);
   out.put(rebuilds_);
+  out.tag("contact_steps");
+  out.put(pair_contact_steps_), out.put(wall_contact_steps_);
   for (double x : {wall_work_, dissipated_closed_, wall_time_}) out.put(x);
   for (const auto* a : {&balls_.x, &balls_.v, &balls_.w, &balls_.f, &balls_.tq, &balls_.x_at_build}) out.put(*a);
   out.put(balls_.id);
@@ -651,6 +654,8 @@ void SoftSphereEngine::load_state(StateReader& in) {
   in.tag(kModelTag);
   in.get(step_);
   in.get(rebuilds_);
+  in.tag("contact_steps");
+  in.get(pair_contact_steps_), in.get(wall_contact_steps_);
   for (double* x : {&wall_work_, &dissipated_closed_, &wall_time_}) in.get(*x);
   for (auto* a : {&balls_.x, &balls_.v, &balls_.w, &balls_.f, &balls_.tq, &balls_.x_at_build}) in.get_sized(*a, n_, "a ball array");
   in.get_sized(balls_.id, n_, "the ball numbers");
@@ -702,7 +707,9 @@ EngineCounters SoftSphereEngine::counters() const {
   c.wall_time_s = wall_time_;
   c.extra = {{"neighbor_rebuilds", static_cast<double>(rebuilds_)},
              {"neighbor_pairs", static_cast<double>(lists_.pairs().size())},
-             {"contact_pool_size", static_cast<double>(pool_.size())}};
+             {"contact_pool_size", static_cast<double>(pool_.size())},
+             {"ball_ball_contact_steps", static_cast<double>(pair_contact_steps_)},
+             {"wall_contact_steps", static_cast<double>(wall_contact_steps_)}};
   return c;
 }
 

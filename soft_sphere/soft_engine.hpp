@@ -248,6 +248,9 @@ class SoftSphereEngine final : public Engine {
 
   // Time and bookkeeping.
   std::uint64_t step_ = 0, rebuilds_ = 0;
+  /// Ball-ball and wall contacts handled, summed over the steps: with the steps and the balls,
+  /// the contacts per ball-step that set a dense scene's cost per ball-step (docs/performance.md).
+  std::uint64_t pair_contact_steps_ = 0, wall_contact_steps_ = 0;
   bool half_kick_pending_ = false;  ///< inside advance_to: the last step's second half kick is due
   ImpactBuffer pending_;
   double wall_work_ = 0;          ///< cumulative work of the walls on the balls [J]

@@ -117,6 +117,35 @@ TEST_CASE("binary head-on ball-wall (cap): restitution, dissipation, duration an
   }
 }
 
+TEST_CASE("the contact counters count the steps a contact is handled: its duration over dt, and the step it ends in") {
+  // What sets a dense scene's cost per ball-step (millsim bench's contacts per ball-step): one
+  // impact is handled on every step of geometric overlap and once more at separation. The overlap
+  // outlasts the force (docs/model.md §4.1): from delta0 = delta_max (1 - e^2), where the force
+  // ends, the balls part at e times the approach speed.
+  for (const bool at_wall : {false, true}) {
+    CAPTURE(at_wall);
+    const Scene s = test::scene_from(at_wall ? ball_at_cap(0.6, 1.5) : two_balls(0.6, 1.0));
+    SoftSphereEngine eng(s);
+    test::Collect sink;
+    eng.advance_to(s.run.duration_s, sink);
+    REQUIRE(sink.impacts.size() == 1);
+    double dt = 0, pair_steps = -1, wall_steps = -1;
+    for (const auto& [key, value] : eng.numerical_settings())
+      if (key == "dt_s") dt = value;
+    for (const auto& [key, value] : eng.counters().extra) {
+      if (key == "ball_ball_contact_steps") pair_steps = value;
+      if (key == "wall_contact_steps") wall_steps = value;
+    }
+    const Impact& im = sink.impacts[0];
+    const double e = s.material.restitution;
+    const double parting_s = im.max_overlap_m * (1 - e * e) / (e * im.v_n_m_s);
+    const double expected = (im.duration_s + parting_s) / dt + 1;
+    CHECK(expected > 40);  // tens of steps per contact: the count is not a trivial 0 or 1
+    CHECK(std::fabs((at_wall ? wall_steps : pair_steps) - expected) <= 1.0);
+    CHECK((at_wall ? pair_steps : wall_steps) == 0);
+  }
+}
+
 TEST_CASE("ball-side head-on: the cylinder wall restitutes like the caps") {
   const double e = 0.6, v = 1.0;
   const Scene s = test::scene_from(
