@@ -150,11 +150,13 @@ struct Measured {
 };
 
 /// One timed window of m's engine, into its figures.
+double warmup_of(const BenchArgs& a, const Scene& s) { return a.warmup_s ? *a.warmup_s : s.run.warmup_s; }
+
 void time_window(const BenchArgs& a, const Scene& s, bool soft, int rep, Measured& m) {
   const EngineCounters c0 = m.engine->counters();
   const std::size_t imp0 = m.sink.n;
   const auto t0 = std::chrono::steady_clock::now();
-  m.engine->advance_to(a.warmup_s + (rep + 1) * a.simulate_s, m.sink);
+  m.engine->advance_to(warmup_of(a, s) + (rep + 1) * a.simulate_s, m.sink);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const EngineCounters c1 = m.engine->counters();
   m.best_wall_per_sim = std::min(m.best_wall_per_sim, wall / a.simulate_s);
@@ -211,7 +213,7 @@ void bench_engine(const BenchArgs& a, EngineKind kind) {
     for (std::size_t k = 0; k < counts.size(); ++k) {
       runs[k].engine = make_engine(kind, s);
       runs[k].engine->set_threads(counts[k]);
-      runs[k].engine->advance_to(a.warmup_s, runs[k].sink);
+      runs[k].engine->advance_to(warmup_of(a, s), runs[k].sink);
     }
     for (int rep = 0; rep < a.repeats; ++rep)
       for (Measured& m : runs) time_window(a, s, soft, rep, m);
@@ -275,8 +277,10 @@ int run_bench(const BenchArgs& a) {
   for (unsigned n : a.threads) threads += (threads.empty() ? "" : ", ") + std::to_string(n);
   std::printf("millsim bench on %s; soft-sphere on %s thread(s), event-driven on one\n", cpu_model().c_str(),
               threads.c_str());
-  std::printf("Timed: %d consecutive windows of %g s simulated after %g s of warm-up; best and median.\n\n", a.repeats,
-              a.simulate_s, a.warmup_s);
+  char warmup[64] = "each scene's run.warmup_s";
+  if (a.warmup_s) std::snprintf(warmup, sizeof warmup, "%g s", *a.warmup_s);
+  std::printf("Timed: %d consecutive windows of %g s simulated after a warm-up of %s; best and median.\n\n", a.repeats,
+              a.simulate_s, warmup);
   for (EngineKind kind : engines_of(a.engines)) bench_engine(a, kind);
   if (a.scaling) run_scaling(a);
   if (a.paper_cells) bench_paper_cells(a);

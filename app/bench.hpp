@@ -1,4 +1,5 @@
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -8,7 +9,10 @@ struct BenchArgs {
   std::string scene = "configs/spex8000.toml";
   std::string engines = "both";  ///< soft | event | both
   double simulate_s = 0.02;
-  double warmup_s = 0.05;
+  /// Simulated warm-up before timing [s]; unset: each cell's scene's run.warmup_s (the SPEX
+  /// scene 0.1 s, the planetary mill 0.2 s, the mixer 0.4 s), so that the windows time the
+  /// state the scene measures in, not a bed still forming.
+  std::optional<double> warmup_s;
   int repeats = 5;
   bool paper_cells = false;
   double paper_duration_s = 0.5;

@@ -304,15 +304,21 @@ void add_scene_flags(CLI::App* cmd, RunArgs& a) {
   cmd->add_option("--set", a.sets, "override a config key: section.key=value (repeatable)");
 }
 
-/// A positive number of seconds, with a one-line message (CLI::PositiveNumber prints its whole
-/// double range).
-const CLI::Validator kPositiveSeconds(
-    [](std::string& s) {
-      char* end = nullptr;
-      const double x = std::strtod(s.c_str(), &end);
-      return (end && *end == '\0' && x > 0 && std::isfinite(x)) ? std::string() : "must be a number of seconds > 0 (got " + s + ")";
-    },
-    "S > 0");
+/// A finite number of seconds, > 0 (or >= 0 with zero_ok), with a one-line message
+/// (CLI::PositiveNumber prints its whole double range).
+CLI::Validator seconds_check(bool zero_ok) {
+  const std::string rule = zero_ok ? "S >= 0" : "S > 0";
+  return CLI::Validator(
+      [zero_ok, rule](std::string& s) {
+        char* end = nullptr;
+        const double x = std::strtod(s.c_str(), &end);
+        const bool ok = end && *end == '\0' && std::isfinite(x) && (zero_ok ? x >= 0 : x > 0);
+        return ok ? std::string() : "must be a number of seconds " + rule.substr(2) + " (got " + s + ")";
+      },
+      rule);
+}
+const CLI::Validator kPositiveSeconds = seconds_check(false);
+const CLI::Validator kNonNegativeSeconds = seconds_check(true);
 
 /// A loader message about the overrides the run flags turned into, in the flags' terms.
 std::string in_flag_terms(std::string msg) {
@@ -461,12 +467,15 @@ CLI::App* add_bench_command(CLI::App& app, millsim::BenchArgs& a) {
   CLI::App* bench = app.add_subcommand("bench", "benchmark the engines on fixed scenes (prints figures)");
   bench->add_option("--scene", a.scene, "SPEX scene the benchmark cells are derived from (the planetary and mixer cells: planetary_pm100.toml and mixer_mm400.toml beside it)")->capture_default_str();
   bench->add_option("--engine", a.engines, "soft | event | both")->capture_default_str();
-  bench->add_option("--simulate", a.simulate_s, "simulated seconds per measurement after warm-up")->capture_default_str();
-  bench->add_option("--warmup", a.warmup_s, "simulated warm-up seconds before timing")->capture_default_str();
+  bench->add_option("--simulate", a.simulate_s, "simulated seconds per measurement after warm-up")
+      ->check(kPositiveSeconds)->capture_default_str();
+  bench->add_option("--warmup", a.warmup_s, "simulated warm-up seconds before timing (default: each scene's run.warmup_s)")
+      ->check(kNonNegativeSeconds);
   bench->add_option("--repeats", a.repeats, "timed windows per cell (best and median reported)")->capture_default_str()->check(CLI::PositiveNumber);
   bench->add_flag("--paper-cells", a.paper_cells, "also run the 12 paper cells and report E_d and the ledger");
   bench->add_flag("--scaling", a.scaling, "also measure cost and peak memory against N = 10, 100, 1000, 5000 balls");
-  bench->add_option("--paper-duration", a.paper_duration_s, "simulated seconds per paper cell")->capture_default_str();
+  bench->add_option("--paper-duration", a.paper_duration_s, "simulated seconds per paper cell")
+      ->check(kPositiveSeconds)->capture_default_str();
   bench->add_option("--threads", a.threads, "soft-sphere thread counts, comma-separated (e.g. 1,2: the speed-up of 2)")
       ->delimiter(',')->check(CLI::Range(1u, 256u))->capture_default_str();
   return bench;

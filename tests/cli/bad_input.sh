@@ -30,6 +30,8 @@ expect 2 "--engine: hard not in {soft,event,soft_sphere,event_driven}" -- "$mill
 expect 2 "scene: File does not exist: nosuch.toml" -- "$millsim" run nosuch.toml
 expect 2 "unknown command 'frobnicate': use run, check, info, compare" -- "$millsim" frobnicate
 expect 2 "--frames-every: must be a number of seconds > 0 (got 0)" -- "$millsim" run "$spex" --frames-every 0 -o "$out/x.h5"
+expect 2 "--simulate: must be a number of seconds > 0 (got 0)" -- "$millsim" bench --simulate 0
+expect 2 "--warmup: must be a number of seconds >= 0 (got -1)" -- "$millsim" bench --warmup -1
 expect 2 "error: --duration 0.05: run.duration_s = 0.05 s must be longer" -- "$millsim" run "$spex" --duration 0.05 --warmup 0.1 -o "$out/x.h5"
 expect 2 "--compress: Value 11 not in range 0 to 9" -- "$millsim" run "$spex" --compress 11 -o "$out/x.h5"
 expect 2 "render writes a folder of PNG frames, a .gif or a .mp4, not a .avi file" -- "$millsim" render "$spex" -o "$out/movie.avi"
