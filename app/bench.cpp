@@ -149,9 +149,10 @@ struct Measured {
   double contact_steps = 0, ball_steps = 0;  // soft, over the timed windows: contacts handled per ball-step
 };
 
-/// One timed window of m's engine, into its figures.
+/// The simulated time a cell's engine runs before its first window: --warmup, else its scene's.
 double warmup_of(const BenchArgs& a, const Scene& s) { return a.warmup_s ? *a.warmup_s : s.run.warmup_s; }
 
+/// One timed window of m's engine, into its figures.
 void time_window(const BenchArgs& a, const Scene& s, bool soft, int rep, Measured& m) {
   const EngineCounters c0 = m.engine->counters();
   const std::size_t imp0 = m.sink.n;
