@@ -19,7 +19,7 @@
 namespace millsim {
 
 /// The archive's format: bump when the layout of the header or of the parts changes.
-inline constexpr std::uint32_t kStateFormat = 3;  // 2: the soft engine's contact states cache-line aligned; 3: the event engine's per-ball event lists
+inline constexpr std::uint32_t kStateFormat = 4;  // 2: the soft engine's contact states cache-line aligned; 3: the event engine's per-ball event lists; 4: the soft engine's contact-step counts
 /// Written as a native uint32: reads back as 0x04030201 on a machine of the other byte order.
 inline constexpr std::uint32_t kByteOrderMark = 0x01020304u;
 

@@ -638,7 +638,6 @@ void SoftSphereEngine::save_state(StateWriter& out) const {
   out.tag(kModelTag);
   out.put(step_);
   out.put(rebuilds_);
-  out.tag("contact_steps");
   out.put(pair_contact_steps_), out.put(wall_contact_steps_);
   for (double x : {wall_work_, dissipated_closed_, wall_time_}) out.put(x);
   for (const auto* a : {&balls_.x, &balls_.v, &balls_.w, &balls_.f, &balls_.tq, &balls_.x_at_build}) out.put(*a);
@@ -654,7 +653,6 @@ void SoftSphereEngine::load_state(StateReader& in) {
   in.tag(kModelTag);
   in.get(step_);
   in.get(rebuilds_);
-  in.tag("contact_steps");
   in.get(pair_contact_steps_), in.get(wall_contact_steps_);
   for (double* x : {&wall_work_, &dissipated_closed_, &wall_time_}) in.get(*x);
   for (auto* a : {&balls_.x, &balls_.v, &balls_.w, &balls_.f, &balls_.tq, &balls_.x_at_build}) in.get_sized(*a, n_, "a ball array");

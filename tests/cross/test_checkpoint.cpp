@@ -104,6 +104,7 @@ TEST_CASE("an engine restored from its saved state continues bit for bit (both e
       CHECK(same_bits(a->balls().spin, b->balls().spin));
       CHECK(a->counters().events == b->counters().events);
       CHECK(a->counters().steps == b->counters().steps);
+      CHECK(a->counters().extra == b->counters().extra);  // the engine's own counts (contact-steps, collisions, ...)
       const EnergyLedger la = a->ledger(), lb = b->ledger();
       CHECK(std::memcmp(&la, &lb, sizeof la) == 0);
     }
