@@ -412,9 +412,10 @@ void read_statistics(const toml::table& root, const LoadContext& ctx, LoadedScen
   const std::string& file = ctx.file;
   Scene& s = out.scene;
   TableReader r(subtable(root, "statistics", file), "statistics", ctx, {"real_impact_speed_mm_s"});
-  s.real_impact_speed_set_m_s = units::mm(r.number("real_impact_speed_mm_s", 0.0));
+  const double speed_mm_s = r.number("real_impact_speed_mm_s", 0.0);
+  s.real_impact_speed_set_m_s = units::mm(speed_mm_s);
   if (!(s.real_impact_speed_set_m_s >= 0) || !std::isfinite(s.real_impact_speed_set_m_s))
-    r.fail("real_impact_speed_mm_s", "must be >= 0 (0: derived from the scene; got " + fmt(1e3 * s.real_impact_speed_set_m_s) + ")");
+    r.fail("real_impact_speed_mm_s", "must be >= 0 (0: derived from the scene; got " + fmt(speed_mm_s) + ")");
 }
 
 /// The [event_driven] section into the scene (keys and units: configs/README.md).
